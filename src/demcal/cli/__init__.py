@@ -1,0 +1,49 @@
+"""The `demcal` command: one entry point with a subcommand per stage.
+
+Each stage module in this package defines ``register(subparsers)`` which adds its subcommands;
+each subcommand sets ``func`` to a callable taking the parsed arguments and returning an exit code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from demcal import __version__
+from demcal.errors import DemcalError
+
+#: Stage modules contributing subcommands, in the order they appear in `demcal --help`.
+STAGE_MODULES = ("heap", "calibrate", "surrogate", "report")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="demcal",
+        description="Calibrate DEM contact parameters against a measured angle of repose.",
+    )
+    parser.add_argument("--version", action="version", version=f"demcal {__version__}")
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in STAGE_MODULES:
+        try:
+            module = importlib.import_module(f"demcal.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"demcal.cli.{name}":
+                raise
+            continue
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except DemcalError as exc:
+        print(f"demcal {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
