@@ -1,0 +1,21 @@
+# demcal: calibrate DEM contact parameters against a measured static angle of repose.
+# Stages: samples -> heap runs -> AoR tables -> GrainLearning / surrogates -> report.
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/heap.smk"
+include: "workflow/rules/grainlearning.smk"
+include: "workflow/rules/surrogates.smk"
+include: "workflow/rules/report.smk"
+
+
+rule all:
+    input:
+        final_outputs(),
+    default_target: True

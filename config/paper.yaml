@@ -1,0 +1,15 @@
+# The reference study's scale and budgets. Use on a cluster:
+#   snakemake --configfile config/paper.yaml --profile workflow/profiles/slurm
+materials: [limestone, quartz_sand]
+heap:
+  size_factor: 15
+grainlearning:
+  attempts: [default, narrowed, upper_half]
+  samples_per_iteration: 40
+  iterations: 4
+surrogate:
+  training_samples: 600
+  nn_search_size: 250
+  candidates: 10
+  replicates: 2
+  active_learning_rounds: 1

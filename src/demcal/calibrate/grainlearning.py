@@ -1,0 +1,196 @@
+"""One iteration of the GrainLearning-style sequential Monte Carlo filter.
+
+For N samples theta_i with simulated observables x_i (m of them; here m = 1, the AoR) and the
+measured y, with a relative variance sigma and normalised observation weights W (det W = 1):
+
+    Sigma = sigma W diag(y^2)
+    L_i   = exp(-1/2 (y - x_i)^T Sigma^-1 (y - x_i)) = exp(-r_i / (2 sigma)),
+    r_i   = sum_j (y_j - x_ij)^2 / (W_j y_j^2)                   (failed runs: r_i = inf, L_i = 0)
+    w_i   = L_i / q(theta_i) / sum_k L_k / q(theta_k)             (q = 1 unless corrected)
+    ESS   = 1 / (N sum_i w_i^2)                                   (1/N <= ESS <= 1)
+
+sigma solves ESS(sigma) = target by bisection in log(sigma) on [sigma_min, sigma_upper], where
+sigma_upper is the previous iteration's sigma (sigma_max at iteration 0). Weights are formed in
+log space (logsumexp), so a tiny sigma never produces 0/0.
+
+>>> r = relative_misfit(np.array([[30.0], [33.0], [36.0], [np.nan]]), np.array([33.0]))
+>>> w = posterior_weights(r, sigma=0.01)
+>>> bool(w[1] > w[0] == w[2] > w[3] == 0.0)
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import logsumexp
+
+from demcal.calibrate.mixture import Mixture, draw_inside, fit_mixture
+from demcal.errors import DemcalError
+from demcal.parameters import PARAMETERS, ParameterRanges
+
+#: How the posterior weights treat the proposal density the samples were drawn from.
+PROPOSAL_CORRECTIONS = ("none", "gmm")
+
+
+@dataclass(frozen=True)
+class FilterSettings:
+    """Knobs of one filter iteration (defaults: the design's)."""
+
+    ess_target: float = 0.3
+    sigma_max: float = 1e6
+    sigma_min: float = 1e-12
+    sigma_tol: float = 1e-3
+    sigma_rtol: float = 1e-6
+    max_components: int = 0
+    proposal_correction: str = "none"
+    copies_factor: int = 10
+    max_draw_rounds: int = 100
+
+
+@dataclass(frozen=True)
+class SigmaSolution:
+    """sigma with its ESS; bracket is 'inside', or 'upper'/'lower' when a bound was taken."""
+
+    sigma: float
+    ess: float
+    bracket: str
+    lower: float
+    upper: float
+
+
+@dataclass(frozen=True)
+class IterationResult:
+    """Everything one iteration computes (arrays in run order of its table)."""
+
+    weights: np.ndarray
+    sigma: SigmaSolution
+    mixture: Mixture
+    next_samples: np.ndarray
+    correction_applied: bool
+    converged: bool
+
+
+def normalised_observation_weights(weights: np.ndarray) -> np.ndarray:
+    """Scale positive observation weights so that their product (det W) is 1."""
+    weights = np.asarray(weights, dtype=float)
+    return weights / np.exp(np.mean(np.log(weights)))
+
+
+def relative_misfit(
+    x: np.ndarray, y: np.ndarray, observation_weights: np.ndarray | None = None
+) -> np.ndarray:
+    """r_i = sum_j (y_j - x_ij)^2 / (W_j y_j^2); rows with any non-finite x (failed) get inf."""
+    x = np.asarray(x, dtype=float).reshape(len(x), -1)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    w = normalised_observation_weights(
+        np.ones(len(y)) if observation_weights is None else observation_weights)
+    with np.errstate(invalid="ignore"):
+        r = np.sum((y - x) ** 2 / (w * y**2), axis=1)
+    return np.where(np.all(np.isfinite(x), axis=1), r, np.inf)
+
+
+def log_weights(r: np.ndarray, sigma: float, log_q: np.ndarray | None = None) -> np.ndarray:
+    """Normalised log posterior weights; DemcalError if no sample has a positive likelihood."""
+    log_w = -0.5 * np.asarray(r, dtype=float) / sigma
+    if log_q is not None:
+        log_w = log_w - log_q
+    if not np.any(np.isfinite(log_w)):
+        raise DemcalError("every run of this iteration failed (or has zero likelihood): "
+                          "no posterior can be formed; see the table's status/reason columns")
+    return log_w - logsumexp(log_w)
+
+
+def posterior_weights(r: np.ndarray, sigma: float, log_q: np.ndarray | None = None) -> np.ndarray:
+    """w_i = L_i / q_i / sum_k (L_k / q_k), computed in log space."""
+    return np.exp(log_weights(r, sigma, log_q))
+
+
+def effective_sample_size(weights: np.ndarray) -> float:
+    """ESS = 1 / (N sum w_i^2) for normalised weights (N counts failed runs too)."""
+    weights = np.asarray(weights, dtype=float)
+    return float(1.0 / (len(weights) * np.sum(weights**2)))
+
+
+def solve_sigma(
+    r: np.ndarray,
+    ess_target: float,
+    sigma_min: float,
+    sigma_upper: float,
+    log_q: np.ndarray | None = None,
+    rtol: float = 1e-6,
+) -> SigmaSolution:
+    """Solve ESS(sigma) = ess_target by bisection in log(sigma) on [sigma_min, sigma_upper].
+
+    ESS grows with sigma. If even sigma_upper gives ESS < target the upper bound is taken
+    (bracket 'upper'); if sigma_min already gives ESS >= target, sigma_min (bracket 'lower').
+    Otherwise the returned sigma is the upper end of a final bracket narrower than rtol
+    (relative), so ESS(sigma) >= target.
+    """
+    def ess(log_sigma: float) -> float:
+        return effective_sample_size(np.exp(log_weights(r, np.exp(log_sigma), log_q)))
+
+    lo, hi = np.log(sigma_min), np.log(max(sigma_upper, sigma_min))
+    ess_hi = ess(hi)
+    if ess_hi < ess_target:
+        return SigmaSolution(float(np.exp(hi)), ess_hi, "upper", sigma_min, sigma_upper)
+    ess_lo = ess(lo)
+    if ess_lo >= ess_target:
+        return SigmaSolution(float(np.exp(lo)), ess_lo, "lower", sigma_min, sigma_upper)
+    while hi - lo > np.log1p(rtol):
+        mid = 0.5 * (lo + hi)
+        ess_mid = ess(mid)
+        if ess_mid >= ess_target:
+            hi, ess_hi = mid, ess_mid
+        else:
+            lo = mid
+    return SigmaSolution(float(np.exp(hi)), ess_hi, "inside", sigma_min, sigma_upper)
+
+
+def run_iteration(
+    theta: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    ranges: ParameterRanges,
+    settings: FilterSettings,
+    n_next: int,
+    seed: int,
+    sigma_previous: float | None = None,
+    proposal: Mixture | None = None,
+    observation_weights: np.ndarray | None = None,
+) -> IterationResult:
+    """Weights, sigma and ESS of one table, then the mixture and the next n_next samples.
+
+    theta (N, 4) physical parameters, x (N,) or (N, m) simulated observables (NaN = failed run),
+    y the measured observables. `proposal` is the mixture theta was drawn from; it divides the
+    likelihood only when settings.proposal_correction == 'gmm'.
+    """
+    theta = np.asarray(theta, dtype=float)
+    unit = ranges.to_unit(theta)
+    r = relative_misfit(x, y, observation_weights)
+    if not np.any(np.isfinite(r)):
+        raise DemcalError(f"all {len(r)} runs of this iteration failed: no posterior can be "
+                          "formed; see the table's status/reason columns")
+    correction = settings.proposal_correction == "gmm" and proposal is not None
+    log_q = proposal.logpdf(unit) if correction else None
+    upper = settings.sigma_max if sigma_previous is None else min(sigma_previous,
+                                                                  settings.sigma_max)
+    solution = solve_sigma(r, settings.ess_target, settings.sigma_min, upper, log_q,
+                           settings.sigma_rtol)
+    weights = posterior_weights(r, solution.sigma, log_q)
+    mixture = fit_mixture(unit, weights, settings.max_components, seed, settings.copies_factor)
+    free = ranges.upper_array > ranges.lower_array
+    next_unit = draw_inside(mixture, n_next, seed, free, settings.max_draw_rounds)
+    converged = solution.sigma < settings.sigma_tol and solution.bracket != "lower"
+    return IterationResult(weights, solution, mixture, ranges.from_unit(next_unit),
+                           correction, converged)
+
+
+def posterior_moments(theta: np.ndarray, weights: np.ndarray) -> tuple[dict, dict]:
+    """Posterior mean and coefficient of variation (std / |mean|, None if mean is 0) by name."""
+    mean = weights @ theta
+    std = np.sqrt(weights @ (theta - mean) ** 2)
+    cov = [float(s / abs(m)) if m != 0 else None for s, m in zip(std, mean, strict=True)]
+    return (dict(zip(PARAMETERS, mean.tolist(), strict=True)),
+            dict(zip(PARAMETERS, cov, strict=True)))

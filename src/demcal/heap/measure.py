@@ -1,0 +1,60 @@
+"""Angle-of-repose measures of a heap on a pedestal of radius R (top face at z = 0)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: The profile fit uses radial bins with centres in [APEX_CUT R, RIM_CUT R].
+APEX_CUT = 0.2
+RIM_CUT = 0.8
+
+
+def aor_center_of_mass(positions: np.ndarray, masses: np.ndarray, radius: float) -> float:
+    """Primary AoR (degrees): atan(4 z_com / R).
+
+    A solid cone of base radius R and height h = R tan(theta) has its centre of mass at h / 4,
+    so theta = atan(4 z_com / R) with z_com = sum m_i z_i / sum m_i.
+    """
+    if len(masses) == 0:
+        return 0.0
+    z_com = float(np.sum(masses * positions[:, 2]) / np.sum(masses))
+    return float(np.degrees(np.arctan(4.0 * max(z_com, 0.0) / radius)))
+
+
+def surface_profile(
+    positions: np.ndarray, radii: np.ndarray, radius: float, bin_width: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Free surface: per radial bin of width bin_width over [0, R], the highest top z + r.
+
+    Returns (bin centres, heights); empty bins are left out.
+    """
+    rho = np.hypot(positions[:, 0], positions[:, 1])
+    n_bins = max(1, int(np.ceil(radius / bin_width)))
+    edges = np.linspace(0.0, radius, n_bins + 1)
+    index = np.clip(np.digitize(rho, edges) - 1, 0, n_bins - 1)
+    top = np.full(n_bins, -np.inf)
+    np.maximum.at(top, index, positions[:, 2] + radii)
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    filled = np.isfinite(top)
+    return centres[filled], top[filled]
+
+
+def aor_profile(
+    positions: np.ndarray, radii: np.ndarray, radius: float, bin_width: float | None = None
+) -> float | None:
+    """Secondary AoR (degrees): atan(|slope|) of a straight line fitted to the free surface.
+
+    Bins of width `bin_width` (default: the mean diameter); only bins with centres between
+    APEX_CUT R and RIM_CUT R enter the fit, excluding the rounded apex and the rim. Returns None
+    when fewer than three bins are left.
+    """
+    if len(radii) == 0:
+        return None
+    if bin_width is None:
+        bin_width = 2.0 * float(np.mean(radii))
+    centres, top = surface_profile(positions, radii, radius, bin_width)
+    keep = (centres >= APEX_CUT * radius) & (centres <= RIM_CUT * radius)
+    if np.count_nonzero(keep) < 3:
+        return None
+    slope = np.polyfit(centres[keep], top[keep], 1)[0]
+    return float(np.degrees(np.arctan(abs(slope))))

@@ -1,0 +1,92 @@
+"""The run result file (`demcal-heap-result/1` JSON): required fields and a validating reader."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from demcal.errors import ResultFileError
+from demcal.parameters import PARAMETERS
+
+FORMAT = "demcal-heap-result/1"
+STATUSES = ("ok", "timeout", "unstable", "error")
+PHASES = ("insert", "fill", "settle", "measure", "done")
+AOR_FIELDS = ("aor", "aor_first", "aor_profile")
+#: Fields that differ between two runs of the same inputs (everything else must be identical).
+WALL_CLOCK_FIELDS = ("wall_time", "particle_timesteps_per_second")
+REQUIRED = (
+    "format",
+    "status",
+    "reason",
+    "phase",
+    "parameters",
+    "seed",
+    *AOR_FIELDS,
+    "particles_inserted",
+    "particles_kept",
+    "sim_time",
+    *WALL_CLOCK_FIELDS,
+    "material",
+    "heap_config",
+    "demcal_version",
+)
+
+
+def _number_or_null(value) -> bool:
+    return value is None or (
+        isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    )
+
+
+def validate_result(data: object, source: object = "<result>") -> dict:
+    """Check the structure of a result mapping; raise ResultFileError naming `source`."""
+
+    def fail(what: str):
+        raise ResultFileError(f"{source}: not a valid {FORMAT} file: {what}")
+
+    if not isinstance(data, dict):
+        fail("top level is not a JSON object")
+    if data.get("format") != FORMAT:
+        fail(f"format is {data.get('format')!r}, expected {FORMAT!r}")
+    missing = [k for k in REQUIRED if k not in data]
+    if missing:
+        fail(f"missing fields {', '.join(missing)}")
+    if data["status"] not in STATUSES:
+        fail(f"status {data['status']!r} is not one of {', '.join(STATUSES)}")
+    if data["phase"] not in PHASES:
+        fail(f"phase {data['phase']!r} is not one of {', '.join(PHASES)}")
+    params = data["parameters"]
+    if not isinstance(params, dict) or any(
+        not _number_or_null(params.get(p, "x")) or params.get(p) is None for p in PARAMETERS
+    ):
+        fail(f"parameters must hold numbers for {', '.join(PARAMETERS)}")
+    for key in AOR_FIELDS:
+        if not _number_or_null(data[key]):
+            fail(f"{key} must be a number or null")
+    if data["status"] == "ok" and data["aor"] is None:
+        fail("status ok without an aor")
+    if data["status"] != "ok" and any(data[k] is not None for k in AOR_FIELDS):
+        fail(f"status {data['status']} with an AoR value")
+    for key in ("particles_inserted", "particles_kept"):
+        if not isinstance(data[key], int) or isinstance(data[key], bool) or data[key] < 0:
+            fail(f"{key} must be an integer >= 0")
+    if not isinstance(data["sim_time"], dict) or "total" not in data["sim_time"]:
+        fail("sim_time must be a mapping with a 'total'")
+    if not isinstance(data["heap_config"], dict) or not isinstance(data["material"], dict):
+        fail("heap_config and material must be mappings")
+    return data
+
+
+def read_result(path: str | Path) -> dict:
+    """Read and validate one run result; ResultFileError names the file on any defect."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ResultFileError(f"{path}: cannot read result file ({exc})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ResultFileError(f"{path}: truncated or garbled JSON ({exc})") from None
+    return validate_result(data, path)

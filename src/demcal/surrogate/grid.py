@@ -1,0 +1,102 @@
+"""Dense regular grids over the unit box, evaluated in chunks with bounded memory.
+
+The grid has n values per parameter, u_i = i / (n - 1), i = 0..n-1, so n^4 points (30 -> 810,000,
+38 -> 2,085,136). Point p (flat index, C order over the canonical parameters) is decoded by
+index arithmetic per chunk; the full grid is never materialised. Of the predictions only what
+candidate selection needs is kept: the `keep` points with the smallest |AoR_hat - target|
+(ties broken by flat index, so the result does not depend on the chunk size), exact counts
+within a ladder of tolerances, and the range of the predictions.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+N_PARAMETERS = 4
+
+
+def grid_points(n: int, start: int, stop: int) -> np.ndarray:
+    """Unit-box coordinates (stop - start, 4) of flat grid indices start..stop-1."""
+    flat = np.arange(start, stop, dtype=np.int64)
+    digits = np.unravel_index(flat, (n,) * N_PARAMETERS)
+    return np.stack(digits, axis=1).astype(np.float64) / (n - 1)
+
+
+@dataclass(frozen=True)
+class GridResult:
+    """What survives a grid evaluation: the best `keep` points and summary numbers."""
+
+    n: int
+    size: int
+    index: np.ndarray        # flat indices of kept points, sorted by (|error|, index)
+    predicted: np.ndarray    # their predicted AoR
+    target: float
+    tolerances: np.ndarray   # tolerance ladder (degrees) ...
+    counts: np.ndarray       # ... and the exact number of grid points within each
+    pred_min: float
+    pred_max: float
+    seconds: float
+
+    @property
+    def error(self) -> np.ndarray:
+        return np.abs(self.predicted - self.target)
+
+    @property
+    def complete_below(self) -> float:
+        """Every grid point with |error| below this value is among the kept points."""
+        return np.inf if len(self.index) == self.size else float(self.error[-1])
+
+    def points(self) -> np.ndarray:
+        """Unit-box coordinates of the kept points."""
+        digits = np.unravel_index(self.index, (self.n,) * N_PARAMETERS)
+        return np.stack(digits, axis=1).astype(np.float64) / (self.n - 1)
+
+    def count_within(self, tolerance: float) -> int:
+        """Exact count when `tolerance` is on the ladder, else the count among kept points."""
+        hit = np.isclose(self.tolerances, tolerance, rtol=1e-12, atol=0.0)
+        if hit.any():
+            return int(self.counts[np.argmax(hit)])
+        return int(np.count_nonzero(self.error <= tolerance))
+
+
+def _merge(index: np.ndarray, pred: np.ndarray, target: float, keep: int):
+    order = np.lexsort((index, np.abs(pred - target)))[:keep]
+    return index[order], pred[order]
+
+
+def evaluate_grid(predict: Callable[[np.ndarray], np.ndarray], n: int, target: float, *,
+                  tolerances: Sequence[float] = (), keep: int = 20_000,
+                  chunk: int = 65_536) -> GridResult:
+    """Evaluate `predict` (unit inputs (m, 4) -> AoR (m,)) on the n^4 grid, chunk by chunk.
+
+    Memory is O(chunk + keep) whatever n is.
+    """
+    if n < 2:
+        raise ValueError("a grid needs at least 2 values per parameter")
+    start_time = time.perf_counter()
+    size = n**N_PARAMETERS
+    ladder = np.asarray(sorted(tolerances), dtype=np.float64)
+    counts = np.zeros(len(ladder), dtype=np.int64)
+    kept_index = np.empty(0, dtype=np.int64)
+    kept_pred = np.empty(0, dtype=np.float64)
+    pred_min, pred_max = np.inf, -np.inf
+    for start in range(0, size, chunk):
+        stop = min(start + chunk, size)
+        pred = np.asarray(predict(grid_points(n, start, stop)), dtype=np.float64)
+        err = np.abs(pred - target)
+        counts += (err[:, None] <= ladder[None, :]).sum(axis=0)
+        pred_min, pred_max = min(pred_min, float(pred.min())), max(pred_max, float(pred.max()))
+        # only points that can enter the kept set are merged
+        if len(kept_index) == keep:
+            mask = err <= np.abs(kept_pred[-1] - target)
+        else:
+            mask = np.ones(len(err), dtype=bool)
+        index = np.arange(start, stop, dtype=np.int64)[mask]
+        kept_index, kept_pred = _merge(np.concatenate([kept_index, index]),
+                                       np.concatenate([kept_pred, pred[mask]]), target, keep)
+    return GridResult(n, size, kept_index, kept_pred, float(target), ladder, counts,
+                      pred_min, pred_max, time.perf_counter() - start_time)

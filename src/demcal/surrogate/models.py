@@ -1,0 +1,41 @@
+"""Load either saved surrogate as one predict function over unit-scaled inputs."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from demcal.errors import ConfigError
+from demcal.parameters import ParameterRanges
+
+KINDS = ("nn", "rf")
+
+
+def load_surrogate(kind: str, path: str | Path, threads: int = 1
+                   ) -> tuple[Callable[[np.ndarray], np.ndarray], ParameterRanges, dict]:
+    """(predict(unit (n, 4)) -> AoR (n,), the bounds it was scaled by, the saved metadata)."""
+    path = Path(path)
+    if kind not in KINDS:
+        raise ConfigError("<command line>", "--kind", kind, " or ".join(KINDS))
+    if not path.is_file():
+        raise ConfigError(path, "--model", str(path), f"an existing {kind} model file")
+    try:
+        if kind == "nn":
+            import torch
+
+            from demcal.surrogate.nn import load_nn
+
+            torch.set_num_threads(threads)
+            model, saved = load_nn(path)
+        else:
+            from demcal.surrogate.rf import load_rf
+
+            model, saved = load_rf(path)
+            model.set_threads(threads)
+    except Exception as exc:  # any unreadable file is the user's input error here
+        raise ConfigError(path, "--model", str(path), f"a model file written by train-{kind} "
+                          f"({type(exc).__name__}: {exc})") from exc
+    ranges = ParameterRanges(tuple(saved["lower"]), tuple(saved["upper"]))
+    return model.predict, ranges, saved

@@ -1,0 +1,71 @@
+"""Random-forest surrogate: sklearn RandomForestRegressor on unit-scaled inputs, seeded.
+
+The forest averages `n_trees` regression trees, AoR_hat(x) = (1/T) sum_t tree_t(x); the impurity
+feature importances say which parameter moves the AoR most.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from dataclasses import dataclass
+
+import joblib
+import numpy as np
+from sklearn.ensemble import RandomForestRegressor
+
+from demcal.io import write_bytes_atomic
+from demcal.parameters import PARAMETERS
+from demcal.surrogate.dataset import Dataset, regression_metrics
+
+FORMAT = "demcal-rf/1"
+
+
+@dataclass
+class RFSurrogate:
+    """A fitted forest; `predict` takes unit-scaled inputs (n, 4) and returns AoR in degrees."""
+
+    forest: RandomForestRegressor
+
+    def predict(self, x_unit: np.ndarray) -> np.ndarray:
+        return self.forest.predict(np.asarray(x_unit, dtype=np.float64)).astype(np.float64)
+
+    def set_threads(self, threads: int) -> None:
+        self.forest.set_params(n_jobs=threads)
+
+    def save(self, path, extra: dict | None = None) -> None:
+        buffer = io.BytesIO()
+        joblib.dump({"format": FORMAT, "forest": self.forest, **(extra or {})}, buffer)
+        write_bytes_atomic(path, buffer.getvalue())
+
+
+def load_rf(path) -> tuple[RFSurrogate, dict]:
+    """Load a saved RF surrogate; returns the model and the saved dictionary (bounds etc.)."""
+    saved = joblib.load(path)
+    if not isinstance(saved, dict) or saved.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a {FORMAT} model file")
+    return RFSurrogate(saved["forest"]), saved
+
+
+def train_rf(data: Dataset, *, n_trees: int = 200, max_depth: int | None = None,
+             min_samples_leaf: int = 1, seed: int = 0,
+             threads: int = 1) -> tuple[RFSurrogate, dict]:
+    """Fit the forest on the training split; metrics on the held-out split."""
+    start = time.perf_counter()
+    forest = RandomForestRegressor(n_estimators=n_trees, max_depth=max_depth,
+                                   min_samples_leaf=min_samples_leaf, random_state=seed,
+                                   n_jobs=threads)
+    forest.fit(data.x_train, data.y_train)
+    model = RFSurrogate(forest)
+    pred = model.predict(data.x_test)
+    metrics = {
+        "method": "rf",
+        **regression_metrics(data.y_test, pred),
+        "n_trees": n_trees, "max_depth": max_depth, "min_samples_leaf": min_samples_leaf,
+        "feature_importances": dict(zip(PARAMETERS, map(float, forest.feature_importances_),
+                                        strict=True)),
+        "parity": {"true": data.y_test.tolist(), "predicted": pred.tolist()},
+        "training_time": time.perf_counter() - start,
+        "seed": seed,
+    }
+    return model, metrics

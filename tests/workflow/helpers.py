@@ -1,0 +1,64 @@
+"""Run the real workflow in a temporary working directory (used by the workflow, reliability
+and cluster tests)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[2]
+TINY_CONFIG = Path(__file__).with_name("tiny_config.yaml")
+
+
+def deep_update(base: dict, overrides: dict) -> dict:
+    merged = dict(base)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = deep_update(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def prepare_workdir(tmp_path: Path, overrides: dict | None = None) -> Path:
+    """A working directory with the shipped material files and the tiny config (+ overrides)."""
+    workdir = Path(tmp_path) / "work"
+    (workdir / "config").mkdir(parents=True, exist_ok=True)
+    shutil.copytree(REPO / "config" / "materials", workdir / "config" / "materials",
+                    dirs_exist_ok=True)
+    config = yaml.safe_load(TINY_CONFIG.read_text())
+    config = deep_update(config, overrides or {})
+    (workdir / "config" / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    return workdir
+
+
+def snakemake_cmd(workdir: Path, *extra_args: str, cores: int = 2) -> list[str]:
+    """The command line running the repository's Snakefile in `workdir`."""
+    return [
+        sys.executable, "-m", "snakemake",
+        "--snakefile", str(REPO / "Snakefile"),
+        "--directory", str(workdir),
+        "--configfile", str(Path(workdir) / "config" / "config.yaml"),
+        "--cores", str(cores),
+        "--workflow-profile", "none",
+        "--rerun-incomplete",
+        *extra_args,
+    ]
+
+
+def test_env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["NUMBA_NUM_THREADS"] = "1"
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    return env
+
+
+def run_snakemake(workdir: Path, *extra_args: str, cores: int = 2,
+                  timeout: float = 1200) -> subprocess.CompletedProcess:
+    return subprocess.run(snakemake_cmd(workdir, *extra_args, cores=cores), cwd=workdir,
+                          env=test_env(), capture_output=True, text=True, timeout=timeout)

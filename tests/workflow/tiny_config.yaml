@@ -1,0 +1,25 @@
+# A tiny but complete run of the workflow for the tests: small heaps, few samples, 2 iterations.
+materials: [limestone]
+seed: 7
+heap:
+  size_factor: 3
+  measure_window: 0.01
+  check_interval: 500
+  max_sim_time: 2.0
+  max_wall_time: 300
+grainlearning:
+  attempts: [default]
+  samples_per_iteration: 5
+  iterations: 2
+surrogate:
+  training_samples: 12
+  nn_search_size: 2
+  nn_epochs: 5
+  rf_trees: 20
+  train_threads: 1
+  nn_grid_points: 6
+  rf_grid_points: 6
+  candidates: 2
+  replicates: 1
+  tolerance_fraction: 0.01
+  active_learning_rounds: 1

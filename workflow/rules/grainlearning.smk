@@ -1,0 +1,108 @@
+# GrainLearning-style iterative Bayesian calibration: one update per iteration.
+
+
+rule gl_initial_samples:
+    input:
+        material=material_file,
+    output:
+        "results/{material}/gl_{attempt}/samples/iter_0.csv",
+    log:
+        "results/{material}/gl_{attempt}/logs/samples/iter_0.log",
+    params:
+        seed=lambda w: stable_seed("gl-sampler", w.material, w.attempt),
+        packing_seed=lambda w: stable_seed("gl-packing", w.material, w.attempt, 0),
+        method=GL["sampler"],
+        n=GL["samples_per_iteration"],
+    shell:
+        "demcal sample --material {input.material} --attempt {wildcards.attempt}"
+        " --method {params.method} --n {params.n} --seed {params.seed}"
+        " --packing-seed {params.packing_seed} --out {output} 2> {log}"
+
+
+checkpoint gl_update:
+    input:
+        material=material_file,
+        tables=gl_tables_upto,
+        previous=gl_previous_state,
+    output:
+        state="results/{material}/gl_{attempt}/state/iter_{k}.json",
+        samples="results/{material}/gl_{attempt}/samples/iter_{k}.next.csv",
+    log:
+        "results/{material}/gl_{attempt}/logs/state/iter_{k}.log",
+    params:
+        previous=lambda w, input: (
+            f"--previous-state {input.previous[0]}" if input.previous else ""
+        ),
+        seed=lambda w: stable_seed("gl-mixture", w.material, w.attempt, w.k),
+        packing_seed=lambda w: stable_seed("gl-packing", w.material, w.attempt, int(w.k) + 1),
+        options=(
+            f"--ess-target {GL['ess_target']} --sigma-max {GL['sigma_max']}"
+            f" --sigma-min {GL['sigma_min']} --sigma-tol {GL['sigma_tol']}"
+            f" --max-components {GL['max_components']}"
+            f" --proposal-correction {GL['proposal_correction']}"
+            f" --n-next {GL['samples_per_iteration']}"
+        ),
+    shell:
+        "demcal gl-update --material {input.material} --attempt {wildcards.attempt}"
+        " --iteration {wildcards.k} --tables {input.tables} {params.previous}"
+        " {params.options} --seed {params.seed} --packing-seed {params.packing_seed}"
+        " --out-state {output.state} --out-samples {output.samples} 2> {log}"
+
+
+rule gl_summary:
+    input:
+        material=material_file,
+        states=gl_states,
+        tables=gl_tables,
+    output:
+        json="results/{material}/gl_{attempt}/summary.json",
+        md=report(
+            "results/{material}/gl_{attempt}/summary.md",
+            category="GrainLearning",
+            subcategory="{material} {attempt}",
+            labels={"figure": "summary"},
+        ),
+    log:
+        "results/{material}/gl_{attempt}/logs/summary.log",
+    params:
+        tolerance=GL["tolerance"],
+    shell:
+        "demcal gl-summary --material {input.material} --attempt {wildcards.attempt}"
+        " --states {input.states} --tables {input.tables} --tolerance {params.tolerance}"
+        " --out-json {output.json} --out-md {output.md} 2> {log}"
+
+
+rule gl_plot:
+    input:
+        material=material_file,
+        states=gl_states,
+        tables=gl_tables,
+    output:
+        parameters=report(
+            "results/{material}/gl_{attempt}/figures/parameters_vs_aor.png",
+            caption="../report/gl_parameters.rst",
+            category="GrainLearning",
+            subcategory="{material} {attempt}",
+            labels={"figure": "parameters vs AoR"},
+        ),
+        sigma=report(
+            "results/{material}/gl_{attempt}/figures/sigma_ess.png",
+            caption="../report/gl_sigma.rst",
+            category="GrainLearning",
+            subcategory="{material} {attempt}",
+            labels={"figure": "sigma and ESS"},
+        ),
+        posterior=report(
+            "results/{material}/gl_{attempt}/figures/posterior.png",
+            caption="../report/gl_posterior.rst",
+            category="GrainLearning",
+            subcategory="{material} {attempt}",
+            labels={"figure": "posterior"},
+        ),
+    log:
+        "results/{material}/gl_{attempt}/logs/figures.log",
+    params:
+        out_dir=lambda w: f"{gl_dir(w)}/figures",
+    shell:
+        "demcal gl-plot --material {input.material} --attempt {wildcards.attempt}"
+        " --states {input.states} --tables {input.tables} --out-dir {params.out_dir} 2> {log}"
