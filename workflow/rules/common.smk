@@ -3,13 +3,69 @@ import json
 import zlib
 from pathlib import Path
 
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 from demcal.errors import ConfigError
 from demcal.materials import load_material
 
+SCHEMA = Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
 
-validate(config, "../schemas/config.schema.yaml")
+
+def _coerce_strings(values, schema):
+    """`--config key='{a: 1}'` gives nested values as strings (Snakemake parses them with
+    YAML's BaseLoader): convert those the schema types as numbers or booleans."""
+    for key, value in values.items():
+        spec = schema.get("properties", {}).get(key, {})
+        if isinstance(value, dict):
+            _coerce_strings(value, spec)
+        elif isinstance(value, str) and spec.get("type") in (
+            "number",
+            "integer",
+            "boolean",
+        ):
+            import yaml
+
+            try:
+                values[key] = yaml.safe_load(value)
+            except yaml.YAMLError:
+                pass
+
+
+def _validate_config():
+    """Validate (and fill defaults) with the schema; report the first problem as one line
+    naming the config files, the key, the value and what is allowed."""
+    import yaml
+
+    _coerce_strings(config, yaml.safe_load(SCHEMA.read_text()))
+    try:
+        validate(config, str(SCHEMA))
+    except WorkflowError:
+        import jsonschema
+
+        schema = yaml.safe_load(SCHEMA.read_text())
+        error = jsonschema.exceptions.best_match(
+            jsonschema.Draft202012Validator(schema).iter_errors(config)
+        )
+        if error is None:
+            raise
+        path = [str(part) for part in error.absolute_path]
+        value = error.instance
+        files = ", ".join(str(f) for f in workflow.configfiles) or "--config"
+        if error.validator == "additionalProperties":
+            extra = sorted(
+                set(error.instance) - set(error.schema.get("properties", {}))
+            )
+            path, value = path + extra[:1], error.instance[extra[0]]
+            known = ", ".join(error.schema.get("properties", {}))
+            allowed = f"a known key ({known}); see config/README.md"
+        else:
+            allowed = f"{error.validator} {error.validator_value!r} ({error.message})"
+        key = ".".join(path) or "(top level)"
+        raise ValueError(str(ConfigError(files, key, value, allowed))) from None
+
+
+_validate_config()
 
 HEAP = config["heap"]
 GL = config["grainlearning"]
@@ -114,7 +170,9 @@ def gl_dir(wildcards):
 
 
 def gl_tables_upto(wildcards):
-    return [f"{gl_dir(wildcards)}/tables/iter_{i}.csv" for i in range(int(wildcards.k) + 1)]
+    return [
+        f"{gl_dir(wildcards)}/tables/iter_{i}.csv" for i in range(int(wildcards.k) + 1)
+    ]
 
 
 def gl_previous_state(wildcards):
@@ -139,11 +197,15 @@ def gl_iterations_run(wildcards):
 
 
 def gl_states(wildcards):
-    return [f"{gl_dir(wildcards)}/state/iter_{k}.json" for k in gl_iterations_run(wildcards)]
+    return [
+        f"{gl_dir(wildcards)}/state/iter_{k}.json" for k in gl_iterations_run(wildcards)
+    ]
 
 
 def gl_tables(wildcards):
-    return [f"{gl_dir(wildcards)}/tables/iter_{k}.csv" for k in gl_iterations_run(wildcards)]
+    return [
+        f"{gl_dir(wildcards)}/tables/iter_{k}.csv" for k in gl_iterations_run(wildcards)
+    ]
 
 
 # ---- surrogates ---------------------------------------------------------------------------

@@ -8,6 +8,8 @@ rule gl_initial_samples:
         "results/{material}/gl_{attempt}/samples/iter_0.csv",
     log:
         "results/{material}/gl_{attempt}/logs/samples/iter_0.log",
+    conda:
+        "../envs/demcal.yaml"
     params:
         seed=lambda w: stable_seed("gl-sampler", w.material, w.attempt),
         packing_seed=lambda w: stable_seed("gl-packing", w.material, w.attempt, 0),
@@ -29,12 +31,16 @@ checkpoint gl_update:
         samples="results/{material}/gl_{attempt}/samples/iter_{k}.next.csv",
     log:
         "results/{material}/gl_{attempt}/logs/state/iter_{k}.log",
+    conda:
+        "../envs/demcal.yaml"
     params:
         previous=lambda w, input: (
             f"--previous-state {input.previous[0]}" if input.previous else ""
         ),
         seed=lambda w: stable_seed("gl-mixture", w.material, w.attempt, w.k),
-        packing_seed=lambda w: stable_seed("gl-packing", w.material, w.attempt, int(w.k) + 1),
+        packing_seed=lambda w: stable_seed(
+            "gl-packing", w.material, w.attempt, int(w.k) + 1
+        ),
         options=(
             f"--ess-target {GL['ess_target']} --sigma-max {GL['sigma_max']}"
             f" --sigma-min {GL['sigma_min']} --sigma-tol {GL['sigma_tol']}"
@@ -64,6 +70,8 @@ rule gl_summary:
         ),
     log:
         "results/{material}/gl_{attempt}/logs/summary.log",
+    conda:
+        "../envs/demcal.yaml"
     params:
         tolerance=GL["tolerance"],
     shell:
@@ -101,6 +109,8 @@ rule gl_plot:
         ),
     log:
         "results/{material}/gl_{attempt}/logs/figures.log",
+    conda:
+        "../envs/demcal.yaml"
     params:
         out_dir=lambda w: f"{gl_dir(w)}/figures",
     shell:

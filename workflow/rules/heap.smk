@@ -9,11 +9,13 @@ rule heap_run:
         "results/{material}/{study}/runs/{set}/run_{run}.json",
     log:
         "results/{material}/{study}/logs/runs/{set}/run_{run}.log",
-    params:
-        heap=heap_options(),
+    conda:
+        "../envs/demcal.yaml"
     threads: HEAP["threads"]
     resources:
         runtime=lambda wildcards, attempt: int(HEAP["max_wall_time"] / 60 * attempt) + 5,
+    params:
+        heap=heap_options(),
     shell:
         "demcal heap --material {input.material} --samples {input.samples} --run {wildcards.run}"
         " {params.heap} --out {output} 2> {log}"
@@ -27,6 +29,8 @@ rule aggregate:
         "results/{material}/{study}/tables/{set}.csv",
     log:
         "results/{material}/{study}/logs/tables/{set}.log",
+    conda:
+        "../envs/demcal.yaml"
     shell:
         "demcal aggregate --samples {input.samples} --results {input.results}"
         " --out {output} 2> {log}"

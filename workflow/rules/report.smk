@@ -23,6 +23,8 @@ rule compare:
         ),
     log:
         "results/{material}/logs/report/comparison.log",
+    conda:
+        "../envs/demcal.yaml"
     params:
         out_dir=lambda w: f"results/{w.material}/report",
         gl=lambda w, input: f"--gl-summaries {' '.join(input.gl)}" if input.gl else "",

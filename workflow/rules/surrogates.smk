@@ -9,6 +9,8 @@ rule surrogate_training_samples:
         "results/{material}/surrogate/samples/train.csv",
     log:
         "results/{material}/surrogate/logs/samples/train.log",
+    conda:
+        "../envs/demcal.yaml"
     params:
         seed=lambda w: stable_seed("surrogate-sampler", w.material),
         packing_seed=lambda w: stable_seed("surrogate-packing", w.material),
@@ -27,10 +29,12 @@ rule train_nn:
     output:
         model="results/{material}/surrogate/models/{model}_round{r}.pt",
         metrics="results/{material}/surrogate/models/{model}_round{r}.json",
-    wildcard_constraints:
-        model="nn",
     log:
         "results/{material}/surrogate/logs/models/{model}_round{r}.log",
+    wildcard_constraints:
+        model="nn",
+    conda:
+        "../envs/demcal.yaml"
     threads: SUR["train_threads"]
     params:
         seed=lambda w: stable_seed("nn", w.material, w.r),
@@ -51,10 +55,12 @@ rule train_rf:
     output:
         model="results/{material}/surrogate/models/{model}_round{r}.joblib",
         metrics="results/{material}/surrogate/models/{model}_round{r}.json",
-    wildcard_constraints:
-        model="rf",
     log:
         "results/{material}/surrogate/logs/models/{model}_round{r}.log",
+    wildcard_constraints:
+        model="rf",
+    conda:
+        "../envs/demcal.yaml"
     threads: SUR["train_threads"]
     params:
         seed=lambda w: stable_seed("rf", w.material, w.r),
@@ -77,13 +83,17 @@ rule candidates:
         samples="results/{material}/surrogate/samples/{model}_round{r}.csv",
     log:
         "results/{material}/surrogate/logs/candidates/{model}_round{r}.log",
+    conda:
+        "../envs/demcal.yaml"
     threads: SUR["train_threads"]
     params:
         grid_points=lambda w: SUR[f"{w.model}_grid_points"],
         exclude=lambda w, input: (
             f"--exclude-tables {' '.join(input.exclude)}" if input.exclude else ""
         ),
-        packing_seed=lambda w: stable_seed("validation-packing", w.material, w.model, w.r),
+        packing_seed=lambda w: stable_seed(
+            "validation-packing", w.material, w.model, w.r
+        ),
         options=(
             f"--k {SUR['candidates']} --tolerance-fraction {SUR['tolerance_fraction']}"
             f" --min-distance {SUR['min_distance']} --replicates {SUR['replicates']}"
@@ -106,6 +116,8 @@ rule validation_table:
         json="results/{material}/surrogate/validation/{model}_round{r}.json",
     log:
         "results/{material}/surrogate/logs/validation/{model}_round{r}.log",
+    conda:
+        "../envs/demcal.yaml"
     params:
         tolerance=SUR["validation_tolerance"],
     shell:
@@ -143,6 +155,8 @@ rule surrogate_plot:
         ),
     log:
         "results/{material}/surrogate/logs/figures.log",
+    conda:
+        "../envs/demcal.yaml"
     params:
         out_dir=lambda w: f"{sur_dir(w)}/figures",
     shell:

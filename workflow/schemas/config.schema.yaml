@@ -106,7 +106,7 @@ properties:
         description: Upper bound of sigma for iteration 0.
         type: number
         exclusiveMinimum: 0
-        default: 1.0e6
+        default: 1.0e+6
       sigma_min:
         description: Lower bound of the sigma search.
         type: number

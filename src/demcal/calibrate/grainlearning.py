@@ -131,13 +131,14 @@ def solve_sigma(
     def ess(log_sigma: float) -> float:
         return effective_sample_size(np.exp(log_weights(r, np.exp(log_sigma), log_q)))
 
-    lo, hi = np.log(sigma_min), np.log(max(sigma_upper, sigma_min))
+    sigma_upper = max(sigma_upper, sigma_min)
+    lo, hi = np.log(sigma_min), np.log(sigma_upper)
     ess_hi = ess(hi)
     if ess_hi < ess_target:
-        return SigmaSolution(float(np.exp(hi)), ess_hi, "upper", sigma_min, sigma_upper)
+        return SigmaSolution(float(sigma_upper), ess_hi, "upper", sigma_min, sigma_upper)
     ess_lo = ess(lo)
     if ess_lo >= ess_target:
-        return SigmaSolution(float(np.exp(lo)), ess_lo, "lower", sigma_min, sigma_upper)
+        return SigmaSolution(float(sigma_min), ess_lo, "lower", sigma_min, sigma_upper)
     while hi - lo > np.log1p(rtol):
         mid = 0.5 * (lo + hi)
         ess_mid = ess(mid)

@@ -8,11 +8,13 @@ Mixture density q(u) = sum_k pi_k N(u; m_k, C_k).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.special import logsumexp
 from scipy.stats import multivariate_normal
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import BayesianGaussianMixture
 
 from demcal.errors import DemcalError
@@ -112,7 +114,11 @@ def fit_mixture(
         max_iter=1000,
         random_state=seed,
     )
-    gmm.fit(expanded)
+    with warnings.catch_warnings():
+        # Heavily weighted ensembles are many copies of few points; k-means initialisation then
+        # warns about duplicate points. Convergence is recorded in the state instead.
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        gmm.fit(expanded)
     return Mixture(gmm.weights_.copy(), gmm.means_.copy(), gmm.covariances_.copy(),
                    bool(gmm.converged_))
 

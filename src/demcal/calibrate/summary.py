@@ -87,7 +87,8 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
         f"# GrainLearning calibration: {summary['material']} / {summary['attempt']}",
         "",
         f"- target AoR: {summary['target_aor']:g} deg, tolerance {summary['tolerance']:g} deg",
-        f"- iterations: {summary['iterations']}, converged: {'yes' if summary['converged'] else 'no'}"
+        f"- iterations: {summary['iterations']}, "
+        f"converged: {'yes' if summary['converged'] else 'no'}"
         f" (final sigma {_fmt(summary['final_sigma'])})",
         f"- DEM runs: {summary['dem_runs']}, failed: {summary['failed_runs']}"
         f", DEM wall time: {summary['wall_time_dem']:.1f} s",

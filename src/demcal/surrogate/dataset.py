@@ -18,29 +18,13 @@ import pandas as pd
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
 
-#: Columns every AoR table must have for surrogate training.
-REQUIRED_COLUMNS = ("run", *PARAMETERS, "seed", "status", "aor")
-
-
 def read_aor_table(path: str | Path, key: str = "tables") -> pd.DataFrame:
-    """Read one AoR table CSV, checking that the columns the surrogates need are present."""
-    path = Path(path)
-    if not path.is_file():
+    """Read one AoR table CSV (checked by `demcal.calibrate.tables.read_table`)."""
+    from demcal.calibrate.tables import read_table
+
+    if not Path(path).is_file():
         raise ConfigError(path, key, str(path), "an existing AoR table CSV")
-    try:
-        table = pd.read_csv(path, keep_default_na=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise ConfigError(path, key, str(path), f"a readable CSV ({exc})") from exc
-    missing = [c for c in REQUIRED_COLUMNS if c not in table.columns]
-    if missing:
-        raise ConfigError(path, f"{key}.columns", missing[0],
-                          f"an AoR table with columns {', '.join(REQUIRED_COLUMNS)}")
-    table["status"] = table["status"].fillna("").astype(str)
-    table["aor"] = pd.to_numeric(table["aor"], errors="coerce")
-    if "reason" not in table.columns:
-        table["reason"] = ""
-    table["reason"] = table["reason"].fillna("").astype(str)
-    return table
+    return read_table(path)
 
 
 def split_ok(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:

@@ -1,0 +1,101 @@
+"""Analytic walls: planes, the solid pedestal cylinder and the casing (inside of a cylinder)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from demcal.errors import ConfigError
+
+PLANE, PEDESTAL, CASING = 0, 1, 2
+
+
+def _nonneg(owner: str, key: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+        raise ConfigError(f"<{owner}>", key, value, "a number >= 0")
+
+
+@dataclass(frozen=True)
+class Plane:
+    """Half-space wall through `point`; particles live on the side `normal` points to."""
+
+    point: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    sliding_friction: float = 0.0
+    rolling_friction: float = 0.0
+
+    def __post_init__(self) -> None:
+        n = np.asarray(self.normal, dtype=float)
+        if n.shape != (3,) or not np.isfinite(n).all() or np.linalg.norm(n) == 0:
+            raise ConfigError("<Plane>", "normal", self.normal, "a non-zero 3-vector")
+        if np.asarray(self.point, dtype=float).shape != (3,):
+            raise ConfigError("<Plane>", "point", self.point, "a 3-vector")
+        _nonneg("Plane", "sliding_friction", self.sliding_friction)
+        _nonneg("Plane", "rolling_friction", self.rolling_friction)
+
+
+@dataclass(frozen=True)
+class Pedestal:
+    """Solid cylinder of `radius` about the z axis, top face z = 0, reaching down forever.
+
+    Its contact point is the nearest point of the solid, so the rim acts as an edge.
+    """
+
+    radius: float
+    sliding_friction: float
+    rolling_friction: float
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.radius, int | float) and self.radius > 0):
+            raise ConfigError("<Pedestal>", "radius", self.radius, "a number > 0")
+        _nonneg("Pedestal", "sliding_friction", self.sliding_friction)
+        _nonneg("Pedestal", "rolling_friction", self.rolling_friction)
+
+
+@dataclass(frozen=True)
+class Casing:
+    """Inside of a cylinder of `radius` about the z axis, infinitely tall; frictionless."""
+
+    radius: float
+    sliding_friction: float = 0.0
+    rolling_friction: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.radius, int | float) and self.radius > 0):
+            raise ConfigError("<Casing>", "radius", self.radius, "a number > 0")
+        _nonneg("Casing", "sliding_friction", self.sliding_friction)
+        _nonneg("Casing", "rolling_friction", self.rolling_friction)
+
+
+@dataclass(frozen=True)
+class Walls:
+    """All walls of a simulation. Each wall has its own friction and contact history."""
+
+    planes: tuple[Plane, ...] = ()
+    pedestal: Pedestal | None = None
+    casing: Casing | None = None
+
+    def all(self) -> list[Plane | Pedestal | Casing]:
+        """Walls in kernel order: planes, then the pedestal, then the casing."""
+        return [*self.planes, *([self.pedestal] if self.pedestal else []),
+                *([self.casing] if self.casing else [])]  # fmt: skip
+
+
+def pack_walls(walls: list[Plane | Pedestal | Casing]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Kernel arrays: kind (int64[W]), geometry (float64[W, 6]), friction (float64[W, 2]).
+
+    Geometry: plane = (point, unit normal); pedestal and casing = (radius, 0, ...).
+    """
+    kind = np.zeros(len(walls), dtype=np.int64)
+    geo = np.zeros((len(walls), 6), dtype=np.float64)
+    mu = np.zeros((len(walls), 2), dtype=np.float64)
+    for w, wall in enumerate(walls):
+        mu[w] = wall.sliding_friction, wall.rolling_friction
+        if isinstance(wall, Plane):
+            n = np.asarray(wall.normal, dtype=float)
+            kind[w], geo[w, :3], geo[w, 3:] = PLANE, wall.point, n / np.linalg.norm(n)
+        else:
+            kind[w], geo[w, 0] = (PEDESTAL if isinstance(wall, Pedestal) else CASING), wall.radius
+    return kind, geo, mu

@@ -1,0 +1,213 @@
+"""`demcal heap`: input validation before the run, result and snapshot files, sample-file rows."""
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from demcal.cli import main
+from demcal.heap.result import read_result
+from demcal.heap.snapshot import read_vtp
+
+ROOT = Path(__file__).resolve().parents[2]
+LIMESTONE = str(ROOT / "config/materials/limestone.yaml")
+TINY = ["--size-factor", "3", "--measure-window", "0.005"]
+PARAMS = [
+    "--restitution",
+    "0.5",
+    "--sliding-friction",
+    "0.5",
+    "--rolling-friction",
+    "0.1",
+    "--bond-number",
+    "0.1",
+    "--seed",
+    "4",
+]
+
+
+def test_cli_writes_result_and_snapshot(tmp_path, capsys):
+    out, snap = tmp_path / "run.json", tmp_path / "snap"
+    code = main(
+        [
+            "heap",
+            "--material",
+            LIMESTONE,
+            *PARAMS,
+            *TINY,
+            "--out",
+            str(out),
+            "--snapshot",
+            str(snap),
+        ]
+    )
+    assert code == 0
+    result = read_result(out)
+    assert result["status"] == "ok", result["reason"]
+    assert result["parameters"]["bond_number"] == 0.1 and result["seed"] == 4
+    assert result["heap_config"]["size_factor"] == 3.0
+    assert len(read_vtp(snap / "heap.vtp")["radius"]) == result["particles_kept"]
+    assert (snap / "heap.png").exists()
+    assert "phase=fill" in capsys.readouterr().err  # progress lines on stderr
+
+
+def test_cli_takes_a_row_of_a_sample_file(tmp_path):
+    samples = tmp_path / "samples.csv"
+    samples.write_text(
+        "run,restitution,sliding_friction,rolling_friction,bond_number,seed\n"
+        "0,0.9,0.1,0.1,0.0,11\n1,0.6,0.4,0.2,0.05,12\n"
+    )
+    out = tmp_path / "run_1.json"
+    code = main(
+        [
+            "heap",
+            "--material",
+            LIMESTONE,
+            "--samples",
+            str(samples),
+            "--run",
+            "1",
+            *TINY,
+            "--max-sim-time",
+            "0.004",
+            "--out",
+            str(out),
+            "--quiet",
+        ]
+    )
+    assert code == 0  # a timeout is data, not a failure of the command
+    result = read_result(out)
+    assert result["status"] == "timeout" and result["seed"] == 12
+    assert result["parameters"] == {
+        "restitution": 0.6,
+        "sliding_friction": 0.4,
+        "rolling_friction": 0.2,
+        "bond_number": 0.05,
+    }
+
+
+@pytest.mark.parametrize(
+    "argv, key",
+    [
+        (["--restitution", "1.5"], "--restitution"),
+        (["--sliding-friction", "-0.1"], "--sliding-friction"),
+        (["--dt-fraction", "0"], "--dt-fraction"),
+        (["--check-interval", "0"], "--check-interval"),
+        (["--measure-window", "-1"], "--measure-window"),
+        (["--threads", "0"], "--threads"),
+    ],
+)
+def test_cli_rejects_bad_values_and_writes_nothing(tmp_path, capsys, argv, key):
+    out = tmp_path / "run.json"
+    base = dict(zip(PARAMS[::2], PARAMS[1::2], strict=True))
+    base.update(dict(zip(argv[::2], argv[1::2], strict=True)))
+    flat = [x for pair in base.items() for x in pair]
+    code = main(["heap", "--material", LIMESTONE, *flat, *TINY, "--out", str(out), "--quiet"])
+    assert code == 2 and not out.exists()
+    err = capsys.readouterr().err
+    assert key in err and "allowed" in err
+
+
+def test_cli_input_errors(tmp_path, capsys):
+    out = tmp_path / "run.json"
+    missing_seed = PARAMS[:-2]
+    assert main(["heap", "--material", LIMESTONE, *missing_seed, "--out", str(out)]) == 2
+    assert "--seed" in capsys.readouterr().err
+    assert (
+        main(["heap", "--material", str(tmp_path / "none.yaml"), *PARAMS, "--out", str(out)]) == 2
+    )
+    assert "none.yaml" in capsys.readouterr().err
+    samples = tmp_path / "s.csv"
+    samples.write_text(
+        "run,restitution,sliding_friction,rolling_friction,bond_number,seed\n0,1.5,0.1,0.1,0.0,11\n"
+    )
+    assert (
+        main(
+            [
+                "heap",
+                "--material",
+                LIMESTONE,
+                "--samples",
+                str(samples),
+                "--run",
+                "3",
+                "--out",
+                str(out),
+            ]
+        )
+        == 2
+    )
+    assert "s.csv" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "heap",
+                "--material",
+                LIMESTONE,
+                "--samples",
+                str(samples),
+                "--run",
+                "0",
+                "--out",
+                str(out),
+            ]
+        )
+        == 2
+    )
+    assert "restitution" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_help_names_every_option_with_its_unit(capsys):
+    with pytest.raises(SystemExit):
+        main(["heap", "--help"])
+    text = capsys.readouterr().out
+    for option in (
+        "--material",
+        "--restitution",
+        "--sliding-friction",
+        "--rolling-friction",
+        "--bond-number",
+        "--seed",
+        "--size-factor",
+        "--out",
+        "--snapshot",
+        "--samples",
+        "--run",
+        "--dt-fraction",
+        "--check-interval",
+        "--measure-window",
+        "--max-sim-time",
+        "--max-wall-time",
+        "--threads",
+        "--rest-criterion",
+    ):
+        assert option in text
+    assert "seconds" in text and "dimensionless" in text
+
+
+def test_second_process_starts_fast_from_the_numba_cache(tmp_path):
+    """Compiled kernels are cached: a fresh process runs a (timed-out) heap in seconds."""
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+    argv = [
+        str(Path(sys.executable).parent / "demcal"),
+        "heap",
+        "--material",
+        LIMESTONE,
+        *PARAMS,
+        *TINY,
+        "--max-sim-time",
+        "1e-4",
+        "--check-interval",
+        "10",
+        "--quiet",
+    ]
+    subprocess.run([*argv, "--out", str(tmp_path / "warm.json")], check=True, env=env)
+    start = time.perf_counter()
+    subprocess.run([*argv, "--out", str(tmp_path / "a.json")], check=True, env=env)
+    elapsed = time.perf_counter() - start
+    assert read_result(tmp_path / "a.json")["status"] == "timeout"
+    assert elapsed < 8.0  # interpreter + imports + cached kernels; a recompile takes longer

@@ -1,0 +1,128 @@
+"""The heap protocol on tiny heaps (R = 3 d50, a few hundred particles) with the real engine."""
+
+import re
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from demcal.heap import HeapConfig, run_heap_test
+from demcal.heap.result import WALL_CLOCK_FIELDS, validate_result
+from demcal.heap.snapshot import read_vtp
+from demcal.materials import load_material
+
+MATERIAL = load_material(Path(__file__).resolve().parents[2] / "config/materials/limestone.yaml")
+TINY = HeapConfig(size_factor=3.0, measure_window=0.01, max_wall_time=300.0)
+BASE = {"restitution": 0.5, "sliding_friction": 0.5, "rolling_friction": 0.1, "bond_number": 0.0}
+LINE = re.compile(r"t=(\S+) s phase=(\w+) particles=(\d+) E_kin/E_elastic=(\S+)")
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    """One tiny heap with its log lines and snapshot, shared by the tests that inspect it."""
+    lines: list[str] = []
+    snap = tmp_path_factory.mktemp("snap")
+    config = replace(TINY, snapshot=True)
+    result = run_heap_test(MATERIAL, BASE, 1, config, log=lines.append, snapshot_dir=snap)
+    return result, lines, snap
+
+
+def test_baseline_run_is_ok_and_valid(baseline):
+    result, _, _ = baseline
+    assert result["status"] == "ok", result["reason"]
+    validate_result(result)
+    assert result["phase"] == "done"
+    assert 0 < result["particles_kept"] < result["particles_inserted"]
+    assert 15 < result["aor"] < 50 and result["aor_profile"] is not None
+    assert result["aor_measurements"] >= 1
+    assert result["sim_time"]["measure"] >= TINY.measure_window
+    total = sum(result["sim_time"][k] for k in ("fill", "settle", "measure"))
+    assert result["sim_time"]["total"] == pytest.approx(total)
+    assert result["particle_timesteps_per_second"] > 0
+
+
+def test_casing_removed_only_after_rest(baseline):
+    result, lines, _ = baseline
+    rows = [LINE.search(line).groups() for line in lines]
+    fill = [(float(t), float(ratio)) for t, phase, _, ratio in rows if phase == "fill"]
+    free_fall = np.sqrt(2 * result["geometry"]["fill_height"] / 9.81)
+    t_last, ratio_last = fill[-1]
+    assert ratio_last < TINY.rest_ratio and t_last >= free_fall
+    # No earlier check met both conditions (else the casing would have gone then).
+    assert not any(r < TINY.rest_ratio and t >= free_fall for t, r in fill[:-1])
+    assert result["sim_time"]["fill"] == pytest.approx(t_last)
+    # Particles leave only after the release.
+    counts = [int(n) for _, phase, n, _ in rows if phase == "fill"]
+    assert set(counts) == {result["particles_inserted"]}
+
+
+def test_no_kept_particle_below_the_pedestal_top(baseline):
+    result, _, snap = baseline
+    heap = read_vtp(snap / "heap.vtp")
+    assert len(heap["radius"]) == result["particles_kept"]
+    assert np.all(heap["positions"][:, 2] >= 0.0)
+    assert np.all(
+        np.hypot(heap["positions"][:, 0], heap["positions"][:, 1])
+        < 2 * (result["geometry"]["pedestal_radius"])
+    )
+    assert (snap / "heap.png").stat().st_size > 1000
+
+
+def test_same_seed_same_result(baseline):
+    first, _, _ = baseline
+    again = run_heap_test(MATERIAL, BASE, 1, replace(TINY, snapshot=True), log=lambda _: None)
+    for key in WALL_CLOCK_FIELDS:
+        first, again = dict(first), dict(again)
+        first.pop(key), again.pop(key)
+    first.pop("snapshot", None)
+    assert again == first
+
+
+def test_aor_increases_with_rolling_friction():
+    low = run_heap_test(MATERIAL, {**BASE, "rolling_friction": 0.02}, 2, TINY)
+    high = run_heap_test(MATERIAL, {**BASE, "rolling_friction": 0.5}, 2, TINY)
+    assert low["status"] == high["status"] == "ok"
+    assert high["aor"] > low["aor"] + 3.0
+
+
+def test_frictionless_heap_spreads():
+    params = {
+        "restitution": 0.5,
+        "sliding_friction": 0.0,
+        "rolling_friction": 0.0,
+        "bond_number": 0.0,
+    }
+    result = run_heap_test(MATERIAL, params, 3, TINY)
+    assert result["status"] == "ok", result["reason"]
+    assert result["aor"] < 10.0
+
+
+def test_time_limits_give_timeout_with_phase():
+    result = run_heap_test(MATERIAL, BASE, 1, replace(TINY, max_sim_time=0.003))
+    assert result["status"] == "timeout" and result["phase"] == "fill"
+    assert "max_sim_time" in result["reason"]
+    assert result["aor"] is None and result["aor_first"] is None
+    validate_result(result)
+    wall = run_heap_test(MATERIAL, BASE, 1, replace(TINY, max_wall_time=1e-6))
+    assert wall["status"] == "timeout" and "max_wall_time" in wall["reason"]
+
+
+def test_far_too_large_time_step_is_unstable():
+    result = run_heap_test(MATERIAL, BASE, 1, replace(TINY, dt_fraction=3.0))
+    assert result["status"] == "unstable" and result["aor"] is None
+    assert result["reason"].startswith("fill")
+    validate_result(result)
+
+
+def test_unexpected_exception_becomes_error_status(monkeypatch):
+    import demcal.heap.protocol as protocol
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("disk on fire")
+
+    monkeypatch.setattr(protocol, "insert_particles", broken)
+    result = run_heap_test(MATERIAL, BASE, 1, TINY)
+    assert result["status"] == "error" and "disk on fire" in result["reason"]
+    assert result["phase"] == "insert"
+    validate_result(result)

@@ -1,0 +1,146 @@
+"""Loading and validating material files: the shipped references and every kind of bad input."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from demcal.errors import ConfigError
+from demcal.materials import LogNormalPSD, TablePSD, load_material
+
+CONFIG = Path(__file__).resolve().parents[2] / "config" / "materials"
+
+
+def test_limestone_reference_data():
+    m = load_material(CONFIG / "limestone.yaml")
+    assert m.name == "limestone"
+    assert m.density == 2761 and m.collision_time == pytest.approx(6.8e-5)
+    assert m.measured_aor == 33.0
+    assert isinstance(m.psd, TablePSD)
+    assert m.psd.d50 == pytest.approx(138e-6)
+    # Linear extension of the end segments to 0 % and 100 %.
+    assert m.psd.d_min == pytest.approx(97e-6 - 10 * 41e-6 / 40)
+    assert m.psd.d_max == pytest.approx(194e-6 + 10 * 56e-6 / 40)
+    assert m.psd.d_min < m.psd.d_num50 < m.psd.d50
+    assert set(m.attempts) == {"default", "narrowed", "upper_half"}
+    assert m.attempts["narrowed"].as_dict()["rolling_friction"] == [0.0, 0.5]
+    assert m.attempts["narrowed"].as_dict()["restitution"] == [0.5, 1.0]
+    assert m.surrogate_ranges.as_dict()["bond_number"] == [1e-5, 1.0]
+
+
+def test_quartz_sand_reference_data():
+    m = load_material(CONFIG / "quartz_sand.yaml")
+    assert m.density == 2653 and m.measured_aor == 33.0
+    assert m.psd.d_max == pytest.approx(600e-6)  # the table already reaches 100 %
+    assert m.psd.d50 == pytest.approx(425e-6 + (50 - 24.5) / (50.55 - 24.5) * 75e-6)
+    assert m.attempts["narrowed"].as_dict()["restitution"] == [0.0, 1.0]
+    assert m.attempts["upper_half"].as_dict()["bond_number"] == [0.5, 1.0]
+
+
+def _write(tmp_path, data, name="m.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data) if not isinstance(data, str) else data)
+    return path
+
+
+def _reference():
+    return yaml.safe_load((CONFIG / "limestone.yaml").read_text())
+
+
+def _with(change):
+    data = _reference()
+    change(data)
+    return data
+
+
+BAD = {
+    "missing key": (lambda d: d.pop("density"), "density"),
+    "unknown key": (lambda d: d.update(colour="grey"), "colour"),
+    "wrong type": (lambda d: d.update(density="heavy"), "density"),
+    "bool is not a number": (lambda d: d.update(collision_time=True), "collision_time"),
+    "negative density": (lambda d: d.update(density=-1.0), "density"),
+    "aor above 90": (lambda d: d.update(measured_aor=95), "measured_aor"),
+    "e above 1": (
+        lambda d: d["calibration_attempts"]["default"].update(restitution=[0.5, 1.2]),
+        "calibration_attempts.default.restitution",
+    ),
+    "negative friction": (
+        lambda d: d["surrogate_ranges"].update(sliding_friction=[-0.1, 1]),
+        "surrogate_ranges.sliding_friction",
+    ),
+    "min above max": (
+        lambda d: d["calibration_attempts"]["narrowed"].update(bond_number=[0.5, 0.1]),
+        "calibration_attempts.narrowed.bond_number",
+    ),
+    "missing parameter": (
+        lambda d: d["surrogate_ranges"].pop("rolling_friction"),
+        "surrogate_ranges.rolling_friction",
+    ),
+    "non-monotone diameters": (
+        lambda d: d["psd"].update(diameters_um=[97, 90, 194]),
+        "psd.diameters_um",
+    ),
+    "non-monotone percentages": (
+        lambda d: d["psd"].update(cumulative_volume_percent=[10, 60, 50]),
+        "psd.cumulative_volume_percent",
+    ),
+    "percent above 100": (
+        lambda d: d["psd"].update(cumulative_volume_percent=[10, 50, 101]),
+        "psd.cumulative_volume_percent",
+    ),
+    "length mismatch": (
+        lambda d: d["psd"].update(cumulative_volume_percent=[10, 50]),
+        "psd.cumulative_volume_percent",
+    ),
+    "unknown psd kind": (lambda d: d["psd"].update(kind="weibull"), "psd.kind"),
+    "lognormal gsd <= 1": (
+        lambda d: d.update(
+            psd={"kind": "lognormal", "median_um": 100, "geometric_std": 0.9, "basis": "volume"}
+        ),
+        "psd.geometric_std",
+    ),
+    "lognormal bad basis": (
+        lambda d: d.update(
+            psd={"kind": "lognormal", "median_um": 100, "geometric_std": 1.3, "basis": "mass"}
+        ),
+        "psd.basis",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_material_raises_one_clear_error(tmp_path, case):
+    change, key = BAD[case]
+    path = _write(tmp_path, _with(change))
+    with pytest.raises(ConfigError) as info:
+        load_material(path)
+    err = info.value
+    assert err.key == key
+    assert err.file == str(path)
+    assert str(path) in str(err) and key in str(err) and "allowed" in str(err)
+
+
+def test_nonexistent_file(tmp_path):
+    with pytest.raises(ConfigError, match="nope.yaml"):
+        load_material(tmp_path / "nope.yaml")
+
+
+def test_unparsable_yaml(tmp_path):
+    path = _write(tmp_path, "name: [limestone\ndensity: 2761\n")
+    with pytest.raises(ConfigError) as info:
+        load_material(path)
+    assert info.value.file == str(path) and "YAML" in info.value.allowed
+
+
+def test_lognormal_material(tmp_path):
+    data = _with(
+        lambda d: d.update(
+            psd={"kind": "lognormal", "median_um": 140, "geometric_std": 1.3, "basis": "volume"}
+        )
+    )
+    m = load_material(_write(tmp_path, data))
+    assert isinstance(m.psd, LogNormalPSD)
+    assert m.psd.d50 == pytest.approx(140e-6, rel=1e-3)  # truncation is symmetric in log d
+    # Hatch-Choate: number median = volume median * exp(-3 ln^2 gsd).
+    assert m.psd.d_num50 == pytest.approx(140e-6 * np.exp(-3 * np.log(1.3) ** 2), rel=0.02)

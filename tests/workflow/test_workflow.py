@@ -1,0 +1,159 @@
+"""Rule-level tests: the real workflow on a tiny config, in a temporary working directory."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from tests.workflow.helpers import (
+    REPO,
+    prepare_workdir,
+    run_snakemake,
+    snakemake_cmd,
+    test_env,
+)
+
+MATERIAL = "limestone"
+GL_DIR = Path("results") / MATERIAL / "gl_default"
+SUR_DIR = Path("results") / MATERIAL / "surrogate"
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _assert_ok(proc: subprocess.CompletedProcess) -> None:
+    assert proc.returncode == 0, f"snakemake failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}"
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory) -> Path:
+    """One complete, uninterrupted run of the tiny workflow (shared by several tests)."""
+    workdir = prepare_workdir(tmp_path_factory.mktemp("tiny"))
+    _assert_ok(run_snakemake(workdir))
+    return workdir
+
+
+def _tables(workdir: Path) -> dict[str, pd.DataFrame]:
+    return {
+        str(p.relative_to(workdir)): pd.read_csv(p)
+        for p in sorted((workdir / "results").glob("**/tables/*.csv"))
+    }
+
+
+def test_every_declared_output_exists_and_is_well_formed(tiny_run: Path) -> None:
+    w = tiny_run
+    # GrainLearning: 2 iterations of 5 samples, each with its table, state and figures.
+    for k in range(2):
+        table = pd.read_csv(w / GL_DIR / "tables" / f"iter_{k}.csv")
+        assert len(table) == 5
+        assert set(table["status"]) <= {"ok", "timeout", "unstable", "error"}
+        ok = table[table["status"] == "ok"]
+        assert ok["aor"].between(0, 90).all()
+        state = json.loads((w / GL_DIR / "state" / f"iter_{k}.json").read_text())
+        assert abs(sum(state["weights"]) - 1) < 1e-9
+        assert state["sigma"] > 0
+    summary = json.loads((w / GL_DIR / "summary.json").read_text())
+    assert summary["dem_runs"] == 10
+    assert (w / GL_DIR / "summary.md").read_text().strip()
+    for name in ("parameters_vs_aor", "sigma_ess", "posterior"):
+        assert (w / GL_DIR / "figures" / f"{name}.png").read_bytes()[:8] == PNG_MAGIC
+    # Surrogates: training table, two models per round, candidates and their validation.
+    assert len(pd.read_csv(w / SUR_DIR / "tables" / "train.csv")) == 12
+    for model in ("nn", "rf"):
+        for r in range(2):
+            metrics = json.loads((w / SUR_DIR / "models" / f"{model}_round{r}.json").read_text())
+            assert metrics["mae"] >= 0
+            candidates = pd.read_csv(w / SUR_DIR / "candidates" / f"{model}_round{r}.csv")
+            assert len(candidates) == 2
+            validation = json.loads(
+                (w / SUR_DIR / "validation" / f"{model}_round{r}.json").read_text()
+            )
+            assert "n_valid" in validation
+    for name in ("parity_nn", "parity_rf", "candidates"):
+        assert (w / SUR_DIR / "figures" / f"{name}.png").read_bytes()[:8] == PNG_MAGIC
+    comparison = pd.read_csv(w / "results" / MATERIAL / "report" / "comparison.csv")
+    assert {"grainlearning", "nn", "rf"} <= set(comparison["method"])
+    assert (w / "results" / MATERIAL / "report" / "comparison.png").read_bytes()[:8] == PNG_MAGIC
+
+
+def test_second_invocation_has_nothing_to_do(tiny_run: Path) -> None:
+    proc = run_snakemake(tiny_run, "--dry-run")
+    _assert_ok(proc)
+    assert "Nothing to be done" in proc.stdout + proc.stderr
+
+
+def test_interrupted_run_resumes_without_recomputing(tiny_run: Path, tmp_path: Path) -> None:
+    workdir = prepare_workdir(tmp_path)
+    runs = workdir / "results"
+    proc = subprocess.Popen(snakemake_cmd(workdir), cwd=workdir, env=test_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.monotonic() + 600
+    while len(list(runs.glob("**/runs/**/run_*.json"))) < 4:
+        assert proc.poll() is None, "workflow ended before it could be interrupted"
+        assert time.monotonic() < deadline
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = {p: p.stat().st_mtime_ns for p in runs.glob("**/runs/**/run_*.json")}
+    assert done
+
+    _assert_ok(run_snakemake(workdir))
+    for path, mtime in done.items():
+        assert path.stat().st_mtime_ns == mtime, f"{path} was recomputed"
+    interrupted, uninterrupted = _tables(workdir), _tables(tiny_run)
+    assert interrupted.keys() == uninterrupted.keys()
+    drop = ["wall_time"]
+    for name, table in interrupted.items():
+        pd.testing.assert_frame_equal(
+            table.drop(columns=drop), uninterrupted[name].drop(columns=drop), obj=name
+        )
+
+
+def test_forced_failing_run_gets_zero_weight(tmp_path: Path) -> None:
+    workdir = prepare_workdir(tmp_path, {"surrogate": {"enabled": False}})
+    samples = GL_DIR / "samples" / "iter_0.csv"
+    _assert_ok(run_snakemake(workdir, str(samples)))
+    failing = workdir / GL_DIR / "runs" / "iter_0" / "run_2.json"
+    # The same run as the workflow would do, but with an absurd simulated-time limit.
+    subprocess.run(
+        ["demcal", "heap", "--material", "config/materials/limestone.yaml",
+         "--samples", str(samples), "--run", "2", "--size-factor", "3",
+         "--max-sim-time", "1e-4", "--out", str(failing)],
+        cwd=workdir, env=test_env(), check=True, capture_output=True,
+    )
+    _assert_ok(run_snakemake(workdir))
+    table = pd.read_csv(workdir / GL_DIR / "tables" / "iter_0.csv")
+    assert table.loc[2, "status"] == "timeout"
+    assert pd.isna(table.loc[2, "aor"])
+    state = json.loads((workdir / GL_DIR / "state" / "iter_0.json").read_text())
+    assert state["weights"][2] == 0
+    assert sum(state["weights"]) == pytest.approx(1)
+    summary = json.loads((workdir / GL_DIR / "summary.json").read_text())
+    assert summary["failed_runs"] == 1
+
+
+def test_invalid_config_value_fails_before_any_job(tmp_path: Path) -> None:
+    workdir = prepare_workdir(tmp_path, {"heap": {"size_factor": -1}})
+    proc = run_snakemake(workdir)
+    assert proc.returncode != 0
+    assert "size_factor" in proc.stdout + proc.stderr
+    assert not (workdir / "results").exists()
+
+
+def test_lint_and_format_are_clean() -> None:
+    lint = subprocess.run(
+        snakemake_cmd(REPO, "--lint"), cwd=REPO, env=test_env(), capture_output=True, text=True
+    )
+    assert lint.returncode == 0, lint.stdout + lint.stderr
+    assert "Lints for" not in lint.stdout + lint.stderr, lint.stdout + lint.stderr
+    fmt = subprocess.run(
+        ["snakefmt", "--check", "Snakefile", "workflow/rules"], cwd=REPO, env=test_env(),
+        capture_output=True, text=True,
+    )
+    assert fmt.returncode == 0, fmt.stdout + fmt.stderr
