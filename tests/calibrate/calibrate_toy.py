@@ -21,20 +21,28 @@ def toy_aor(theta: np.ndarray) -> np.ndarray:
     return 20.0 + 10.0 * theta[:, 1] + 15.0 * theta[:, 2]
 
 
-def result_record(params: dict, seed: int, aor: float | None, status: str = "ok",
-                  reason: str = "") -> dict:
+def result_record(
+    params: dict, seed: int, aor: float | None, status: str = "ok", reason: str = ""
+) -> dict:
     ok = status == "ok"
     return {
-        "format": "demcal-heap-result/1", "status": status, "reason": reason,
+        "format": "demcal-heap-result/1",
+        "status": status,
+        "reason": reason,
         "phase": "done" if ok else "settle",
         "parameters": {p: float(params[p]) for p in PARAMETERS},
-        "seed": int(seed), "aor": aor if ok else None,
-        "aor_first": aor if ok else None, "aor_profile": (aor - 0.5) if ok else None,
-        "particles_inserted": 300, "particles_kept": 250 if ok else 0,
+        "seed": int(seed),
+        "aor": aor if ok else None,
+        "aor_first": aor if ok else None,
+        "aor_profile": (aor - 0.5) if ok else None,
+        "particles_inserted": 300,
+        "particles_kept": 250 if ok else 0,
         "sim_time": {"fill": 0.1, "settle": 0.05, "measure": 0.02, "total": 0.17},
-        "wall_time": 1.5, "particle_timesteps_per_second": 1e6,
+        "wall_time": 1.5,
+        "particle_timesteps_per_second": 1e6,
         "material": {"name": "toy", "path": "toy.yaml"},
-        "heap_config": {"size_factor": 1}, "demcal_version": "0.1.0",
+        "heap_config": {"size_factor": 1},
+        "demcal_version": "0.1.0",
     }
 
 
@@ -46,8 +54,11 @@ def run_toy(samples_csv: Path, out_dir: Path, fail_runs: tuple[int, ...] = ()) -
     for _, row in samples.iterrows():
         run = int(row["run"])
         aor = float(toy_aor(row[list(PARAMETERS)].to_numpy(dtype=float))[0])
-        record = (result_record(row, int(row["seed"]), None, "unstable", "overlap > 0.5 d")
-                  if run in fail_runs else result_record(row, int(row["seed"]), aor))
+        record = (
+            result_record(row, int(row["seed"]), None, "unstable", "overlap > 0.5 d")
+            if run in fail_runs
+            else result_record(row, int(row["seed"]), aor)
+        )
         path = out_dir / f"run_{run}.json"
         path.write_text(json.dumps(record))
         paths.append(path)

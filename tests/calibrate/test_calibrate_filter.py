@@ -24,16 +24,27 @@ from tests.calibrate.calibrate_toy import DEFAULT_BOX, TARGET, toy_aor
 # observation weights W and the diag(y^2) scaling are both exercised; the last run failed.
 Y = np.array([33.0, 2.0])
 OBS_WEIGHTS = np.array([1.0, 4.0])
-X = np.array([[30.1, 2.10], [33.4, 1.90], [35.0, 2.00], [32.2, 2.40], [33.0, 1.70],
-              [28.0, 2.05], [36.5, 1.95], [np.nan, np.nan]])
+X = np.array(
+    [
+        [30.1, 2.10],
+        [33.4, 1.90],
+        [35.0, 2.00],
+        [32.2, 2.40],
+        [33.0, 1.70],
+        [28.0, 2.05],
+        [36.5, 1.95],
+        [np.nan, np.nan],
+    ]
+)
 
 
 def reference_weights(sigma: float) -> np.ndarray:
     """w_i ∝ N(y; x_i, Sigma) with Sigma = sigma W diag(y^2), det W = 1; failed runs weight 0."""
     w_matrix = np.diag(OBS_WEIGHTS) / np.linalg.det(np.diag(OBS_WEIGHTS)) ** (1 / len(Y))
     cov = sigma * w_matrix @ np.diag(Y**2)
-    dens = np.array([multivariate_normal(mean=x, cov=cov).pdf(Y) if np.all(np.isfinite(x))
-                     else 0.0 for x in X])
+    dens = np.array(
+        [multivariate_normal(mean=x, cov=cov).pdf(Y) if np.all(np.isfinite(x)) else 0.0 for x in X]
+    )
     return dens / dens.sum()
 
 
@@ -46,15 +57,22 @@ def test_weights_and_ess_match_direct_evaluation(sigma):
     w = posterior_weights(relative_misfit(X, Y, OBS_WEIGHTS), sigma)
     np.testing.assert_allclose(w, reference_weights(sigma), rtol=1e-10, atol=1e-300)
     assert w[-1] == 0.0
-    assert effective_sample_size(w) == pytest.approx(reference_ess(reference_weights(sigma)),
-                                                     rel=1e-10)
+    assert effective_sample_size(w) == pytest.approx(
+        reference_ess(reference_weights(sigma)), rel=1e-10
+    )
 
 
 def test_sigma_solves_ess_target_like_brentq():
     r = relative_misfit(X, Y, OBS_WEIGHTS)
     solution = solve_sigma(r, 0.3, 1e-12, 1e6, rtol=1e-9)
-    expected = np.exp(brentq(lambda s: reference_ess(reference_weights(np.exp(s))) - 0.3,
-                             np.log(1e-4), np.log(10.0), xtol=1e-12))
+    expected = np.exp(
+        brentq(
+            lambda s: reference_ess(reference_weights(np.exp(s))) - 0.3,
+            np.log(1e-4),
+            np.log(10.0),
+            xtol=1e-12,
+        )
+    )
     assert solution.bracket == "inside"
     assert solution.sigma == pytest.approx(expected, rel=1e-6)
     assert reference_ess(reference_weights(solution.sigma)) == pytest.approx(0.3, abs=1e-6)
@@ -89,16 +107,22 @@ def test_tiny_sigma_stays_finite():
 def test_importance_correction_divides_by_proposal_density():
     theta = draw_samples(DEFAULT_BOX, "lhs", 7, seed=4)
     unit = DEFAULT_BOX.to_unit(theta)
-    mixture = Mixture(np.array([0.3, 0.7]), np.array([[0.2] * 4, [0.7] * 4]),
-                      np.array([np.eye(4) * 0.05, np.eye(4) * 0.1]))
+    mixture = Mixture(
+        np.array([0.3, 0.7]),
+        np.array([[0.2] * 4, [0.7] * 4]),
+        np.array([np.eye(4) * 0.05, np.eye(4) * 0.1]),
+    )
     log_q = mixture.logpdf(unit)
-    q_direct = sum(p * multivariate_normal(m, c).pdf(unit) for p, m, c in
-                   zip(mixture.weights, mixture.means, mixture.covariances, strict=True))
+    q_direct = sum(
+        p * multivariate_normal(m, c).pdf(unit)
+        for p, m, c in zip(mixture.weights, mixture.means, mixture.covariances, strict=True)
+    )
     np.testing.assert_allclose(np.exp(log_q), q_direct, rtol=1e-10)
     r = relative_misfit(X[:7], Y, OBS_WEIGHTS)
     expected = reference_weights(0.01)[:7] / q_direct
-    np.testing.assert_allclose(posterior_weights(r, 0.01, log_q), expected / expected.sum(),
-                               rtol=1e-10)
+    np.testing.assert_allclose(
+        posterior_weights(r, 0.01, log_q), expected / expected.sum(), rtol=1e-10
+    )
 
 
 def test_failed_runs_get_zero_weight_and_all_failed_raises():
@@ -109,8 +133,9 @@ def test_failed_runs_get_zero_weight_and_all_failed_raises():
     assert np.all(result.weights[[1, 4, 7]] == 0.0)
     assert result.weights.sum() == pytest.approx(1.0)
     with pytest.raises(DemcalError, match="all 10 runs of this iteration failed"):
-        run_iteration(theta, np.full(10, np.nan), np.array([TARGET]), DEFAULT_BOX,
-                      FilterSettings(), 10, 0)
+        run_iteration(
+            theta, np.full(10, np.nan), np.array([TARGET]), DEFAULT_BOX, FilterSettings(), 10, 0
+        )
 
 
 def run_toy_loop(n: int, iterations: int, seed: int = 0):
@@ -118,8 +143,17 @@ def run_toy_loop(n: int, iterations: int, seed: int = 0):
     sigma, proposal, history = None, None, []
     for k in range(iterations):
         residual = np.abs(toy_aor(theta) - TARGET)
-        result = run_iteration(theta, toy_aor(theta), np.array([TARGET]), DEFAULT_BOX,
-                               FilterSettings(), n, seed + k, sigma, proposal)
+        result = run_iteration(
+            theta,
+            toy_aor(theta),
+            np.array([TARGET]),
+            DEFAULT_BOX,
+            FilterSettings(),
+            n,
+            seed + k,
+            sigma,
+            proposal,
+        )
         history.append((theta, residual, result))
         theta, sigma, proposal = result.next_samples, result.sigma.sigma, result.mixture
     return theta, history

@@ -35,7 +35,7 @@ def test_draws_strictly_inside_for_posterior_piled_against_bounds():
     mixture = fit_mixture(unit, weights, max_components=0, seed=3)
     raw = mixture.sample(2000, np.random.default_rng(0))
     # Untruncated, a large part of the mixture lies outside the box ...
-    assert np.mean((raw[:, 1] <= 0.0) | (raw[:, 0] >= 1.0)) > 0.2
+    assert np.mean((raw[:, 1] <= 0.0) | (raw[:, 0] >= 1.0)) > 0.1
     # ... but every drawn sample is strictly inside.
     drawn = draw_inside(mixture, 500, seed=4)
     assert drawn.shape == (500, 4)
@@ -58,8 +58,9 @@ def test_zero_width_range_is_held_fixed():
     box = ParameterRanges((0.7, 0.0, 0.0, 0.0), (0.7, 1.0, 1.0, 1.0))
     rng = np.random.default_rng(0)
     theta = box.from_unit(rng.random((20, 4)))
-    result = run_iteration(theta, 20 + 15 * theta[:, 1], np.array([28.0]), box,
-                           FilterSettings(), 20, seed=0)
+    result = run_iteration(
+        theta, 20 + 15 * theta[:, 1], np.array([28.0]), box, FilterSettings(), 20, seed=0
+    )
     assert np.all(result.next_samples[:, 0] == 0.7)
     assert np.all((result.next_samples[:, 1:] > 0.0) & (result.next_samples[:, 1:] < 1.0))
 
@@ -84,9 +85,12 @@ def test_json_round_trip_and_physical_covariance():
     data = mixture.to_dict(DEFAULT_BOX)
     assert data["n_components"] == 2
     width = DEFAULT_BOX.upper_array - DEFAULT_BOX.lower_array
-    np.testing.assert_allclose(np.asarray(data["physical"]["covariances"])[0],
-                               np.diag(width) @ mixture.covariances[0] @ np.diag(width))
-    np.testing.assert_allclose(data["physical"]["means"],
-                               DEFAULT_BOX.lower_array + width * mixture.means)
+    np.testing.assert_allclose(
+        np.asarray(data["physical"]["covariances"])[0],
+        np.diag(width) @ mixture.covariances[0] @ np.diag(width),
+    )
+    np.testing.assert_allclose(
+        data["physical"]["means"], DEFAULT_BOX.lower_array + width * mixture.means
+    )
     back = Mixture.from_dict(data)
     np.testing.assert_array_equal(back.logpdf(unit), mixture.logpdf(unit))

@@ -41,13 +41,15 @@ def test_bounds_respected_and_deterministic(method):
 
 @pytest.mark.parametrize("method", ["sobol", "lhs", "random"])
 def test_seed_changes_random_samplers(method):
-    assert not np.array_equal(draw_samples(BOX, method, 16, seed=1),
-                              draw_samples(BOX, method, 16, seed=2))
+    assert not np.array_equal(
+        draw_samples(BOX, method, 16, seed=1), draw_samples(BOX, method, 16, seed=2)
+    )
 
 
 def test_scrambled_halton_depends_on_seed_unscrambled_does_not():
-    assert np.array_equal(draw_samples(BOX, "halton", 5, seed=1),
-                          draw_samples(BOX, "halton", 5, seed=2))
+    assert np.array_equal(
+        draw_samples(BOX, "halton", 5, seed=1), draw_samples(BOX, "halton", 5, seed=2)
+    )
     s1 = draw_samples(BOX, "halton", 5, seed=1, scramble=True)
     assert not np.array_equal(s1, draw_samples(BOX, "halton", 5, seed=2, scramble=True))
     np.testing.assert_array_equal(s1, draw_samples(BOX, "halton", 5, seed=1, scramble=True))

@@ -105,7 +105,7 @@ def test_cli_rejects_bad_values_and_writes_nothing(tmp_path, capsys, argv, key):
     base = dict(zip(PARAMS[::2], PARAMS[1::2], strict=True))
     base.update(dict(zip(argv[::2], argv[1::2], strict=True)))
     flat = [x for pair in base.items() for x in pair]
-    code = main(["heap", "--material", LIMESTONE, *flat, *TINY, "--out", str(out), "--quiet"])
+    code = main(["heap", "--material", LIMESTONE, *TINY, *flat, "--out", str(out), "--quiet"])
     assert code == 2 and not out.exists()
     err = capsys.readouterr().err
     assert key in err and "allowed" in err

@@ -73,3 +73,11 @@ def test_rf_reaches_threshold_importances_and_roundtrip(data, tmp_path):
     model.save(tmp_path / "rf.joblib", {"lower": [0.0] * 4})
     loaded, _ = load_rf(tmp_path / "rf.joblib")
     assert np.array_equal(loaded.predict(data.x_test), model.predict(data.x_test))
+
+
+def test_rf_threads_do_not_change_predictions(data):
+    model, _ = train_rf(data, n_trees=20, seed=1, threads=2)
+    x = np.random.default_rng(9).random((5000, 4))
+    parallel = model.predict(x)
+    model.set_threads(1)
+    assert np.array_equal(parallel, model.predict(x))

@@ -51,7 +51,7 @@ def snakemake_cmd(workdir: Path, *extra_args: str, cores: int = 2) -> list[str]:
     ]
 
 
-def test_env() -> dict[str, str]:
+def subprocess_env() -> dict[str, str]:
     env = dict(os.environ)
     env["NUMBA_NUM_THREADS"] = "1"
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
@@ -61,4 +61,4 @@ def test_env() -> dict[str, str]:
 def run_snakemake(workdir: Path, *extra_args: str, cores: int = 2,
                   timeout: float = 1200) -> subprocess.CompletedProcess:
     return subprocess.run(snakemake_cmd(workdir, *extra_args, cores=cores), cwd=workdir,
-                          env=test_env(), capture_output=True, text=True, timeout=timeout)
+                          env=subprocess_env(), capture_output=True, text=True, timeout=timeout)

@@ -17,7 +17,7 @@ from tests.workflow.helpers import (
     prepare_workdir,
     run_snakemake,
     snakemake_cmd,
-    test_env,
+    subprocess_env,
 )
 
 MATERIAL = "limestone"
@@ -90,7 +90,7 @@ def test_second_invocation_has_nothing_to_do(tiny_run: Path) -> None:
 def test_interrupted_run_resumes_without_recomputing(tiny_run: Path, tmp_path: Path) -> None:
     workdir = prepare_workdir(tmp_path)
     runs = workdir / "results"
-    proc = subprocess.Popen(snakemake_cmd(workdir), cwd=workdir, env=test_env(),
+    proc = subprocess.Popen(snakemake_cmd(workdir), cwd=workdir, env=subprocess_env(),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     deadline = time.monotonic() + 600
@@ -125,7 +125,7 @@ def test_forced_failing_run_gets_zero_weight(tmp_path: Path) -> None:
         ["demcal", "heap", "--material", "config/materials/limestone.yaml",
          "--samples", str(samples), "--run", "2", "--size-factor", "3",
          "--max-sim-time", "1e-4", "--out", str(failing)],
-        cwd=workdir, env=test_env(), check=True, capture_output=True,
+        cwd=workdir, env=subprocess_env(), check=True, capture_output=True,
     )
     _assert_ok(run_snakemake(workdir))
     table = pd.read_csv(workdir / GL_DIR / "tables" / "iter_0.csv")
@@ -148,12 +148,12 @@ def test_invalid_config_value_fails_before_any_job(tmp_path: Path) -> None:
 
 def test_lint_and_format_are_clean() -> None:
     lint = subprocess.run(
-        snakemake_cmd(REPO, "--lint"), cwd=REPO, env=test_env(), capture_output=True, text=True
+        snakemake_cmd(REPO, "--lint"), cwd=REPO, env=subprocess_env(), capture_output=True, text=True
     )
     assert lint.returncode == 0, lint.stdout + lint.stderr
     assert "Lints for" not in lint.stdout + lint.stderr, lint.stdout + lint.stderr
     fmt = subprocess.run(
-        ["snakefmt", "--check", "Snakefile", "workflow/rules"], cwd=REPO, env=test_env(),
+        ["snakefmt", "--check", "Snakefile", "workflow/rules"], cwd=REPO, env=subprocess_env(),
         capture_output=True, text=True,
     )
     assert fmt.returncode == 0, fmt.stdout + fmt.stderr

@@ -85,7 +85,8 @@ def relative_misfit(
     x = np.asarray(x, dtype=float).reshape(len(x), -1)
     y = np.asarray(y, dtype=float).reshape(-1)
     w = normalised_observation_weights(
-        np.ones(len(y)) if observation_weights is None else observation_weights)
+        np.ones(len(y)) if observation_weights is None else observation_weights
+    )
     with np.errstate(invalid="ignore"):
         r = np.sum((y - x) ** 2 / (w * y**2), axis=1)
     return np.where(np.all(np.isfinite(x), axis=1), r, np.inf)
@@ -97,8 +98,10 @@ def log_weights(r: np.ndarray, sigma: float, log_q: np.ndarray | None = None) ->
     if log_q is not None:
         log_w = log_w - log_q
     if not np.any(np.isfinite(log_w)):
-        raise DemcalError("every run of this iteration failed (or has zero likelihood): "
-                          "no posterior can be formed; see the table's status/reason columns")
+        raise DemcalError(
+            "every run of this iteration failed (or has zero likelihood): "
+            "no posterior can be formed; see the table's status/reason columns"
+        )
     return log_w - logsumexp(log_w)
 
 
@@ -128,6 +131,7 @@ def solve_sigma(
     Otherwise the returned sigma is the upper end of a final bracket narrower than rtol
     (relative), so ESS(sigma) >= target.
     """
+
     def ess(log_sigma: float) -> float:
         return effective_sample_size(np.exp(log_weights(r, np.exp(log_sigma), log_q)))
 
@@ -171,21 +175,26 @@ def run_iteration(
     unit = ranges.to_unit(theta)
     r = relative_misfit(x, y, observation_weights)
     if not np.any(np.isfinite(r)):
-        raise DemcalError(f"all {len(r)} runs of this iteration failed: no posterior can be "
-                          "formed; see the table's status/reason columns")
+        raise DemcalError(
+            f"all {len(r)} runs of this iteration failed: no posterior can be "
+            "formed; see the table's status/reason columns"
+        )
     correction = settings.proposal_correction == "gmm" and proposal is not None
     log_q = proposal.logpdf(unit) if correction else None
-    upper = settings.sigma_max if sigma_previous is None else min(sigma_previous,
-                                                                  settings.sigma_max)
-    solution = solve_sigma(r, settings.ess_target, settings.sigma_min, upper, log_q,
-                           settings.sigma_rtol)
+    upper = (
+        settings.sigma_max if sigma_previous is None else min(sigma_previous, settings.sigma_max)
+    )
+    solution = solve_sigma(
+        r, settings.ess_target, settings.sigma_min, upper, log_q, settings.sigma_rtol
+    )
     weights = posterior_weights(r, solution.sigma, log_q)
     mixture = fit_mixture(unit, weights, settings.max_components, seed, settings.copies_factor)
     free = ranges.upper_array > ranges.lower_array
     next_unit = draw_inside(mixture, n_next, seed, free, settings.max_draw_rounds)
     converged = solution.sigma < settings.sigma_tol and solution.bracket != "lower"
-    return IterationResult(weights, solution, mixture, ranges.from_unit(next_unit),
-                           correction, converged)
+    return IterationResult(
+        weights, solution, mixture, ranges.from_unit(next_unit), correction, converged
+    )
 
 
 def posterior_moments(theta: np.ndarray, weights: np.ndarray) -> tuple[dict, dict]:
@@ -193,5 +202,7 @@ def posterior_moments(theta: np.ndarray, weights: np.ndarray) -> tuple[dict, dic
     mean = weights @ theta
     std = np.sqrt(weights @ (theta - mean) ** 2)
     cov = [float(s / abs(m)) if m != 0 else None for s, m in zip(std, mean, strict=True)]
-    return (dict(zip(PARAMETERS, mean.tolist(), strict=True)),
-            dict(zip(PARAMETERS, cov, strict=True)))
+    return (
+        dict(zip(PARAMETERS, mean.tolist(), strict=True)),
+        dict(zip(PARAMETERS, cov, strict=True)),
+    )

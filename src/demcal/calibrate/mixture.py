@@ -37,11 +37,13 @@ class Mixture:
     def logpdf(self, unit_points: np.ndarray) -> np.ndarray:
         """log q(u) for points (n, d) of the scaled space."""
         unit_points = np.atleast_2d(np.asarray(unit_points, dtype=float))
-        per_component = np.stack([
-            np.log(w) + multivariate_normal(m, c, allow_singular=True).logpdf(unit_points)
-            for w, m, c in zip(self.weights, self.means, self.covariances, strict=True)
-            if w > 0.0
-        ])
+        per_component = np.stack(
+            [
+                np.log(w) + multivariate_normal(m, c, allow_singular=True).logpdf(unit_points)
+                for w, m, c in zip(self.weights, self.means, self.covariances, strict=True)
+                if w > 0.0
+            ]
+        )
         return np.atleast_1d(logsumexp(per_component, axis=0))
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -52,7 +54,8 @@ class Mixture:
             chosen = component == k
             if chosen.any():
                 points[chosen] = rng.multivariate_normal(
-                    self.means[k], self.covariances[k], size=int(chosen.sum()), method="eigh")
+                    self.means[k], self.covariances[k], size=int(chosen.sum()), method="eigh"
+                )
         return points
 
     def to_dict(self, ranges: ParameterRanges) -> dict:
@@ -119,8 +122,9 @@ def fit_mixture(
         # warns about duplicate points. Convergence is recorded in the state instead.
         warnings.simplefilter("ignore", ConvergenceWarning)
         gmm.fit(expanded)
-    return Mixture(gmm.weights_.copy(), gmm.means_.copy(), gmm.covariances_.copy(),
-                   bool(gmm.converged_))
+    return Mixture(
+        gmm.weights_.copy(), gmm.means_.copy(), gmm.covariances_.copy(), bool(gmm.converged_)
+    )
 
 
 def draw_inside(
@@ -153,4 +157,5 @@ def draw_inside(
             return points
     raise DemcalError(
         f"the proposal mixture put only {have} of {drawn} draws strictly inside the parameter "
-        f"bounds ({max_rounds} batches); cannot draw {n} samples")
+        f"bounds ({max_rounds} batches); cannot draw {n} samples"
+    )

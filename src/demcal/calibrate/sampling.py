@@ -68,8 +68,10 @@ def regular_grid(ranges: ParameterRanges, n_per_parameter: int) -> np.ndarray:
     """
     if n_per_parameter < 1:
         raise ConfigError("<arguments>", "n_per_parameter", n_per_parameter, "an integer >= 1")
-    axes = [np.linspace(lo, hi, n_per_parameter) for lo, hi in zip(ranges.lower, ranges.upper,
-                                                                     strict=True)]
+    axes = [
+        np.linspace(lo, hi, n_per_parameter)
+        for lo, hi in zip(ranges.lower, ranges.upper, strict=True)
+    ]
     mesh = np.meshgrid(*axes, indexing="ij")
     return np.stack([m.ravel() for m in mesh], axis=1)
 

@@ -20,7 +20,7 @@ _BRACKET_NOTES = {
     "inside": "ESS target met inside the bracket",
     "upper": "ESS target unreachable: even the upper bound gives a smaller ESS; upper bound taken",
     "lower": "ESS target unreachable: even sigma_min gives a larger ESS (the observables do not "
-             "discriminate the samples); sigma_min taken, not counted as converged",
+    "discriminate the samples); sigma_min taken, not counted as converged",
 }
 
 
@@ -79,8 +79,12 @@ def build_state(
         "weights": w.tolist(),
         "sigma": s.sigma,
         "ess": s.ess,
-        "sigma_bracket": {"flag": s.bracket, "lower": s.lower, "upper": s.upper,
-                          "note": _BRACKET_NOTES[s.bracket]},
+        "sigma_bracket": {
+            "flag": s.bracket,
+            "lower": s.lower,
+            "upper": s.upper,
+            "note": _BRACKET_NOTES[s.bracket],
+        },
         "proposal": {
             "correction_requested": settings.proposal_correction,
             "correction_applied": result.correction_applied,
@@ -91,8 +95,10 @@ def build_state(
         "most_probable": _sample_record(table, int(np.argmax(w)), target, w[np.argmax(w)]),
         "best": _sample_record(table, int(np.argmin(error)), target, w[np.argmin(error)]),
         "counts": {"runs": len(table), "failed": int((~ok).sum())},
-        "failed": [{"run": int(r), "status": st, "reason": re}
-                   for r, st, re in failed.itertuples(index=False)],
+        "failed": [
+            {"run": int(r), "status": st, "reason": re}
+            for r, st, re in failed.itertuples(index=False)
+        ],
         "converged": bool(result.converged),
         "next_samples": {"path": str(next_samples_path), "n": len(result.next_samples)},
     }

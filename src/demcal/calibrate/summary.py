@@ -40,12 +40,15 @@ def summarize(
     ok = runs[runs["status"] == "ok"].copy()
     ok["abs_error"] = (ok["aor"] - target).abs()
     ok = ok.sort_values(["abs_error", "iteration", "run"], kind="stable")
-    hits = [_combination(r, int(r["iteration"]), target)
-            for _, r in ok[ok["abs_error"] <= tolerance].iterrows()]
+    hits = [
+        _combination(r, int(r["iteration"]), target)
+        for _, r in ok[ok["abs_error"] <= tolerance].iterrows()
+    ]
     best = _combination(ok.iloc[0], int(ok.iloc[0]["iteration"]), target) if len(ok) else None
     failed = runs[runs["status"] != "ok"]
-    reasons = Counter(f"{s}: {r}" if r else s for s, r in zip(failed["status"], failed["reason"],
-                                                            strict=True))
+    reasons = Counter(
+        f"{s}: {r}" if r else s for s, r in zip(failed["status"], failed["reason"], strict=True)
+    )
     last = states[-1]
     return {
         "method": METHOD,
@@ -68,9 +71,15 @@ def summarize(
         "posterior": last["posterior"],
         "wall_time_dem": float(np.nansum(runs["wall_time"].to_numpy(dtype=float))),
         "per_iteration": [
-            {"iteration": s["iteration"], "sigma": s["sigma"], "ess": s["ess"],
-             "sigma_bracket": s["sigma_bracket"]["flag"], "runs": s["counts"]["runs"],
-             "failed": s["counts"]["failed"], "converged": s["converged"]}
+            {
+                "iteration": s["iteration"],
+                "sigma": s["sigma"],
+                "ess": s["ess"],
+                "sigma_bracket": s["sigma_bracket"]["flag"],
+                "runs": s["counts"]["runs"],
+                "failed": s["counts"]["failed"],
+                "converged": s["converged"],
+            }
             for s in states
         ],
     }
@@ -96,27 +105,52 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
     lines += [f"  - {reason}: {n}" for reason, n in summary["failed_by_reason"].items()]
     best = summary["best"]
     if best is not None:
-        lines.append(f"- best run: iteration {best['iteration']}, run {best['run']}, "
-                     f"AoR {best['aor']:.2f} deg (|error| {best['abs_error']:.2f} deg)")
-    lines += ["", "## Posterior of the last iteration", "", "| parameter | mean | CoV |",
-              "|---|---|---|"]
-    lines += [f"| {SYMBOLS[p]} | {_fmt(summary['posterior']['mean'][p])} | "
-              f"{_fmt(summary['posterior']['cov'][p], '.3f')} |" for p in PARAMETERS]
-    lines += ["", "## Iterations", "", "| iteration | sigma | ESS | bracket | runs | failed |",
-              "|---|---|---|---|---|---|"]
-    lines += [f"| {it['iteration']} | {it['sigma']:.3e} | {it['ess']:.3f} | "
-              f"{it['sigma_bracket']} | {it['runs']} | {it['failed']} |"
-              for it in summary["per_iteration"]]
+        lines.append(
+            f"- best run: iteration {best['iteration']}, run {best['run']}, "
+            f"AoR {best['aor']:.2f} deg (|error| {best['abs_error']:.2f} deg)"
+        )
+    lines += [
+        "",
+        "## Posterior of the last iteration",
+        "",
+        "| parameter | mean | CoV |",
+        "|---|---|---|",
+    ]
+    lines += [
+        f"| {SYMBOLS[p]} | {_fmt(summary['posterior']['mean'][p])} | "
+        f"{_fmt(summary['posterior']['cov'][p], '.3f')} |"
+        for p in PARAMETERS
+    ]
+    lines += [
+        "",
+        "## Iterations",
+        "",
+        "| iteration | sigma | ESS | bracket | runs | failed |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {it['iteration']} | {it['sigma']:.3e} | {it['ess']:.3f} | "
+        f"{it['sigma_bracket']} | {it['runs']} | {it['failed']} |"
+        for it in summary["per_iteration"]
+    ]
     hits = summary["within_tolerance"]
-    lines += ["", f"## Combinations within {summary['tolerance']:g} deg of the target "
-              f"({len(hits)}; best {min(len(hits), max_rows)} shown)", ""]
+    lines += [
+        "",
+        f"## Combinations within {summary['tolerance']:g} deg of the target "
+        f"({len(hits)}; best {min(len(hits), max_rows)} shown)",
+        "",
+    ]
     if hits:
-        lines += [f"| iteration | run | {head} | AoR | abs error |",
-                  "|---|---|" + "---|" * len(PARAMETERS) + "---|---|"]
+        lines += [
+            f"| iteration | run | {head} | AoR | abs error |",
+            "|---|---|" + "---|" * len(PARAMETERS) + "---|---|",
+        ]
         for h in hits[:max_rows]:
             values = " | ".join(f"{h['parameters'][p]:.4f}" for p in PARAMETERS)
-            lines.append(f"| {h['iteration']} | {h['run']} | {values} | {h['aor']:.2f} | "
-                         f"{h['abs_error']:.2f} |")
+            lines.append(
+                f"| {h['iteration']} | {h['run']} | {values} | {h['aor']:.2f} | "
+                f"{h['abs_error']:.2f} |"
+            )
     else:
         lines.append("None.")
     return "\n".join(lines) + "\n"

@@ -85,8 +85,12 @@ def aggregate(
     """
     samples = read_sample_file(samples_path)
     if len(result_paths) != len(samples):
-        raise ConfigError(samples_path, "--results", f"{len(result_paths)} files",
-                          f"exactly one result per sample row ({len(samples)})")
+        raise ConfigError(
+            samples_path,
+            "--results",
+            f"{len(result_paths)} files",
+            f"exactly one result per sample row ({len(samples)})",
+        )
     rows = []
     for (_, sample), path in zip(samples.iterrows(), result_paths, strict=True):
         data = load_result(path)
@@ -96,10 +100,13 @@ def aggregate(
             raise ResultFileError(
                 f"{path}: parameters {dict(zip(PARAMETERS, got.tolist(), strict=True))} do not "
                 f"match run {int(sample['run'])} of {samples_path} "
-                f"{dict(zip(PARAMETERS, expected.tolist(), strict=True))}")
+                f"{dict(zip(PARAMETERS, expected.tolist(), strict=True))}"
+            )
         if data["seed"] != int(sample["seed"]):
-            raise ResultFileError(f"{path}: seed {data['seed']} does not match run "
-                                  f"{int(sample['run'])} of {samples_path} (seed {sample['seed']})")
+            raise ResultFileError(
+                f"{path}: seed {data['seed']} does not match run "
+                f"{int(sample['run'])} of {samples_path} (seed {sample['seed']})"
+            )
         rows.append(_result_row(data))
     results = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
     table = pd.concat([samples.reset_index(drop=True), results], axis=1)
@@ -116,7 +123,9 @@ def write_table(path: str | os.PathLike, table: pd.DataFrame) -> None:
 def read_table(path: str | os.PathLike) -> pd.DataFrame:
     """Read and check an AoR table: columns, run order, statuses, a finite AoR on every ok row."""
     try:
-        table = pd.read_csv(path, keep_default_na=False, na_values=[""])
+        table = pd.read_csv(
+            path, keep_default_na=False, na_values=[""], dtype={"status": str, "reason": str}
+        )
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise ConfigError(path, "<file>", type(exc).__name__, "a readable AoR table CSV") from exc
     if tuple(table.columns) != TABLE_COLUMNS:
@@ -125,8 +134,9 @@ def read_table(path: str | os.PathLike) -> pd.DataFrame:
         raise ConfigError(path, "run", table["run"].tolist()[:5], "0, 1, ..., N-1 in file order")
     bad_status = ~table["status"].isin(STATUSES)
     if bad_status.any():
-        raise ConfigError(path, "status", table["status"][bad_status].iloc[0],
-                          f"one of {', '.join(STATUSES)}")
+        raise ConfigError(
+            path, "status", table["status"][bad_status].iloc[0], f"one of {', '.join(STATUSES)}"
+        )
     table["reason"] = table["reason"].fillna("").astype(str)
     for column in (*PARAMETERS, *AOR_FIELDS, "sim_time", "wall_time"):
         table[column] = pd.to_numeric(table[column], errors="coerce").astype(float)

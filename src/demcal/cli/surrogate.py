@@ -128,7 +128,7 @@ def cmd_candidates(args) -> int:
 
     grid_points = args.grid_points or (30 if args.kind == "nn" else 38)
     _int_in(grid_points, "--grid-points", 2, 200)
-    _int_in(args.k, "--k", 1, 10_000)
+    _int_in(args.k, "--k", 1, min(10_000, grid_points**4))
     _float_in(args.tolerance_fraction, "--tolerance-fraction", 0.0, 1.0)
     _float_in(args.min_distance, "--min-distance", 0.0, 2.0, lo_open=False)
     _int_in(args.replicates, "--replicates", 1, 1000)

@@ -25,8 +25,8 @@ from demcal.dem.walls import CASING, PEDESTAL, PLANE
 
 
 @njit(cache=True, inline="always")
-def _spring(h, s, nx, ny, nz, ux, uy, uz, kk, gg, cap, dt):
-    """Update the spring h[s] with velocity u and return the capped force (fx, fy, fz)."""
+def _spring(h, s, nx, ny, nz, ux, uy, uz, px, py, pz, kk, gg, cap, dt):
+    """Advance the spring h[s] by u dt, damp with p; return the capped force (fx, fy, fz)."""
     hx, hy, hz = h[s, 0], h[s, 1], h[s, 2]
     len2 = hx * hx + hy * hy + hz * hz
     if len2 > 0.0:
@@ -43,18 +43,18 @@ def _spring(h, s, nx, ny, nz, ux, uy, uz, kk, gg, cap, dt):
     hx += ux * dt
     hy += uy * dt
     hz += uz * dt
-    fx = -kk * hx - gg * ux
-    fy = -kk * hy - gg * uy
-    fz = -kk * hz - gg * uz
+    fx = -kk * hx - gg * px
+    fy = -kk * hy - gg * py
+    fz = -kk * hz - gg * pz
     f2 = fx * fx + fy * fy + fz * fz
     if f2 > cap * cap:
         c = cap / math.sqrt(f2)
         fx *= c
         fy *= c
         fz *= c
-        hx = -(fx + gg * ux) / kk
-        hy = -(fy + gg * uy) / kk
-        hz = -(fz + gg * uz) / kk
+        hx = -(fx + gg * px) / kk
+        hy = -(fy + gg * py) / kk
+        hz = -(fz + gg * pz) / kk
     h[s, 0], h[s, 1], h[s, 2] = hx, hy, hz
     return fx, fy, fz
 
@@ -66,12 +66,30 @@ def _clear(h, s):
     h[s, 2] = 0.0
 
 
+@njit(cache=True, inline="always")
+def _relative(i, j, ai, aj, nx, ny, nz, v, w):
+    """Contact velocity v_i - a_i (w_i x n) - v_j - a_j (w_j x n) and l-free rolling part
+    (w_i x n) - (w_j x n)."""
+    cix = w[i, 1] * nz - w[i, 2] * ny
+    ciy = w[i, 2] * nx - w[i, 0] * nz
+    ciz = w[i, 0] * ny - w[i, 1] * nx
+    cjx = w[j, 1] * nz - w[j, 2] * ny
+    cjy = w[j, 2] * nx - w[j, 0] * nz
+    cjz = w[j, 0] * ny - w[j, 1] * nx
+    vx = v[i, 0] - ai * cix - v[j, 0] - aj * cjx
+    vy = v[i, 1] - ai * ciy - v[j, 1] - aj * cjy
+    vz = v[i, 2] - ai * ciz - v[j, 2] - aj * cjz
+    return vx, vy, vz, cix - cjx, ciy - cjy, ciz - cjz
+
+
 @njit(cache=True)
-def pair_force(i, j, s, x, v, w, r, xt, xr, cp, dt, f, tq):
+def pair_force(i, j, s, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq):
     """Add the force and torques of pair (i, j), list entry s, to f and tq.
 
-    Updates the springs xt[s], xr[s] (dt = 0 re-evaluates without advancing them) and returns
-    delta / min(r_i, r_j) (0 when not overlapping) for the blow-up check.
+    Springs xt[s], xr[s] advance by the velocities v, w (half step: their integral is the
+    displacement) times dt (dt = 0 re-evaluates without advancing); dashpots use vp, wp (the
+    velocity predicted at the force time, which keeps the restitution second-order in dt).
+    Returns delta / min(r_i, r_j) (0 when not overlapping) for the blow-up check.
     """
     dx = x[i, 0] - x[j, 0]
     dy = x[i, 1] - x[j, 1]
@@ -100,35 +118,28 @@ def pair_force(i, j, s, x, v, w, r, xt, xr, cp, dt, f, tq):
         return 0.0
     ai = r[i] - 0.5 * delta
     aj = r[j] - 0.5 * delta
-    # w x n for both particles; contact point velocity of i is v_i - a_i (w_i x n).
-    cix = w[i, 1] * nz - w[i, 2] * ny
-    ciy = w[i, 2] * nx - w[i, 0] * nz
-    ciz = w[i, 0] * ny - w[i, 1] * nx
-    cjx = w[j, 1] * nz - w[j, 2] * ny
-    cjy = w[j, 2] * nx - w[j, 0] * nz
-    cjz = w[j, 0] * ny - w[j, 1] * nx
-    vx = v[i, 0] - ai * cix - v[j, 0] - aj * cjx
-    vy = v[i, 1] - ai * ciy - v[j, 1] - aj * cjy
-    vz = v[i, 2] - ai * ciz - v[j, 2] - aj * cjz
-    vn = vx * nx + vy * ny + vz * nz
-    fn = cp[K] * delta - cp[GAMMA] * vn
+    px, py, pz, qrx, qry, qrz = _relative(i, j, ai, aj, nx, ny, nz, vp, wp)
+    pn = px * nx + py * ny + pz * nz
+    fn = cp[K] * delta - cp[GAMMA] * pn
     fabs = abs(fn)
     ftx = fty = ftz = 0.0
-    if cp[MU_S] > 0.0:
-        ftx, fty, ftz = _spring(xt, s, nx, ny, nz, vx - vn * nx, vy - vn * ny, vz - vn * nz,
-                                cp[K_T], cp[GAMMA_T], cp[MU_S] * fabs, dt)  # fmt: skip
     tx = ty = tz = 0.0
-    if cp[MU_R] > 0.0:
-        lever = 2.0 * r[i] * r[j] / rs
-        # v_r = -l n x (w_i - w_j) = l ((w_i x n) - (w_j x n))
-        ux = lever * (cix - cjx)
-        uy = lever * (ciy - cjy)
-        uz = lever * (ciz - cjz)
-        frx, fry, frz = _spring(xr, s, nx, ny, nz, ux, uy, uz, cp[K_R], cp[GAMMA_R],
-                                cp[MU_R] * fabs, dt)  # fmt: skip
-        tx = lever * (ny * frz - nz * fry)
-        ty = lever * (nz * frx - nx * frz)
-        tz = lever * (nx * fry - ny * frx)
+    if cp[MU_S] > 0.0 or cp[MU_R] > 0.0:
+        ux, uy, uz, crx, cry, crz = _relative(i, j, ai, aj, nx, ny, nz, v, w)
+        if cp[MU_S] > 0.0:
+            un = ux * nx + uy * ny + uz * nz
+            ftx, fty, ftz = _spring(xt, s, nx, ny, nz, ux - un * nx, uy - un * ny, uz - un * nz,
+                                    px - pn * nx, py - pn * ny, pz - pn * nz, cp[K_T],
+                                    cp[GAMMA_T], cp[MU_S] * fabs, dt)  # fmt: skip
+        if cp[MU_R] > 0.0:
+            # v_r = -l n x (w_i - w_j) = l ((w_i x n) - (w_j x n))
+            lever = 2.0 * r[i] * r[j] / rs
+            frx, fry, frz = _spring(xr, s, nx, ny, nz, lever * crx, lever * cry, lever * crz,
+                                    lever * qrx, lever * qry, lever * qrz, cp[K_R], cp[GAMMA_R],
+                                    cp[MU_R] * fabs, dt)  # fmt: skip
+            tx = lever * (ny * frz - nz * fry)
+            ty = lever * (nz * frx - nx * frz)
+            tz = lever * (nx * fry - ny * frx)
     ftot = fn - cp[F_MAX]
     fx = ftot * nx + ftx
     fy = ftot * ny + fty
@@ -179,11 +190,20 @@ def wall_contact(i, x, r, kind, geo):
     return dist, ex * out / dist, ey * out / dist, pz / dist
 
 
+@njit(cache=True, inline="always")
+def _wall_relative(i, a, nx, ny, nz, v, w):
+    """Contact velocity v_i - a (w_i x n) against a resting wall, and w_i x n."""
+    cx = w[i, 1] * nz - w[i, 2] * ny
+    cy = w[i, 2] * nx - w[i, 0] * nz
+    cz = w[i, 0] * ny - w[i, 1] * nx
+    return v[i, 0] - a * cx, v[i, 1] - a * cy, v[i, 2] - a * cz, cx, cy, cz
+
+
 @njit(cache=True)
-def wall_force(i, wall, x, v, w, r, kind, geo, mu, hxt, hxr, cp, dt, f, tq):
+def wall_force(i, wall, x, v, w, vp, wp, r, kind, geo, mu, hxt, hxr, cp, dt, f, tq):
     """Add the force of wall `wall` on particle i; springs in hxt[i, wall], hxr[i, wall].
 
-    Returns delta / r_i (0 when not touching).
+    Velocities as in pair_force. Returns delta / r_i (0 when not touching).
     """
     dist, nx, ny, nz = wall_contact(i, x, r, kind[wall], geo[wall])
     delta = r[i] - dist
@@ -194,27 +214,27 @@ def wall_force(i, wall, x, v, w, r, kind, geo, mu, hxt, hxr, cp, dt, f, tq):
         _clear(hr, wall)
         return 0.0
     a = dist
-    cx = w[i, 1] * nz - w[i, 2] * ny
-    cy = w[i, 2] * nx - w[i, 0] * nz
-    cz = w[i, 0] * ny - w[i, 1] * nx
-    vx = v[i, 0] - a * cx
-    vy = v[i, 1] - a * cy
-    vz = v[i, 2] - a * cz
-    vn = vx * nx + vy * ny + vz * nz
-    fn = cp[K] * delta - cp[GAMMA] * vn
+    px, py, pz, qx, qy, qz = _wall_relative(i, a, nx, ny, nz, vp, wp)
+    pn = px * nx + py * ny + pz * nz
+    fn = cp[K] * delta - cp[GAMMA] * pn
     fabs = abs(fn)
     ftx = fty = ftz = 0.0
-    if mu[wall, 0] > 0.0:
-        ftx, fty, ftz = _spring(ht, wall, nx, ny, nz, vx - vn * nx, vy - vn * ny, vz - vn * nz,
-                                cp[K_T], cp[GAMMA_T], mu[wall, 0] * fabs, dt)  # fmt: skip
     tx = ty = tz = 0.0
-    if mu[wall, 1] > 0.0:
-        lever = r[i]
-        frx, fry, frz = _spring(hr, wall, nx, ny, nz, lever * cx, lever * cy, lever * cz,
-                                cp[K_R], cp[GAMMA_R], mu[wall, 1] * fabs, dt)  # fmt: skip
-        tx = lever * (ny * frz - nz * fry)
-        ty = lever * (nz * frx - nx * frz)
-        tz = lever * (nx * fry - ny * frx)
+    if mu[wall, 0] > 0.0 or mu[wall, 1] > 0.0:
+        ux, uy, uz, cx, cy, cz = _wall_relative(i, a, nx, ny, nz, v, w)
+        if mu[wall, 0] > 0.0:
+            un = ux * nx + uy * ny + uz * nz
+            ftx, fty, ftz = _spring(ht, wall, nx, ny, nz, ux - un * nx, uy - un * ny,
+                                    uz - un * nz, px - pn * nx, py - pn * ny, pz - pn * nz,
+                                    cp[K_T], cp[GAMMA_T], mu[wall, 0] * fabs, dt)  # fmt: skip
+        if mu[wall, 1] > 0.0:
+            lever = r[i]
+            frx, fry, frz = _spring(hr, wall, nx, ny, nz, lever * cx, lever * cy, lever * cz,
+                                    lever * qx, lever * qy, lever * qz, cp[K_R], cp[GAMMA_R],
+                                    mu[wall, 1] * fabs, dt)  # fmt: skip
+            tx = lever * (ny * frz - nz * fry)
+            ty = lever * (nz * frx - nx * frz)
+            tz = lever * (nx * fry - ny * frx)
     f[i, 0] += fn * nx + ftx
     f[i, 1] += fn * ny + fty
     f[i, 2] += fn * nz + ftz
@@ -227,6 +247,8 @@ def wall_force(i, wall, x, v, w, r, kind, geo, mu, hxt, hxr, cp, dt, f, tq):
 @njit(cache=True)
 def evaluate_pairs(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
     """Evaluate P independent pairs (arrays of shape (P, 3) / (P,)); for tests and tools.
+
+    One velocity serves springs and dashpots (vp = v), as between steps.
 
     Returns (force on i, torque on i, torque on j) as (P, 3) arrays; xt, xr are updated in place.
     """
@@ -245,6 +267,6 @@ def evaluate_pairs(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
         r[0], r[1] = ri[p], rj[p]
         f[:] = 0.0
         tq[:] = 0.0
-        pair_force(0, 1, p, x, v, w, r, xt, xr, cp, dt, f, tq)
+        pair_force(0, 1, p, x, v, w, v, w, r, xt, xr, cp, dt, f, tq)
         force[p], ti[p], tj[p] = f[0], tq[0], tq[1]
     return force, ti, tj

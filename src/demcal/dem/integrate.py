@@ -25,16 +25,21 @@ DONE, REBUILD, OVERLAP, NONFINITE = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def kick_drift(lo, hi, x, v, w, f, tq, inv_m, inv_i, x0, dt):
-    """First half kick and drift of particles lo..hi; returns the largest squared displacement
+def kick_drift(lo, hi, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt):
+    """First half kick and drift of particles lo..hi, and the velocities predicted at the end of
+    the step for the dashpots (vp = v_half + dt/2 F/m); returns the largest squared displacement
     since the last neighbour build."""
     h = 0.5 * dt
     md = 0.0
     for i in range(lo, hi):
         d2 = 0.0
         for c in range(3):
-            v[i, c] += h * f[i, c] * inv_m[i]
-            w[i, c] += h * tq[i, c] * inv_i[i]
+            dv = h * f[i, c] * inv_m[i]
+            dw = h * tq[i, c] * inv_i[i]
+            v[i, c] += dv
+            w[i, c] += dw
+            vp[i, c] = v[i, c] + dv
+            wp[i, c] = w[i, c] + dw
             x[i, c] += dt * v[i, c]
             d2 += (x[i, c] - x0[i, c]) ** 2
         md = max(md, d2)
@@ -58,42 +63,42 @@ def final_kick(lo, hi, x, v, w, f, tq, inv_m, inv_i, dt):
 
 
 @njit(cache=True)
-def pair_rows(lo, hi, offsets, nbr, x, v, w, r, xt, xr, cp, dt, f, tq):
+def pair_rows(lo, hi, offsets, nbr, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq):
     """Pair forces of list rows lo..hi into f, tq; returns the largest overlap ratio."""
     worst = 0.0
     for i in range(lo, hi):
         for s in range(offsets[i], offsets[i + 1]):
-            worst = max(worst, pair_force(i, nbr[s], s, x, v, w, r, xt, xr, cp, dt, f, tq))
+            worst = max(worst, pair_force(i, nbr[s], s, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq))
     return worst
 
 
 @njit(cache=True)
-def body_and_walls(lo, hi, x, v, w, r, m, g, ext, kind, geo, mu, wxt, wxr, cp, dt, f, tq):
+def body_and_walls(lo, hi, x, v, w, vp, wp, r, m, g, ext, kind, geo, mu, wxt, wxr, cp, dt, f, tq):
     """Gravity, external forces and wall contacts of particles lo..hi; largest overlap ratio."""
     worst = 0.0
     for i in range(lo, hi):
         for c in range(3):
             f[i, c] += m[i] * g[c] + ext[i, c]
         for wall in range(kind.shape[0]):
-            worst = max(worst, wall_force(i, wall, x, v, w, r, kind, geo, mu, wxt, wxr, cp, dt,
+            worst = max(worst, wall_force(i, wall, x, v, w, vp, wp, r, kind, geo, mu, wxt, wxr, cp, dt,
                                           f, tq))  # fmt: skip
     return worst
 
 
 @njit(cache=True)
-def forces_serial(x, v, w, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt,
+def forces_serial(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt,
                   f, tq):  # fmt: skip
     """All forces and torques; dt advances the springs (0 re-evaluates). Returns worst overlap."""
     f[:] = 0.0
     tq[:] = 0.0
     n = x.shape[0]
-    a = pair_rows(0, n, offsets, nbr, x, v, w, r, xt, xr, cp, dt, f, tq)
-    b = body_and_walls(0, n, x, v, w, r, m, g, ext, kind, geo, mu, wxt, wxr, cp, dt, f, tq)
+    a = pair_rows(0, n, offsets, nbr, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq)
+    b = body_and_walls(0, n, x, v, w, vp, wp, r, m, g, ext, kind, geo, mu, wxt, wxr, cp, dt, f, tq)
     return max(a, b)
 
 
 @njit(cache=True, parallel=True)
-def forces_chunked(x, v, w, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt,
+def forces_chunked(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt,
                    f, tq, rows, parts, fb, tb):  # fmt: skip
     """forces_serial with pair rows split at `rows` into per-chunk buffers fb, tb (C, N, 3),
     summed in chunk order per particle range `parts`."""
@@ -104,7 +109,7 @@ def forces_chunked(x, v, w, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, m
         tc = tb[c]
         fc[:] = 0.0
         tc[:] = 0.0
-        worst[c] = pair_rows(rows[c], rows[c + 1], offsets, nbr, x, v, w, r, xt, xr, cp, dt,
+        worst[c] = pair_rows(rows[c], rows[c + 1], offsets, nbr, x, v, w, vp, wp, r, xt, xr, cp, dt,
                              fc, tc)  # fmt: skip
     for c in prange(n_chunks):
         for i in range(parts[c], parts[c + 1]):
@@ -116,13 +121,13 @@ def forces_chunked(x, v, w, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, m
                     st += tb[k, i, a]
                 f[i, a] = sf
                 tq[i, a] = st
-        worst[n_chunks + c] = body_and_walls(parts[c], parts[c + 1], x, v, w, r, m, g, ext, kind,
+        worst[n_chunks + c] = body_and_walls(parts[c], parts[c + 1], x, v, w, vp, wp, r, m, g, ext, kind,
                                              geo, mu, wxt, wxr, cp, dt, f, tq)  # fmt: skip
     return worst.max()
 
 
 @njit(cache=True)
-def run_serial(n_steps, pending, x, v, w, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2,
+def run_serial(n_steps, pending, x, v, w, vp, wp, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2,
                offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt, max_ratio):  # fmt: skip
     """Up to n_steps steps; `pending` = the first step's drift is done, forces are due.
 
@@ -132,10 +137,10 @@ def run_serial(n_steps, pending, x, v, w, f, tq, r, m, inv_m, inv_i, g, ext, x0,
     n = x.shape[0]
     for s in range(n_steps):
         if not pending:
-            if kick_drift(0, n, x, v, w, f, tq, inv_m, inv_i, x0, dt) > half_skin2:
+            if kick_drift(0, n, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt) > half_skin2:
                 return s, REBUILD, 0.0
         pending = False
-        worst = forces_serial(x, v, w, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu,
+        worst = forces_serial(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu,
                               wxt, wxr, dt, f, tq)  # fmt: skip
         bad = final_kick(0, n, x, v, w, f, tq, inv_m, inv_i, dt)
         if bad >= 0:
@@ -146,11 +151,11 @@ def run_serial(n_steps, pending, x, v, w, f, tq, r, m, inv_m, inv_i, g, ext, x0,
 
 
 @njit(cache=True, parallel=True)
-def _kick_drift_chunks(parts, x, v, w, f, tq, inv_m, inv_i, x0, dt):
+def _kick_drift_chunks(parts, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt):
     n_chunks = parts.shape[0] - 1
     md = np.zeros(n_chunks)
     for c in prange(n_chunks):
-        md[c] = kick_drift(parts[c], parts[c + 1], x, v, w, f, tq, inv_m, inv_i, x0, dt)
+        md[c] = kick_drift(parts[c], parts[c + 1], x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt)
     return md.max()
 
 
@@ -167,16 +172,16 @@ def _final_kick_chunks(parts, x, v, w, f, tq, inv_m, inv_i, dt):
 
 
 @njit(cache=True)
-def run_chunked(n_steps, pending, x, v, w, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2,
+def run_chunked(n_steps, pending, x, v, w, vp, wp, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2,
                 offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt, max_ratio, rows, parts,
                 fb, tb):  # fmt: skip
     """run_serial over fixed chunks with numba threads (same returns)."""
     for s in range(n_steps):
         if not pending:
-            if _kick_drift_chunks(parts, x, v, w, f, tq, inv_m, inv_i, x0, dt) > half_skin2:
+            if _kick_drift_chunks(parts, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt) > half_skin2:
                 return s, REBUILD, 0.0
         pending = False
-        worst = forces_chunked(x, v, w, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu,
+        worst = forces_chunked(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu,
                                wxt, wxr, dt, f, tq, rows, parts, fb, tb)  # fmt: skip
         bad = _final_kick_chunks(parts, x, v, w, f, tq, inv_m, inv_i, dt)
         if bad >= 0:

@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import stats
 
 #: Lowest diameter a table extension may reach, as a fraction of the first table diameter.
 MIN_DIAMETER_FRACTION = 0.1
@@ -140,7 +139,10 @@ class LogNormalPSD:
     def d_max(self) -> float:
         return self.median * self.gsd**LOGNORMAL_TAIL
 
-    def _truncated(self, median: float) -> tuple[stats.rv_continuous, float, float]:
+    def _truncated(self, median: float):
+        # scipy.stats costs ~1 s to import: load it only for log-normal PSDs.
+        from scipy import stats
+
         dist = stats.lognorm(s=self._sigma, scale=median)
         return dist, float(dist.cdf(self.d_min)), float(dist.cdf(self.d_max))
 

@@ -26,8 +26,9 @@ def _png(fig: plt.Figure) -> bytes:
     return buffer.getvalue()
 
 
-def parameters_vs_aor(tables: Sequence[pd.DataFrame], target: float, ranges: ParameterRanges,
-                      title: str = "") -> bytes:
+def parameters_vs_aor(
+    tables: Sequence[pd.DataFrame], target: float, ranges: ParameterRanges, title: str = ""
+) -> bytes:
     """Each parameter against the simulated AoR, points coloured by iteration, target as a line."""
     fig, axes = plt.subplots(2, 2, figsize=(9, 7), sharey=True, constrained_layout=True)
     colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.9, max(len(tables), 1)))
@@ -66,23 +67,33 @@ def sigma_ess(states: Sequence[dict], title: str = "") -> bytes:
 
 
 def posterior(state: dict, table: pd.DataFrame, ranges: ParameterRanges, title: str = "") -> bytes:
-    """Marginal posterior of each parameter: weighted histogram of the last iteration."""
+    """Marginal posterior of each parameter: weighted histogram of the last iteration.
+
+    The bins span the samples of that iteration, which have usually contracted far inside the
+    box; the axis label gives the configured range for scale.
+    """
     weights = np.asarray(state["weights"], dtype=float)
     fig, axes = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
     for ax, name, lo, hi in zip(axes.flat, PARAMETERS, ranges.lower, ranges.upper, strict=True):
-        edges = np.linspace(lo, hi, 16) if hi > lo else np.array([lo - 0.5, lo + 0.5])
-        ax.hist(table[name].to_numpy(dtype=float), bins=edges, weights=weights,
-                color="steelblue", edgecolor="white")
+        values = table[name].to_numpy(dtype=float)
+        v_lo, v_hi = values.min(), values.max()
+        edges = np.linspace(v_lo, v_hi, 21) if v_hi > v_lo else np.array([v_lo, v_lo + 1e-9])
+        ax.hist(values, bins=edges, weights=weights, color="steelblue", edgecolor="white")
         ax.axvline(state["posterior"]["mean"][name], color="crimson", ls="--", label="mean")
-        ax.set_xlabel(_LABELS[name])
+        ax.set_xlabel(f"{_LABELS[name]}  (range [{lo:g}, {hi:g}])")
         ax.set_ylabel("posterior weight")
     axes.flat[0].legend(fontsize=8)
     fig.suptitle(f"{title}: marginal posterior, iteration {state['iteration']}")
     return _png(fig)
 
 
-def render_figures(states: Sequence[dict], tables: Sequence[pd.DataFrame], target: float,
-                   ranges: ParameterRanges, title: str = "") -> dict[str, bytes]:
+def render_figures(
+    states: Sequence[dict],
+    tables: Sequence[pd.DataFrame],
+    target: float,
+    ranges: ParameterRanges,
+    title: str = "",
+) -> dict[str, bytes]:
     """All figures of a study, keyed by FIGURE_NAMES."""
     return {
         "parameters_vs_aor.png": parameters_vs_aor(tables, target, ranges, title),

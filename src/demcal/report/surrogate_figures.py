@@ -67,12 +67,14 @@ def candidates_figure(validations: Sequence[dict]) -> bytes:
                     ha="center", fontsize=8)
         x0 += len(rows) + 1
         target, tol = val["target"], val["tolerance"]
-    if validations:
+    if not validations:
+        ax.text(0.5, 0.5, "no validation runs yet", ha="center", transform=ax.transAxes)
+    else:
         ax.axhspan(target - tol, target + tol, color="tab:green", alpha=0.12,
                    label="target +/- tolerance")
+        ax.legend(fontsize=8, loc="upper right")
     ax.set_xlabel("candidate")
     ax.set_ylabel("AoR (deg)")
-    ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     return _png(fig)
 

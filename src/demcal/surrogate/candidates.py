@@ -80,7 +80,10 @@ def select_candidates(grid: GridResult, k: int, tolerance: float, *,
     distinct = len(chosen) >= k
     if not distinct:
         # the kept points cannot give K points min_distance apart: fill up by plain
-        # farthest-point order so the validation fan-out keeps its fixed size
+        # farthest-point order (if need be ignoring the exclusion) so the validation
+        # fan-out keeps its fixed size K * replicates
+        if len(pool) < k:
+            pool = np.arange(len(points))
         chosen = farthest_point(points[pool], k, 0.0)
     rows = pool[chosen]
     return Selection(points[rows], grid.predicted[rows], tol, float(tolerance), widenings,

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import joblib
@@ -26,12 +27,24 @@ class RFSurrogate:
     """A fitted forest; `predict` takes unit-scaled inputs (n, 4) and returns AoR in degrees."""
 
     forest: RandomForestRegressor
+    threads: int = 1
 
     def predict(self, x_unit: np.ndarray) -> np.ndarray:
-        return self.forest.predict(np.asarray(x_unit, dtype=np.float64)).astype(np.float64)
+        """Mean over trees, summed in tree order for every point whatever `threads` is.
+
+        sklearn's own n_jobs > 1 adds the trees' outputs in thread-arrival order, which changes
+        the last bits from run to run; splitting the points over threads keeps results exact.
+        """
+        x = np.asarray(x_unit, dtype=np.float64)
+        self.forest.set_params(n_jobs=1)
+        if self.threads == 1 or len(x) < 1000:
+            return self.forest.predict(x).astype(np.float64)
+        parts = np.array_split(x, self.threads)
+        with ThreadPoolExecutor(self.threads) as pool:  # tree traversal releases the GIL
+            return np.concatenate(list(pool.map(self.forest.predict, parts))).astype(np.float64)
 
     def set_threads(self, threads: int) -> None:
-        self.forest.set_params(n_jobs=threads)
+        self.threads = threads
 
     def save(self, path, extra: dict | None = None) -> None:
         buffer = io.BytesIO()
@@ -56,7 +69,7 @@ def train_rf(data: Dataset, *, n_trees: int = 200, max_depth: int | None = None,
                                    min_samples_leaf=min_samples_leaf, random_state=seed,
                                    n_jobs=threads)
     forest.fit(data.x_train, data.y_train)
-    model = RFSurrogate(forest)
+    model = RFSurrogate(forest, threads)
     pred = model.predict(data.x_test)
     metrics = {
         "method": "rf",

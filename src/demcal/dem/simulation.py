@@ -1,0 +1,345 @@
+"""The Simulation: particle state (structure of arrays), neighbour list, time loop.
+
+>>> import numpy as np
+>>> from demcal.dem import ContactModel, Plane, Simulation, Walls
+>>> model = ContactModel.from_collision(collision_time=1e-4, restitution=0.5, reference_mass=1e-8)
+>>> floor = Walls(planes=(Plane(point=(0, 0, 0), normal=(0, 0, 1)),))
+>>> sim = Simulation(np.array([[0.0, 0.0, 1e-4]]), np.array([1e-4]), 2500.0, model, floor, 5e-6)
+>>> sim.run(1000).ok
+True
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from demcal.dem import integrate, neighbours
+from demcal.dem.model import ContactModel
+from demcal.dem.walls import Casing, Walls, pack_walls
+from demcal.errors import ConfigError
+
+_MAX_CELLS_PER_PARTICLE = 4
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """Result of Simulation.run: ok is False after a blow-up, with the reason."""
+
+    ok: bool
+    reason: str
+    steps_done: int
+
+
+@dataclass(frozen=True)
+class Energies:
+    kinetic: float
+    rotational: float
+    elastic: float
+    potential: float
+
+    @property
+    def total(self) -> float:
+        return self.kinetic + self.rotational + self.elastic + self.potential
+
+
+def _array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    a = np.array(value, dtype=np.float64, order="C")
+    if a.shape != shape or not np.isfinite(a).all():
+        raise ConfigError("<Simulation>", name, f"array of shape {a.shape}",
+                          f"finite numbers of shape {shape}")  # fmt: skip
+    return a
+
+
+class Simulation:
+    """Soft-sphere DEM of spheres with the contact law of `model` between `walls`.
+
+    Args:
+        positions, radii: (N, 3) and (N,) in metres; density: kg/m^3 (scalar or (N,)).
+        dt: time step; gravity: acceleration vector; max_overlap_fraction: blow-up threshold
+        (overlap / smaller radius). threads: 1 = serial; n > 1 = numba threads over n fixed
+        chunks (numba's OpenMP layer; results depend on n, not on the cores available).
+        skin: Verlet skin (default 0.5 * smallest radius); reorder_interval: particles are
+        sorted in cell order every that many neighbour rebuilds.
+
+    The state properties are read-only views; change state through `set_state`.
+    """
+
+    def __init__(self, positions, radii, density, model: ContactModel, walls: Walls, dt: float,
+                 gravity=(0.0, 0.0, -9.81), threads: int = 1, max_overlap_fraction: float = 0.5,
+                 skin: float | None = None, velocities=None, angular_velocities=None,
+                 reorder_interval: int = 20) -> None:  # fmt: skip
+        radii = np.array(radii, dtype=np.float64)
+        n = radii.shape[0] if radii.ndim == 1 else -1
+        if n < 0 or not (np.isfinite(radii).all() and (radii > 0).all()):
+            raise ConfigError("<Simulation>", "radii", radii.shape, "a 1-d array of numbers > 0")
+        self._x = _array("positions", positions, (n, 3))
+        self._v = _array("velocities", np.zeros((n, 3)) if velocities is None else velocities,
+                         (n, 3))  # fmt: skip
+        self._w = _array("angular_velocities",
+                         np.zeros((n, 3)) if angular_velocities is None else angular_velocities,
+                         (n, 3))  # fmt: skip
+        rho = np.broadcast_to(np.asarray(density, dtype=np.float64), (n,)).copy()
+        if not (np.isfinite(rho).all() and (rho > 0).all()):
+            raise ConfigError("<Simulation>", "density", density, "numbers > 0")
+        for key, value, ok in (
+            ("dt", dt, dt > 0),
+            ("max_overlap_fraction", max_overlap_fraction, max_overlap_fraction > 0),
+            ("skin", skin, skin is None or skin > 0),
+        ):
+            if not ok or (value is not None and not math.isfinite(value)):
+                raise ConfigError("<Simulation>", key, value, "a number > 0")
+        if not isinstance(threads, int) or threads < 1:
+            raise ConfigError("<Simulation>", "threads", threads, "an integer >= 1")
+        if not isinstance(reorder_interval, int) or reorder_interval < 1:
+            raise ConfigError("<Simulation>", "reorder_interval", reorder_interval,
+                              "an integer >= 1")  # fmt: skip
+        self._r = radii
+        self._m = rho * 4.0 / 3.0 * np.pi * radii**3
+        self._inertia = 0.4 * self._m * radii**2
+        self._ids = np.arange(n, dtype=np.int64)
+        self._ext = np.zeros((n, 3))
+        self._f = np.zeros((n, 3))
+        self._tq = np.zeros((n, 3))
+        self._vp = np.zeros((n, 3))  # predicted velocities of the step in progress
+        self._wp = np.zeros((n, 3))
+        self.model = model
+        self._cp = model.packed()
+        self.dt = float(dt)
+        self.gravity = gravity
+        self.threads = threads
+        self.max_overlap_fraction = float(max_overlap_fraction)
+        self.skin = float(skin) if skin is not None else 0.5 * (radii.min() if n else 1.0)
+        self.reorder_interval = reorder_interval
+        self._walls = walls.all()
+        self._kind, self._geo, self._mu = pack_walls(self._walls)
+        self._wxt = np.zeros((n, len(self._walls), 3))
+        self._wxr = np.zeros((n, len(self._walls), 3))
+        self._offsets = np.zeros(n + 1, dtype=np.int64)
+        self._nbr = np.zeros(0, dtype=np.int64)
+        self._xt = np.zeros((0, 3))
+        self._xr = np.zeros((0, 3))
+        self._x0 = self._x.copy()
+        self._deletion_z: float | None = None
+        self._list_stale = True  # positions changed outside the time loop
+        self._forces_stale = True  # forces must be re-evaluated before the next step
+        self._pending = False  # a step's drift is done, its forces are due
+        self._failure = ""
+        self.time = 0.0
+        self.step_count = 0
+        self.rebuilds = 0
+
+    # -- state -------------------------------------------------------------------------------
+    @staticmethod
+    def _view(a: np.ndarray) -> np.ndarray:
+        view = a.view()
+        view.flags.writeable = False
+        return view
+
+    positions = property(lambda self: self._view(self._x))
+    velocities = property(lambda self: self._view(self._v))
+    angular_velocities = property(lambda self: self._view(self._w))
+    radii = property(lambda self: self._view(self._r))
+    masses = property(lambda self: self._view(self._m))
+    ids = property(lambda self: self._view(self._ids))
+    forces = property(lambda self: self._view(self._f))
+    n_particles = property(lambda self: int(self._r.shape[0]))
+
+    @property
+    def gravity(self) -> np.ndarray:
+        return self._view(self._g)
+
+    @gravity.setter
+    def gravity(self, value) -> None:
+        self._g = _array("gravity", value, (3,))
+        self._forces_stale = True
+
+    @property
+    def external_forces(self) -> np.ndarray:
+        """Constant force per particle added every step (N, 3); set with set_state."""
+        return self._view(self._ext)
+
+    def set_state(self, positions=None, velocities=None, angular_velocities=None,
+                  external_forces=None) -> None:  # fmt: skip
+        """Replace parts of the state (arrays of shape (N, 3)); contact history is kept."""
+        n = self.n_particles
+        for name, value in (("positions", positions), ("velocities", velocities),
+                            ("angular_velocities", angular_velocities),
+                            ("external_forces", external_forces)):  # fmt: skip
+            if value is not None:
+                attr = {"positions": "_x", "velocities": "_v", "angular_velocities": "_w",
+                        "external_forces": "_ext"}[name]  # fmt: skip
+                setattr(self, attr, _array(name, value, (n, 3)))
+        self._list_stale |= positions is not None
+        self._forces_stale = True
+
+    # -- walls and deletion ----------------------------------------------------------------
+    def remove_casing(self) -> None:
+        """Remove the casing wall (and its contact history) at once."""
+        keep = [k for k, wall in enumerate(self._walls) if not isinstance(wall, Casing)]
+        self._walls = [self._walls[k] for k in keep]
+        self._kind, self._geo, self._mu = pack_walls(self._walls)
+        self._wxt = np.ascontiguousarray(self._wxt[:, keep])
+        self._wxr = np.ascontiguousarray(self._wxr[:, keep])
+        self._forces_stale = True
+
+    def set_deletion_plane(self, z: float | None) -> None:
+        """From now on remove particles whose centre is below z (checked at neighbour rebuilds,
+        at the end of each run and before energies); None switches deletion off."""
+        self._deletion_z = None if z is None else float(z)
+
+    def delete_below(self, z: float) -> int:
+        """Remove every particle whose centre is below z now; returns how many were removed."""
+        return self._compact(self._x[:, 2] >= z)
+
+    def _compact(self, keep: np.ndarray) -> int:
+        removed = int(keep.size - np.count_nonzero(keep))
+        if removed:
+            remap = np.where(keep, np.cumsum(keep) - 1, -1).astype(np.int64)
+            self._permute(np.flatnonzero(keep))
+            self._rebuild_list(remap)
+            self._forces_stale = True
+        return removed
+
+    def _permute(self, index: np.ndarray) -> None:
+        for attr in ("_x", "_v", "_w", "_vp", "_wp", "_f", "_tq", "_r", "_m", "_inertia", "_ids", "_ext",
+                     "_wxt", "_wxr"):  # fmt: skip
+            setattr(self, attr, np.ascontiguousarray(getattr(self, attr)[index]))
+
+    # -- neighbour list --------------------------------------------------------------------
+    @property
+    def _reach(self) -> float:
+        return self.model.adhesion_range + self.skin
+
+    def _rebuild(self) -> None:
+        """Delete below the deletion plane, sort in cell order now and then, rebuild the list."""
+        n = self.n_particles
+        remap = np.arange(n, dtype=np.int64)
+        if self._deletion_z is not None:
+            keep = self._x[:, 2] >= self._deletion_z
+            if not keep.all():
+                remap = np.where(keep, np.cumsum(keep) - 1, -1).astype(np.int64)
+                self._permute(np.flatnonzero(keep))
+        if self.rebuilds % self.reorder_interval == 0 and self.n_particles > 1:
+            _, cell_size, _, _, order = self._cells()
+            inverse = np.empty_like(order)
+            inverse[order] = np.arange(order.size)
+            self._permute(order)
+            remap = np.where(remap >= 0, inverse[np.maximum(remap, 0)], -1)
+        self._rebuild_list(remap)
+
+    def _cells(self):
+        cell_size = 2.0 * (self._r.max() if self.n_particles else 1.0) + self._reach
+        lo, cs, dims = neighbours.make_grid(self._x, cell_size,
+                                            _MAX_CELLS_PER_PARTICLE * self.n_particles + 64)
+        cell, start, order = neighbours.cell_sort(self._x, lo, cs, dims)
+        return dims, cs, cell, start, order
+
+    def _rebuild_list(self, remap: np.ndarray) -> None:
+        dims, _, cell, start, order = self._cells()
+        build = neighbours.half_list if self.threads == 1 else neighbours.half_list_parallel
+        offsets, nbr = build(self._x, self._r, self._reach, cell, start, order, dims)
+        self._xt, self._xr = neighbours.transfer_history(self._offsets, self._nbr, self._xt,
+                                                         self._xr, remap, offsets, nbr)
+        self._offsets, self._nbr = offsets, nbr
+        self._x0 = self._x.copy()
+        self._list_stale = False
+        self.rebuilds += 1
+        if self.threads > 1:
+            n = self.n_particles
+            self._rows = neighbours.balanced_chunks(offsets, self.threads)
+            self._parts = neighbours.even_chunks(n, self.threads)
+            if getattr(self, "_fb", np.zeros((0, 0, 3))).shape[1] != n:
+                self._fb = np.zeros((self.threads, n, 3))
+                self._tb = np.zeros((self.threads, n, 3))
+
+    # -- time loop -------------------------------------------------------------------------
+    def _common_args(self, vp, wp):
+        return (self._x, self._v, self._w, vp, wp, self._r, self._m, self._g, self._ext, self._offsets,
+                self._nbr, self._xt, self._xr, self._cp, self._kind, self._geo, self._mu,
+                self._wxt, self._wxr)  # fmt: skip
+
+    def _refresh_forces(self) -> None:
+        """Re-evaluate forces at the current time without advancing the springs."""
+        if self._list_stale:
+            self._rebuild()
+        # Between steps the velocities are known at the force time: they serve the dashpots.
+        integrate.forces_serial(*self._common_args(self._v, self._w), 0.0, self._f, self._tq)
+        self._forces_stale = False
+
+    def run(self, n_steps: int) -> StepOutcome:
+        """Advance n_steps time steps; stops early (ok=False) on a blow-up, never raises."""
+        if self._failure:
+            return StepOutcome(False, self._failure, 0)
+        if self.threads > 1:
+            numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+        if self._forces_stale and not self._pending:
+            self._refresh_forces()
+        done = 0
+        while done < n_steps:
+            if self._pending and self._list_stale:
+                self._rebuild()
+            args = (n_steps - done, self._pending, self._x, self._v, self._w, self._vp, self._wp,
+                    self._f, self._tq,
+                    self._r, self._m, 1.0 / self._m, 1.0 / self._inertia, self._g, self._ext,
+                    self._x0, (0.5 * self.skin) ** 2, self._offsets, self._nbr, self._xt,
+                    self._xr, self._cp, self._kind, self._geo, self._mu, self._wxt, self._wxr,
+                    self.dt, self.max_overlap_fraction)  # fmt: skip
+            if self.threads == 1:
+                steps, code, value = integrate.run_serial(*args)
+            else:
+                steps, code, value = integrate.run_chunked(*args, self._rows, self._parts,
+                                                           self._fb, self._tb)  # fmt: skip
+            done += steps
+            self.step_count += steps
+            self.time = self.step_count * self.dt
+            self._pending = code == integrate.REBUILD
+            if self._pending:
+                self._list_stale = True
+            elif code != integrate.DONE:
+                self._failure = self._describe(code, value)
+                return StepOutcome(False, self._failure, done)
+        if self._deletion_z is not None and not self._pending:
+            self._compact(self._x[:, 2] >= self._deletion_z)
+        return StepOutcome(True, "", done)
+
+    def _describe(self, code: int, value: float) -> str:
+        where = f"at step {self.step_count} (t = {self.time:.6g} s)"
+        if code == integrate.NONFINITE:
+            return f"non-finite state of particle id {self._ids[int(value)]} {where}"
+        return (f"overlap {value:.3g} x the smaller radius exceeds max_overlap_fraction "
+                f"{self.max_overlap_fraction} {where}; the time step is too large")  # fmt: skip
+
+    def energies(self) -> Energies:
+        """Kinetic, rotational, elastic and potential energy (z measured from the pedestal top)."""
+        if self._pending:
+            raise RuntimeError("energies are defined between steps")  # cannot happen via run()
+        if self._deletion_z is not None:
+            self._compact(self._x[:, 2] >= self._deletion_z)
+        if self._list_stale:
+            self._rebuild()
+        e = integrate.energies(self._x, self._v, self._w, self._r, self._m, self._inertia,
+                               self._g, self._offsets, self._nbr, self._xt, self._xr, self._cp,
+                               self._kind, self._geo, self._wxt, self._wxr)  # fmt: skip
+        return Energies(*e)
+
+    def contacts(self) -> int:
+        """Number of overlapping particle pairs (for statistics; walls not counted)."""
+        if self._list_stale:
+            self._rebuild()
+        i = np.repeat(np.arange(self.n_particles), np.diff(self._offsets))
+        d = np.linalg.norm(self._x[i] - self._x[self._nbr], axis=1)
+        return int(np.count_nonzero(self._r[i] + self._r[self._nbr] - d > 0))
+
+
+def _set_threading_layer() -> None:
+    # TBB (picked automatically when some package installs it) made 2 threads slower than 1.
+    if "NUMBA_THREADING_LAYER" not in os.environ:
+        numba.config.THREADING_LAYER = "omp"
+
+
+_set_threading_layer()
