@@ -5,8 +5,9 @@ and append one JSON line per run to --out, so a partial run leaves a usable tabl
 turns such a file into the Markdown table of the docs. Run in the background, one thread:
 
     NUMBA_NUM_THREADS=1 nohup python benchmarks/bench_heap.py --sizes 6 8 10 12 15 \
-        --seeds 5 --out results/bench_heap/runs.jsonl > results/bench_heap/log.txt 2>&1 &
-    python benchmarks/bench_heap.py --summary results/bench_heap/runs.jsonl
+        --seed-counts 5 5 3 2 1 --sets A --out results/bench_heap/runs_A.jsonl \
+        > results/bench_heap/log_A.txt 2>&1 &      # and the same with B, in parallel
+    python benchmarks/bench_heap.py --summary results/bench_heap/runs*.jsonl
 """
 
 from __future__ import annotations
@@ -38,8 +39,10 @@ def run(args) -> None:
         for line in out.read_text().splitlines():
             row = json.loads(line)
             done.add((row["size_factor"], row["set"], row["seed"]))
-    for f in args.sizes:
-        seeds = args.seeds_large if f >= args.large_from else args.seeds
+    counts = args.seed_counts or [args.seeds] * len(args.sizes)
+    if len(counts) != len(args.sizes):
+        raise SystemExit("--seed-counts needs one count per --sizes entry")
+    for f, seeds in zip(args.sizes, counts, strict=True):
         for seed in range(1, seeds + 1):
             for name in args.sets:
                 if (f, name, seed) in done:
@@ -70,8 +73,8 @@ def run(args) -> None:
                 print(json.dumps(row), flush=True)
 
 
-def summary(path: str) -> str:
-    runs = pd.read_json(path, lines=True)
+def summary(paths: list[str]) -> str:
+    runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
     ok = runs[runs.status == "ok"]
     table = ok.groupby(["size_factor", "set"]).agg(
         seeds=("seed", "count"),
@@ -105,11 +108,17 @@ def main() -> None:
         "--sets", nargs="+", default=sorted(PARAMETER_SETS), choices=sorted(PARAMETER_SETS)
     )
     parser.add_argument("--seeds", type=int, default=5, help="seeds per f")
-    parser.add_argument("--seeds-large", type=int, default=3, help="seeds for f >= --large-from")
-    parser.add_argument("--large-from", type=float, default=15)
+    parser.add_argument(
+        "--seed-counts",
+        type=int,
+        nargs="+",
+        help="seeds for each entry of --sizes (instead of --seeds)",
+    )
     parser.add_argument("--max-wall-time", type=float, default=3600.0)
     parser.add_argument("--out", default="results/bench_heap/runs.jsonl")
-    parser.add_argument("--summary", metavar="RUNS.jsonl", help="print the table of a run file")
+    parser.add_argument(
+        "--summary", metavar="RUNS.jsonl", nargs="+", help="print the table of run files"
+    )
     args = parser.parse_args()
     if args.summary:
         print(f"machine: {platform.node()} {platform.processor()} {os.cpu_count()} cpus")

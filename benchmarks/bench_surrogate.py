@@ -2,8 +2,8 @@
 
 Synthetic AoR tables (AoR = 20 + 10 mu_s + 15 mu_r + 5 Bo - 2 e + N(0, 0.5^2)) of the given row
 counts stand in for DEM results. Each grid evaluation runs in a fresh process so its peak RSS
-(getrusage ru_maxrss, above the process's RSS after loading the model) and tracemalloc peak
-(NumPy buffers) belong to the grid alone.
+(VmHWM after resetting it via /proc/self/clear_refs, minus the RSS after loading the model)
+and tracemalloc peak (NumPy buffers) belong to the grid alone.
 
     python benchmarks/bench_surrogate.py --rows 100 600 --search-size 10 --threads 1
 """
@@ -43,19 +43,42 @@ def synthetic(rows: int, seed: int = 0) -> Dataset:
     return Dataset(*split_arrays(x, y, seed), RANGES, {}, ())
 
 
+def _rss_kb(field: str) -> float:
+    """VmRSS (current) or VmHWM (peak since the last reset) of this process, in kB."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(field + ":"):
+            return float(line.split()[1])
+    return float("nan")
+
+
+def _reset_peak_rss() -> None:
+    """Linux: writing 5 to clear_refs resets VmHWM, so the peak that follows is the grid's."""
+    Path("/proc/self/clear_refs").write_text("5")
+
+
 def grid_job(kind: str, model_path: str, n: int, threads: int) -> dict:
     """Runs in a child process: load the model, then evaluate the n^4 grid."""
     predict, _, _ = load_surrogate(kind, model_path, threads)
-    base_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    predict(np.zeros((2, 4)))  # warm-up allocations are not the grid's
+    base_kb = _rss_kb("VmRSS")
+    _reset_peak_rss()
     tracemalloc.start()
     grid = evaluate_grid(predict, n, 33.0, tolerances=[0.033 * 2**k for k in range(16)])
     _, traced_peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return {"kind": kind, "n": n, "points": grid.size, "seconds": grid.seconds,
-            "rss_peak_mb": peak_kb / 1024, "rss_growth_mb": (peak_kb - base_kb) / 1024,
-            "tracemalloc_peak_mb": traced_peak / 2**20,
-            "within_0.1pct": grid.count_within(0.033)}
+    peak_kb = _rss_kb("VmHWM")
+    return {
+        "kind": kind,
+        "n": n,
+        "points": grid.size,
+        "seconds": grid.seconds,
+        "rss_before_mb": base_kb / 1024,
+        "rss_peak_mb": peak_kb / 1024,
+        "rss_growth_mb": (peak_kb - base_kb) / 1024,
+        "ru_maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "tracemalloc_peak_mb": traced_peak / 2**20,
+        "within_0.1pct": grid.count_within(0.033),
+    }
 
 
 def main() -> None:
@@ -66,16 +89,22 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", help="JSON file for the numbers")
     args = parser.parse_args()
-    results = {"date": time.strftime("%Y-%m-%d %H:%M %Z"), "machine": platform.platform(),
-               "cpus": os.cpu_count(), "load_before": os.getloadavg(), "threads": args.threads,
-               "runs": []}
+    results = {
+        "date": time.strftime("%Y-%m-%d %H:%M %Z"),
+        "machine": platform.platform(),
+        "cpus": os.cpu_count(),
+        "load_before": os.getloadavg(),
+        "threads": args.threads,
+        "runs": [],
+    }
     spawn = get_context("spawn")
     with tempfile.TemporaryDirectory() as tmp:
         for rows in args.rows:
             data = synthetic(rows)
             nn_model, nn_metrics = search_nn(data, args.search_size, seed=0, threads=args.threads)
-            rf_model, rf_metrics = train_rf(data, n_trees=args.n_trees, seed=0,
-                                            threads=args.threads)
+            rf_model, rf_metrics = train_rf(
+                data, n_trees=args.n_trees, seed=0, threads=args.threads
+            )
             nn_path, rf_path = Path(tmp) / f"nn{rows}.pt", Path(tmp) / f"rf{rows}.joblib"
             nn_model.save(nn_path, EXTRA)
             rf_model.save(rf_path, EXTRA)
@@ -84,13 +113,19 @@ def main() -> None:
             for kind, path, n in (("nn", nn_path, 30), ("rf", rf_path, 38)):
                 with ProcessPoolExecutor(1, mp_context=spawn) as pool:
                     grids.append(pool.submit(grid_job, kind, str(path), n, args.threads).result())
-            run = {"rows": rows, "nn_search_size": args.search_size,
-                   "nn_search_seconds": nn_metrics["training_time"],
-                   "nn_per_model_mean_s": float(np.mean(per_model)),
-                   "nn_per_model_max_s": float(np.max(per_model)),
-                   "nn_best": nn_metrics["architecture"], "nn_mae": nn_metrics["mae"],
-                   "rf_trees": args.n_trees, "rf_train_seconds": rf_metrics["training_time"],
-                   "rf_mae": rf_metrics["mae"], "grids": grids}
+            run = {
+                "rows": rows,
+                "nn_search_size": args.search_size,
+                "nn_search_seconds": nn_metrics["training_time"],
+                "nn_per_model_mean_s": float(np.mean(per_model)),
+                "nn_per_model_max_s": float(np.max(per_model)),
+                "nn_best": nn_metrics["architecture"],
+                "nn_mae": nn_metrics["mae"],
+                "rf_trees": args.n_trees,
+                "rf_train_seconds": rf_metrics["training_time"],
+                "rf_mae": rf_metrics["mae"],
+                "grids": grids,
+            }
             results["runs"].append(run)
             print(json.dumps(run), flush=True)
     results["load_after"] = os.getloadavg()

@@ -70,5 +70,6 @@ def table_frame(theta: np.ndarray, aor: np.ndarray) -> pd.DataFrame:
     frame = pd.DataFrame(theta, columns=list(PARAMETERS))
     frame.insert(0, "run", np.arange(len(theta)))
     frame["status"] = np.where(np.isfinite(aor), "ok", "unstable")
+    frame["reason"] = np.where(np.isfinite(aor), "", "overlap > 0.5 d")
     frame["aor"] = aor
     return frame

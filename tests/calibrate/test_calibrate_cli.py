@@ -99,13 +99,25 @@ def test_study_end_to_end(material_file, tmp_path):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
 
 
-def test_gl_update_is_deterministic(material_file, tmp_path):
+def test_gl_update_is_deterministic_and_writes_weighted_table(material_file, tmp_path):
     run_study(material_file, tmp_path, iterations=1)
     first = (tmp_path / "samples_1.csv").read_text()
     state = json.loads((tmp_path / "state_0.json").read_text())
-    assert update(material_file, tmp_path, 0, [tmp_path / "table_0.csv"]) == 0
+    weighted = tmp_path / "weighted.csv"
+    assert (
+        update(material_file, tmp_path, 0, [tmp_path / "table_0.csv"], "--out-table", weighted) == 0
+    )
     assert (tmp_path / "samples_1.csv").read_text() == first
     assert json.loads((tmp_path / "state_0.json").read_text()) == state
+    assert pd.read_csv(weighted)["weight"].tolist() == pytest.approx(state["weights"])
+
+
+def test_summary_rejects_tables_out_of_order(material_file, tmp_path, capsys):
+    states, tables = run_study(material_file, tmp_path, iterations=2)
+    (tmp_path / "table_1.csv").write_text("".join(tables[1].read_text().splitlines(True)[:-1]))
+    out = ["--out-json", tmp_path / "s.json", "--out-md", tmp_path / "s.md"]
+    assert cli("gl-summary", *study_args(material_file, states, tables), *out) == 2
+    assert "table_1.csv" in capsys.readouterr().err and not (tmp_path / "s.json").exists()
 
 
 @pytest.mark.parametrize(
@@ -132,6 +144,8 @@ def test_gl_update_rejects_bad_input_and_writes_nothing(material_file, tmp_path,
     table = tmp_path / "table_0.csv"
     assert update(material_file, tmp_path, 0, [table], "--ess-target", "1.5") == 2
     assert "--ess-target" in capsys.readouterr().err
+    assert update(material_file, tmp_path, 0, [table], "--ess-target", "0.1") == 2
+    assert f"> 1/N = 0.125 for the N = {N} runs" in capsys.readouterr().err
     assert update(material_file, tmp_path, 0, [table, table]) == 2
     assert "iterations 0..0" in capsys.readouterr().err
     assert update(material_file, tmp_path, 1, [table, table]) == 2  # state_0 does not exist

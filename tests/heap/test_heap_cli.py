@@ -1,9 +1,9 @@
 """`demcal heap`: input validation before the run, result and snapshot files, sample-file rows."""
 
 import os
+import resource
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -206,8 +206,11 @@ def test_second_process_starts_fast_from_the_numba_cache(tmp_path):
         "--quiet",
     ]
     subprocess.run([*argv, "--out", str(tmp_path / "warm.json")], check=True, env=env)
-    start = time.perf_counter()
+    # CPU time, not wall time: the shared machine's load must not decide the test.
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run([*argv, "--out", str(tmp_path / "a.json")], check=True, env=env)
-    elapsed = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     assert read_result(tmp_path / "a.json")["status"] == "timeout"
-    assert elapsed < 8.0  # interpreter + imports + cached kernels; a recompile takes longer
+    # Interpreter, imports and cached kernels take ~3 s; compiling the kernels takes > 10 s.
+    assert cpu < 6.0

@@ -150,7 +150,7 @@ def test_vtp_round_trip_and_png(tmp_path):
     back = read_vtp(tmp_path / "heap.vtp")
     assert np.array_equal(back["positions"], pos) and np.array_equal(back["velocity"], vel)
     assert np.array_equal(back["radius"], radii)
-    write_side_view(tmp_path / "heap.png", pos, radii, 1e-3, 30.0, 28.0, "test")
+    write_side_view(tmp_path / "heap.png", pos, radii, 1e-3, 30.0, "test")
     assert (tmp_path / "heap.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     (tmp_path / "bad.vtp").write_text("<VTKFile><PolyData>")
     with pytest.raises(ResultFileError, match="bad.vtp"):

@@ -11,7 +11,7 @@ from demcal.calibrate.tables import TABLE_COLUMNS, write_table
 from demcal.parameters import PARAMETERS, ParameterRanges
 
 REPO = Path(__file__).resolve().parents[2]
-MATERIAL = REPO / "config" / "materials" / "limestone.yaml"   # target 33 deg
+MATERIAL = REPO / "config" / "materials" / "limestone.yaml"  # target 33 deg
 TARGET = 33.0
 RANGES = ParameterRanges((0.5, 1e-5, 1e-5, 1e-5), (1.0, 1.0, 1.0, 1.0))  # surrogate_ranges
 
@@ -27,8 +27,9 @@ def analytic_unit(x_unit: np.ndarray) -> np.ndarray:
     return analytic_aor(RANGES.from_unit(x_unit))
 
 
-def table_frame(params: np.ndarray, seeds=None, failed: tuple[int, ...] = (),
-                aor: np.ndarray | None = None) -> pd.DataFrame:
+def table_frame(
+    params: np.ndarray, seeds=None, failed: tuple[int, ...] = (), aor: np.ndarray | None = None
+) -> pd.DataFrame:
     """An AoR table (architecture.md columns) for the given parameter rows; `failed` rows are
     'unstable' with an empty AoR."""
     n = len(params)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.spatial.distance import pdist
-from tests.surrogate.surrogate_helpers import RANGES, TARGET, analytic_aor, analytic_unit
 
 from demcal.surrogate.candidates import select_candidates, validation_samples
 from demcal.surrogate.grid import evaluate_grid
+from tests.surrogate.surrogate_helpers import RANGES, TARGET, analytic_aor, analytic_unit
 
 
 def _grid(n=16):
@@ -35,7 +35,7 @@ def test_tolerance_is_widened_and_recorded():
     assert sel.tolerance == base * 2.0**sel.widenings
     assert np.all(np.abs(sel.predicted - TARGET) <= sel.tolerance)
     narrower = select_candidates(_grid(), 10, base * 2.0 ** (sel.widenings - 1), min_distance=0.1)
-    assert narrower.widenings == 1               # one step fewer from one step higher
+    assert narrower.widenings == 1  # one step fewer from one step higher
 
 
 def test_exclusion_keeps_distance_from_validated_points():
@@ -53,3 +53,22 @@ def test_validation_samples_fan_out_is_k_times_replicates():
     assert list(samples["run"]) == list(range(12))
     assert list(samples["seed"]) == [100, 101, 102] * 4
     assert np.allclose(samples.iloc[3:6, 1:5].to_numpy(), RANGES.from_unit(sel.unit[[1, 1, 1]]))
+
+
+def test_failure_classifier_keeps_candidates_out_of_failure_region():
+    from demcal.surrogate.failures import fit_failure_model
+    from tests.surrogate.surrogate_helpers import table_frame
+
+    params = RANGES.from_unit(np.random.default_rng(4).random((400, 4)))
+    failed = tuple(int(i) for i in np.flatnonzero(params[:, 3] > 0.75))  # high adhesion breaks
+    model = fit_failure_model([table_frame(params, failed=failed)], RANGES, seed=0)
+    assert model.n_failed == len(failed) > 50
+    grid = _grid()
+    avoid = model.probability(grid.points()) > 0.5
+    plain = select_candidates(grid, 10, 0.01 * TARGET, min_distance=0.1)
+    safe = select_candidates(grid, 10, 0.01 * TARGET, min_distance=0.1, avoid=avoid)
+    assert RANGES.from_unit(plain.unit)[:, 3].max() > 0.8
+    assert RANGES.from_unit(safe.unit)[:, 3].max() <= 0.8
+    assert safe.distinct and len(safe.unit) == 10
+    clean = fit_failure_model([table_frame(params)], RANGES)
+    assert clean.classifier is None and not clean.probability(grid.points()[:5]).any()

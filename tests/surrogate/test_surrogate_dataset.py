@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.surrogate.surrogate_helpers import RANGES, random_table
 
 from demcal.errors import ConfigError
 from demcal.surrogate.dataset import load_dataset, regression_metrics
+from tests.surrogate.surrogate_helpers import RANGES, random_table
 
 
 def test_failed_rows_are_excluded_and_located(tmp_path):

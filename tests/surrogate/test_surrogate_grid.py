@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 import numpy as np
-from tests.surrogate.surrogate_helpers import TARGET, analytic_unit
 
 from demcal.surrogate.grid import evaluate_grid, grid_points
+from tests.surrogate.surrogate_helpers import TARGET, analytic_unit
 
 
 def test_grid_points_decode_flat_indices():
     pts = grid_points(3, 0, 81)
     assert pts.shape == (81, 4)
     assert np.array_equal(pts[0], [0, 0, 0, 0]) and np.array_equal(pts[-1], [1, 1, 1, 1])
-    assert np.array_equal(pts[1], [0, 0, 0, 0.5])            # last parameter varies fastest
+    assert np.array_equal(pts[1], [0, 0, 0, 0.5])  # last parameter varies fastest
     assert len(np.unique(pts, axis=0)) == 81
     assert np.array_equal(grid_points(3, 10, 20), pts[10:20])
 
@@ -32,3 +32,24 @@ def test_chunks_equal_one_piece_and_counts_are_exact():
     assert np.isclose(one.error.max(), np.sort(full_err)[499])
     assert one.pred_min == analytic_unit(np.array([[1.0, 0, 0, 0]]))[0]
     assert np.allclose(analytic_unit(one.points()), one.predicted)
+
+
+def test_nn_grid_is_deterministic_and_chunk_size_only_moves_last_bits():
+    from demcal.surrogate.nn import train_mlp
+
+    x = np.random.default_rng(0).random((200, 4))
+    model = train_mlp(x, analytic_unit(x), 3, 10, epochs=3, seed=0)
+    a = evaluate_grid(model.predict, 10, TARGET, keep=300, chunk=1000)
+    b = evaluate_grid(model.predict, 10, TARGET, keep=300, chunk=1000)
+    assert np.array_equal(a.index, b.index) and np.array_equal(a.predicted, b.predicted)
+    # float32 matrix products may round differently per batch shape: equal to ~1e-6 deg
+    c = evaluate_grid(model.predict, 10, TARGET, keep=10**4, chunk=10**4)
+    assert np.allclose(
+        c.predicted[np.argsort(c.index)],
+        model.predict(grid_points(10, 0, 10**4)),
+        atol=1e-6,
+        rtol=0,
+    )
+    common, ia, ic = np.intersect1d(a.index, c.index, return_indices=True)
+    assert len(common) >= 295
+    assert np.allclose(a.predicted[ia], c.predicted[ic], atol=1e-6, rtol=0)

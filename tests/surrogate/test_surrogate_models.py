@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.surrogate.surrogate_helpers import RANGES, analytic_unit
 
 from demcal.surrogate.dataset import Dataset, split_arrays
 from demcal.surrogate.nn import load_nn, search_nn, search_plan, train_mlp
 from demcal.surrogate.rf import load_rf, train_rf
+from tests.surrogate.surrogate_helpers import RANGES, analytic_unit
 
 
 @pytest.fixture(scope="module")
@@ -31,8 +31,10 @@ def test_nn_search_reaches_threshold_and_reports(data):
     assert len(metrics["search"]) == 3
     assert metrics["rmse"] >= metrics["mae"]
     assert len(metrics["parity"]["true"]) == len(data.y_test)
-    assert (model.layers, model.neurons) == (metrics["architecture"]["layers"],
-                                             metrics["architecture"]["neurons"])
+    assert (model.layers, model.neurons) == (
+        metrics["architecture"]["layers"],
+        metrics["architecture"]["neurons"],
+    )
 
 
 def test_nn_same_seed_same_model(data):
@@ -48,7 +50,7 @@ def test_search_plan_covers_grid_then_repeats():
     arch = [(a, b) for a, b, _ in plan]
     assert len(set(arch[:154])) == 154
     assert all(2 <= a <= 15 and 5 <= b <= 15 for a, b in arch)
-    assert len({s for _, _, s in plan}) == 250       # every model its own init seed
+    assert len({s for _, _, s in plan}) == 250  # every model its own init seed
     assert search_plan(20, seed=1) == search_plan(20, seed=1)
     assert len(set(search_plan(20, seed=1))) == 20
 
@@ -66,8 +68,9 @@ def test_rf_reaches_threshold_importances_and_roundtrip(data, tmp_path):
     assert metrics["mae"] < 1.5
     imp = metrics["feature_importances"]
     # coefficient x range: mu_r 15 > mu_s 10 > Bo 5 > e 1
-    assert imp["rolling_friction"] > imp["sliding_friction"] > imp["bond_number"] \
-        > imp["restitution"]
+    assert (
+        imp["rolling_friction"] > imp["sliding_friction"] > imp["bond_number"] > imp["restitution"]
+    )
     again, _ = train_rf(data, n_trees=50, seed=0)
     assert np.array_equal(again.predict(data.x_test), model.predict(data.x_test))
     model.save(tmp_path / "rf.joblib", {"lower": [0.0] * 4})
@@ -81,3 +84,10 @@ def test_rf_threads_do_not_change_predictions(data):
     parallel = model.predict(x)
     model.set_threads(1)
     assert np.array_equal(parallel, model.predict(x))
+
+
+def test_nn_search_in_worker_processes_equals_serial(data):
+    serial, m1 = search_nn(data, 2, epochs=2, seed=3, threads=1)
+    parallel, m2 = search_nn(data, 2, epochs=2, seed=3, threads=2)
+    assert [r["mae"] for r in m1["search"]] == [r["mae"] for r in m2["search"]]
+    assert np.array_equal(serial.predict(data.x_test), parallel.predict(data.x_test))

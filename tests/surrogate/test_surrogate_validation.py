@@ -4,18 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.surrogate.surrogate_helpers import TARGET, table_frame
 
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS
 from demcal.surrogate.validation import validation_table
+from tests.surrogate.surrogate_helpers import TARGET, table_frame
 
 
 def _candidates():
     import pandas as pd
 
-    params = np.array([[0.6, 0.5, 0.4, 0.2], [0.7, 0.3, 0.5, 0.3], [0.8, 0.6, 0.2, 0.1],
-                       [0.9, 0.4, 0.4, 0.4]])
+    params = np.array(
+        [[0.6, 0.5, 0.4, 0.2], [0.7, 0.3, 0.5, 0.3], [0.8, 0.6, 0.2, 0.1], [0.9, 0.4, 0.4, 0.4]]
+    )
     frame = pd.DataFrame(params, columns=list(PARAMETERS))
     frame.insert(0, "candidate", range(4))
     frame["predicted_aor"] = 33.0
@@ -33,7 +34,7 @@ def test_valid_invalid_and_failed_replicates():
     assert frame["valid"].tolist() == [True, False, True, False]
     assert frame["dem_aor_mean"][0] == pytest.approx(33.2)
     assert frame["aor_seed_8"][0] == pytest.approx(32.9)
-    assert frame["dem_aor_mean"][2] == pytest.approx(33.8)      # the ok replicate only
+    assert frame["dem_aor_mean"][2] == pytest.approx(33.8)  # the ok replicate only
     assert frame["n_failed"].tolist() == [0, 0, 1, 2]
     assert frame["status"][3] == "unstable;unstable" and np.isnan(frame["dem_aor_mean"][3])
     assert summary["n_valid"] == 2 and summary["hit_rate"] == 0.5

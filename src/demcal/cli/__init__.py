@@ -16,15 +16,26 @@ from demcal.errors import DemcalError
 #: Stage modules contributing subcommands, in the order they appear in `demcal --help`.
 STAGE_MODULES = ("heap", "calibrate", "surrogate", "report")
 
+#: Which stage module defines each subcommand: a run imports only that module, so a heap job
+#: does not pay for importing torch or scikit-learn (hundreds of jobs start this command).
+COMMAND_MODULES = {
+    "heap": "heap",
+    **dict.fromkeys(("sample", "aggregate", "gl-update", "gl-summary", "gl-plot"), "calibrate"),
+    **dict.fromkeys(
+        ("train-nn", "train-rf", "candidates", "validation-table", "compare", "surrogate-plot"),
+        "surrogate",
+    ),
+}
 
-def build_parser() -> argparse.ArgumentParser:
+
+def build_parser(modules: tuple[str, ...] = STAGE_MODULES) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="demcal",
         description="Calibrate DEM contact parameters against a measured angle of repose.",
     )
     parser.add_argument("--version", action="version", version=f"demcal {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in STAGE_MODULES:
+    for name in modules:
         try:
             module = importlib.import_module(f"demcal.cli.{name}")
         except ModuleNotFoundError as exc:
@@ -36,7 +47,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    command = next((arg for arg in argv if not arg.startswith("-")), None)
+    parser = build_parser(
+        (COMMAND_MODULES[command],) if command in COMMAND_MODULES else STAGE_MODULES
+    )
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -12,21 +12,16 @@ from pathlib import Path
 import numpy as np
 
 from demcal.calibrate.grainlearning import PROPOSAL_CORRECTIONS, FilterSettings, run_iteration
-from demcal.calibrate.sampling import METHODS, draw_samples, samples_frame
+from demcal.calibrate.sampling import METHODS, draw_samples, write_sample_file
 from demcal.calibrate.state import build_state, read_state, state_mixture
 from demcal.calibrate.summary import summarize, summary_markdown
 from demcal.calibrate.tables import aggregate, read_table, write_table
-from demcal.errors import ConfigError
+from demcal.errors import ConfigError, ResultFileError
 from demcal.io import write_bytes_atomic, write_json_atomic, write_text_atomic
+from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
 
 ARGS = "<command line>"
-
-
-def _material(path: str):
-    from demcal.materials import load_material
-
-    return load_material(path)
 
 
 def _attempt_ranges(material, name: str):
@@ -64,7 +59,7 @@ def _check_within(table, ranges, path) -> None:
 
 def _studies(args):
     """Material, ranges, states and tables of gl-summary / gl-plot, cross-checked."""
-    material = _material(args.material)
+    material = load_material(args.material)
     ranges = _attempt_ranges(material, args.attempt)
     _require(
         len(args.states) == len(args.tables),
@@ -82,11 +77,20 @@ def _studies(args):
                 f"iteration {k} of attempt {args.attempt!r} (states in order)",
             )
     tables = [read_table(p) for p in args.tables]
+    for state, table, path in zip(states, tables, args.tables, strict=True):
+        if state["runs"] != table["run"].tolist():
+            raise ConfigError(
+                path,
+                "run",
+                f"{len(table)} rows",
+                f"the {len(state['runs'])} runs of state iteration "
+                f"{state['iteration']} (tables in iteration order)",
+            )
     return material, ranges, states, tables
 
 
 def cmd_sample(args) -> int:
-    material = _material(args.material)
+    material = load_material(args.material)
     ranges = (
         material.surrogate_ranges
         if args.surrogate_ranges
@@ -95,17 +99,25 @@ def cmd_sample(args) -> int:
     _require(args.method in METHODS, "--method", args.method, f"one of {', '.join(METHODS)}")
     _require(args.n >= 1, "--n", args.n, "an integer >= 1")
     values = draw_samples(ranges, args.method, args.n, args.seed, args.scramble)
-    write_text_atomic(args.out, samples_frame(values, args.packing_seed).to_csv(index=False))
+    write_sample_file(args.out, values, args.packing_seed)
     return 0
 
 
 def cmd_aggregate(args) -> int:
-    write_table(args.out, aggregate(args.samples, args.results))
+    try:
+        table = aggregate(args.samples, args.results)
+    except ResultFileError as exc:
+        bad = next((r for r in args.results if str(r) in str(exc)), "<the file named above>")
+        raise ResultFileError(
+            f"{exc}. The table was not written. To redo that run, delete the file and run the "
+            f"workflow again: rm {bad} && snakemake --cores 2"
+        ) from None
+    write_table(args.out, table)
     return 0
 
 
 def cmd_gl_update(args) -> int:
-    material = _material(args.material)
+    material = load_material(args.material)
     ranges = _attempt_ranges(material, args.attempt)
     k = args.iteration
     _require(k >= 0, "--iteration", k, "an integer >= 0")
@@ -117,10 +129,10 @@ def cmd_gl_update(args) -> int:
     )
     _require(0.0 < args.ess_target <= 1.0, "--ess-target", args.ess_target, "0 < value <= 1")
     _require(
-        0.0 < args.sigma_min < args.sigma_max,
+        0.0 < args.sigma_min < args.sigma_max < np.inf,
         "--sigma-min/--sigma-max",
         (args.sigma_min, args.sigma_max),
-        "0 < sigma_min < sigma_max",
+        "0 < sigma_min < sigma_max < inf",
     )
     _require(args.sigma_tol > 0.0, "--sigma-tol", args.sigma_tol, "a number > 0")
     _require(
@@ -158,6 +170,14 @@ def cmd_gl_update(args) -> int:
             )
     table = read_table(args.tables[k])
     _check_within(table, ranges, args.tables[k])
+    # ESS >= 1/N for any sigma: a target at or below 1/N can never be met from above, and sigma
+    # would collapse to sigma_min on the first iteration.
+    _require(
+        args.ess_target > 1.0 / len(table),
+        "--ess-target",
+        args.ess_target,
+        f"> 1/N = {1.0 / len(table):.3g} for the N = {len(table)} runs of {args.tables[k]}",
+    )
 
     settings = FilterSettings(
         ess_target=args.ess_target,
@@ -192,9 +212,10 @@ def cmd_gl_update(args) -> int:
         packing_seed=args.packing_seed,
         next_samples_path=args.out_samples,
     )
-    csv = samples_frame(result.next_samples, args.packing_seed).to_csv(index=False)
-    write_text_atomic(args.out_samples, csv)
+    write_sample_file(args.out_samples, result.next_samples, args.packing_seed)
     write_json_atomic(args.out_state, state)
+    if args.out_table is not None:
+        write_text_atomic(args.out_table, table.assign(weight=result.weights).to_csv(index=False))
     return 0
 
 
@@ -271,6 +292,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--packing-seed", type=int, required=True)
     p.add_argument("--out-state", required=True)
     p.add_argument("--out-samples", required=True)
+    p.add_argument(
+        "--out-table",
+        default=None,
+        help="optional: table K with its posterior weight per run (CSV)",
+    )
     p.set_defaults(func=cmd_gl_update)
 
     for name, helptext in (

@@ -4,5 +4,13 @@ from demcal.dem.model import ContactModel
 from demcal.dem.simulation import Energies, Simulation, StepOutcome
 from demcal.dem.walls import Casing, Pedestal, Plane, Walls
 
-__all__ = ["Casing", "ContactModel", "Energies", "Pedestal", "Plane", "Simulation", "StepOutcome",
-           "Walls"]  # fmt: skip
+__all__ = [
+    "Casing",
+    "ContactModel",
+    "Energies",
+    "Pedestal",
+    "Plane",
+    "Simulation",
+    "StepOutcome",
+    "Walls",
+]

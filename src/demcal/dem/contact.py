@@ -20,8 +20,8 @@ import math
 import numpy as np
 from numba import njit
 
-from demcal.dem.model import F_MAX, GAMMA, GAMMA_R, GAMMA_T, GAP, K, K_C, K_R, K_T, MU_R, MU_S
-from demcal.dem.walls import CASING, PEDESTAL, PLANE
+from demcal.dem.model import F_MAX, GAMMA, GAMMA_R, GAMMA_T, GAP, K_C, K_R, K_T, MU_R, MU_S, K
+from demcal.dem.walls import CASING, PLANE
 
 
 @njit(cache=True, inline="always")
@@ -128,15 +128,43 @@ def pair_force(i, j, s, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq):
         ux, uy, uz, crx, cry, crz = _relative(i, j, ai, aj, nx, ny, nz, v, w)
         if cp[MU_S] > 0.0:
             un = ux * nx + uy * ny + uz * nz
-            ftx, fty, ftz = _spring(xt, s, nx, ny, nz, ux - un * nx, uy - un * ny, uz - un * nz,
-                                    px - pn * nx, py - pn * ny, pz - pn * nz, cp[K_T],
-                                    cp[GAMMA_T], cp[MU_S] * fabs, dt)  # fmt: skip
+            ftx, fty, ftz = _spring(
+                xt,
+                s,
+                nx,
+                ny,
+                nz,
+                ux - un * nx,
+                uy - un * ny,
+                uz - un * nz,
+                px - pn * nx,
+                py - pn * ny,
+                pz - pn * nz,
+                cp[K_T],
+                cp[GAMMA_T],
+                cp[MU_S] * fabs,
+                dt,
+            )
         if cp[MU_R] > 0.0:
             # v_r = -l n x (w_i - w_j) = l ((w_i x n) - (w_j x n))
             lever = 2.0 * r[i] * r[j] / rs
-            frx, fry, frz = _spring(xr, s, nx, ny, nz, lever * crx, lever * cry, lever * crz,
-                                    lever * qrx, lever * qry, lever * qrz, cp[K_R], cp[GAMMA_R],
-                                    cp[MU_R] * fabs, dt)  # fmt: skip
+            frx, fry, frz = _spring(
+                xr,
+                s,
+                nx,
+                ny,
+                nz,
+                lever * crx,
+                lever * cry,
+                lever * crz,
+                lever * qrx,
+                lever * qry,
+                lever * qrz,
+                cp[K_R],
+                cp[GAMMA_R],
+                cp[MU_R] * fabs,
+                dt,
+            )
             tx = lever * (ny * frz - nz * fry)
             ty = lever * (nz * frx - nx * frz)
             tz = lever * (nx * fry - ny * frx)
@@ -224,14 +252,42 @@ def wall_force(i, wall, x, v, w, vp, wp, r, kind, geo, mu, hxt, hxr, cp, dt, f, 
         ux, uy, uz, cx, cy, cz = _wall_relative(i, a, nx, ny, nz, v, w)
         if mu[wall, 0] > 0.0:
             un = ux * nx + uy * ny + uz * nz
-            ftx, fty, ftz = _spring(ht, wall, nx, ny, nz, ux - un * nx, uy - un * ny,
-                                    uz - un * nz, px - pn * nx, py - pn * ny, pz - pn * nz,
-                                    cp[K_T], cp[GAMMA_T], mu[wall, 0] * fabs, dt)  # fmt: skip
+            ftx, fty, ftz = _spring(
+                ht,
+                wall,
+                nx,
+                ny,
+                nz,
+                ux - un * nx,
+                uy - un * ny,
+                uz - un * nz,
+                px - pn * nx,
+                py - pn * ny,
+                pz - pn * nz,
+                cp[K_T],
+                cp[GAMMA_T],
+                mu[wall, 0] * fabs,
+                dt,
+            )
         if mu[wall, 1] > 0.0:
             lever = r[i]
-            frx, fry, frz = _spring(hr, wall, nx, ny, nz, lever * cx, lever * cy, lever * cz,
-                                    lever * qx, lever * qy, lever * qz, cp[K_R], cp[GAMMA_R],
-                                    mu[wall, 1] * fabs, dt)  # fmt: skip
+            frx, fry, frz = _spring(
+                hr,
+                wall,
+                nx,
+                ny,
+                nz,
+                lever * cx,
+                lever * cy,
+                lever * cz,
+                lever * qx,
+                lever * qy,
+                lever * qz,
+                cp[K_R],
+                cp[GAMMA_R],
+                mu[wall, 1] * fabs,
+                dt,
+            )
             tx = lever * (ny * frz - nz * fry)
             ty = lever * (nz * frx - nx * frz)
             tz = lever * (nx * fry - ny * frx)

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from demcal.dem.contact import pair_force, wall_contact, wall_force
-from demcal.dem.model import K, K_R, K_T
+from demcal.dem.model import K_R, K_T, K
 
 DONE, REBUILD, OVERLAP, NONFINITE = 0, 1, 2, 3
 
@@ -80,14 +80,17 @@ def body_and_walls(lo, hi, x, v, w, vp, wp, r, m, g, ext, kind, geo, mu, wxt, wx
         for c in range(3):
             f[i, c] += m[i] * g[c] + ext[i, c]
         for wall in range(kind.shape[0]):
-            worst = max(worst, wall_force(i, wall, x, v, w, vp, wp, r, kind, geo, mu, wxt, wxr, cp, dt,
-                                          f, tq))  # fmt: skip
+            worst = max(
+                worst,
+                wall_force(i, wall, x, v, w, vp, wp, r, kind, geo, mu, wxt, wxr, cp, dt, f, tq),
+            )
     return worst
 
 
 @njit(cache=True)
-def forces_serial(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt,
-                  f, tq):  # fmt: skip
+def forces_serial(
+    x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt, f, tq
+):
     """All forces and torques; dt advances the springs (0 re-evaluates). Returns worst overlap."""
     f[:] = 0.0
     tq[:] = 0.0
@@ -98,8 +101,34 @@ def forces_serial(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind,
 
 
 @njit(cache=True, parallel=True)
-def forces_chunked(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt,
-                   f, tq, rows, parts, fb, tb):  # fmt: skip
+def forces_chunked(
+    x,
+    v,
+    w,
+    vp,
+    wp,
+    r,
+    m,
+    g,
+    ext,
+    offsets,
+    nbr,
+    xt,
+    xr,
+    cp,
+    kind,
+    geo,
+    mu,
+    wxt,
+    wxr,
+    dt,
+    f,
+    tq,
+    rows,
+    parts,
+    fb,
+    tb,
+):
     """forces_serial with pair rows split at `rows` into per-chunk buffers fb, tb (C, N, 3),
     summed in chunk order per particle range `parts`."""
     n_chunks = rows.shape[0] - 1
@@ -109,8 +138,9 @@ def forces_chunked(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind
         tc = tb[c]
         fc[:] = 0.0
         tc[:] = 0.0
-        worst[c] = pair_rows(rows[c], rows[c + 1], offsets, nbr, x, v, w, vp, wp, r, xt, xr, cp, dt,
-                             fc, tc)  # fmt: skip
+        worst[c] = pair_rows(
+            rows[c], rows[c + 1], offsets, nbr, x, v, w, vp, wp, r, xt, xr, cp, dt, fc, tc
+        )
     for c in prange(n_chunks):
         for i in range(parts[c], parts[c + 1]):
             for a in range(3):
@@ -121,14 +151,63 @@ def forces_chunked(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind
                     st += tb[k, i, a]
                 f[i, a] = sf
                 tq[i, a] = st
-        worst[n_chunks + c] = body_and_walls(parts[c], parts[c + 1], x, v, w, vp, wp, r, m, g, ext, kind,
-                                             geo, mu, wxt, wxr, cp, dt, f, tq)  # fmt: skip
+        worst[n_chunks + c] = body_and_walls(
+            parts[c],
+            parts[c + 1],
+            x,
+            v,
+            w,
+            vp,
+            wp,
+            r,
+            m,
+            g,
+            ext,
+            kind,
+            geo,
+            mu,
+            wxt,
+            wxr,
+            cp,
+            dt,
+            f,
+            tq,
+        )
     return worst.max()
 
 
 @njit(cache=True)
-def run_serial(n_steps, pending, x, v, w, vp, wp, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2,
-               offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt, max_ratio):  # fmt: skip
+def run_serial(
+    n_steps,
+    pending,
+    x,
+    v,
+    w,
+    vp,
+    wp,
+    f,
+    tq,
+    r,
+    m,
+    inv_m,
+    inv_i,
+    g,
+    ext,
+    x0,
+    half_skin2,
+    offsets,
+    nbr,
+    xt,
+    xr,
+    cp,
+    kind,
+    geo,
+    mu,
+    wxt,
+    wxr,
+    dt,
+    max_ratio,
+):
     """Up to n_steps steps; `pending` = the first step's drift is done, forces are due.
 
     Returns (steps completed, code, value): code DONE, REBUILD (drift of the next step done),
@@ -140,8 +219,30 @@ def run_serial(n_steps, pending, x, v, w, vp, wp, f, tq, r, m, inv_m, inv_i, g, 
             if kick_drift(0, n, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt) > half_skin2:
                 return s, REBUILD, 0.0
         pending = False
-        worst = forces_serial(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu,
-                              wxt, wxr, dt, f, tq)  # fmt: skip
+        worst = forces_serial(
+            x,
+            v,
+            w,
+            vp,
+            wp,
+            r,
+            m,
+            g,
+            ext,
+            offsets,
+            nbr,
+            xt,
+            xr,
+            cp,
+            kind,
+            geo,
+            mu,
+            wxt,
+            wxr,
+            dt,
+            f,
+            tq,
+        )
         bad = final_kick(0, n, x, v, w, f, tq, inv_m, inv_i, dt)
         if bad >= 0:
             return s + 1, NONFINITE, float(bad)
@@ -172,17 +273,75 @@ def _final_kick_chunks(parts, x, v, w, f, tq, inv_m, inv_i, dt):
 
 
 @njit(cache=True)
-def run_chunked(n_steps, pending, x, v, w, vp, wp, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2,
-                offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt, max_ratio, rows, parts,
-                fb, tb):  # fmt: skip
+def run_chunked(
+    n_steps,
+    pending,
+    x,
+    v,
+    w,
+    vp,
+    wp,
+    f,
+    tq,
+    r,
+    m,
+    inv_m,
+    inv_i,
+    g,
+    ext,
+    x0,
+    half_skin2,
+    offsets,
+    nbr,
+    xt,
+    xr,
+    cp,
+    kind,
+    geo,
+    mu,
+    wxt,
+    wxr,
+    dt,
+    max_ratio,
+    rows,
+    parts,
+    fb,
+    tb,
+):
     """run_serial over fixed chunks with numba threads (same returns)."""
     for s in range(n_steps):
         if not pending:
             if _kick_drift_chunks(parts, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt) > half_skin2:
                 return s, REBUILD, 0.0
         pending = False
-        worst = forces_chunked(x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu,
-                               wxt, wxr, dt, f, tq, rows, parts, fb, tb)  # fmt: skip
+        worst = forces_chunked(
+            x,
+            v,
+            w,
+            vp,
+            wp,
+            r,
+            m,
+            g,
+            ext,
+            offsets,
+            nbr,
+            xt,
+            xr,
+            cp,
+            kind,
+            geo,
+            mu,
+            wxt,
+            wxr,
+            dt,
+            f,
+            tq,
+            rows,
+            parts,
+            fb,
+            tb,
+        )
         bad = _final_kick_chunks(parts, x, v, w, f, tq, inv_m, inv_i, dt)
         if bad >= 0:
             return s + 1, NONFINITE, float(bad)
@@ -209,15 +368,20 @@ def energies(x, v, w, r, m, inertia, g, offsets, nbr, xt, xr, cp, kind, geo, wxt
         e_pot -= m[i] * gx
         for s in range(offsets[i], offsets[i + 1]):
             j = nbr[s]
-            d = math.sqrt((x[i, 0] - x[j, 0]) ** 2 + (x[i, 1] - x[j, 1]) ** 2
-                          + (x[i, 2] - x[j, 2]) ** 2)  # fmt: skip
+            d = math.sqrt(
+                (x[i, 0] - x[j, 0]) ** 2 + (x[i, 1] - x[j, 1]) ** 2 + (x[i, 2] - x[j, 2]) ** 2
+            )
             delta = r[i] + r[j] - d
             if delta > 0.0:
-                e_ela += 0.5 * (cp[K] * delta**2 + cp[K_T] * (xt[s] ** 2).sum()
-                                + cp[K_R] * (xr[s] ** 2).sum())  # fmt: skip
+                e_ela += 0.5 * (
+                    cp[K] * delta**2 + cp[K_T] * (xt[s] ** 2).sum() + cp[K_R] * (xr[s] ** 2).sum()
+                )
         for wall in range(kind.shape[0]):
             delta = r[i] - wall_contact(i, x, r, kind[wall], geo[wall])[0]
             if delta > 0.0:
-                e_ela += 0.5 * (cp[K] * delta**2 + cp[K_T] * (wxt[i, wall] ** 2).sum()
-                                + cp[K_R] * (wxr[i, wall] ** 2).sum())  # fmt: skip
+                e_ela += 0.5 * (
+                    cp[K] * delta**2
+                    + cp[K_T] * (wxt[i, wall] ** 2).sum()
+                    + cp[K_R] * (wxr[i, wall] ** 2).sum()
+                )
     return e_kin, e_rot, e_ela, e_pot

@@ -83,7 +83,18 @@ class ContactModel:
         """The constants as one float64 vector, indexed by the slot names of this module."""
         k, g = self.stiffness, self.damping
         return np.array(
-            [k, g, 2 / 7 * k, 2 / 7 * g, 2 / 5 * k, 2 / 5 * g, self.sliding_friction,
-             self.rolling_friction, self.adhesion_force, k, self.adhesion_range],
+            [
+                k,
+                g,
+                2 / 7 * k,
+                2 / 7 * g,
+                2 / 5 * k,
+                2 / 5 * g,
+                self.sliding_friction,
+                self.rolling_friction,
+                self.adhesion_force,
+                k,
+                self.adhesion_range,
+            ],
             dtype=np.float64,
-        )  # fmt: skip
+        )

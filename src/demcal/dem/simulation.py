@@ -50,8 +50,9 @@ class Energies:
 def _array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
     a = np.array(value, dtype=np.float64, order="C")
     if a.shape != shape or not np.isfinite(a).all():
-        raise ConfigError("<Simulation>", name, f"array of shape {a.shape}",
-                          f"finite numbers of shape {shape}")  # fmt: skip
+        raise ConfigError(
+            "<Simulation>", name, f"array of shape {a.shape}", f"finite numbers of shape {shape}"
+        )
     return a
 
 
@@ -69,20 +70,35 @@ class Simulation:
     The state properties are read-only views; change state through `set_state`.
     """
 
-    def __init__(self, positions, radii, density, model: ContactModel, walls: Walls, dt: float,
-                 gravity=(0.0, 0.0, -9.81), threads: int = 1, max_overlap_fraction: float = 0.5,
-                 skin: float | None = None, velocities=None, angular_velocities=None,
-                 reorder_interval: int = 20) -> None:  # fmt: skip
+    def __init__(
+        self,
+        positions,
+        radii,
+        density,
+        model: ContactModel,
+        walls: Walls,
+        dt: float,
+        gravity=(0.0, 0.0, -9.81),
+        threads: int = 1,
+        max_overlap_fraction: float = 0.5,
+        skin: float | None = None,
+        velocities=None,
+        angular_velocities=None,
+        reorder_interval: int = 20,
+    ) -> None:
         radii = np.array(radii, dtype=np.float64)
         n = radii.shape[0] if radii.ndim == 1 else -1
         if n < 0 or not (np.isfinite(radii).all() and (radii > 0).all()):
             raise ConfigError("<Simulation>", "radii", radii.shape, "a 1-d array of numbers > 0")
         self._x = _array("positions", positions, (n, 3))
-        self._v = _array("velocities", np.zeros((n, 3)) if velocities is None else velocities,
-                         (n, 3))  # fmt: skip
-        self._w = _array("angular_velocities",
-                         np.zeros((n, 3)) if angular_velocities is None else angular_velocities,
-                         (n, 3))  # fmt: skip
+        self._v = _array(
+            "velocities", np.zeros((n, 3)) if velocities is None else velocities, (n, 3)
+        )
+        self._w = _array(
+            "angular_velocities",
+            np.zeros((n, 3)) if angular_velocities is None else angular_velocities,
+            (n, 3),
+        )
         rho = np.broadcast_to(np.asarray(density, dtype=np.float64), (n,)).copy()
         if not (np.isfinite(rho).all() and (rho > 0).all()):
             raise ConfigError("<Simulation>", "density", density, "numbers > 0")
@@ -96,8 +112,9 @@ class Simulation:
         if not isinstance(threads, int) or threads < 1:
             raise ConfigError("<Simulation>", "threads", threads, "an integer >= 1")
         if not isinstance(reorder_interval, int) or reorder_interval < 1:
-            raise ConfigError("<Simulation>", "reorder_interval", reorder_interval,
-                              "an integer >= 1")  # fmt: skip
+            raise ConfigError(
+                "<Simulation>", "reorder_interval", reorder_interval, "an integer >= 1"
+            )
         self._r = radii
         self._m = rho * 4.0 / 3.0 * np.pi * radii**3
         self._inertia = 0.4 * self._m * radii**2
@@ -163,16 +180,24 @@ class Simulation:
         """Constant force per particle added every step (N, 3); set with set_state."""
         return self._view(self._ext)
 
-    def set_state(self, positions=None, velocities=None, angular_velocities=None,
-                  external_forces=None) -> None:  # fmt: skip
+    def set_state(
+        self, positions=None, velocities=None, angular_velocities=None, external_forces=None
+    ) -> None:
         """Replace parts of the state (arrays of shape (N, 3)); contact history is kept."""
         n = self.n_particles
-        for name, value in (("positions", positions), ("velocities", velocities),
-                            ("angular_velocities", angular_velocities),
-                            ("external_forces", external_forces)):  # fmt: skip
+        for name, value in (
+            ("positions", positions),
+            ("velocities", velocities),
+            ("angular_velocities", angular_velocities),
+            ("external_forces", external_forces),
+        ):
             if value is not None:
-                attr = {"positions": "_x", "velocities": "_v", "angular_velocities": "_w",
-                        "external_forces": "_ext"}[name]  # fmt: skip
+                attr = {
+                    "positions": "_x",
+                    "velocities": "_v",
+                    "angular_velocities": "_w",
+                    "external_forces": "_ext",
+                }[name]
                 setattr(self, attr, _array(name, value, (n, 3)))
         self._list_stale |= positions is not None
         self._forces_stale = True
@@ -206,8 +231,22 @@ class Simulation:
         return removed
 
     def _permute(self, index: np.ndarray) -> None:
-        for attr in ("_x", "_v", "_w", "_vp", "_wp", "_f", "_tq", "_r", "_m", "_inertia", "_ids", "_ext",
-                     "_wxt", "_wxr"):  # fmt: skip
+        for attr in (
+            "_x",
+            "_v",
+            "_w",
+            "_vp",
+            "_wp",
+            "_f",
+            "_tq",
+            "_r",
+            "_m",
+            "_inertia",
+            "_ids",
+            "_ext",
+            "_wxt",
+            "_wxr",
+        ):
             setattr(self, attr, np.ascontiguousarray(getattr(self, attr)[index]))
 
     # -- neighbour list --------------------------------------------------------------------
@@ -234,8 +273,9 @@ class Simulation:
 
     def _cells(self):
         cell_size = 2.0 * (self._r.max() if self.n_particles else 1.0) + self._reach
-        lo, cs, dims = neighbours.make_grid(self._x, cell_size,
-                                            _MAX_CELLS_PER_PARTICLE * self.n_particles + 64)
+        lo, cs, dims = neighbours.make_grid(
+            self._x, cell_size, _MAX_CELLS_PER_PARTICLE * self.n_particles + 64
+        )
         cell, start, order = neighbours.cell_sort(self._x, lo, cs, dims)
         return dims, cs, cell, start, order
 
@@ -243,8 +283,9 @@ class Simulation:
         dims, _, cell, start, order = self._cells()
         build = neighbours.half_list if self.threads == 1 else neighbours.half_list_parallel
         offsets, nbr = build(self._x, self._r, self._reach, cell, start, order, dims)
-        self._xt, self._xr = neighbours.transfer_history(self._offsets, self._nbr, self._xt,
-                                                         self._xr, remap, offsets, nbr)
+        self._xt, self._xr = neighbours.transfer_history(
+            self._offsets, self._nbr, self._xt, self._xr, remap, offsets, nbr
+        )
         self._offsets, self._nbr = offsets, nbr
         self._x0 = self._x.copy()
         self._list_stale = False
@@ -259,9 +300,27 @@ class Simulation:
 
     # -- time loop -------------------------------------------------------------------------
     def _common_args(self, vp, wp):
-        return (self._x, self._v, self._w, vp, wp, self._r, self._m, self._g, self._ext, self._offsets,
-                self._nbr, self._xt, self._xr, self._cp, self._kind, self._geo, self._mu,
-                self._wxt, self._wxr)  # fmt: skip
+        return (
+            self._x,
+            self._v,
+            self._w,
+            vp,
+            wp,
+            self._r,
+            self._m,
+            self._g,
+            self._ext,
+            self._offsets,
+            self._nbr,
+            self._xt,
+            self._xr,
+            self._cp,
+            self._kind,
+            self._geo,
+            self._mu,
+            self._wxt,
+            self._wxr,
+        )
 
     def _refresh_forces(self) -> None:
         """Re-evaluate forces at the current time without advancing the springs."""
@@ -283,17 +342,43 @@ class Simulation:
         while done < n_steps:
             if self._pending and self._list_stale:
                 self._rebuild()
-            args = (n_steps - done, self._pending, self._x, self._v, self._w, self._vp, self._wp,
-                    self._f, self._tq,
-                    self._r, self._m, 1.0 / self._m, 1.0 / self._inertia, self._g, self._ext,
-                    self._x0, (0.5 * self.skin) ** 2, self._offsets, self._nbr, self._xt,
-                    self._xr, self._cp, self._kind, self._geo, self._mu, self._wxt, self._wxr,
-                    self.dt, self.max_overlap_fraction)  # fmt: skip
+            args = (
+                n_steps - done,
+                self._pending,
+                self._x,
+                self._v,
+                self._w,
+                self._vp,
+                self._wp,
+                self._f,
+                self._tq,
+                self._r,
+                self._m,
+                1.0 / self._m,
+                1.0 / self._inertia,
+                self._g,
+                self._ext,
+                self._x0,
+                (0.5 * self.skin) ** 2,
+                self._offsets,
+                self._nbr,
+                self._xt,
+                self._xr,
+                self._cp,
+                self._kind,
+                self._geo,
+                self._mu,
+                self._wxt,
+                self._wxr,
+                self.dt,
+                self.max_overlap_fraction,
+            )
             if self.threads == 1:
                 steps, code, value = integrate.run_serial(*args)
             else:
-                steps, code, value = integrate.run_chunked(*args, self._rows, self._parts,
-                                                           self._fb, self._tb)  # fmt: skip
+                steps, code, value = integrate.run_chunked(
+                    *args, self._rows, self._parts, self._fb, self._tb
+                )
             done += steps
             self.step_count += steps
             self.time = self.step_count * self.dt
@@ -311,8 +396,10 @@ class Simulation:
         where = f"at step {self.step_count} (t = {self.time:.6g} s)"
         if code == integrate.NONFINITE:
             return f"non-finite state of particle id {self._ids[int(value)]} {where}"
-        return (f"overlap {value:.3g} x the smaller radius exceeds max_overlap_fraction "
-                f"{self.max_overlap_fraction} {where}; the time step is too large")  # fmt: skip
+        return (
+            f"overlap {value:.3g} x the smaller radius exceeds max_overlap_fraction "
+            f"{self.max_overlap_fraction} {where}; the time step is too large"
+        )
 
     def energies(self) -> Energies:
         """Kinetic, rotational, elastic and potential energy (z measured from the pedestal top)."""
@@ -322,9 +409,24 @@ class Simulation:
             self._compact(self._x[:, 2] >= self._deletion_z)
         if self._list_stale:
             self._rebuild()
-        e = integrate.energies(self._x, self._v, self._w, self._r, self._m, self._inertia,
-                               self._g, self._offsets, self._nbr, self._xt, self._xr, self._cp,
-                               self._kind, self._geo, self._wxt, self._wxr)  # fmt: skip
+        e = integrate.energies(
+            self._x,
+            self._v,
+            self._w,
+            self._r,
+            self._m,
+            self._inertia,
+            self._g,
+            self._offsets,
+            self._nbr,
+            self._xt,
+            self._xr,
+            self._cp,
+            self._kind,
+            self._geo,
+            self._wxt,
+            self._wxr,
+        )
         return Energies(*e)
 
     def contacts(self) -> int:

@@ -79,8 +79,11 @@ class Walls:
 
     def all(self) -> list[Plane | Pedestal | Casing]:
         """Walls in kernel order: planes, then the pedestal, then the casing."""
-        return [*self.planes, *([self.pedestal] if self.pedestal else []),
-                *([self.casing] if self.casing else [])]  # fmt: skip
+        return [
+            *self.planes,
+            *([self.pedestal] if self.pedestal else []),
+            *([self.casing] if self.casing else []),
+        ]
 
 
 def pack_walls(walls: list[Plane | Pedestal | Casing]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

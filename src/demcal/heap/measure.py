@@ -39,22 +39,31 @@ def surface_profile(
     return centres[filled], top[filled]
 
 
-def aor_profile(
+def profile_fit(
     positions: np.ndarray, radii: np.ndarray, radius: float, bin_width: float | None = None
-) -> float | None:
-    """Secondary AoR (degrees): atan(|slope|) of a straight line fitted to the free surface.
+) -> tuple[float, float] | None:
+    """Straight line z = a + b rho through the free surface: (a, b) in metres, or None.
 
-    Bins of width `bin_width` (default: the mean diameter); only bins with centres between
-    APEX_CUT R and RIM_CUT R enter the fit, excluding the rounded apex and the rim. Returns None
-    when fewer than three bins are left.
+    Bins of width `bin_width` (default: the mean diameter, at most R / 10 so that small heaps
+    still have enough bins); only bins with centres between APEX_CUT R and RIM_CUT R enter the
+    least-squares fit, excluding the rounded apex and the rim. None when fewer than three bins
+    are left.
     """
     if len(radii) == 0:
         return None
     if bin_width is None:
-        bin_width = 2.0 * float(np.mean(radii))
+        bin_width = min(2.0 * float(np.mean(radii)), radius / 10.0)
     centres, top = surface_profile(positions, radii, radius, bin_width)
     keep = (centres >= APEX_CUT * radius) & (centres <= RIM_CUT * radius)
     if np.count_nonzero(keep) < 3:
         return None
-    slope = np.polyfit(centres[keep], top[keep], 1)[0]
-    return float(np.degrees(np.arctan(abs(slope))))
+    slope, intercept = np.polyfit(centres[keep], top[keep], 1)
+    return float(intercept), float(slope)
+
+
+def aor_profile(
+    positions: np.ndarray, radii: np.ndarray, radius: float, bin_width: float | None = None
+) -> float | None:
+    """Secondary AoR (degrees): atan(|b|) of the surface line of `profile_fit`."""
+    fit = profile_fit(positions, radii, radius, bin_width)
+    return None if fit is None else float(np.degrees(np.arctan(abs(fit[1]))))

@@ -251,7 +251,6 @@ def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> 
         radii,
         radius,
         result["aor"],
-        result["aor_profile"],
         title,
     )
     return {"vtk": str(directory / "heap.vtp"), "png": str(directory / "heap.png")}

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from demcal.errors import ResultFileError
+from demcal.heap.measure import APEX_CUT, RIM_CUT, profile_fit
 from demcal.io import write_bytes_atomic, write_text_atomic
 
 
@@ -73,10 +74,9 @@ def write_side_view(
     radii: np.ndarray,
     radius: float,
     aor: float | None,
-    aor_profile: float | None,
     title: str = "",
 ) -> None:
-    """PNG side view (x-z projection, circles to scale) with the measured cones drawn."""
+    """PNG side view (x-z projection, circles to scale) with the AoR cone and the surface fit."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -100,21 +100,32 @@ def write_side_view(
             linewidths=0.2,
         )
     )
-    x = np.linspace(-radius, radius, 3)
-    for angle, style, label in (
-        (aor, "-", "AoR (centre of mass)"),
-        (aor_profile, "--", "AoR (surface fit)"),
-    ):
-        if angle is not None:
-            h = radius * np.tan(np.radians(angle))
-            ax.plot(
-                x * scale,
-                (h - np.abs(x) * np.tan(np.radians(angle))) * scale,
-                style,
-                color="#1f4e9c",
-                lw=1.2,
-                label=f"{label}: {angle:.1f} deg",
-            )
+    x = np.linspace(-radius, radius, 201)
+    if aor is not None:
+        # The cone of base radius R whose centre of mass matches: height R tan(aor).
+        h = radius * np.tan(np.radians(aor))
+        ax.plot(
+            x * scale,
+            (h - np.abs(x) * np.tan(np.radians(aor))) * scale,
+            "-",
+            color="#1f4e9c",
+            lw=1.2,
+            label=f"cone from centre of mass: {aor:.1f} deg",
+        )
+    fit = profile_fit(positions, radii, radius)
+    if fit is not None:
+        a, b = fit
+        inner = np.abs(x) <= RIM_CUT * radius
+        middle = inner & (np.abs(x) >= APEX_CUT * radius)
+        ax.plot(x[inner] * scale, (a + b * np.abs(x[inner])) * scale, ":", color="#b0302a", lw=1.0)
+        ax.plot(
+            np.where(middle, x, np.nan) * scale,
+            (a + b * np.abs(x)) * scale,
+            "-",
+            color="#b0302a",
+            lw=1.6,
+            label=f"surface fit: {np.degrees(np.arctan(abs(b))):.1f} deg",
+        )
     ax.fill_between(
         [-radius * scale, radius * scale], -0.15 * radius * scale, 0, color="0.6", label="pedestal"
     )

@@ -4,7 +4,8 @@ A grid point is a candidate when |AoR_hat - target| <= tol. Of the candidates, K
 are chosen by greedy farthest-point selection in the unit box: start from the best candidate,
 then repeatedly add the one maximising min_j ||u - u_j|| over those already chosen, as long as
 that distance is at least `min_distance`. Points closer than `min_distance` to already validated
-points (active learning) are not eligible. If fewer than K can be chosen, the tolerance is
+points (active learning), or flagged by the failure classifier, are not eligible. If fewer
+than K can be chosen, the tolerance is
 multiplied by `widen_factor` and the selection repeated; the tolerance used is recorded.
 """
 
@@ -45,8 +46,8 @@ class Selection:
     tolerance: float
     base_tolerance: float
     widenings: int
-    eligible: int       # kept grid points within `tolerance` and away from excluded points
-    distinct: bool      # False only when K points at least min_distance apart did not exist
+    eligible: int  # kept grid points within `tolerance` and away from excluded points
+    distinct: bool  # False only when K points at least min_distance apart did not exist
 
     def frame(self, ranges: ParameterRanges, method: str) -> pd.DataFrame:
         """The candidates CSV: candidate, the 4 parameters, predicted AoR, tolerance used."""
@@ -59,15 +60,25 @@ class Selection:
         return frame
 
 
-def select_candidates(grid: GridResult, k: int, tolerance: float, *,
-                      exclude_unit: np.ndarray | None = None, min_distance: float = 0.05,
-                      widen_factor: float = 2.0) -> Selection:
-    """Choose K distinct candidates within the (widened if needed) tolerance."""
+def select_candidates(
+    grid: GridResult,
+    k: int,
+    tolerance: float,
+    *,
+    exclude_unit: np.ndarray | None = None,
+    min_distance: float = 0.05,
+    widen_factor: float = 2.0,
+    avoid: np.ndarray | None = None,
+) -> Selection:
+    """Choose K distinct candidates within the (widened if needed) tolerance.
+
+    `avoid` (bool per kept grid point, e.g. a likely DEM failure) marks points not eligible.
+    """
     points, error = grid.points(), grid.error
-    eligible_mask = np.ones(len(points), dtype=bool)
+    eligible_mask = np.ones(len(points), dtype=bool) if avoid is None else ~np.asarray(avoid)
     if exclude_unit is not None and len(exclude_unit):
         distance, _ = cKDTree(np.asarray(exclude_unit, dtype=float)).query(points, k=1)
-        eligible_mask = distance >= min_distance
+        eligible_mask &= distance >= min_distance
     tol, widenings = float(tolerance), 0
     while True:
         pool = np.flatnonzero(eligible_mask & (error <= tol))
@@ -86,17 +97,24 @@ def select_candidates(grid: GridResult, k: int, tolerance: float, *,
             pool = np.arange(len(points))
         chosen = farthest_point(points[pool], k, 0.0)
     rows = pool[chosen]
-    return Selection(points[rows], grid.predicted[rows], tol, float(tolerance), widenings,
-                     len(pool), distinct)
+    return Selection(
+        points[rows], grid.predicted[rows], tol, float(tolerance), widenings, len(pool), distinct
+    )
 
 
-def validation_samples(candidates: pd.DataFrame, replicates: int,
-                       packing_seed: int) -> pd.DataFrame:
+def validation_samples(
+    candidates: pd.DataFrame, replicates: int, packing_seed: int
+) -> pd.DataFrame:
     """Sample file of the validation runs: candidate c, replicate r -> run c * R + r with packing
     seed packing_seed + r (K * R rows, a count known before the grid is evaluated)."""
     rows = []
     for c, cand in candidates.iterrows():
         for r in range(replicates):
-            rows.append({"run": int(c) * replicates + r, **{p: cand[p] for p in PARAMETERS},
-                         "seed": packing_seed + r})
+            rows.append(
+                {
+                    "run": int(c) * replicates + r,
+                    **{p: cand[p] for p in PARAMETERS},
+                    "seed": packing_seed + r,
+                }
+            )
     return pd.DataFrame(rows, columns=["run", *PARAMETERS, "seed"])

@@ -18,6 +18,7 @@ import pandas as pd
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
 
+
 def read_aor_table(path: str | Path, key: str = "tables") -> pd.DataFrame:
     """Read one AoR table CSV (checked by `demcal.calibrate.tables.read_table`)."""
     from demcal.calibrate.tables import read_table
@@ -36,9 +37,13 @@ def split_ok(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
 def excluded_report(excluded: pd.DataFrame) -> dict:
     """Count of excluded rows, by status, and each row's parameters (where failures lie)."""
     rows = [
-        {"source": str(r["source"]), "run": int(r["run"]),
-         **{p: float(r[p]) for p in PARAMETERS},
-         "status": str(r["status"]), "reason": str(r["reason"])}
+        {
+            "source": str(r["source"]),
+            "run": int(r["run"]),
+            **{p: float(r[p]) for p in PARAMETERS},
+            "status": str(r["status"]),
+            "reason": str(r["reason"]),
+        }
         for _, r in excluded.iterrows()
     ]
     by_status = {str(k): int(v) for k, v in excluded["status"].value_counts().items()}
@@ -71,8 +76,9 @@ def split_arrays(x_unit: np.ndarray, y: np.ndarray, seed: int, test_fraction: fl
     return x_unit[train], y[train], x_unit[test], y[test]
 
 
-def load_dataset(tables: Sequence[str | Path], ranges: ParameterRanges, seed: int,
-                 test_fraction: float = 0.2) -> Dataset:
+def load_dataset(
+    tables: Sequence[str | Path], ranges: ParameterRanges, seed: int, test_fraction: float = 0.2
+) -> Dataset:
     """Pool the AoR tables, drop failed rows, scale inputs and split 80/20 with `seed`."""
     frames = []
     for path in tables:
@@ -84,13 +90,24 @@ def load_dataset(tables: Sequence[str | Path], ranges: ParameterRanges, seed: in
     pooled = pd.concat(frames, ignore_index=True)
     ok, excluded = split_ok(pooled)
     if len(ok) < 5:
-        raise ConfigError(", ".join(map(str, tables)), "tables", f"{len(ok)} ok rows",
-                          "at least 5 rows with status ok and a finite aor")
+        raise ConfigError(
+            ", ".join(map(str, tables)),
+            "tables",
+            f"{len(ok)} ok rows",
+            "at least 5 rows with status ok and a finite aor",
+        )
     x_unit = ranges.to_unit(ok[list(PARAMETERS)].to_numpy(dtype=float))
     y = ok["aor"].to_numpy(dtype=float)
     x_train, y_train, x_test, y_test = split_arrays(x_unit, y, seed, test_fraction)
-    return Dataset(x_train, y_train, x_test, y_test, ranges, excluded_report(excluded),
-                   tuple(str(t) for t in tables))
+    return Dataset(
+        x_train,
+        y_train,
+        x_test,
+        y_test,
+        ranges,
+        excluded_report(excluded),
+        tuple(str(t) for t in tables),
+    )
 
 
 def regression_metrics(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:

@@ -32,11 +32,11 @@ class GridResult:
 
     n: int
     size: int
-    index: np.ndarray        # flat indices of kept points, sorted by (|error|, index)
-    predicted: np.ndarray    # their predicted AoR
+    index: np.ndarray  # flat indices of kept points, sorted by (|error|, index)
+    predicted: np.ndarray  # their predicted AoR
     target: float
-    tolerances: np.ndarray   # tolerance ladder (degrees) ...
-    counts: np.ndarray       # ... and the exact number of grid points within each
+    tolerances: np.ndarray  # tolerance ladder (degrees) ...
+    counts: np.ndarray  # ... and the exact number of grid points within each
     pred_min: float
     pred_max: float
     seconds: float
@@ -68,9 +68,15 @@ def _merge(index: np.ndarray, pred: np.ndarray, target: float, keep: int):
     return index[order], pred[order]
 
 
-def evaluate_grid(predict: Callable[[np.ndarray], np.ndarray], n: int, target: float, *,
-                  tolerances: Sequence[float] = (), keep: int = 20_000,
-                  chunk: int = 65_536) -> GridResult:
+def evaluate_grid(
+    predict: Callable[[np.ndarray], np.ndarray],
+    n: int,
+    target: float,
+    *,
+    tolerances: Sequence[float] = (),
+    keep: int = 20_000,
+    chunk: int = 65_536,
+) -> GridResult:
     """Evaluate `predict` (unit inputs (m, 4) -> AoR (m,)) on the n^4 grid, chunk by chunk.
 
     Memory is O(chunk + keep) whatever n is.
@@ -96,7 +102,21 @@ def evaluate_grid(predict: Callable[[np.ndarray], np.ndarray], n: int, target: f
         else:
             mask = np.ones(len(err), dtype=bool)
         index = np.arange(start, stop, dtype=np.int64)[mask]
-        kept_index, kept_pred = _merge(np.concatenate([kept_index, index]),
-                                       np.concatenate([kept_pred, pred[mask]]), target, keep)
-    return GridResult(n, size, kept_index, kept_pred, float(target), ladder, counts,
-                      pred_min, pred_max, time.perf_counter() - start_time)
+        kept_index, kept_pred = _merge(
+            np.concatenate([kept_index, index]),
+            np.concatenate([kept_pred, pred[mask]]),
+            target,
+            keep,
+        )
+    return GridResult(
+        n,
+        size,
+        kept_index,
+        kept_pred,
+        float(target),
+        ladder,
+        counts,
+        pred_min,
+        pred_max,
+        time.perf_counter() - start_time,
+    )

@@ -13,8 +13,9 @@ from demcal.parameters import ParameterRanges
 KINDS = ("nn", "rf")
 
 
-def load_surrogate(kind: str, path: str | Path, threads: int = 1
-                   ) -> tuple[Callable[[np.ndarray], np.ndarray], ParameterRanges, dict]:
+def load_surrogate(
+    kind: str, path: str | Path, threads: int = 1
+) -> tuple[Callable[[np.ndarray], np.ndarray], ParameterRanges, dict]:
     """(predict(unit (n, 4)) -> AoR (n,), the bounds it was scaled by, the saved metadata)."""
     path = Path(path)
     if kind not in KINDS:
@@ -35,7 +36,11 @@ def load_surrogate(kind: str, path: str | Path, threads: int = 1
             model, saved = load_rf(path)
             model.set_threads(threads)
     except Exception as exc:  # any unreadable file is the user's input error here
-        raise ConfigError(path, "--model", str(path), f"a model file written by train-{kind} "
-                          f"({type(exc).__name__}: {exc})") from exc
+        raise ConfigError(
+            path,
+            "--model",
+            str(path),
+            f"a model file written by train-{kind} ({type(exc).__name__}: {exc})",
+        ) from exc
     ranges = ParameterRanges(tuple(saved["lower"]), tuple(saved["upper"]))
     return model.predict, ranges, saved

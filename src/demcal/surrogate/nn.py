@@ -13,6 +13,7 @@ import io
 import time
 from dataclasses import dataclass
 
+import joblib
 import numpy as np
 import torch
 from torch import nn
@@ -55,9 +56,19 @@ class NNSurrogate:
     def to_bytes(self, extra: dict | None = None) -> bytes:
         """state_dict + architecture + scaling, loadable with `torch.load(weights_only=True)`."""
         buffer = io.BytesIO()
-        torch.save({"format": FORMAT, "state_dict": self.net.state_dict(), "layers": self.layers,
-                    "neurons": self.neurons, "y_mean": self.y_mean, "y_std": self.y_std,
-                    "init_seed": self.init_seed, **(extra or {})}, buffer)
+        torch.save(
+            {
+                "format": FORMAT,
+                "state_dict": self.net.state_dict(),
+                "layers": self.layers,
+                "neurons": self.neurons,
+                "y_mean": self.y_mean,
+                "y_std": self.y_std,
+                "init_seed": self.init_seed,
+                **(extra or {}),
+            },
+            buffer,
+        )
         return buffer.getvalue()
 
     def save(self, path, extra: dict | None = None) -> None:
@@ -72,14 +83,23 @@ def load_nn(path) -> tuple[NNSurrogate, dict]:
     net = build_mlp(4, saved["layers"], saved["neurons"])
     net.load_state_dict(saved["state_dict"])
     net.eval()
-    model = NNSurrogate(net, saved["layers"], saved["neurons"], saved["y_mean"],
-                        saved["y_std"], saved["init_seed"])
+    model = NNSurrogate(
+        net, saved["layers"], saved["neurons"], saved["y_mean"], saved["y_std"], saved["init_seed"]
+    )
     return model, saved
 
 
-def train_mlp(x_train: np.ndarray, y_train: np.ndarray, layers: int, neurons: int, *,
-              epochs: int = 50, batch_size: int = 32, seed: int = 0,
-              learning_rate: float = 1e-3) -> NNSurrogate:
+def train_mlp(
+    x_train: np.ndarray,
+    y_train: np.ndarray,
+    layers: int,
+    neurons: int,
+    *,
+    epochs: int = 50,
+    batch_size: int = 32,
+    seed: int = 0,
+    learning_rate: float = 1e-3,
+) -> NNSurrogate:
     """Train one MLP with Adam on the L1 loss of the standardised AoR; seeded init and batches."""
     torch.manual_seed(seed)
     y_mean = float(np.mean(y_train))
@@ -87,14 +107,16 @@ def train_mlp(x_train: np.ndarray, y_train: np.ndarray, layers: int, neurons: in
     x = torch.as_tensor(np.asarray(x_train, dtype=np.float32))
     z = torch.as_tensor(((np.asarray(y_train) - y_mean) / y_std).astype(np.float32))[:, None]
     net = build_mlp(x.shape[1], layers, neurons)
-    optimiser = torch.optim.Adam(net.parameters(), lr=learning_rate)
+    # fused: one update kernel for all tensors; ~3x faster than the per-tensor loop on these
+    # tiny CPU nets, where the step is pure overhead
+    optimiser = torch.optim.Adam(net.parameters(), lr=learning_rate, fused=True)
     loss_fn = nn.L1Loss()
     generator = torch.Generator().manual_seed(seed)
     net.train()
     for _ in range(epochs):
         order = torch.randperm(len(x), generator=generator)
         for start in range(0, len(x), batch_size):
-            batch = order[start:start + batch_size]
+            batch = order[start : start + batch_size]
             optimiser.zero_grad()
             loss = loss_fn(net(x[batch]), z[batch])
             loss.backward()
@@ -115,36 +137,62 @@ def search_plan(search_size: int, seed: int) -> list[tuple[int, int, int]]:
     return [(a, b, seed + i) for i, (a, b) in enumerate(picks)]
 
 
-def search_nn(data: Dataset, search_size: int, *, epochs: int = 50, batch_size: int = 32,
-              seed: int = 0, threads: int = 1,
-              learning_rate: float = 1e-3) -> tuple[NNSurrogate, dict]:
-    """Architecture search; returns the best model and its metrics (held-out MAE, RMSE, table)."""
-    torch.set_num_threads(threads)
+def _fit_and_score(data: Dataset, layers: int, neurons: int, init_seed: int, options: dict):
+    """One search entry (runs in a worker process when threads > 1)."""
+    torch.set_num_threads(1)
     torch.use_deterministic_algorithms(True)
+    t0 = time.perf_counter()
+    model = train_mlp(data.x_train, data.y_train, layers, neurons, seed=init_seed, **options)
+    scores = regression_metrics(data.y_test, model.predict(data.x_test))
+    row = {"layers": layers, "neurons": neurons, "init_seed": init_seed, **scores}
+    return model, row | {"train_time": time.perf_counter() - t0}
+
+
+def search_nn(
+    data: Dataset,
+    search_size: int,
+    *,
+    epochs: int = 50,
+    batch_size: int = 32,
+    seed: int = 0,
+    threads: int = 1,
+    learning_rate: float = 1e-3,
+) -> tuple[NNSurrogate, dict]:
+    """Architecture search; returns the best model and its metrics (held-out MAE, RMSE, table).
+
+    The models are independent, so `threads` worker processes train them side by side, each
+    with one torch thread (tiny nets gain nothing from intra-op threads); the result does not
+    depend on `threads`.
+    """
     start = time.perf_counter()
-    best: NNSurrogate | None = None
-    best_mae = np.inf
-    table = []
-    for layers, neurons, init_seed in search_plan(search_size, seed):
-        t0 = time.perf_counter()
-        model = train_mlp(data.x_train, data.y_train, layers, neurons, epochs=epochs,
-                          batch_size=batch_size, seed=init_seed, learning_rate=learning_rate)
-        scores = regression_metrics(data.y_test, model.predict(data.x_test))
-        table.append({"layers": layers, "neurons": neurons, "init_seed": init_seed,
-                      **scores, "train_time": time.perf_counter() - t0})
-        if scores["mae"] < best_mae:
-            best, best_mae = model, scores["mae"]
-    assert best is not None
+    options = {"epochs": epochs, "batch_size": batch_size, "learning_rate": learning_rate}
+    plan = search_plan(search_size, seed)
+    if threads == 1:
+        results = [_fit_and_score(data, a, b, s, options) for a, b, s in plan]
+    else:
+        fit = joblib.delayed(_fit_and_score)
+        results = joblib.Parallel(n_jobs=threads, backend="loky")(
+            fit(data, a, b, s, options) for a, b, s in plan
+        )
+    table = [row for _, row in results]
+    # first minimum in plan order, so ties resolve the same way whatever `threads` is
+    best = results[int(np.argmin([row["mae"] for row in table]))][0]
     pred = best.predict(data.x_test)
     metrics = {
         "method": "nn",
         **regression_metrics(data.y_test, pred),
-        "architecture": {"layers": best.layers, "neurons": best.neurons,
-                         "init_seed": best.init_seed},
+        "architecture": {
+            "layers": best.layers,
+            "neurons": best.neurons,
+            "init_seed": best.init_seed,
+        },
         "search": table,
         "parity": {"true": data.y_test.tolist(), "predicted": pred.tolist()},
         "training_time": time.perf_counter() - start,
-        "epochs": epochs, "batch_size": batch_size, "learning_rate": learning_rate,
-        "seed": seed, "search_size": search_size,
+        "epochs": epochs,
+        "batch_size": batch_size,
+        "learning_rate": learning_rate,
+        "seed": seed,
+        "search_size": search_size,
     }
     return best, metrics

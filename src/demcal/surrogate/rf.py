@@ -60,23 +60,36 @@ def load_rf(path) -> tuple[RFSurrogate, dict]:
     return RFSurrogate(saved["forest"]), saved
 
 
-def train_rf(data: Dataset, *, n_trees: int = 200, max_depth: int | None = None,
-             min_samples_leaf: int = 1, seed: int = 0,
-             threads: int = 1) -> tuple[RFSurrogate, dict]:
+def train_rf(
+    data: Dataset,
+    *,
+    n_trees: int = 200,
+    max_depth: int | None = None,
+    min_samples_leaf: int = 1,
+    seed: int = 0,
+    threads: int = 1,
+) -> tuple[RFSurrogate, dict]:
     """Fit the forest on the training split; metrics on the held-out split."""
     start = time.perf_counter()
-    forest = RandomForestRegressor(n_estimators=n_trees, max_depth=max_depth,
-                                   min_samples_leaf=min_samples_leaf, random_state=seed,
-                                   n_jobs=threads)
+    forest = RandomForestRegressor(
+        n_estimators=n_trees,
+        max_depth=max_depth,
+        min_samples_leaf=min_samples_leaf,
+        random_state=seed,
+        n_jobs=threads,
+    )
     forest.fit(data.x_train, data.y_train)
     model = RFSurrogate(forest, threads)
     pred = model.predict(data.x_test)
     metrics = {
         "method": "rf",
         **regression_metrics(data.y_test, pred),
-        "n_trees": n_trees, "max_depth": max_depth, "min_samples_leaf": min_samples_leaf,
-        "feature_importances": dict(zip(PARAMETERS, map(float, forest.feature_importances_),
-                                        strict=True)),
+        "n_trees": n_trees,
+        "max_depth": max_depth,
+        "min_samples_leaf": min_samples_leaf,
+        "feature_importances": dict(
+            zip(PARAMETERS, map(float, forest.feature_importances_), strict=True)
+        ),
         "parity": {"true": data.y_test.tolist(), "predicted": pred.tolist()},
         "training_time": time.perf_counter() - start,
         "seed": seed,

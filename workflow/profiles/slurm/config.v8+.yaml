@@ -1,23 +1,25 @@
-# SLURM workflow profile for demcal (snakemake-executor-plugin-slurm 2.8.0, Snakemake >= 8).
+# SLURM workflow profile for demcal (snakemake-executor-plugin-slurm 2.8.0, Snakemake 9).
 #
 #   snakemake --workflow-profile workflow/profiles/slurm
 #
-# Cluster-agnostic defaults: on a real cluster with accounting (sacct) only the partition and
-# the account are site settings; see docs/cluster.md. A cluster without accounting (like the
-# one-node test cluster of scripts/slurm/) also needs
-#   --slurm-status-command squeue --slurm-no-account
+# Cluster-agnostic defaults. Site settings (partition, account) and the flags a cluster
+# without accounting needs (--slurm-status-command squeue --slurm-no-account) are described
+# in docs/cluster.md.
 executor: slurm
-# Jobs submitted to SLURM at the same time (not cores): a paper-scale GrainLearning iteration
-# has ~40 heap runs, a surrogate training set ~600.
+# SLURM jobs in the queue at the same time (a paper-scale training set has ~600 heap runs).
 jobs: 100
+# With a remote executor --cores does not limit the number of jobs; it caps the CPUs of one
+# SLURM job: the threads of a rule and the width of a heap-run bundle (see groups below).
+cores: 8
 retries: 2
 keep-going: true
 rerun-incomplete: true
-# Shared file systems report files late; 60 s is the common cluster setting.
+# Shared file systems show files written on a compute node late.
 latency-wait: 60
-printshellcmds: true
+show-failed-logs: true
 
-# runtime in minutes, mem_mb in MB. Site settings, uncomment and fill in:
+# runtime in minutes, mem_mb in MB; cpus_per_task follows the rule's threads (1 unless a rule
+# says otherwise). Site settings, add here or pass with --default-resources:
 #   slurm_partition: "<partition>"   unset: the cluster's default partition (sinfo marks it *)
 #   slurm_account: "<account>"       unset: the plugin asks sacctmgr for the user's default
 default-resources:
@@ -25,31 +27,32 @@ default-resources:
   mem_mb: 1000
   cpus_per_task: threads
 
-# Each retry of a job killed by SLURM for its time limit asks for more time
-# (attempt is 1, 2, 3 with retries: 2). A heap run that hits its own simulated-time or
-# stability limit exits 0 with status timeout/unstable: a recorded outcome, never retried.
+# heap_run keeps the runtime of its rule, max_wall_time / 60 * attempt + 5 minutes: the heap
+# run stops itself at max_wall_time and records status timeout (exit 0, never retried); only a
+# job SLURM kills at its time limit fails and is retried (retries: 2) with more time.
 set-threads:
   train_nn: 2
   train_rf: 2
+  candidates: 2
 set-resources:
   heap_run:
-    cpus_per_task: 1
     mem_mb: 1000
-    runtime: 60 * attempt
   train_nn:
-    cpus_per_task: 2
     mem_mb: 4000
     runtime: 60 * attempt
   train_rf:
-    cpus_per_task: 2
+    mem_mb: 4000
+    runtime: 60 * attempt
+  candidates:
     mem_mb: 4000
     runtime: 60 * attempt
 
-# Bundling: one SLURM job runs several heap runs, so the ~6-7 s Snakemake start-up inside each
-# SLURM job is paid once per bundle. group-components is the number of heap runs per bundle;
-# the bundle runs them in parallel and asks for components x 1 CPU, so keep it <= the CPUs of
-# one node.
+# Bundling: one SLURM job runs up to 8 heap runs of the same sample file, so the Snakemake
+# start-up (~10 s per SLURM job) is paid once per bundle. The group name carries the sample
+# file's wildcards: a bundle mixing sample files (e.g. GrainLearning iterations 0 and 1) would
+# depend on itself and Snakemake refuses it. A bundle asks for min(8, cores) CPUs and runs
+# its heap runs in layers of that width; its runtime is the sum of the layers' runtimes.
 groups:
-  heap_run: heaps
+  heap_run: heaps_{material}_{study}_{set}
 group-components:
-  heaps: 8
+  heaps_{material}_{study}_{set}: 8

@@ -1,0 +1,201 @@
+"""DEM engine throughput on a dense settled polydisperse bed (limestone PSD).
+
+Builds (and caches) a bed of N spheres settled under gravity on the pedestal inside the casing,
+then times `--steps` steps per thread count and prints a Markdown table: particle-timesteps per
+second, contacts per particle, neighbour rebuilds. Also measures the first JIT compile (empty
+numba cache) and the start-up of a second process with a warm cache.
+
+    python benchmarks/bench_dem.py --sizes 2000 8000 18000 --threads 1 2
+
+PSD: log-normal fit by volume of d10/d50/d90 = 97/138/194 um (sigma = ln(194/97)/2.563),
+sampled by number (median d50 exp(-3 sigma^2)), truncated to d50 exp(+-2.5 sigma) by volume.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+THREADS_ENV = "NUMBA_NUM_THREADS"
+
+
+def _parse() -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--sizes", type=int, nargs="+", default=[2000, 8000, 18000])
+    p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--steps", type=int, default=2000, help="timed steps per measurement")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--cache-dir", type=Path, default=Path(tempfile.gettempdir()) / "demcal-bench")
+    p.add_argument("--skip-compile", action="store_true", help="skip the JIT/start-up timing")
+    p.add_argument("--startup-probe", action="store_true", help=argparse.SUPPRESS)
+    return p.parse_args()
+
+
+ARGS = _parse()
+os.environ.setdefault(THREADS_ENV, str(max(ARGS.threads)))
+
+import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
+
+from demcal.dem import Casing, ContactModel, Pedestal, Simulation, Walls  # noqa: E402
+
+RHO, T_C, G = 2761.0, 6.8e-5, 9.81
+D50, SIGMA = 138e-6, math.log(194 / 97) / (2 * 1.2816)
+D_MIN, D_MAX = D50 * math.exp(-2.5 * SIGMA), D50 * math.exp(2.5 * SIGMA)
+E, MU_S, MU_R, BO = 0.5, 0.5, 0.1, 0.1
+
+
+def diameters(n: int, rng: np.random.Generator) -> np.ndarray:
+    """Number-based sample of the volume log-normal (Hatch-Choate: ln d_num = ln d50 - 3 s^2)."""
+    out = np.empty(0)
+    while out.size < n:
+        d = rng.lognormal(math.log(D50) - 3 * SIGMA**2, SIGMA, 2 * n)
+        out = np.concatenate([out, d[(d >= D_MIN) & (d <= D_MAX)]])
+    return out[:n]
+
+
+@njit(cache=True)
+def _insert(radii, big_r, height, candidates):
+    """Random sequential insertion in the cylinder r < R, 0 < z < H without overlaps, trying
+    the uniform [0, 1)^3 `candidates` in turn."""
+    n = radii.shape[0]
+    cs = 2.0 * radii.max()
+    nx = int(2 * big_r / cs) + 1
+    nz = int(height / cs) + 1
+    cap = 64
+    grid = -np.ones((nx, nx, nz, cap), dtype=np.int64)
+    fill = np.zeros((nx, nx, nz), dtype=np.int64)
+    x = np.empty((n, 3))
+    placed = 0
+    for t in range(candidates.shape[0]):
+        if placed == n:
+            break
+        r = radii[placed]
+        u = candidates[t]
+        p = np.array([big_r * (2 * u[0] - 1), big_r * (2 * u[1] - 1), r + u[2] * (height - 2 * r)])
+        if math.hypot(p[0], p[1]) > big_r - r:
+            continue
+        ci, cj, ck = int((p[0] + big_r) / cs), int((p[1] + big_r) / cs), int(p[2] / cs)
+        ok = True
+        for a in range(max(ci - 1, 0), min(ci + 2, nx)):
+            for b in range(max(cj - 1, 0), min(cj + 2, nx)):
+                for c in range(max(ck - 1, 0), min(ck + 2, nz)):
+                    for s in range(fill[a, b, c]):
+                        q = grid[a, b, c, s]
+                        if ((x[q] - p) ** 2).sum() < (r + radii[q]) ** 2:
+                            ok = False
+        if ok and fill[ci, cj, ck] < cap:
+            x[placed] = p
+            grid[ci, cj, ck, fill[ci, cj, ck]] = placed
+            fill[ci, cj, ck] += 1
+            placed += 1
+    return x[:placed]
+
+
+def model_for(radii_min: float) -> ContactModel:
+    m_ref = RHO * math.pi / 6 * (2 * radii_min) ** 3
+    m_50 = RHO * math.pi / 6 * D50**3
+    return ContactModel.from_collision(T_C, E, m_ref, MU_S, MU_R, adhesion_force=BO * G * m_50)
+
+
+def settled_bed(n: int, seed: int, cache_dir: Path):
+    """(positions, radii, pedestal radius) of a bed at rest (E_kin < 1e-2 E_ela), cached."""
+    path = cache_dir / f"bed_{n}_{seed}.npz"
+    if path.exists():
+        data = np.load(path)
+        return data["x"], data["r"], float(data["big_r"])
+    rng = np.random.default_rng(seed)
+    radii = np.sort(0.5 * diameters(n, rng))[::-1].copy()  # largest first: insertion succeeds
+    solid = (4 / 3 * np.pi * radii**3).sum()
+    big_r = (solid / (0.6 * 2 * np.pi)) ** (1 / 3)  # settled bed about 2 R high
+    x = _insert(radii, big_r, solid / (0.2 * np.pi * big_r**2), rng.random((1000 * n, 3)))
+    assert x.shape[0] == n, "insertion stalled"
+    sim = _simulation(x, radii, big_r, threads=max(ARGS.threads))
+    for _ in range(200):
+        assert sim.run(1000).ok
+        e = sim.energies()
+        if sim.time > 0.02 and e.kinetic < 1e-2 * e.elastic:
+            break
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    order = np.argsort(sim.ids)
+    np.savez(path, x=sim.positions[order], r=sim.radii[order], big_r=big_r)
+    return sim.positions[order].copy(), sim.radii[order].copy(), big_r
+
+
+def _simulation(x, radii, big_r, threads):
+    walls = Walls(pedestal=Pedestal(big_r, max(1.0, MU_S), max(1.0, MU_R)), casing=Casing(big_r))
+    return Simulation(x, radii, RHO, model_for(D_MIN / 2), walls, T_C / 20, threads=threads)
+
+
+def measure(n: int, threads: int) -> dict:
+    x, radii, big_r = settled_bed(n, ARGS.seed, ARGS.cache_dir)
+    sim = _simulation(x, radii, big_r, threads)
+    assert sim.run(20).ok  # warm-up: compile, first neighbour build
+    before = sim.rebuilds
+    start = time.perf_counter()
+    assert sim.run(ARGS.steps).ok
+    wall = time.perf_counter() - start
+    return {
+        "n": n,
+        "threads": threads,
+        "pts": n * ARGS.steps / wall,
+        "wall": wall,
+        "contacts": 2 * sim.contacts() / n,
+        "rebuilds": sim.rebuilds - before,
+    }
+
+
+def startup_probe() -> None:
+    """Import, build a tiny simulation and run a step (timed by the parent process)."""
+    x = np.array([[0.0, 0.0, 1e-4], [0.0, 0.0, 3e-4]])
+    sim = _simulation(x, np.array([1e-4, 1e-4]), 1e-3, threads=1)
+    sim.run(10)
+    sim.energies()
+
+
+def compile_times() -> tuple[float, float]:
+    """Wall time of the probe with an empty numba cache (JIT compile) and again (warm cache)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, NUMBA_NUM_THREADS="1")
+        times = []
+        for _ in range(2):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, __file__, "--startup-probe"], env=env, check=True)
+            times.append(time.perf_counter() - start)
+    return times[0], times[1]
+
+
+def main() -> None:
+    if ARGS.startup_probe:
+        startup_probe()
+        return
+    load = os.getloadavg()
+    print(f"load average before: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    rows = [measure(n, t) for n in ARGS.sizes for t in ARGS.threads]
+    print("\n| N | threads | particle-timesteps/s | speed-up | contacts/particle | rebuilds |")
+    print("|---:|---:|---:|---:|---:|---:|")
+    serial = {r["n"]: r["pts"] for r in rows if r["threads"] == 1}
+    for r in rows:
+        up = f"{r['pts'] / serial[r['n']]:.2f}" if r["n"] in serial else "-"
+        print(
+            f"| {r['n']} | {r['threads']} | {r['pts']:.3g} | {up} | {r['contacts']:.2f} | "
+            f"{r['rebuilds']} / {ARGS.steps} steps |"
+        )
+    if not ARGS.skip_compile:
+        cold, warm = compile_times()
+        print(
+            f"\nfirst process (empty numba cache, JIT compile): {cold:.1f} s; "
+            f"second process (warm cache): {warm:.1f} s (both include Python start-up)"
+        )
+    load = os.getloadavg()
+    print(f"load average after: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
