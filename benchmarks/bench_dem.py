@@ -116,7 +116,7 @@ def settled_bed(n: int, seed: int, cache_dir: Path):
     big_r = (solid / (0.6 * 2 * np.pi)) ** (1 / 3)  # settled bed about 2 R high
     x = _insert(radii, big_r, solid / (0.2 * np.pi * big_r**2), rng.random((1000 * n, 3)))
     assert x.shape[0] == n, "insertion stalled"
-    sim = _simulation(x, radii, big_r, threads=max(ARGS.threads))
+    sim = _simulation(x, radii, big_r, threads=1)  # threads only pay on an idle machine
     for _ in range(200):
         assert sim.run(1000).ok
         e = sim.energies()
@@ -138,14 +138,14 @@ def measure(n: int, threads: int) -> dict:
     sim = _simulation(x, radii, big_r, threads)
     assert sim.run(20).ok  # warm-up: compile, first neighbour build
     before = sim.rebuilds
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     assert sim.run(ARGS.steps).ok
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     return {
         "n": n,
         "threads": threads,
         "pts": n * ARGS.steps / wall,
-        "wall": wall,
+        "cpu": n * ARGS.steps / cpu,
         "contacts": 2 * sim.contacts() / n,
         "rebuilds": sim.rebuilds - before,
     }
@@ -178,13 +178,17 @@ def main() -> None:
     load = os.getloadavg()
     print(f"load average before: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     rows = [measure(n, t) for n in ARGS.sizes for t in ARGS.threads]
-    print("\n| N | threads | particle-timesteps/s | speed-up | contacts/particle | rebuilds |")
-    print("|---:|---:|---:|---:|---:|---:|")
+    print(
+        "\n| N | threads | particle-timesteps/s | per CPU-s | speed-up | contacts/particle "
+        "| rebuilds |"
+    )
+    print("|---:|---:|---:|---:|---:|---:|---:|")
     serial = {r["n"]: r["pts"] for r in rows if r["threads"] == 1}
     for r in rows:
         up = f"{r['pts'] / serial[r['n']]:.2f}" if r["n"] in serial else "-"
         print(
-            f"| {r['n']} | {r['threads']} | {r['pts']:.3g} | {up} | {r['contacts']:.2f} | "
+            f"| {r['n']} | {r['threads']} | {r['pts']:.3g} | {r['cpu']:.3g} | {up} | "
+            f"{r['contacts']:.2f} | "
             f"{r['rebuilds']} / {ARGS.steps} steps |"
         )
     if not ARGS.skip_compile:

@@ -48,6 +48,7 @@ def run(args) -> None:
                 if (f, name, seed) in done:
                     continue
                 config = HeapConfig(size_factor=f, max_wall_time=args.max_wall_time)
+                cpu = time.process_time()
                 result = run_heap_test(
                     material, PARAMETER_SETS[name], seed, config, log=lambda _line: None
                 )
@@ -64,6 +65,8 @@ def run(args) -> None:
                     "particles_kept": result["particles_kept"],
                     "sim_time": result["sim_time"]["total"],
                     "wall_time": result["wall_time"],
+                    # CPU seconds of this process: what the run costs on an idle core.
+                    "cpu_time": time.process_time() - cpu,
                     "pts_per_s": result["particle_timesteps_per_second"],
                     "load": os.getloadavg()[0],
                     "time": time.strftime("%Y-%m-%d %H:%M:%S"),
@@ -75,12 +78,15 @@ def run(args) -> None:
 
 def summary(paths: list[str]) -> str:
     runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
+    if "cpu_time" not in runs:
+        runs["cpu_time"] = float("nan")
     ok = runs[runs.status == "ok"]
     table = ok.groupby(["size_factor", "set"]).agg(
         seeds=("seed", "count"),
         inserted=("particles_inserted", "mean"),
         kept=("particles_kept", "mean"),
         wall_s=("wall_time", "mean"),
+        cpu_s=("cpu_time", "mean"),
         sim_s=("sim_time", "mean"),
         aor_mean=("aor", "mean"),
         aor_std=("aor", "std"),

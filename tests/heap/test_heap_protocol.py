@@ -121,6 +121,8 @@ def test_time_limits_give_timeout_with_phase():
     result = run_heap_test(MATERIAL, BASE, 1, replace(TINY, max_sim_time=0.003))
     assert result["status"] == "timeout" and result["phase"] == "fill"
     assert "max_sim_time" in result["reason"]
+    assert result["sim_time"]["fill"] == pytest.approx(result["sim_time"]["total"])
+    assert result["sim_time"]["fill"] > 0.003
     assert result["aor"] is None and result["aor_first"] is None
     validate_result(result)
     wall = run_heap_test(MATERIAL, BASE, 1, replace(TINY, max_wall_time=1e-6))

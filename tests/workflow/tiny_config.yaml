@@ -5,7 +5,7 @@ heap:
   size_factor: 3
   measure_window: 0.01
   check_interval: 500
-  max_sim_time: 2.0
+  max_sim_time: 1.0
   max_wall_time: 300
 grainlearning:
   attempts: [default]

@@ -181,18 +181,19 @@ def gl_previous_state(wildcards):
 
 
 def gl_iterations_run(wildcards):
-    """Iterations actually run: up to the configured maximum, or until a state has converged.
-
-    gl_update is a checkpoint, so this unrolls one iteration at a time."""
+    """Iterations actually run: up to the configured maximum, or until a state has converged
+    (sigma < sigma_tol) once min_iterations have run. A converged state's next sample file is
+    never run. gl_update is a checkpoint, so this unrolls one iteration at a time."""
     last = GL["iterations"] - 1
     for k in range(GL["iterations"]):
         state = checkpoints.gl_update.get(
             material=wildcards.material, attempt=wildcards.attempt, k=k
         ).output.state
         with open(state) as handle:
-            if json.load(handle).get("converged"):
-                last = k
-                break
+            converged = json.load(handle).get("converged")
+        if converged and k + 1 >= GL["min_iterations"]:
+            last = k
+            break
     return list(range(last + 1))
 
 

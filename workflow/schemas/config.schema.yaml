@@ -51,7 +51,7 @@ properties:
         description: Simulated-time limit of one heap run (s); beyond it the run is 'timeout'.
         type: number
         exclusiveMinimum: 0
-        default: 3.0
+        default: 1.0
       max_wall_time:
         description: Wall-time limit of one heap run (s); beyond it the run is 'timeout'.
         type: number
@@ -91,6 +91,11 @@ properties:
         minimum: 1
         maximum: 50
         default: 4
+      min_iterations:
+        description: Iterations always run before the sigma_tol early stop may end the study.
+        type: integer
+        minimum: 1
+        default: 2
       sampler:
         description: Sampler of iteration 0.
         type: string

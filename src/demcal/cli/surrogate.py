@@ -119,6 +119,8 @@ def cmd_train_rf(args) -> int:
     _int_in(args.n_trees, "--n-trees", 1, 100_000)
     _int_in(args.max_depth, "--max-depth", 0, 1000)
     _int_in(args.min_samples_leaf, "--min-samples-leaf", 1, 1_000_000)
+    if args.cv_folds:
+        _int_in(args.cv_folds, "--cv-folds", 2, 20)
     _int_in(args.threads, "--threads", 1, 256)
     _float_in(args.test_fraction, "--test-fraction", 0.0, 0.9)
     _distinct_outputs(args, ["--out-model", "--out-metrics"])
@@ -132,6 +134,7 @@ def cmd_train_rf(args) -> int:
         min_samples_leaf=args.min_samples_leaf,
         seed=args.seed,
         threads=args.threads,
+        cv_folds=args.cv_folds,
     )
     metrics |= {"material": str(material.name), "threads": args.threads, **_dataset_summary(data)}
     model.save(args.out_model, _model_extra(material, tables))
@@ -359,6 +362,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--n-trees", type=int, default=200)
     p.add_argument("--max-depth", type=int, default=0, help="0 = unlimited")
     p.add_argument("--min-samples-leaf", type=int, default=1)
+    p.add_argument(
+        "--cv-folds",
+        type=int,
+        default=0,
+        help="k >= 2: choose max depth and leaf size by k-fold CV on the training split "
+        "(default 0: no search)",
+    )
     p.add_argument("--out-model", required=True)
     p.add_argument("--out-metrics", required=True)
     p.set_defaults(func=cmd_train_rf)

@@ -67,6 +67,16 @@ def _clear(h, s):
 
 
 @njit(cache=True, inline="always")
+def _forget(xt, xr, s):
+    """End a contact's history; reads first, since most listed pairs are not touching and a
+    write on every step would dirty their cache lines."""
+    if xt[s, 0] != 0.0 or xt[s, 1] != 0.0 or xt[s, 2] != 0.0:
+        _clear(xt, s)
+    if xr[s, 0] != 0.0 or xr[s, 1] != 0.0 or xr[s, 2] != 0.0:
+        _clear(xr, s)
+
+
+@njit(cache=True, inline="always")
 def _relative(i, j, ai, aj, nx, ny, nz, v, w):
     """Contact velocity v_i - a_i (w_i x n) - v_j - a_j (w_j x n) and l-free rolling part
     (w_i x n) - (w_j x n)."""
@@ -82,7 +92,7 @@ def _relative(i, j, ai, aj, nx, ny, nz, v, w):
     return vx, vy, vz, cix - cjx, ciy - cjy, ciz - cjz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pair_force(i, j, s, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq):
     """Add the force and torques of pair (i, j), list entry s, to f and tq.
 
@@ -98,16 +108,14 @@ def pair_force(i, j, s, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq):
     rs = r[i] + r[j]
     reach = rs + cp[GAP]
     if d2 >= reach * reach or d2 == 0.0:
-        _clear(xt, s)
-        _clear(xr, s)
+        _forget(xt, xr, s)
         return 0.0
     d = math.sqrt(d2)
     nx, ny, nz = dx / d, dy / d, dz / d
     delta = rs - d
     if delta <= 0.0:
         # Adhesive gap: attraction only, no spring history.
-        _clear(xt, s)
-        _clear(xr, s)
+        _forget(xt, xr, s)
         fa = -(cp[F_MAX] + cp[K_C] * delta)
         f[i, 0] += fa * nx
         f[i, 1] += fa * ny
@@ -191,7 +199,7 @@ def pair_force(i, j, s, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq):
     return delta / min(r[i], r[j])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wall_contact(i, x, r, kind, geo):
     """Distance from the centre of i to the nearest point of a wall and the unit normal.
 
@@ -227,7 +235,7 @@ def _wall_relative(i, a, nx, ny, nz, v, w):
     return v[i, 0] - a * cx, v[i, 1] - a * cy, v[i, 2] - a * cz, cx, cy, cz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wall_force(i, wall, x, v, w, vp, wp, r, kind, geo, mu, hxt, hxr, cp, dt, f, tq):
     """Add the force of wall `wall` on particle i; springs in hxt[i, wall], hxr[i, wall].
 

@@ -4,8 +4,8 @@
 >>> material = load_material("config/materials/limestone.yaml")
 >>> params = dict(restitution=0.5, sliding_friction=0.5, rolling_friction=0.1, bond_number=0)
 >>> result = run_heap_test(material, params, seed=1, config=HeapConfig(size_factor=4))
->>> result["status"], round(result["aor"])  # doctest: +SKIP
-('ok', 30)
+>>> result["status"], result["particles_kept"] > 0  # doctest: +SKIP
+('ok', True)
 """
 
 from __future__ import annotations
@@ -40,12 +40,19 @@ class _Stop(Exception):
 class _Run:
     """Drives one Simulation through the phases, checking energies every check_interval steps."""
 
-    def __init__(self, sim, config: HeapConfig, rest_time: float, log: Callable[[str], None]):
+    def __init__(
+        self,
+        sim,
+        config: HeapConfig,
+        rest_time: float,
+        log: Callable[[str], None],
+        wall_start: float,
+    ):
         self.sim, self.config, self.rest_time, self.log = sim, config, rest_time, log
-        self.wall_start = time.perf_counter()
+        self.wall_start = wall_start
         self.particle_steps = 0
         self.engine_seconds = 0.0
-        self.phase = "fill"
+        self.phase, self.phase_start = "fill", 0.0
 
     def advance(self) -> bool:
         """Integrate one check interval; return whether the bed is at rest. Raises _Stop."""
@@ -81,11 +88,11 @@ class _Run:
 
     def until_rest(self, phase: str) -> float:
         """Integrate until at rest and at least rest_time into the phase; return its duration."""
-        self.phase, start = phase, self.sim.time
+        self.phase, self.phase_start = phase, self.sim.time
         while True:
             at_rest = self.advance()
-            if at_rest and self.sim.time - start >= self.rest_time:
-                return self.sim.time - start
+            if at_rest and self.sim.time - self.phase_start >= self.rest_time:
+                return self.sim.time - self.phase_start
 
 
 def _measure(sim, radius: float) -> tuple[float, float | None]:
@@ -187,8 +194,7 @@ def run_heap_test(
         )
         # Rest also needs the free-fall time of the fill height, so a bed that has not yet
         # started to move (E_kin ~ 0 right after insertion or release) is not taken as settled.
-        run = _Run(sim, config, float(np.sqrt(2.0 * packing.height / GRAVITY)), log)
-        run.wall_start = wall_start
+        run = _Run(sim, config, float(np.sqrt(2.0 * packing.height / GRAVITY)), log, wall_start)
         result["phase"] = "fill"
         result["sim_time"]["fill"] = run.until_rest("fill")
 
@@ -198,7 +204,7 @@ def run_heap_test(
         result["sim_time"]["settle"] = run.until_rest("settle")
 
         result["phase"] = run.phase = "measure"
-        start = sim.time
+        start = run.phase_start = sim.time
         first, profile = _measure(sim, geometry.radius)
         last, count = first, 1
         while sim.time - start < config.measure_window - 1e-12:
@@ -213,6 +219,7 @@ def run_heap_test(
             result["snapshot"] = _write_snapshot(sim, geometry.radius, result, snapshot_dir)
     except _Stop as stop:
         result.update(status=stop.status, reason=stop.reason)
+        result["sim_time"][run.phase] = run.sim.time - run.phase_start
     except Exception as exc:  # a failed run is data: record it, do not crash
         where = traceback.extract_tb(exc.__traceback__)[-1]
         result.update(

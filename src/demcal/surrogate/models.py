@@ -16,7 +16,10 @@ KINDS = ("nn", "rf")
 def load_surrogate(
     kind: str, path: str | Path, threads: int = 1
 ) -> tuple[Callable[[np.ndarray], np.ndarray], ParameterRanges, dict]:
-    """(predict(unit (n, 4)) -> AoR (n,), the bounds it was scaled by, the saved metadata)."""
+    """(predict(unit (n, 4)) -> AoR (n,), the bounds it was scaled by, the saved metadata).
+
+    `threads` parallelises the RF prediction; the NN always predicts on one thread.
+    """
     path = Path(path)
     if kind not in KINDS:
         raise ConfigError("<command line>", "--kind", kind, " or ".join(KINDS))
@@ -28,7 +31,9 @@ def load_surrogate(
 
             from demcal.surrogate.nn import load_nn
 
-            torch.set_num_threads(threads)
+            # one intra-op thread: for these tiny nets more threads only add contention
+            # (measured 5x slower grid with 2 threads on a loaded 2-core machine)
+            torch.set_num_threads(1)
             model, saved = load_nn(path)
         else:
             from demcal.surrogate.rf import load_rf

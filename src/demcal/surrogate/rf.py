@@ -1,7 +1,8 @@
 """Random-forest surrogate: sklearn RandomForestRegressor on unit-scaled inputs, seeded.
 
 The forest averages `n_trees` regression trees, AoR_hat(x) = (1/T) sum_t tree_t(x); the impurity
-feature importances say which parameter moves the AoR most.
+feature importances say which parameter moves the AoR most. Optionally the depth and leaf size
+are chosen by k-fold cross-validation on the training split.
 """
 
 from __future__ import annotations
@@ -14,12 +15,15 @@ from dataclasses import dataclass
 import joblib
 import numpy as np
 from sklearn.ensemble import RandomForestRegressor
+from sklearn.model_selection import GridSearchCV, KFold
 
 from demcal.io import write_bytes_atomic
 from demcal.parameters import PARAMETERS
 from demcal.surrogate.dataset import Dataset, regression_metrics
 
 FORMAT = "demcal-rf/1"
+#: Hyperparameters tried by the optional cross-validation search.
+CV_GRID = {"max_depth": [None, 12, 8], "min_samples_leaf": [1, 2, 4]}
 
 
 @dataclass
@@ -68,8 +72,14 @@ def train_rf(
     min_samples_leaf: int = 1,
     seed: int = 0,
     threads: int = 1,
+    cv_folds: int = 0,
 ) -> tuple[RFSurrogate, dict]:
-    """Fit the forest on the training split; metrics on the held-out split."""
+    """Fit the forest on the training split; metrics on the held-out split.
+
+    With `cv_folds` >= 2, max_depth and min_samples_leaf are first chosen by a seeded k-fold
+    cross-validation on the training split (lowest mean MAE over CV_GRID); the held-out split
+    stays untouched for the reported metrics.
+    """
     start = time.perf_counter()
     forest = RandomForestRegressor(
         n_estimators=n_trees,
@@ -78,7 +88,25 @@ def train_rf(
         random_state=seed,
         n_jobs=threads,
     )
-    forest.fit(data.x_train, data.y_train)
+    cv_table = None
+    if cv_folds >= 2:
+        search = GridSearchCV(
+            forest,
+            CV_GRID,
+            scoring="neg_mean_absolute_error",
+            cv=KFold(cv_folds, shuffle=True, random_state=seed),
+        )
+        search.fit(data.x_train, data.y_train)
+        forest = search.best_estimator_
+        max_depth, min_samples_leaf = forest.max_depth, forest.min_samples_leaf
+        cv_table = [
+            {**params, "cv_mae": float(-score)}
+            for params, score in zip(
+                search.cv_results_["params"], search.cv_results_["mean_test_score"], strict=True
+            )
+        ]
+    else:
+        forest.fit(data.x_train, data.y_train)
     model = RFSurrogate(forest, threads)
     pred = model.predict(data.x_test)
     metrics = {
@@ -93,5 +121,7 @@ def train_rf(
         "parity": {"true": data.y_test.tolist(), "predicted": pred.tolist()},
         "training_time": time.perf_counter() - start,
         "seed": seed,
+        "cv_folds": cv_folds,
+        "cv_search": cv_table,
     }
     return model, metrics
