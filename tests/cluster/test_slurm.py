@@ -19,7 +19,7 @@ from tests.workflow.helpers import REPO, prepare_workdir, run_snakemake, subproc
 # The tiny config, smaller still: both GrainLearning iterations (the checkpoint), a training
 # set large enough to be split into two bundles, one validation candidate per model.
 OVERRIDES = {
-    "grainlearning": {"samples_per_iteration": 3},
+    "grainlearning": {"samples_per_iteration": 4},
     "surrogate": {"training_samples": 10, "candidates": 1, "active_learning_rounds": 0},
 }
 # Measured on the machine running the job, so it differs between any two runs.

@@ -51,6 +51,8 @@ def trained(tmp_path_factory):
                 "10",
                 "--max-depth",
                 "0",
+                "--cv-folds",
+                "2",
                 "--out-model",
                 str(d / "rf.joblib"),
                 "--out-metrics",
@@ -101,7 +103,8 @@ def test_training_metrics(trained):
         assert metrics["training_rows"] + metrics["heldout_rows"] == 117
         assert metrics["mae"] > 0 and metrics["training_time"] > 0
     assert len(json.loads((trained / "nn.json").read_text())["search"]) == 2
-    assert "feature_importances" in json.loads((trained / "rf.json").read_text())
+    rf = json.loads((trained / "rf.json").read_text())
+    assert "feature_importances" in rf and len(rf["cv_search"]) == 9
 
 
 def test_candidates_validation_compare_and_plots(trained):

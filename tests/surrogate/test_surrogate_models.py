@@ -91,3 +91,16 @@ def test_nn_search_in_worker_processes_equals_serial(data):
     parallel, m2 = search_nn(data, 2, epochs=2, seed=3, threads=2)
     assert [r["mae"] for r in m1["search"]] == [r["mae"] for r in m2["search"]]
     assert np.array_equal(serial.predict(data.x_test), parallel.predict(data.x_test))
+
+
+def test_rf_cross_validation_picks_lowest_cv_error(data):
+    model, metrics = train_rf(data, n_trees=20, seed=0, cv_folds=3)
+    table = metrics["cv_search"]
+    assert len(table) == 9
+    best = min(table, key=lambda row: row["cv_mae"])
+    assert (metrics["max_depth"], metrics["min_samples_leaf"]) == (
+        best["max_depth"],
+        best["min_samples_leaf"],
+    )
+    assert model.forest.max_depth == best["max_depth"]
+    assert metrics["mae"] < 1.5

@@ -77,6 +77,7 @@ rule candidates:
         model=lambda w: f"{sur_dir(w)}/models/{w.model}_round{w.r}"
         + (".pt" if w.model == "nn" else ".joblib"),
         exclude=sur_previous_validation_tables,
+        failures=sur_training_tables,
     output:
         candidates="results/{material}/surrogate/candidates/{model}_round{r}.csv",
         grid="results/{material}/surrogate/candidates/{model}_round{r}.json",
@@ -101,7 +102,8 @@ rule candidates:
     shell:
         "demcal candidates --material {input.material} --kind {wildcards.model}"
         " --model {input.model} --grid-points {params.grid_points} {params.options}"
-        " {params.exclude} --packing-seed {params.packing_seed}"
+        " {params.exclude} --failure-tables {input.failures}"
+        " --packing-seed {params.packing_seed}"
         " --out-candidates {output.candidates} --out-samples {output.samples}"
         " --out-json {output.grid} 2> {log}"
 

@@ -137,7 +137,7 @@ def read_table(path: str | os.PathLike) -> pd.DataFrame:
         raise ConfigError(
             path, "status", table["status"][bad_status].iloc[0], f"one of {', '.join(STATUSES)}"
         )
-    table["reason"] = table["reason"].fillna("").astype(str)
+    table["reason"] = table["reason"].astype(object).where(table["reason"].notna(), "").astype(str)
     for column in (*PARAMETERS, *AOR_FIELDS, "sim_time", "wall_time"):
         table[column] = pd.to_numeric(table[column], errors="coerce").astype(float)
     ok = (table["status"] == "ok").to_numpy()

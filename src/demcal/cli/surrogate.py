@@ -234,6 +234,8 @@ def cmd_candidates(args) -> int:
         "tolerance_used": selection.tolerance,
         "widenings": selection.widenings,
         "count_within_tolerance": grid.count_within(selection.tolerance),
+        # False: the tolerance reaches past the kept points, so the pool was the kept set only
+        "tolerance_complete": bool(selection.tolerance <= grid.complete_below),
         "count_within_base_tolerance": grid.count_within(tolerance),
         "eligible_after_exclusion": selection.eligible,
         "excluded_points": 0 if exclude_unit is None else len(exclude_unit),

@@ -165,6 +165,8 @@ def search_nn(
     depend on `threads`.
     """
     start = time.perf_counter()
+    torch.set_num_threads(1)  # also for the final predictions in this process
+    torch.use_deterministic_algorithms(True)
     options = {"epochs": epochs, "batch_size": batch_size, "learning_rate": learning_rate}
     plan = search_plan(search_size, seed)
     if threads == 1:
