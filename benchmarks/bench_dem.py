@@ -98,10 +98,12 @@ def _insert(radii, big_r, height, candidates):
     return x[:placed]
 
 
-def model_for(radii_min: float) -> ContactModel:
+def model_for(radii_min: float, collision_time: float = T_C) -> ContactModel:
     m_ref = RHO * math.pi / 6 * (2 * radii_min) ** 3
     m_50 = RHO * math.pi / 6 * D50**3
-    return ContactModel.from_collision(T_C, E, m_ref, MU_S, MU_R, adhesion_force=BO * G * m_50)
+    return ContactModel.from_collision(
+        collision_time, E, m_ref, MU_S, MU_R, adhesion_force=BO * G * m_50
+    )
 
 
 def settled_bed(n: int, seed: int, cache_dir: Path):
@@ -116,21 +118,32 @@ def settled_bed(n: int, seed: int, cache_dir: Path):
     big_r = (solid / (0.6 * 2 * np.pi)) ** (1 / 3)  # settled bed about 2 R high
     x = _insert(radii, big_r, solid / (0.2 * np.pi * big_r**2), rng.random((1000 * n, 3)))
     assert x.shape[0] == n, "insertion stalled"
-    sim = _simulation(x, radii, big_r, threads=1)  # threads only pay on an idle machine
-    for _ in range(200):
-        assert sim.run(1000).ok
-        e = sim.energies()
-        if sim.time > 0.02 and e.kinetic < 1e-2 * e.elastic:
-            break
+    # A fall of several R makes the big particles (k is set by the smallest) overlap beyond the
+    # blow-up limit, so the fall happens with a 9x stiffer model first, then the real model
+    # relaxes the bed from rest.
+    for stiffer in (3.0, 1.0):
+        sim = _simulation(x, radii, big_r, threads=1, stiffer=stiffer)
+        for _ in range(300):
+            assert sim.run(1000).ok, "settling blew up"
+            e = sim.energies()
+            print(
+                f"settling N={n} stiffness x{stiffer**2:g}: t = {sim.time:.4f} s, "
+                f"E_kin/E_ela = {e.kinetic / max(e.elastic, 1e-300):.3g}",
+                flush=True,
+            )
+            if sim.time > 0.02 and e.kinetic < 1e-2 * e.elastic:
+                break
+        order = np.argsort(sim.ids)
+        x, radii = sim.positions[order].copy(), sim.radii[order].copy()
     cache_dir.mkdir(parents=True, exist_ok=True)
-    order = np.argsort(sim.ids)
-    np.savez(path, x=sim.positions[order], r=sim.radii[order], big_r=big_r)
-    return sim.positions[order].copy(), sim.radii[order].copy(), big_r
+    np.savez(path, x=x, r=radii, big_r=big_r)
+    return x, radii, big_r
 
 
-def _simulation(x, radii, big_r, threads):
+def _simulation(x, radii, big_r, threads, stiffer=1.0):
     walls = Walls(pedestal=Pedestal(big_r, max(1.0, MU_S), max(1.0, MU_R)), casing=Casing(big_r))
-    return Simulation(x, radii, RHO, model_for(D_MIN / 2), walls, T_C / 20, threads=threads)
+    model = model_for(D_MIN / 2, T_C / stiffer)
+    return Simulation(x, radii, RHO, model, walls, T_C / stiffer / 20, threads=threads)
 
 
 def measure(n: int, threads: int) -> dict:

@@ -6,6 +6,7 @@ in conftest.py starts and stops the daemons.
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import time
@@ -57,8 +58,13 @@ def test_workflow_on_slurm_reproduces_the_local_tables(slurm_cluster: str, tmp_p
 
     log = proc.stdout + proc.stderr
     assert "has been submitted with SLURM jobid" in log
-    # Heap runs went out bundled per sample file: the 10 training runs in two group jobs.
-    assert log.count("Group job heaps_limestone_surrogate_train ") == 2, log[-4000:]
+    # Heap runs went out bundled per sample file, never one SLURM job per run. (A bundle may
+    # hold more than group-components runs: Snakemake re-merges groups on DAG updates.)
+    n_runs = len(list((cluster / "results").glob("**/runs/*/run_*.json")))
+    submissions = re.findall(r"submitted with SLURM jobid \d+ \(log: (\S+)\)", log)
+    bundles = [path for path in submissions if "/group_heaps_limestone_" in path]
+    assert not [path for path in submissions if "/rule_heap_run/" in path]
+    assert 5 <= len(bundles) < n_runs, (len(bundles), n_runs)
     queue = subprocess.run(
         ["squeue", "-h", "-t", "PD,R,CG", "-o", "%i"], capture_output=True, text=True
     )

@@ -8,8 +8,6 @@ sorted by (i, j) after mapping old indices to new ones) are merged to carry xi_t
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit, prange
 
@@ -188,8 +186,3 @@ def balanced_chunks(offsets: np.ndarray, n_chunks: int) -> np.ndarray:
     bounds = np.searchsorted(offsets, targets, side="left").astype(np.int64)
     bounds[0], bounds[-1] = 0, n
     return np.minimum(np.maximum.accumulate(bounds), n)
-
-
-def even_chunks(n: int, n_chunks: int) -> np.ndarray:
-    """Particle boundaries (n_chunks + 1) of n_chunks nearly equal ranges."""
-    return np.array([math.floor(n * c / n_chunks) for c in range(n_chunks + 1)], dtype=np.int64)

@@ -264,7 +264,7 @@ class Simulation:
                 remap = np.where(keep, np.cumsum(keep) - 1, -1).astype(np.int64)
                 self._permute(np.flatnonzero(keep))
         if self.rebuilds % self.reorder_interval == 0 and self.n_particles > 1:
-            _, cell_size, _, _, order = self._cells()
+            *_, order = self._cells()
             inverse = np.empty_like(order)
             inverse[order] = np.arange(order.size)
             self._permute(order)
@@ -293,7 +293,6 @@ class Simulation:
         if self.threads > 1:
             n = self.n_particles
             self._rows = neighbours.balanced_chunks(offsets, self.threads)
-            self._parts = neighbours.even_chunks(n, self.threads)
             if getattr(self, "_fb", np.zeros((0, 0, 3))).shape[1] != n:
                 self._fb = np.zeros((self.threads, n, 3))
                 self._tb = np.zeros((self.threads, n, 3))
@@ -376,9 +375,7 @@ class Simulation:
             if self.threads == 1:
                 steps, code, value = integrate.run_serial(*args)
             else:
-                steps, code, value = integrate.run_chunked(
-                    *args, self._rows, self._parts, self._fb, self._tb
-                )
+                steps, code, value = integrate.run_chunked(*args, self._rows, self._fb, self._tb)
             done += steps
             self.step_count += steps
             self.time = self.step_count * self.dt
@@ -442,6 +439,10 @@ def _set_threading_layer() -> None:
     # TBB (picked automatically when some package installs it) made 2 threads slower than 1.
     if "NUMBA_THREADING_LAYER" not in os.environ:
         numba.config.THREADING_LAYER = "omp"
+    # Spinning OpenMP threads made threads=2 10-20x slower than serial on a busy machine (a
+    # barrier waits for a descheduled thread); passive waiting costs a few % on an idle one.
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    os.environ.setdefault("GOMP_SPINCOUNT", "0")
 
 
 _set_threading_layer()
