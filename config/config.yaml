@@ -1,15 +1,16 @@
 # demcal workflow configuration: what to calibrate, at which heap scale, with which budgets.
-# Every key and its default is in workflow/schemas/config.schema.yaml; see config/README.md.
+# A reduced budget that finishes on a 2-core laptop (see README); config/paper.yaml has the
+# reference study's. Every key and its default is in workflow/schemas/config.schema.yaml; see config/README.md.
 materials: [limestone]
 heap:
   size_factor: 6
 grainlearning:
   attempts: [default]
-  samples_per_iteration: 16
+  samples_per_iteration: 12
   iterations: 4
 surrogate:
-  training_samples: 100
+  training_samples: 80
   nn_search_size: 12
-  candidates: 10
+  candidates: 8
   replicates: 2
   active_learning_rounds: 1

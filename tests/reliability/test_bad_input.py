@@ -33,8 +33,13 @@ WORKFLOW_CASES = [
     ("unknown-nested-key", CONFIG, "heap.colour", "blue", "heap.colour"),
     ("wrong-type", CONFIG, "heap.size_factor", "big", "heap.size_factor"),
     ("size-factor-zero", CONFIG, "heap.size_factor", 0, "heap.size_factor"),
-    ("zero-samples", CONFIG, "grainlearning.samples_per_iteration", 0,
-     "grainlearning.samples_per_iteration"),
+    (
+        "zero-samples",
+        CONFIG,
+        "grainlearning.samples_per_iteration",
+        0,
+        "grainlearning.samples_per_iteration",
+    ),
     ("zero-training", CONFIG, "surrogate.training_samples", 0, "surrogate.training_samples"),
     ("ess-above-one", CONFIG, "grainlearning.ess_target", 1.5, "grainlearning.ess_target"),
     ("unknown-sampler", CONFIG, "grainlearning.sampler", "magic", "grainlearning.sampler"),
@@ -45,25 +50,51 @@ WORKFLOW_CASES = [
     ("material-missing-key", LIMESTONE, "density", _DELETE, "density"),
     ("material-unknown-key", LIMESTONE, "colour", "grey", "colour"),
     ("material-wrong-type", LIMESTONE, "density", "heavy", "density"),
-    ("restitution-above-one", LIMESTONE, "calibration_attempts.default.restitution",
-     [0.5, 1.5], "restitution"),
-    ("negative-friction", LIMESTONE, "calibration_attempts.default.sliding_friction",
-     [-0.1, 1.0], "sliding_friction"),
-    ("min-above-max", LIMESTONE, "surrogate_ranges.rolling_friction", [0.8, 0.2],
-     "rolling_friction"),
-    ("psd-diameters-not-monotone", LIMESTONE, "psd.diameters_um", [97, 194, 138],
-     "diameters_um"),
-    ("psd-percent-not-monotone", LIMESTONE, "psd.cumulative_volume_percent", [10, 90, 50],
-     "cumulative_volume_percent"),
-    ("psd-percent-above-100", LIMESTONE, "psd.cumulative_volume_percent", [10, 50, 120],
-     "cumulative_volume_percent"),
+    (
+        "restitution-above-one",
+        LIMESTONE,
+        "calibration_attempts.default.restitution",
+        [0.5, 1.5],
+        "restitution",
+    ),
+    (
+        "negative-friction",
+        LIMESTONE,
+        "calibration_attempts.default.sliding_friction",
+        [-0.1, 1.0],
+        "sliding_friction",
+    ),
+    (
+        "min-above-max",
+        LIMESTONE,
+        "surrogate_ranges.rolling_friction",
+        [0.8, 0.2],
+        "rolling_friction",
+    ),
+    ("psd-diameters-not-monotone", LIMESTONE, "psd.diameters_um", [97, 194, 138], "diameters_um"),
+    (
+        "psd-percent-not-monotone",
+        LIMESTONE,
+        "psd.cumulative_volume_percent",
+        [10, 90, 50],
+        "cumulative_volume_percent",
+    ),
+    (
+        "psd-percent-above-100",
+        LIMESTONE,
+        "psd.cumulative_volume_percent",
+        [10, 50, 120],
+        "cumulative_volume_percent",
+    ),
     ("negative-aor", LIMESTONE, "measured_aor", -5, "measured_aor"),
 ]
 
 
-@pytest.mark.parametrize(("file", "key", "value", "expected"),
-                         [case[1:] for case in WORKFLOW_CASES],
-                         ids=[case[0] for case in WORKFLOW_CASES])
+@pytest.mark.parametrize(
+    ("file", "key", "value", "expected"),
+    [case[1:] for case in WORKFLOW_CASES],
+    ids=[case[0] for case in WORKFLOW_CASES],
+)
 def test_bad_workflow_input_stops_before_any_job(tmp_path: Path, file, key, value, expected):
     workdir = prepare_workdir(tmp_path)
     path = workdir / file
@@ -87,8 +118,20 @@ def test_unparsable_material_file(tmp_path: Path) -> None:
     assert not (workdir / "results").exists()
 
 
-HEAP_ARGS = ["--restitution", "0.5", "--sliding-friction", "0.5", "--rolling-friction", "0.1",
-             "--bond-number", "0.1", "--seed", "1", "--size-factor", "3"]
+HEAP_ARGS = [
+    "--restitution",
+    "0.5",
+    "--sliding-friction",
+    "0.5",
+    "--rolling-friction",
+    "0.1",
+    "--bond-number",
+    "0.1",
+    "--seed",
+    "1",
+    "--size-factor",
+    "3",
+]
 
 CLI_CASES = [
     ("restitution-above-one", ["--restitution", "1.5"], "restitution"),
@@ -99,8 +142,9 @@ CLI_CASES = [
 ]
 
 
-@pytest.mark.parametrize(("override", "expected"), [c[1:] for c in CLI_CASES],
-                         ids=[c[0] for c in CLI_CASES])
+@pytest.mark.parametrize(
+    ("override", "expected"), [c[1:] for c in CLI_CASES], ids=[c[0] for c in CLI_CASES]
+)
 def test_bad_cli_input_writes_nothing(tmp_path: Path, override, expected):
     workdir = prepare_workdir(tmp_path)
     args = dict(zip(HEAP_ARGS[::2], HEAP_ARGS[1::2], strict=True))
@@ -117,13 +161,30 @@ def test_bad_cli_input_writes_nothing(tmp_path: Path, override, expected):
 def test_sample_row_out_of_range(tmp_path: Path) -> None:
     workdir = prepare_workdir(tmp_path)
     samples = workdir / "samples.csv"
-    samples.write_text("run,restitution,sliding_friction,rolling_friction,bond_number,seed\n"
-                       "0,0.5,0.5,0.1,0.1,1\n")
+    samples.write_text(
+        "run,restitution,sliding_friction,rolling_friction,bond_number,seed\n0,0.5,0.5,0.1,0.1,1\n"
+    )
     out = workdir / "results" / "run.json"
     proc = subprocess.run(
-        ["demcal", "heap", "--material", LIMESTONE, "--samples", str(samples), "--run", "5",
-         "--size-factor", "3", "--out", str(out)],
-        cwd=workdir, env=subprocess_env(), capture_output=True, text=True)
+        [
+            "demcal",
+            "heap",
+            "--material",
+            LIMESTONE,
+            "--samples",
+            str(samples),
+            "--run",
+            "5",
+            "--size-factor",
+            "3",
+            "--out",
+            str(out),
+        ],
+        cwd=workdir,
+        env=subprocess_env(),
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode != 0
     assert "samples.csv" in proc.stderr and "run" in proc.stderr
     assert not out.exists()

@@ -46,9 +46,14 @@ def _run_results(workdir: Path) -> dict[Path, int]:
 def _kill_when_running(workdir: Path, log: Path, output: Path, cores: int = 2) -> bool:
     """Start the workflow; SIGKILL it (and its jobs) while the job writing `output` runs.
     Returns False when the job finished before it could be caught."""
-    proc = subprocess.Popen(snakemake_cmd(workdir, cores=cores), cwd=workdir, env=subprocess_env(),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        snakemake_cmd(workdir, cores=cores),
+        cwd=workdir,
+        env=subprocess_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     deadline = time.monotonic() + 900
     try:
         while not (workdir / log).exists():
@@ -77,6 +82,7 @@ def test_killed_at_every_stage_loses_nothing(reference: Path, tmp_path: Path) ->
     for stage, log, output in KILL_POINTS:
         caught = _kill_when_running(workdir, log, output)
         assert caught, f"the workflow was not caught during the {stage}"
+        _ok(run_snakemake(workdir, "--unlock"))  # the lock a killed Snakemake leaves behind
         # Nothing half-written under a final name: every result present parses.
         for path in (workdir / "results").glob("**/runs/**/*.json"):
             json.loads(path.read_text())
@@ -119,8 +125,9 @@ def test_corrupted_result_is_named_and_redone(reference: Path, tmp_path: Path) -
 
 
 def test_iteration_where_every_run_fails_stops_with_a_clear_message(tmp_path: Path) -> None:
-    workdir = prepare_workdir(tmp_path, {"heap": {"max_sim_time": 1e-4},
-                                         "surrogate": {"enabled": False}})
+    workdir = prepare_workdir(
+        tmp_path, {"heap": {"max_sim_time": 1e-4}, "surrogate": {"enabled": False}}
+    )
     proc = run_snakemake(workdir)
     assert proc.returncode != 0
     log = (workdir / GL / "logs/state/iter_0.log").read_text()
@@ -130,8 +137,9 @@ def test_iteration_where_every_run_fails_stops_with_a_clear_message(tmp_path: Pa
     assert (table["status"] == "timeout").all()
 
 
-def test_same_config_gives_identical_tables_with_one_and_two_cores(reference: Path,
-                                                                   tmp_path: Path) -> None:
+def test_same_config_gives_identical_tables_with_one_and_two_cores(
+    reference: Path, tmp_path: Path
+) -> None:
     workdir = prepare_workdir(tmp_path)
     _ok(run_snakemake(workdir, cores=1))
     got, want = _tables(workdir), _tables(reference)

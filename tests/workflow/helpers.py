@@ -29,8 +29,9 @@ def prepare_workdir(tmp_path: Path, overrides: dict | None = None) -> Path:
     """A working directory with the shipped material files and the tiny config (+ overrides)."""
     workdir = Path(tmp_path) / "work"
     (workdir / "config").mkdir(parents=True, exist_ok=True)
-    shutil.copytree(REPO / "config" / "materials", workdir / "config" / "materials",
-                    dirs_exist_ok=True)
+    shutil.copytree(
+        REPO / "config" / "materials", workdir / "config" / "materials", dirs_exist_ok=True
+    )
     config = yaml.safe_load(TINY_CONFIG.read_text())
     config = deep_update(config, overrides or {})
     (workdir / "config" / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
@@ -40,12 +41,19 @@ def prepare_workdir(tmp_path: Path, overrides: dict | None = None) -> Path:
 def snakemake_cmd(workdir: Path, *extra_args: str, cores: int = 2) -> list[str]:
     """The command line running the repository's Snakefile in `workdir`."""
     return [
-        sys.executable, "-m", "snakemake",
-        "--snakefile", str(REPO / "Snakefile"),
-        "--directory", str(workdir),
-        "--configfile", str(Path(workdir) / "config" / "config.yaml"),
-        "--cores", str(cores),
-        "--workflow-profile", "none",
+        sys.executable,
+        "-m",
+        "snakemake",
+        "--snakefile",
+        str(REPO / "Snakefile"),
+        "--directory",
+        str(workdir),
+        "--configfile",
+        str(Path(workdir) / "config" / "config.yaml"),
+        "--cores",
+        str(cores),
+        "--workflow-profile",
+        "none",
         "--rerun-incomplete",
         *extra_args,
     ]
@@ -58,7 +66,14 @@ def subprocess_env() -> dict[str, str]:
     return env
 
 
-def run_snakemake(workdir: Path, *extra_args: str, cores: int = 2,
-                  timeout: float = 1200) -> subprocess.CompletedProcess:
-    return subprocess.run(snakemake_cmd(workdir, *extra_args, cores=cores), cwd=workdir,
-                          env=subprocess_env(), capture_output=True, text=True, timeout=timeout)
+def run_snakemake(
+    workdir: Path, *extra_args: str, cores: int = 2, timeout: float = 1200
+) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        snakemake_cmd(workdir, *extra_args, cores=cores),
+        cwd=workdir,
+        env=subprocess_env(),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )

@@ -90,9 +90,14 @@ def test_second_invocation_has_nothing_to_do(tiny_run: Path) -> None:
 def test_interrupted_run_resumes_without_recomputing(tiny_run: Path, tmp_path: Path) -> None:
     workdir = prepare_workdir(tmp_path)
     runs = workdir / "results"
-    proc = subprocess.Popen(snakemake_cmd(workdir), cwd=workdir, env=subprocess_env(),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        snakemake_cmd(workdir),
+        cwd=workdir,
+        env=subprocess_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     deadline = time.monotonic() + 600
     while len(list(runs.glob("**/runs/**/run_*.json"))) < 4:
         assert proc.poll() is None, "workflow ended before it could be interrupted"
@@ -103,6 +108,8 @@ def test_interrupted_run_resumes_without_recomputing(tiny_run: Path, tmp_path: P
     done = {p: p.stat().st_mtime_ns for p in runs.glob("**/runs/**/run_*.json")}
     assert done
 
+    # A killed Snakemake leaves its lock behind; the documented recovery is --unlock, then rerun.
+    _assert_ok(run_snakemake(workdir, "--unlock"))
     _assert_ok(run_snakemake(workdir))
     for path, mtime in done.items():
         assert path.stat().st_mtime_ns == mtime, f"{path} was recomputed"
@@ -122,10 +129,26 @@ def test_forced_failing_run_gets_zero_weight(tmp_path: Path) -> None:
     failing = workdir / GL_DIR / "runs" / "iter_0" / "run_2.json"
     # The same run as the workflow would do, but with an absurd simulated-time limit.
     subprocess.run(
-        ["demcal", "heap", "--material", "config/materials/limestone.yaml",
-         "--samples", str(samples), "--run", "2", "--size-factor", "3",
-         "--max-sim-time", "1e-4", "--out", str(failing)],
-        cwd=workdir, env=subprocess_env(), check=True, capture_output=True,
+        [
+            "demcal",
+            "heap",
+            "--material",
+            "config/materials/limestone.yaml",
+            "--samples",
+            str(samples),
+            "--run",
+            "2",
+            "--size-factor",
+            "3",
+            "--max-sim-time",
+            "1e-4",
+            "--out",
+            str(failing),
+        ],
+        cwd=workdir,
+        env=subprocess_env(),
+        check=True,
+        capture_output=True,
     )
     _assert_ok(run_snakemake(workdir))
     table = pd.read_csv(workdir / GL_DIR / "tables" / "iter_0.csv")
@@ -148,12 +171,19 @@ def test_invalid_config_value_fails_before_any_job(tmp_path: Path) -> None:
 
 def test_lint_and_format_are_clean() -> None:
     lint = subprocess.run(
-        snakemake_cmd(REPO, "--lint"), cwd=REPO, env=subprocess_env(), capture_output=True, text=True
+        snakemake_cmd(REPO, "--lint"),
+        cwd=REPO,
+        env=subprocess_env(),
+        capture_output=True,
+        text=True,
     )
     assert lint.returncode == 0, lint.stdout + lint.stderr
     assert "Lints for" not in lint.stdout + lint.stderr, lint.stdout + lint.stderr
     fmt = subprocess.run(
-        ["snakefmt", "--check", "Snakefile", "workflow/rules"], cwd=REPO, env=subprocess_env(),
-        capture_output=True, text=True,
+        ["snakefmt", "--check", "Snakefile", "workflow/rules"],
+        cwd=REPO,
+        env=subprocess_env(),
+        capture_output=True,
+        text=True,
     )
     assert fmt.returncode == 0, fmt.stdout + fmt.stderr
