@@ -42,23 +42,28 @@ class ParameterRanges:
             raise ConfigError(file, key, ranges, "a mapping {parameter: [min, max]}")
         unknown = sorted(set(ranges) - set(PARAMETERS))
         if unknown:
-            raise ConfigError(file, f"{key}.{unknown[0]}", ranges[unknown[0]],
-                              f"one of the parameters {', '.join(PARAMETERS)}")
+            raise ConfigError(
+                file,
+                f"{key}.{unknown[0]}",
+                ranges[unknown[0]],
+                f"one of the parameters {', '.join(PARAMETERS)}",
+            )
         lower, upper = [], []
         for name in PARAMETERS:
             full_key = f"{key}.{name}"
             if name not in ranges:
                 raise ConfigError(file, full_key, None, "a range [min, max] (key is missing)")
             pair = ranges[name]
-            if (not isinstance(pair, list | tuple) or len(pair) != 2
-                    or not all(isinstance(v, int | float) and not isinstance(v, bool)
-                               for v in pair)):
+            if (
+                not isinstance(pair, list | tuple)
+                or len(pair) != 2
+                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in pair)
+            ):
                 raise ConfigError(file, full_key, pair, "a list of two numbers [min, max]")
             lo, hi = float(pair[0]), float(pair[1])
             phys_lo, phys_hi = PHYSICAL_LIMITS[name]
             if not (phys_lo <= lo <= hi <= phys_hi):
-                raise ConfigError(file, full_key, pair,
-                                  f"{phys_lo} <= min <= max <= {phys_hi}")
+                raise ConfigError(file, full_key, pair, f"{phys_lo} <= min <= max <= {phys_hi}")
             lower.append(lo)
             upper.append(hi)
         return cls(tuple(lower), tuple(upper))
@@ -73,14 +78,16 @@ class ParameterRanges:
 
     def to_unit(self, values: np.ndarray) -> np.ndarray:
         """Map parameter values (n, 4) to [0, 1]^4 (a zero-width range maps to 0)."""
-        width = np.where(self.upper_array > self.lower_array,
-                         self.upper_array - self.lower_array, 1.0)
+        width = np.where(
+            self.upper_array > self.lower_array, self.upper_array - self.lower_array, 1.0
+        )
         return (np.asarray(values, dtype=float) - self.lower_array) / width
 
     def from_unit(self, unit: np.ndarray) -> np.ndarray:
         """Map points of [0, 1]^4 (n, 4) onto the box."""
         return self.lower_array + np.asarray(unit, dtype=float) * (
-            self.upper_array - self.lower_array)
+            self.upper_array - self.lower_array
+        )
 
     def as_dict(self) -> dict[str, list[float]]:
         return {n: [lo, hi] for n, lo, hi in zip(PARAMETERS, self.lower, self.upper, strict=True)}
