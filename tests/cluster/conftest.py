@@ -37,8 +37,17 @@ def _missing_prerequisite() -> str | None:
             " munge slurmctld slurmd slurm-client (.ci/run does this)"
         )
     if importlib.util.find_spec("snakemake_executor_plugin_slurm") is None:
-        return "snakemake-executor-plugin-slurm not installed: pip install -e '.[dev,slurm]'"
+        return "snakemake-executor-plugin-slurm not installed: pip install -e '.[dev]'"
     return None
+
+
+def _skip(reason: str) -> None:
+    """Skip with the reason printed; in CI (CI=true, where .ci/run installs SLURM) fail instead,
+    so a broken install can never pass as a skipped test."""
+    print(f"SKIP cluster tests: {reason}")
+    if os.environ.get("CI", "").lower() == "true":
+        pytest.fail(f"cluster tests must run in CI: {reason}")
+    pytest.skip(reason)
 
 
 @pytest.fixture(scope="session")
@@ -46,16 +55,14 @@ def slurm_cluster() -> Iterator[str]:
     """Start munge + slurmctld + slurmd on 127.0.0.1; yield the partition; stop them by PID."""
     reason = _missing_prerequisite()
     if reason:
-        print(f"SKIP cluster tests: {reason}")
-        pytest.skip(reason)
+        _skip(reason)
     started = subprocess.run([str(START)], capture_output=True, text=True, timeout=120)
     if started.returncode != 0:
         reason = f"start_local_slurm.sh exited {started.returncode}: {started.stderr.strip()}"
         if started.returncode == 4:
             # A partial start (munged up, slurmctld refused): stop what this call started.
             subprocess.run([str(STOP)], capture_output=True, text=True, timeout=120)
-        print(f"SKIP cluster tests: {reason}")
-        pytest.skip(reason)
+        _skip(reason)
     try:
         yield "debug"
     finally:

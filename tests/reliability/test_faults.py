@@ -69,11 +69,9 @@ def _kill_when_running(workdir: Path, log: Path, output: Path, cores: int = 2) -
         proc.wait()
 
 
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory) -> Path:
-    workdir = prepare_workdir(tmp_path_factory.mktemp("reference"))
-    _ok(run_snakemake(workdir))
-    return workdir
+@pytest.fixture
+def reference(tiny_reference: Path) -> Path:
+    return tiny_reference
 
 
 def test_killed_at_every_stage_loses_nothing(reference: Path, tmp_path: Path) -> None:

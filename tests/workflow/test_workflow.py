@@ -30,12 +30,9 @@ def _assert_ok(proc: subprocess.CompletedProcess) -> None:
     assert proc.returncode == 0, f"snakemake failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}"
 
 
-@pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory) -> Path:
-    """One complete, uninterrupted run of the tiny workflow (shared by several tests)."""
-    workdir = prepare_workdir(tmp_path_factory.mktemp("tiny"))
-    _assert_ok(run_snakemake(workdir))
-    return workdir
+@pytest.fixture
+def tiny_run(tiny_reference: Path) -> Path:
+    return tiny_reference
 
 
 def _tables(workdir: Path) -> dict[str, pd.DataFrame]:
