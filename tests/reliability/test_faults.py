@@ -39,8 +39,9 @@ def _tables(workdir: Path) -> dict[str, pd.DataFrame]:
     }
 
 
-def _run_results(workdir: Path) -> dict[Path, int]:
-    return {p: p.stat().st_mtime_ns for p in (workdir / "results").glob("**/runs/**/*.json")}
+def _run_results(workdir: Path) -> dict[Path, bytes]:
+    """Contents of the finished runs: a recomputed run differs at least in its wall time."""
+    return {p: p.read_bytes() for p in (workdir / "results").glob("**/runs/**/*.json")}
 
 
 def _kill_when_running(workdir: Path, log: Path, output: Path, cores: int = 2) -> bool:
@@ -76,7 +77,7 @@ def reference(tiny_reference: Path) -> Path:
 
 def test_killed_at_every_stage_loses_nothing(reference: Path, tmp_path: Path) -> None:
     workdir = prepare_workdir(tmp_path)
-    completed: dict[Path, int] = {}
+    completed: dict[Path, bytes] = {}
     for stage, log, output in KILL_POINTS:
         caught = _kill_when_running(workdir, log, output)
         assert caught, f"the workflow was not caught during the {stage}"
@@ -86,8 +87,8 @@ def test_killed_at_every_stage_loses_nothing(reference: Path, tmp_path: Path) ->
             json.loads(path.read_text())
         completed.update({p: m for p, m in _run_results(workdir).items() if p not in completed})
     _ok(run_snakemake(workdir))
-    for path, mtime in completed.items():
-        assert path.stat().st_mtime_ns == mtime, f"{path} was recomputed after a kill"
+    for path, content in completed.items():
+        assert path.read_bytes() == content, f"{path} was recomputed after a kill"
     got, want = _tables(workdir), _tables(reference)
     assert got.keys() == want.keys()
     for name in want:

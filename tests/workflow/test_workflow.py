@@ -102,14 +102,15 @@ def test_interrupted_run_resumes_without_recomputing(tiny_run: Path, tmp_path: P
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    done = {p: p.stat().st_mtime_ns for p in runs.glob("**/runs/**/run_*.json")}
+    # A recomputed run would differ at least in its wall time, so equal bytes = not recomputed.
+    done = {p: p.read_bytes() for p in runs.glob("**/runs/**/run_*.json")}
     assert done
 
     # A killed Snakemake leaves its lock behind; the documented recovery is --unlock, then rerun.
     _assert_ok(run_snakemake(workdir, "--unlock"))
     _assert_ok(run_snakemake(workdir))
-    for path, mtime in done.items():
-        assert path.stat().st_mtime_ns == mtime, f"{path} was recomputed"
+    for path, content in done.items():
+        assert path.read_bytes() == content, f"{path} was recomputed"
     interrupted, uninterrupted = _tables(workdir), _tables(tiny_run)
     assert interrupted.keys() == uninterrupted.keys()
     drop = ["wall_time"]

@@ -16,9 +16,10 @@ rule heap_run:
         runtime=lambda wildcards, attempt: int(HEAP["max_wall_time"] / 60 * attempt) + 5,
     params:
         heap=heap_options(),
+        cache=lambda w: f"results/{w.material}/run_cache",
     shell:
         "demcal heap --material {input.material} --samples {input.samples} --run {wildcards.run}"
-        " {params.heap} --out {output} 2> {log}"
+        " {params.heap} --cache-dir {params.cache} --out {output} 2> {log}"
 
 
 rule aggregate:

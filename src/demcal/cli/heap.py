@@ -168,6 +168,14 @@ def register(subparsers) -> None:
         help="also write DIR/heap.vtp (VTK PolyData for ParaView: positions in m, "
         "radius in m, velocity in m/s) and DIR/heap.png (side view, cone drawn)",
     )
+    p.add_argument(
+        "--cache-dir",
+        type=Path,
+        metavar="DIR",
+        help="store of finished results keyed by material file, parameters, seed and heap "
+        "config: a run found there is not computed again (the workflow sets this so that a "
+        "run finished just before a crash is never recomputed); ignored with --snapshot",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=run)
 
@@ -209,6 +217,7 @@ def _inputs(args) -> tuple[dict, int]:
 
 
 def run(args) -> int:
+    from demcal.heap import cache
     from demcal.heap.protocol import run_heap_test
     from demcal.materials import load_material
 
@@ -234,7 +243,18 @@ def run(args) -> int:
         handler.setFormatter(logging.Formatter("%(asctime)s demcal heap: %(message)s"))
         log.addHandler(handler)
         log.setLevel(logging.INFO)
-    result = run_heap_test(material, params, seed, config, log=log.info, snapshot_dir=args.snapshot)
+    key = cache.run_key(args.material, params, seed, config)
+    result = None
+    if args.cache_dir is not None and args.snapshot is None:
+        result = cache.lookup(args.cache_dir, key)
+        if result is not None:
+            log.info(f"finished earlier: result {key} taken from {args.cache_dir}")
+    if result is None:
+        result = run_heap_test(
+            material, params, seed, config, log=log.info, snapshot_dir=args.snapshot
+        )
+        if args.cache_dir is not None:
+            cache.store(args.cache_dir, key, result)
     write_json_atomic(args.out, result)
     log.info(f"{result['status']} aor={result['aor']} reason={result['reason']!r} -> {args.out}")
     return 0
