@@ -30,7 +30,7 @@ properties:
         description: Pedestal radius in number-median diameters (15 = paper scale).
         type: number
         exclusiveMinimum: 0
-        default: 6
+        default: 8
       dt_fraction:
         description: Time step as a fraction of the collision time.
         type: number

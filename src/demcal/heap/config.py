@@ -31,7 +31,7 @@ class HeapConfig:
     snapshot         write a VTK file and a PNG of the final heap
     """
 
-    size_factor: float = 6.0
+    size_factor: float = 8.0
     dt_fraction: float = 0.05
     check_interval: int = 1000
     rest_ratio: float = 0.01
