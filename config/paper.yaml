@@ -10,6 +10,7 @@ grainlearning:
 surrogate:
   training_samples: 600
   nn_search_size: 250
+  nn_epochs: 50
   candidates: 10
   replicates: 2
   active_learning_rounds: 1
