@@ -101,11 +101,18 @@ def cmd_train_nn(args) -> int:
         threads=args.threads,
         learning_rate=args.learning_rate,
     )
+    return _save_trained(
+        args, material, tables, data, model, metrics, f"nn {model.layers}x{model.neurons}"
+    )
+
+
+def _save_trained(args, material, tables, data, model, metrics, label: str) -> int:
+    """Write a trained surrogate and its metrics (both atomically) and print its error."""
     metrics |= {"material": str(material.name), "threads": args.threads, **_dataset_summary(data)}
     model.save(args.out_model, _model_extra(material, tables))
     write_json_atomic(args.out_metrics, metrics)
     print(
-        f"nn {model.layers}x{model.neurons}: held-out MAE {metrics['mae']:.3f} deg, "
+        f"{label}: held-out MAE {metrics['mae']:.3f} deg, "
         f"RMSE {metrics['rmse']:.3f} deg ({metrics['training_time']:.1f} s)"
     )
     return 0
@@ -136,14 +143,7 @@ def cmd_train_rf(args) -> int:
         threads=args.threads,
         cv_folds=args.cv_folds,
     )
-    metrics |= {"material": str(material.name), "threads": args.threads, **_dataset_summary(data)}
-    model.save(args.out_model, _model_extra(material, tables))
-    write_json_atomic(args.out_metrics, metrics)
-    print(
-        f"rf {args.n_trees} trees: held-out MAE {metrics['mae']:.3f} deg, "
-        f"RMSE {metrics['rmse']:.3f} deg ({metrics['training_time']:.1f} s)"
-    )
-    return 0
+    return _save_trained(args, material, tables, data, model, metrics, f"rf {args.n_trees} trees")
 
 
 def cmd_candidates(args) -> int:
