@@ -116,9 +116,10 @@ def test_corrupted_result_is_named_and_redone(reference: Path, tmp_path: Path) -
     assert not table.exists() or table.read_text() == before, "a table holds a corrupted run"
 
     # The message tells how to redo it; doing so restores the uninterrupted result.
-    assert "--forcerun" in message or "delete" in message.lower()
+    assert f"rm {GL / 'runs/iter_1/run_3.json'}" in message
+    assert f"--forcerun {GL / 'tables/iter_1.csv'}" in message
     victim.unlink()
-    _ok(run_snakemake(workdir))
+    _ok(run_snakemake(workdir, "--forcerun", str(GL / "tables/iter_1.csv")))
     pd.testing.assert_frame_equal(
         pd.read_csv(table).drop(columns=["wall_time"]),
         pd.read_csv(reference / GL / "tables/iter_1.csv").drop(columns=["wall_time"]),

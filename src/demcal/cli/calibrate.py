@@ -109,8 +109,9 @@ def cmd_aggregate(args) -> int:
     except ResultFileError as exc:
         bad = next((r for r in args.results if str(r) in str(exc)), "<the file named above>")
         raise ResultFileError(
-            f"{exc}. The table was not written. To redo that run, delete the file and run the "
-            f"workflow again: rm {bad} && snakemake --cores 2"
+            f"{exc}. The table was not written. To redo that run, delete the file and rebuild "
+            f"the table and what follows from it: rm {bad} && snakemake --cores 2 "
+            f"--forcerun {args.out}"
         ) from None
     write_table(args.out, table)
     return 0
