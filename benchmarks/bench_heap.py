@@ -1,8 +1,11 @@
-"""Heap-test cost and seed spread against the size factor f (results in docs/heap_test.md).
+"""Heap-test cost, seed spread and scale study against the size factor f (docs/heap_test.md).
 
 For each f (smallest first) and each parameter set, run the heap test for several packing seeds
 and append one JSON line per run to --out, so a partial run leaves a usable table. --summary
-turns such a file into the Markdown table of the docs. Run in the background, one thread:
+turns such a file into the Markdown table of the docs; --fit fits tan(AoR) = a + b / f per set
+(and with one b shared by all sets) for the primary and the surface-fit measure. The Bond
+numbers of the sets mean F_max = Bo g m_a with m_a from --adhesion-mass (default mercurydpm).
+Run in the background, one thread:
 
     NUMBA_NUM_THREADS=1 nohup python benchmarks/bench_heap.py --sizes 6 8 10 12 15 \
         --seed-counts 5 5 3 2 1 --sets A --out results/bench_heap/runs_A.jsonl \
@@ -19,14 +22,25 @@ import platform
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from demcal.heap import HeapConfig, run_heap_test
 from demcal.materials import load_material
 
+
+def _set(e: float, mu_s: float, mu_r: float, bo: float) -> dict[str, float]:
+    return {"restitution": e, "sliding_friction": mu_s, "rolling_friction": mu_r, "bond_number": bo}
+
+
 PARAMETER_SETS = {
-    "A": {"restitution": 0.5, "sliding_friction": 0.5, "rolling_friction": 0.1, "bond_number": 0.0},
-    "B": {"restitution": 0.7, "sliding_friction": 0.2, "rolling_friction": 0.3, "bond_number": 0.2},
+    "A": _set(0.5, 0.5, 0.1, 0.0),  # frictional, no adhesion
+    "B": _set(0.7, 0.2, 0.3, 0.2),  # rolling-dominated, mildly adhesive
+    # the default run of 2026-12-13 (Bo 0.6 with m_a = d50 particle, i.e. 0.075 mercurydpm):
+    # low sliding, high rolling friction
+    "C": _set(0.91, 0.10, 0.87, 0.075),
+    "D": _set(0.5, 0.3, 0.1, 0.3),  # cohesive (0.6 leaves a standing column at f = 6)
+    "E": _set(0.8, 0.3, 0.05, 0.1),  # little rolling resistance: a flat heap
 }
 
 
@@ -47,7 +61,12 @@ def run(args) -> None:
             for name in args.sets:
                 if (f, name, seed) in done:
                     continue
-                config = HeapConfig(size_factor=f, max_wall_time=args.max_wall_time)
+                config = HeapConfig(
+                    size_factor=f,
+                    max_wall_time=args.max_wall_time,
+                    max_sim_time=args.max_sim_time,
+                    adhesion_mass=args.adhesion_mass,
+                )
                 cpu = time.process_time()
                 result = run_heap_test(
                     material, PARAMETER_SETS[name], seed, config, log=lambda _line: None
@@ -56,6 +75,8 @@ def run(args) -> None:
                     "size_factor": f,
                     "set": name,
                     "seed": seed,
+                    "parameters": PARAMETER_SETS[name],
+                    "adhesion_mass": args.adhesion_mass,
                     "status": result["status"],
                     "reason": result["reason"],
                     "aor": result["aor"],
@@ -106,6 +127,82 @@ def summary(paths: list[str]) -> str:
     return text
 
 
+def fit_scale_law(means: pd.DataFrame) -> dict:
+    """Weighted least squares of tan(AoR) = a + b / f over seed means (one row per f).
+
+    Weights 1 / var(tan AoR mean) with the seed standard error (rows with one seed get the
+    pooled standard error of the set). Returns a, b, their standard errors, and the largest
+    deviation of the fit from the points in degrees.
+    """
+    f = means["size_factor"].to_numpy(dtype=float)
+    theta = np.radians(means["mean"].to_numpy(dtype=float))
+    se_deg = means["se"].to_numpy(dtype=float)
+    se_deg = np.where(np.isfinite(se_deg) & (se_deg > 0), se_deg, np.nanmedian(se_deg))
+    se_tan = np.radians(se_deg) / np.cos(theta) ** 2
+    design = np.column_stack([np.ones_like(f), 1.0 / f])
+    weights = 1.0 / se_tan**2
+    normal = design.T @ (design * weights[:, None])
+    coef = np.linalg.solve(normal, design.T @ (weights * np.tan(theta)))
+    residual = np.tan(theta) - design @ coef
+    dof = max(len(f) - 2, 1)
+    chi2 = float(np.sum(weights * residual**2))
+    # scale the covariance by the reduced chi^2 when the scatter exceeds the seed errors
+    cov = np.linalg.inv(normal) * max(1.0, chi2 / dof)
+    fitted = np.degrees(np.arctan(design @ coef))
+    return {
+        "a": float(coef[0]),
+        "a_se": float(np.sqrt(cov[0, 0])),
+        "b": float(coef[1]),
+        "b_se": float(np.sqrt(cov[1, 1])),
+        "aor_limit": float(np.degrees(np.arctan(coef[0]))),
+        "max_dev_deg": float(np.max(np.abs(fitted - np.degrees(theta)))),
+        "chi2_per_dof": chi2 / dof,
+        "points": len(f),
+    }
+
+
+def scale_fits(paths: list[str], measure: str = "aor") -> str:
+    """Markdown tables of the per-set fits and of a fit with one b shared by every set."""
+    runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
+    ok = runs[runs.status == "ok"]
+    grouped = ok.groupby(["set", "size_factor"])[measure]
+    means = grouped.agg(["mean", "std", "count"]).reset_index()
+    means["se"] = means["std"] / np.sqrt(means["count"])
+    rows = []
+    for name, part in means.groupby("set"):
+        if part["size_factor"].nunique() >= 3:
+            rows.append({"set": name, **fit_scale_law(part)})
+    table = pd.DataFrame(rows)
+    text = f"Fits of tan({measure}) = a + b / f per set:\n\n" + table.round(4).to_markdown(
+        index=False
+    )
+    # one b for all sets, one a per set: does b depend on the parameters?
+    sets = sorted(table["set"]) if len(table) else []
+    part = means[means["set"].isin(sets)]
+    if len(sets) >= 2:
+        theta = np.radians(part["mean"].to_numpy(dtype=float))
+        se = part["se"].to_numpy(dtype=float)
+        se = np.where(np.isfinite(se) & (se > 0), se, np.nanmedian(se))
+        w = 1.0 / (np.radians(se) / np.cos(theta) ** 2) ** 2
+        design = np.column_stack(
+            [(part["set"] == s).to_numpy(dtype=float) for s in sets]
+            + [1.0 / part["size_factor"].to_numpy(dtype=float)]
+        )
+        normal = design.T @ (design * w[:, None])
+        coef = np.linalg.solve(normal, design.T @ (w * np.tan(theta)))
+        resid = np.tan(theta) - design @ coef
+        chi2 = float(np.sum(w * resid**2))
+        dof = max(len(theta) - len(coef), 1)
+        cov = np.linalg.inv(normal) * max(1.0, chi2 / dof)
+        separate = float(sum(r["chi2_per_dof"] * max(r["points"] - 2, 1) for r in rows))
+        text += (
+            f"\n\nShared b = {coef[-1]:.3f} +- {np.sqrt(cov[-1, -1]):.3f} "
+            f"(chi^2 {chi2:.1f} for {dof} dof; separate fits: chi^2 {separate:.1f} for "
+            f"{sum(max(r['points'] - 2, 1) for r in rows)} dof)"
+        )
+    return text
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--material", default="config/materials/limestone.yaml")
@@ -121,12 +218,26 @@ def main() -> None:
         help="seeds for each entry of --sizes (instead of --seeds)",
     )
     parser.add_argument("--max-wall-time", type=float, default=3600.0)
+    parser.add_argument("--max-sim-time", type=float, default=5.0)
+    parser.add_argument(
+        "--adhesion-mass",
+        default="mercurydpm",
+        choices=("mercurydpm", "d50_particle"),
+        help="what the sets' Bond numbers mean (mercurydpm = 8x d50_particle)",
+    )
     parser.add_argument("--out", default="results/bench_heap/runs.jsonl")
     parser.add_argument(
         "--summary", metavar="RUNS.jsonl", nargs="+", help="print the table of run files"
     )
+    parser.add_argument(
+        "--fit", metavar="RUNS.jsonl", nargs="+", help="print the scale-law fits of run files"
+    )
     args = parser.parse_args()
-    if args.summary:
+    if args.fit:
+        print(scale_fits(args.fit, "aor"))
+        print()
+        print(scale_fits(args.fit, "aor_profile"))
+    elif args.summary:
         print(f"machine: {platform.node()} {platform.processor()} {os.cpu_count()} cpus")
         print(summary(args.summary))
     else:

@@ -11,6 +11,9 @@ from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, PHYSICAL_LIMITS
 
 REST_CRITERIA = ("elastic", "potential")
+#: Mass m_a in the adhesion limit F_max = Bo g m_a (physics.md): MercuryDPM's CalibrationHeap
+#: passes the d50 diameter as a radius, rho (4/3) pi d50^3; the textbook one is rho pi d50^3 / 6.
+ADHESION_MASSES = ("mercurydpm", "d50_particle")
 
 
 @dataclass(frozen=True)
@@ -27,6 +30,8 @@ class HeapConfig:
     max_sim_time     limit (s) on the simulated time of the whole run -> status timeout
     max_wall_time    limit (s) on the wall time of the whole run -> status timeout
     max_overlap_fraction  overlap / smaller radius beyond which the run is `unstable`
+    adhesion_mass    m_a of F_max = Bo g m_a: "mercurydpm" (rho 4/3 pi d50^3, the reference
+                     code's, 8x) or "d50_particle" (rho pi d50^3 / 6)
     threads          numba threads of the DEM engine
     snapshot         write a VTK file and a PNG of the final heap
     """
@@ -41,6 +46,7 @@ class HeapConfig:
     max_sim_time: float = 5.0
     max_wall_time: float = 3600.0
     max_overlap_fraction: float = 0.5
+    adhesion_mass: str = "mercurydpm"
     threads: int = 1
     snapshot: bool = False
 
@@ -82,6 +88,8 @@ class HeapConfig:
                 bad(name, "an integer >= 1")
         if self.rest_criterion not in REST_CRITERIA:
             bad("rest_criterion", " or ".join(REST_CRITERIA))
+        if self.adhesion_mass not in ADHESION_MASSES:
+            bad("adhesion_mass", " or ".join(ADHESION_MASSES))
         if not isinstance(self.snapshot, bool):
             bad("snapshot", "true or false")
 
@@ -107,6 +115,11 @@ class HeapConfig:
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+    def adhesion_reference_mass(self, density: float, d50: float) -> float:
+        """m_a of F_max = Bo g m_a for this config's `adhesion_mass` definition (kg)."""
+        radius = d50 if self.adhesion_mass == "mercurydpm" else 0.5 * d50
+        return density * 4.0 / 3.0 * np.pi * radius**3
 
 
 def validate_parameters(

@@ -114,7 +114,8 @@ def run_heap_test(
     """Run one heap test and return its result mapping (format demcal-heap-result/1).
 
     Contact model: k and gamma from material.collision_time and e for two particles of the
-    smallest PSD diameter (m_ref); adhesion F_max = Bo g m_50 with m_50 = rho pi d50^3 / 6;
+    smallest PSD diameter (m_ref); adhesion F_max = Bo g m_a with m_a from
+    config.adhesion_mass (default MercuryDPM's rho 4/3 pi d50^3);
     pedestal friction max(1, mu_s), max(1, mu_r); casing frictionless. Timeouts, blow-ups and
     unexpected exceptions become statuses `timeout`, `unstable`, `error` (never raised); only
     invalid parameters raise ConfigError. With `snapshot_dir` (and config.snapshot) the final
@@ -170,7 +171,9 @@ def run_heap_test(
             reference_mass=material.particle_mass(psd.d_min),
             sliding_friction=mu_s,
             rolling_friction=mu_r,
-            adhesion_force=params["bond_number"] * GRAVITY * material.particle_mass(psd.d50),
+            adhesion_force=params["bond_number"]
+            * GRAVITY
+            * config.adhesion_reference_mass(material.density, psd.d50),
         )
         walls = Walls(
             planes=(),
