@@ -41,6 +41,16 @@ class Material:
     surrogate_ranges: ParameterRanges
     path: str
     description: str = ""
+    psd_spec: dict | None = None  # the file's `psd:` mapping, numbers as floats
+
+    def physics(self) -> dict:
+        """What a heap run's numbers depend on from this file (not the name, description,
+        target or ranges): density, collision time and the PSD as given."""
+        return {
+            "density": self.density,
+            "collision_time": self.collision_time,
+            "psd": self.psd_spec,
+        }
 
     def particle_mass(self, diameter: float) -> float:
         """m = rho pi d^3 / 6 (kg)."""
@@ -245,4 +255,16 @@ def load_material(path: str | Path) -> Material:
         surrogate_ranges=surrogate_ranges,
         path=str(path),
         description=description,
+        psd_spec=_canonical(data["psd"]),
     )
+
+
+def _canonical(value):
+    """Numbers as floats (so 2761 and 2761.0 give the same physics key), recursively."""
+    if isinstance(value, dict):
+        return {str(k): _canonical(v) for k, v in sorted(value.items())}
+    if isinstance(value, list):
+        return [_canonical(v) for v in value]
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    return value

@@ -1,0 +1,137 @@
+"""The JSON schemas of the workflow config and of material files.
+
+`config.schema.yaml` is the single source of every default and allowed range: the workflow
+validates its config with it (`workflow/schemas/config.schema.yaml` is a link to it), and the
+CLI options and settings objects of the stages take their defaults and checks from it, so a
+hand-run command behaves like the workflow's jobs. Every violation becomes one `ConfigError`
+naming the file, the key, the value and what is allowed.
+
+>>> defaults("heap")["size_factor"]
+8
+>>> allowed({"type": "integer", "minimum": 1, "maximum": 250})
+'an integer in [1, 250]'
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Mapping
+from pathlib import Path
+
+import yaml
+
+from demcal.errors import ConfigError
+
+SCHEMA_DIR = Path(__file__).resolve().parent
+
+
+@functools.cache
+def load(name: str) -> dict:
+    """The parsed schema `<name>.schema.yaml` ("config" or "material")."""
+    return yaml.safe_load((SCHEMA_DIR / f"{name}.schema.yaml").read_text(encoding="utf-8"))
+
+
+def section(name: str) -> dict:
+    """The schema of one section of the workflow config (e.g. "heap")."""
+    return load("config")["properties"][name]
+
+
+def defaults(name: str) -> dict:
+    """Default value of every key of a config section that has one."""
+    return {
+        key: spec["default"]
+        for key, spec in section(name)["properties"].items()
+        if "default" in spec
+    }
+
+
+def _bounds(spec: dict) -> str:
+    lo, hi = spec.get("minimum"), spec.get("maximum")
+    xlo, xhi = spec.get("exclusiveMinimum"), spec.get("exclusiveMaximum")
+    left = f"[{lo}" if lo is not None else (f"({xlo}" if xlo is not None else None)
+    right = f"{hi}]" if hi is not None else (f"{xhi})" if xhi is not None else None)
+    if left and right:
+        return f" in {left}, {right}"
+    if left:
+        return f" >= {lo}" if lo is not None else f" > {xlo}"
+    if right:
+        return f" <= {hi}" if hi is not None else f" < {xhi}"
+    return ""
+
+
+def allowed(spec: dict) -> str:
+    """What a property schema allows, in words."""
+    if "enum" in spec:
+        return "one of " + ", ".join(str(v) for v in spec["enum"])
+    kind = spec.get("type")
+    if kind == "integer":
+        return "an integer" + _bounds(spec)
+    if kind == "number":
+        return "a number" + _bounds(spec)
+    if kind == "boolean":
+        return "true or false"
+    if kind == "string":
+        return "a string" + (f" matching {spec['pattern']}" if "pattern" in spec else "")
+    if kind == "array":
+        items = spec.get("items", {})
+        size = f" of at least {spec['minItems']}" if spec.get("minItems") else ""
+        return f"a list{size} of {allowed(items) if items else 'values'}"
+    if kind == "object":
+        known = ", ".join(spec.get("properties", {}))
+        return f"a mapping with keys {known}" if known else "a mapping"
+    return spec.get("description", "a valid value")
+
+
+def first_error(instance: object, schema: dict) -> tuple[list[str], object, str] | None:
+    """(key path, value, allowed) of the most relevant violation, or None if valid."""
+    import jsonschema
+
+    error = jsonschema.exceptions.best_match(
+        jsonschema.Draft202012Validator(schema).iter_errors(instance)
+    )
+    if error is None:
+        return None
+    path = [str(part) for part in error.absolute_path]
+    if error.validator == "additionalProperties":
+        known = error.schema.get("properties", {})
+        extra = sorted(set(error.instance) - set(known))
+        return path + extra[:1], error.instance[extra[0]], f"a known key ({', '.join(known)})"
+    if error.validator == "required":
+        missing = [k for k in error.validator_value if k not in error.instance]
+        return path + missing[:1], None, "a value (the key is missing)"
+    return path, error.instance, allowed(error.schema)
+
+
+def check(
+    instance: object,
+    schema: dict,
+    source: object,
+    key_name: Callable[[str], str] | None = None,
+) -> None:
+    """Raise ConfigError(source, key, value, allowed) for the first violation of `schema`.
+
+    key_name maps the dotted key path to the name the user knows (e.g. a CLI option).
+    """
+    problem = first_error(instance, schema)
+    if problem is not None:
+        path, value, what = problem
+        key = ".".join(path) or "(top level)"
+        raise ConfigError(source, key_name(key) if key_name else key, value, what)
+
+
+def check_section(
+    name: str,
+    values: Mapping,
+    source: object,
+    key_name: Callable[[str], str] | None = None,
+) -> dict:
+    """Validate `values` (some keys of config section `name`) and return them with the
+    section's defaults filled in."""
+    spec = section(name)
+    subset = {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": spec["properties"],
+    }
+    check(dict(values), subset, source, key_name)
+    return {**defaults(name), **values}

@@ -1,0 +1,249 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  demcal workflow configuration. This schema is the single source of defaults;
+  config/README.md documents every key.
+type: object
+additionalProperties: false
+properties:
+  materials:
+    description: Names of the materials to calibrate; each is <material_dir>/<name>.yaml.
+    type: array
+    items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+    minItems: 1
+    default: [limestone]
+  material_dir:
+    description: Folder holding the material files (relative to the working directory).
+    type: string
+    default: config/materials
+  seed:
+    description: Master seed of every sampler, mixture, split and model of the run.
+    type: integer
+    minimum: 0
+    default: 2026
+  heap:
+    description: Heap-test settings shared by every DEM run of the workflow.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      size_factor:
+        description: >
+          Calibration scale: pedestal radius in number-median diameters of most heap runs
+          (cheap; 15 = the reference study's scale).
+        type: number
+        exclusiveMinimum: 0
+        default: 8
+      reference_scale:
+        description: >
+          Scale the workflow's answer is for (the reference study's heap: 15); the final
+          combinations are rerun at it.
+        type: number
+        exclusiveMinimum: 0
+        default: 15
+      adhesion_mass:
+        description: >
+          m_a of the adhesion limit F_max = Bo g m_a: 'mercurydpm' (rho 4/3 pi d50^3, as in
+          MercuryDPM's CalibrationHeap, so Bond numbers transfer unchanged) or 'd50_particle'
+          (rho pi d50^3 / 6, the weight of a d50 particle: 8x less force).
+        type: string
+        enum: [mercurydpm, d50_particle]
+        default: mercurydpm
+      dt_fraction:
+        description: Time step as a fraction of the collision time.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.05
+      check_interval:
+        description: Steps between energy (rest) checks.
+        type: integer
+        minimum: 1
+        default: 1000
+      measure_window:
+        description: Simulated time (s) over which the AoR is measured again after rest.
+        type: number
+        minimum: 0
+        default: 0.05
+      max_sim_time:
+        description: Simulated-time limit of one heap run (s); beyond it the run is 'timeout'.
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      max_wall_time:
+        description: Wall-time limit of one heap run (s); beyond it the run is 'timeout'.
+        type: number
+        exclusiveMinimum: 0
+        default: 1800
+      rest_ratio:
+        description: At rest when E_kin < rest_ratio * E_ref.
+        type: number
+        exclusiveMinimum: 0
+        default: 0.01
+      solid_fraction:
+        description: Inserted solid volume / casing volume pi R^2 H.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.5
+        default: 0.3
+      max_overlap_fraction:
+        description: Overlap / smaller radius beyond which a run is 'unstable'.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.5
+      rest_criterion:
+        description: "'elastic' (E_kin < 0.01 E_ela, default) or 'potential'."
+        type: string
+        enum: [elastic, potential]
+        default: elastic
+      threads:
+        description: Numba threads per heap run (keep 1 when Snakemake runs jobs in parallel).
+        type: integer
+        minimum: 1
+        default: 1
+  grainlearning:
+    description: Iterative Bayesian (GrainLearning-style) calibration.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled: {type: boolean, default: true, description: Run this calibration family.}
+      attempts:
+        description: Named parameter ranges of the material file to calibrate, one study each.
+        type: array
+        items: {type: string}
+        minItems: 1
+        default: [default]
+      samples_per_iteration:
+        description: Heap runs per iteration.
+        type: integer
+        minimum: 2
+        default: 16
+      iterations:
+        description: Maximum number of iterations (iteration 0 is the Halton design).
+        type: integer
+        minimum: 1
+        maximum: 50
+        default: 4
+      min_iterations:
+        description: Iterations always run before the sigma_tol early stop may end the study.
+        type: integer
+        minimum: 1
+        default: 2
+      sampler:
+        description: Sampler of iteration 0.
+        type: string
+        enum: [halton, sobol, lhs, random]
+        default: halton
+      ess_target:
+        description: Target effective sample size (fraction of the samples).
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.3
+      sigma_max:
+        description: Upper bound of sigma for iteration 0.
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0e+6
+      sigma_min:
+        description: Lower bound of the sigma search.
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0e-12
+      sigma_tol:
+        description: Stop early when sigma falls below this value.
+        type: number
+        minimum: 0
+        default: 1.0e-3
+      max_components:
+        description: Maximum Gaussian-mixture components (0 = samples/10 rounded).
+        type: integer
+        minimum: 0
+        default: 0
+      proposal_correction:
+        description: "'none' (uniform proposal, GrainLearning default) or 'gmm'."
+        type: string
+        enum: [none, gmm]
+        default: none
+      tolerance:
+        description: A run is a good combination when |AoR - target| <= tolerance (degrees).
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+  surrogate:
+    description: Surrogate calibration (neural network and random forest).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled: {type: boolean, default: true, description: Run this calibration family.}
+      training_samples:
+        description: Heap runs of the training set.
+        type: integer
+        minimum: 10
+        default: 100
+      sampler:
+        description: Sampler of the training set.
+        type: string
+        enum: [lhs, random, sobol, halton]
+        default: lhs
+      nn_search_size:
+        description: Number of MLP architectures tried (the paper tried 250).
+        type: integer
+        minimum: 1
+        maximum: 250
+        default: 12
+      nn_epochs: {type: integer, minimum: 1, default: 50, description: Training epochs per MLP.}
+      nn_batch_size: {type: integer, minimum: 1, default: 32, description: Adam mini-batch size.}
+      rf_trees: {type: integer, minimum: 1, default: 200, description: Trees of the random forest.}
+      rf_max_depth:
+        description: Maximum tree depth (0 = unlimited).
+        type: integer
+        minimum: 0
+        default: 0
+      train_threads:
+        description: Threads of a training job.
+        type: integer
+        minimum: 1
+        default: 2
+      nn_grid_points:
+        description: Grid values per parameter for the NN (30 -> 810,000 combinations).
+        type: integer
+        minimum: 2
+        default: 30
+      rf_grid_points:
+        description: Grid values per parameter for the RF (38 -> 2,085,136 combinations).
+        type: integer
+        minimum: 2
+        default: 38
+      candidates:
+        description: Distinct candidates validated per model and round (K).
+        type: integer
+        minimum: 1
+        default: 10
+      tolerance_fraction:
+        description: Candidate tolerance as a fraction of the target AoR (widened if needed).
+        type: number
+        exclusiveMinimum: 0
+        default: 0.001
+      min_distance:
+        description: Minimum scaled distance of new candidates from validated ones.
+        type: number
+        minimum: 0
+        default: 0.05
+      replicates:
+        description: Packing seeds per validation candidate.
+        type: integer
+        minimum: 1
+        default: 2
+      validation_tolerance:
+        description: A candidate is valid when |mean DEM AoR - target| <= this (degrees).
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      active_learning_rounds:
+        description: Extra rounds of retrain -> new candidates -> validation.
+        type: integer
+        minimum: 0
+        default: 1
