@@ -1,5 +1,6 @@
 # demcal: calibrate DEM contact parameters against a measured static angle of repose.
-# Stages: samples -> heap runs -> AoR tables -> GrainLearning / surrogates -> report.
+# Stages: samples -> heap runs -> AoR tables -> GrainLearning / surrogates -> replicate
+# validation -> reference-scale reruns -> calibrated answer and report.
 from snakemake.utils import min_version
 
 min_version("9.0")
@@ -12,6 +13,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/heap.smk"
 include: "workflow/rules/grainlearning.smk"
 include: "workflow/rules/surrogates.smk"
+include: "workflow/rules/reference.smk"
 include: "workflow/rules/report.smk"
 
 

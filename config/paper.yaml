@@ -1,5 +1,5 @@
 # The reference study's scale and budgets. Use on a cluster:
-#   snakemake --configfile config/paper.yaml --workflow-profile workflow/profiles/slurm
+#   snakemake --configfile config/paper.yaml --workflow-profile profiles/slurm
 materials: [limestone, quartz_sand]
 heap:
   size_factor: 15

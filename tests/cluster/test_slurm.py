@@ -46,7 +46,7 @@ def test_workflow_on_slurm_reproduces_the_local_tables(slurm_cluster: str, tmp_p
     cluster = prepare_workdir(tmp_path / "slurm", OVERRIDES)
 
     start = time.monotonic()
-    proc = run_snakemake(local, "--workflow-profile", str(REPO / "workflow/profiles/default"))
+    proc = run_snakemake(local, "--workflow-profile", str(REPO / "profiles/default"))
     local_seconds = time.monotonic() - start
     _assert_ok(proc, "local run")
 

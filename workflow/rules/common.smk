@@ -1,20 +1,35 @@
 # Config validation, wildcard constraints, seeds and every input function of the workflow.
+#
+# Material files are read by the jobs but are NOT declared as inputs: each rule instead carries,
+# as a parameter, exactly the part of the material file it depends on (physics, target, ranges;
+# `material_part`). Snakemake reruns a job when its parameters change, so editing a material
+# file's description reruns nothing and editing its measured AoR reruns only what uses the
+# target, never a heap run whose physics, parameters and seed are unchanged.
 import json
+import sys
 import zlib
 from pathlib import Path
 
-from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
+from demcal import schemas
 from demcal.errors import ConfigError
+from demcal.fingerprint import engine_hash
 from demcal.materials import load_material
+from demcal.scale import prior_calibration_target
 
-SCHEMA = Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
+
+def fail(message):
+    """Stop before any job with a one-line message (no traceback)."""
+    print(f"demcal workflow: error: {message}", file=sys.stderr)
+    sys.exit(1)
 
 
 def _coerce_strings(values, schema):
     """`--config key='{a: 1}'` gives nested values as strings (Snakemake parses them with
     YAML's BaseLoader): convert those the schema types as numbers or booleans."""
+    import yaml
+
     for key, value in values.items():
         spec = schema.get("properties", {}).get(key, {})
         if isinstance(value, dict):
@@ -24,45 +39,40 @@ def _coerce_strings(values, schema):
             "integer",
             "boolean",
         ):
-            import yaml
-
             try:
                 values[key] = yaml.safe_load(value)
             except yaml.YAMLError:
                 pass
 
 
+def _config_source(path):
+    """Where the value at key `path` came from: the command line or the config files."""
+    given = workflow.config_settings.config
+    for part in path:
+        if not isinstance(given, dict) or part not in given:
+            break
+        given = given[part]
+    else:
+        return "--config (command line)"
+    if path and path[0] in workflow.config_settings.config:
+        return "--config (command line)"
+    return ", ".join(str(f) for f in workflow.configfiles) or "config"
+
+
 def _validate_config():
-    """Validate (and fill defaults) with the schema; report the first problem as one line
-    naming the config files, the key, the value and what is allowed."""
-    import yaml
-
-    _coerce_strings(config, yaml.safe_load(SCHEMA.read_text()))
-    try:
-        validate(config, str(SCHEMA))
-    except WorkflowError:
-        import jsonschema
-
-        schema = yaml.safe_load(SCHEMA.read_text())
-        error = jsonschema.exceptions.best_match(
-            jsonschema.Draft202012Validator(schema).iter_errors(config)
-        )
-        if error is None:
-            raise
-        path = [str(part) for part in error.absolute_path]
-        value = error.instance
-        files = ", ".join(str(f) for f in workflow.configfiles) or "--config"
-        if error.validator == "additionalProperties":
-            extra = sorted(
-                set(error.instance) - set(error.schema.get("properties", {}))
-            )
-            path, value = path + extra[:1], error.instance[extra[0]]
-            known = ", ".join(error.schema.get("properties", {}))
-            allowed = f"a known key ({known}); see config/README.md"
-        else:
-            allowed = f"{error.validator} {error.validator_value!r} ({error.message})"
+    """Validate with the schema (the single source of defaults, which it also fills in)."""
+    schema = schemas.load("config")
+    _coerce_strings(config, schema)
+    problem = schemas.first_error(config, schema)
+    if problem is not None:
+        path, value, allowed = problem
         key = ".".join(path) or "(top level)"
-        raise ValueError(str(ConfigError(files, key, value, allowed))) from None
+        fail(
+            ConfigError(
+                _config_source(path), key, value, f"{allowed}; see config/README.md"
+            )
+        )
+    validate(config, str(schemas.SCHEMA_DIR / "config.schema.yaml"))
 
 
 _validate_config()
@@ -70,7 +80,23 @@ _validate_config()
 HEAP = config["heap"]
 GL = config["grainlearning"]
 SUR = config["surrogate"]
-REPORT_DIR = "workflow/report"
+REF = config["reference"]
+HEAP_OPTIONS = {
+    "dt_fraction": "--dt-fraction",
+    "check_interval": "--check-interval",
+    "rest_ratio": "--rest-ratio",
+    "rest_criterion": "--rest-criterion",
+    "solid_fraction": "--solid-fraction",
+    "measure_window": "--measure-window",
+    "max_sim_time": "--max-sim-time",
+    "max_wall_time": "--max-wall-time",
+    "max_overlap_fraction": "--max-overlap-fraction",
+    "adhesion_mass": "--adhesion-mass",
+}
+
+
+def material_file(wildcards):
+    return str(Path(config["material_dir"]) / f"{wildcards.material}.yaml")
 
 
 def _load_materials():
@@ -79,19 +105,28 @@ def _load_materials():
     for name in config["materials"]:
         path = Path(config["material_dir"]) / f"{name}.yaml"
         if not path.is_file():
-            raise ValueError(
-                f"config key 'materials' names '{name}', but {path} does not exist; "
-                f"allowed: the name of a file <name>.yaml in material_dir '{config['material_dir']}'"
+            fail(
+                ConfigError(
+                    _config_source(["materials"]),
+                    "materials",
+                    name,
+                    f"the name of a file <name>.yaml in material_dir '{config['material_dir']}' "
+                    f"({path} does not exist)",
+                )
             )
         try:
             material = load_material(path)
         except ConfigError as exc:
-            raise ValueError(str(exc)) from None
+            fail(exc)
         for attempt in GL["attempts"] if GL["enabled"] else []:
             if attempt not in material.attempts:
-                raise ValueError(
-                    f"config key 'grainlearning.attempts' names '{attempt}', which {path} "
-                    f"does not define; allowed: {', '.join(sorted(material.attempts))}"
+                fail(
+                    ConfigError(
+                        _config_source(["grainlearning", "attempts"]),
+                        "grainlearning.attempts",
+                        attempt,
+                        f"an attempt of {path}: {', '.join(sorted(material.attempts))}",
+                    )
                 )
         materials[name] = material
     return materials
@@ -103,10 +138,11 @@ MATERIALS = _load_materials()
 wildcard_constraints:
     material=r"[A-Za-z0-9_-]+",
     attempt=r"[A-Za-z0-9_-]+",
-    study=r"gl_[A-Za-z0-9_-]+|surrogate",
-    set=r"iter_\d+|train|(nn|rf)_round\d+",
+    study=r"gl_[A-Za-z0-9_-]+|surrogate|reference",
+    set=r"iter_\d+|train|validation|(nn|rf)_round\d+|round_\d+",
     k=r"\d+",
     r=r"\d+",
+    j=r"\d+",
     run=r"\d+",
     model=r"nn|rf",
 
@@ -117,8 +153,46 @@ def stable_seed(*keys):
     return (config["seed"] * 1_000_003 + zlib.crc32(text.encode())) % (2**31 - 1)
 
 
-def material_file(wildcards):
-    return str(Path(config["material_dir"]) / f"{wildcards.material}.yaml")
+def material_part(*parts):
+    """The parts of the material file a rule depends on, as one string (a rule parameter).
+
+    physics (density, collision time, PSD), target (measured AoR and the calibration-scale
+    target derived from it), surrogate_ranges, ranges (of the wildcard's attempt), name.
+    """
+
+    def param(wildcards):
+        material = MATERIALS[wildcards.material]
+        values = {
+            "physics": material.physics(),
+            "target": [material.measured_aor, calibration_target(wildcards)],
+            "surrogate_ranges": material.surrogate_ranges.as_dict(),
+            "name": material.name,
+        }
+        if "ranges" in parts:
+            values["ranges"] = material.attempts[wildcards.attempt].as_dict()
+        return json.dumps({part: values[part] for part in parts}, sort_keys=True)
+
+    return param
+
+
+def calibration_target(wildcards):
+    """Target AoR at the calibration scale: the measured one, shifted by the scale-law prior
+    when the answer is for another (reference) scale."""
+    measured = MATERIALS[wildcards.material].measured_aor
+    if not REF["enabled"]:
+        return measured
+    return round(
+        prior_calibration_target(
+            measured, HEAP["size_factor"], HEAP["reference_scale"], REF["scale_slope"]
+        ),
+        6,
+    )
+
+
+def scale_correction(wildcards):
+    return round(
+        calibration_target(wildcards) - MATERIALS[wildcards.material].measured_aor, 6
+    )
 
 
 def study_dir(wildcards):
@@ -141,6 +215,10 @@ def set_size(wildcards):
         return GL["samples_per_iteration"]
     if wildcards.set == "train":
         return SUR["training_samples"]
+    if wildcards.set == "validation":
+        return GL["validation_candidates"] * GL["validation_replicates"]
+    if wildcards.set.startswith("round_"):
+        return REF["combinations"] * REF["replicates"]
     return SUR["candidates"] * SUR["replicates"]
 
 
@@ -151,14 +229,31 @@ def run_results(wildcards):
     ]
 
 
-def heap_options():
-    """The heap settings of the config as `demcal heap` options."""
+def run_scale(wildcards):
+    """Heap size factor of a study's runs: the reference scale for the reference reruns."""
     return (
-        f"--size-factor {HEAP['size_factor']} --dt-fraction {HEAP['dt_fraction']} "
-        f"--check-interval {HEAP['check_interval']} "
-        f"--measure-window {HEAP['measure_window']} "
-        f"--max-sim-time {HEAP['max_sim_time']} --max-wall-time {HEAP['max_wall_time']} "
-        f"--rest-criterion {HEAP['rest_criterion']} --threads {HEAP['threads']}"
+        HEAP["reference_scale"]
+        if wildcards.study == "reference"
+        else HEAP["size_factor"]
+    )
+
+
+def heap_options(wildcards):
+    """The heap settings of the config as `demcal heap` options (threads come from the rule)."""
+    options = [f"--size-factor {run_scale(wildcards)}"]
+    options += [f"{option} {HEAP[key]}" for key, option in HEAP_OPTIONS.items()]
+    return " ".join(options)
+
+
+def heap_physics(wildcards):
+    """Everything a heap run's numbers depend on besides its sample row (rerun trigger)."""
+    return json.dumps(
+        {
+            "material": json.loads(material_part("physics")(wildcards)),
+            "heap": heap_options(wildcards),
+            "engine": engine_hash(),
+        },
+        sort_keys=True,
     )
 
 
@@ -180,14 +275,14 @@ def gl_previous_state(wildcards):
     return [f"{gl_dir(wildcards)}/state/iter_{k - 1}.json"] if k > 0 else []
 
 
-def gl_iterations_run(wildcards):
+def gl_iterations_run(material, attempt):
     """Iterations actually run: up to the configured maximum, or until a state has converged
-    (sigma < sigma_tol) once min_iterations have run. A converged state's next sample file is
-    never run. gl_update is a checkpoint, so this unrolls one iteration at a time."""
+    once min_iterations have run. A converged state's next sample file is never run.
+    gl_update is a checkpoint, so this unrolls one iteration at a time."""
     last = GL["iterations"] - 1
     for k in range(GL["iterations"]):
         state = checkpoints.gl_update.get(
-            material=wildcards.material, attempt=wildcards.attempt, k=k
+            material=material, attempt=attempt, k=k
         ).output.state
         with open(state) as handle:
             converged = json.load(handle).get("converged")
@@ -199,13 +294,35 @@ def gl_iterations_run(wildcards):
 
 def gl_states(wildcards):
     return [
-        f"{gl_dir(wildcards)}/state/iter_{k}.json" for k in gl_iterations_run(wildcards)
+        f"{gl_dir(wildcards)}/state/iter_{k}.json"
+        for k in gl_iterations_run(wildcards.material, wildcards.attempt)
     ]
 
 
 def gl_tables(wildcards):
     return [
-        f"{gl_dir(wildcards)}/tables/iter_{k}.csv" for k in gl_iterations_run(wildcards)
+        f"{gl_dir(wildcards)}/tables/iter_{k}.csv"
+        for k in gl_iterations_run(wildcards.material, wildcards.attempt)
+    ]
+
+
+def gl_all_tables(material):
+    """Every iteration table of every attempt of a material (the surrogates train on them)."""
+    if not GL["enabled"]:
+        return []
+    return [
+        f"results/{material}/gl_{a}/tables/iter_{k}.csv"
+        for a in GL["attempts"]
+        for k in gl_iterations_run(material, a)
+    ]
+
+
+def gl_validations(material):
+    """The GrainLearning replicate validations of a material (one per attempt)."""
+    if not GL["enabled"]:
+        return []
+    return [
+        f"results/{material}/gl_{a}/validation/validation.json" for a in GL["attempts"]
     ]
 
 
@@ -216,50 +333,118 @@ def sur_dir(wildcards):
     return f"results/{wildcards.material}/surrogate"
 
 
-def sur_training_tables(wildcards):
-    """Round r trains on the training set plus this model's validation runs of rounds < r."""
-    tables = [f"{sur_dir(wildcards)}/tables/train.csv"]
-    tables += [
-        f"{sur_dir(wildcards)}/tables/{wildcards.model}_round{i}.csv"
-        for i in range(int(wildcards.r))
-    ]
-    return tables
-
-
-def sur_previous_validation_tables(wildcards):
-    return sur_training_tables(wildcards)[1:]
-
-
 def sur_rounds():
     return range(SUR["active_learning_rounds"] + 1)
 
 
-def comparison_inputs(wildcards):
-    m = wildcards.material
-    inputs = {"gl": [], "metrics": [], "validations": [], "tables": []}
+def sur_split_tables(wildcards):
+    """Tables split into train / validation / test: the LHS set and the GrainLearning runs."""
+    return [f"{sur_dir(wildcards)}/tables/train.csv"] + gl_all_tables(
+        wildcards.material
+    )
+
+
+def sur_train_only_tables(wildcards):
+    """Tables that always train (active learning): every replicate validation run before
+    round r, of GrainLearning and of both surrogates."""
+    m, r = wildcards.material, int(wildcards.r)
+    attempts = GL["attempts"] if GL["enabled"] else []
+    tables = [f"results/{m}/gl_{a}/tables/validation.csv" for a in attempts]
+    tables += [
+        f"{sur_dir(wildcards)}/tables/{model}_round{i}.csv"
+        for i in range(r)
+        for model in ("nn", "rf")
+    ]
+    return tables
+
+
+def sur_validations(material):
+    if not SUR["enabled"]:
+        return []
+    return [
+        f"results/{material}/surrogate/validation/{model}_round{r}.json"
+        for model in ("nn", "rf")
+        for r in sur_rounds()
+    ]
+
+
+def sur_metrics(material):
+    if not SUR["enabled"]:
+        return []
+    return [
+        f"results/{material}/surrogate/models/{model}_round{r}.json"
+        for model in ("nn", "rf")
+        for r in sur_rounds()
+    ]
+
+
+def calibration_tables(material):
+    """Every AoR table at the calibration scale of a material."""
+    tables = []
     if GL["enabled"]:
-        inputs["gl"] = [f"results/{m}/gl_{a}/summary.json" for a in GL["attempts"]]
+        tables += gl_all_tables(material)
+        tables += [
+            f"results/{material}/gl_{a}/tables/validation.csv" for a in GL["attempts"]
+        ]
     if SUR["enabled"]:
-        rounds = list(sur_rounds())
-        inputs["metrics"] = [
-            f"results/{m}/surrogate/models/{model}_round{r}.json"
+        tables += [f"results/{material}/surrogate/tables/train.csv"]
+        tables += [
+            f"results/{material}/surrogate/tables/{model}_round{r}.csv"
             for model in ("nn", "rf")
-            for r in rounds
+            for r in sur_rounds()
         ]
-        inputs["validations"] = [
-            f"results/{m}/surrogate/validation/{model}_round{r}.json"
-            for model in ("nn", "rf")
-            for r in rounds
-        ]
-        inputs["tables"] = [f"results/{m}/surrogate/tables/train.csv"] + [
-            f"results/{m}/surrogate/tables/{model}_round{r}.csv"
-            for model in ("nn", "rf")
-            for r in rounds
-        ]
-    return inputs
+    return tables
 
 
-# ---- targets ------------------------------------------------------------------------------
+# ---- reference scale ----------------------------------------------------------------------
+
+
+def ref_dir(wildcards):
+    return f"results/{wildcards.material}/reference"
+
+
+def ref_previous(wildcards):
+    return [f"{ref_dir(wildcards)}/round_{j}.json" for j in range(int(wildcards.j))]
+
+
+def ref_rounds_run(material):
+    """Rounds actually run: until one converged (enough combinations valid at the reference
+    scale) or measured no offset, at most `reference.rounds`. reference_verdict is a
+    checkpoint, so this unrolls one round at a time."""
+    if not REF["enabled"]:
+        return []
+    for j in range(REF["rounds"]):
+        path = checkpoints.reference_verdict.get(material=material, j=j).output[0]
+        with open(path) as handle:
+            verdict = json.load(handle)
+        if verdict["converged"] or verdict["next_calibration_target"] is None:
+            return list(range(j + 1))
+    return list(range(REF["rounds"]))
+
+
+def ref_rounds(material):
+    return [
+        f"results/{material}/reference/round_{j}.json" for j in ref_rounds_run(material)
+    ]
+
+
+# ---- report and targets -------------------------------------------------------------------
+
+
+def report_inputs(wildcards):
+    m = wildcards.material
+    attempts = GL["attempts"] if GL["enabled"] else []
+    return {
+        "gl": [f"results/{m}/gl_{a}/summary.json" for a in attempts],
+        "states": [
+            f"results/{m}/gl_{a}/state/iter_{gl_iterations_run(m, a)[-1]}.json"
+            for a in attempts
+        ],
+        "validations": gl_validations(m) + sur_validations(m),
+        "metrics": sur_metrics(m),
+        "tables": calibration_tables(m),
+        "references": ref_rounds(m),
+    }
 
 
 def final_outputs():
@@ -268,11 +453,32 @@ def final_outputs():
         if GL["enabled"]:
             for a in GL["attempts"]:
                 outputs += [
-                    f"results/{m}/gl_{a}/summary.json",
                     f"results/{m}/gl_{a}/summary.md",
                     f"results/{m}/gl_{a}/figures/parameters_vs_aor.png",
                 ]
         if SUR["enabled"]:
             outputs += [f"results/{m}/surrogate/figures/candidates.png"]
-        outputs += [f"results/{m}/report/comparison.md"]
+        outputs += [
+            f"results/{m}/report/comparison.md",
+            f"results/{m}/calibrated.yaml",
+        ]
     return outputs
+
+
+def report_arguments(input):
+    """The report commands' options for the inputs of `report_inputs` (empty lists left out)."""
+    options = {
+        "gl": "--gl-summaries",
+        "states": "--gl-states",
+        "validations": "--validations",
+        "metrics": "--surrogate-metrics",
+        "tables": "--tables",
+        "references": "--references",
+    }
+    # before a checkpoint is resolved the named inputs do not exist yet
+    given = {key: list(getattr(input, key, None) or []) for key in options}
+    return " ".join(
+        f"{option} {' '.join(given[key])}"
+        for key, option in options.items()
+        if given[key]
+    )

@@ -1,9 +1,8 @@
-# GrainLearning-style iterative Bayesian calibration: one update per iteration.
+# GrainLearning-style iterative Bayesian calibration: one update per iteration, then a
+# replicate validation of the K best distinct combinations it found.
 
 
 rule gl_initial_samples:
-    input:
-        material=material_file,
     output:
         "results/{material}/gl_{attempt}/samples/iter_0.csv",
     log:
@@ -11,19 +10,20 @@ rule gl_initial_samples:
     conda:
         "../envs/demcal.yaml"
     params:
+        material=material_file,
+        depends=material_part("ranges"),
         seed=lambda w: stable_seed("gl-sampler", w.material, w.attempt),
         packing_seed=lambda w: stable_seed("gl-packing", w.material, w.attempt, 0),
         method=GL["sampler"],
         n=GL["samples_per_iteration"],
     shell:
-        "demcal sample --material {input.material} --attempt {wildcards.attempt}"
+        "demcal sample --material {params.material} --attempt {wildcards.attempt}"
         " --method {params.method} --n {params.n} --seed {params.seed}"
-        " --packing-seed {params.packing_seed} --out {output} 2> {log}"
+        " --packing-seed {params.packing_seed} --out {output} > {log} 2>&1"
 
 
 checkpoint gl_update:
     input:
-        material=material_file,
         tables=gl_tables_upto,
         previous=gl_previous_state,
     output:
@@ -34,6 +34,10 @@ checkpoint gl_update:
     conda:
         "../envs/demcal.yaml"
     params:
+        material=material_file,
+        depends=material_part("ranges", "target"),
+        target=calibration_target,
+        correction=scale_correction,
         previous=lambda w, input: (
             f"--previous-state {input.previous[0]}" if input.previous else ""
         ),
@@ -44,20 +48,21 @@ checkpoint gl_update:
         options=(
             f"--ess-target {GL['ess_target']} --sigma-max {GL['sigma_max']}"
             f" --sigma-min {GL['sigma_min']} --sigma-tol {GL['sigma_tol']}"
+            f" --aor-noise {GL['aor_noise']}"
             f" --max-components {GL['max_components']}"
             f" --proposal-correction {GL['proposal_correction']}"
             f" --n-next {GL['samples_per_iteration']}"
         ),
     shell:
-        "demcal gl-update --material {input.material} --attempt {wildcards.attempt}"
+        "demcal gl-update --material {params.material} --attempt {wildcards.attempt}"
         " --iteration {wildcards.k} --tables {input.tables} {params.previous}"
+        " --target {params.target} --scale-correction {params.correction}"
         " {params.options} --seed {params.seed} --packing-seed {params.packing_seed}"
-        " --out-state {output.state} --out-samples {output.samples} 2> {log}"
+        " --out-state {output.state} --out-samples {output.samples} > {log} 2>&1"
 
 
 rule gl_summary:
     input:
-        material=material_file,
         states=gl_states,
         tables=gl_tables,
     output:
@@ -73,16 +78,50 @@ rule gl_summary:
     conda:
         "../envs/demcal.yaml"
     params:
+        material=material_file,
+        depends=material_part("ranges", "target"),
+        target=calibration_target,
+        correction=scale_correction,
         tolerance=GL["tolerance"],
     shell:
-        "demcal gl-summary --material {input.material} --attempt {wildcards.attempt}"
-        " --states {input.states} --tables {input.tables} --tolerance {params.tolerance}"
-        " --out-json {output.json} --out-md {output.md} 2> {log}"
+        "demcal gl-summary --material {params.material} --attempt {wildcards.attempt}"
+        " --states {input.states} --tables {input.tables} --target {params.target}"
+        " --scale-correction {params.correction} --tolerance {params.tolerance}"
+        " --out-json {output.json} --out-md {output.md} > {log} 2>&1"
+
+
+rule gl_candidates:
+    input:
+        tables=gl_tables,
+    output:
+        candidates="results/{material}/gl_{attempt}/candidates/validation.csv",
+        samples="results/{material}/gl_{attempt}/samples/validation.csv",
+        json="results/{material}/gl_{attempt}/candidates/validation.json",
+    log:
+        "results/{material}/gl_{attempt}/logs/candidates/validation.log",
+    conda:
+        "../envs/demcal.yaml"
+    params:
+        material=material_file,
+        depends=material_part("ranges", "target", "surrogate_ranges"),
+        target=calibration_target,
+        packing_seed=lambda w: stable_seed(
+            "gl-validation-packing", w.material, w.attempt
+        ),
+        options=(
+            f"--k {GL['validation_candidates']} --tolerance {GL['tolerance']}"
+            f" --min-distance {SUR['min_distance']}"
+            f" --replicates {GL['validation_replicates']}"
+        ),
+    shell:
+        "demcal gl-candidates --material {params.material} --attempt {wildcards.attempt}"
+        " --tables {input.tables} --target {params.target} {params.options}"
+        " --packing-seed {params.packing_seed} --out-candidates {output.candidates}"
+        " --out-samples {output.samples} --out-json {output.json} > {log} 2>&1"
 
 
 rule gl_plot:
     input:
-        material=material_file,
         states=gl_states,
         tables=gl_tables,
     output:
@@ -112,7 +151,11 @@ rule gl_plot:
     conda:
         "../envs/demcal.yaml"
     params:
+        material=material_file,
+        depends=material_part("ranges", "target"),
+        target=calibration_target,
         out_dir=lambda w: f"{gl_dir(w)}/figures",
     shell:
-        "demcal gl-plot --material {input.material} --attempt {wildcards.attempt}"
-        " --states {input.states} --tables {input.tables} --out-dir {params.out_dir} 2> {log}"
+        "demcal gl-plot --material {params.material} --attempt {wildcards.attempt}"
+        " --states {input.states} --tables {input.tables} --target {params.target}"
+        " --out-dir {params.out_dir} > {log} 2>&1"

@@ -4,7 +4,6 @@
 rule heap_run:
     input:
         samples=sample_file,
-        material=material_file,
     output:
         "results/{material}/{study}/runs/{set}/run_{run}.json",
     log:
@@ -15,11 +14,15 @@ rule heap_run:
     resources:
         runtime=lambda wildcards, attempt: int(HEAP["max_wall_time"] / 60 * attempt) + 5,
     params:
-        heap=heap_options(),
+        material=material_file,
+        # a rerun trigger: the run's physics, heap settings and engine source
+        physics=heap_physics,
+        heap=heap_options,
         cache=lambda w: f"results/{w.material}/run_cache",
     shell:
-        "demcal heap --material {input.material} --samples {input.samples} --run {wildcards.run}"
-        " {params.heap} --cache-dir {params.cache} --out {output} 2> {log}"
+        "demcal heap --material {params.material} --samples {input.samples} --run {wildcards.run}"
+        " {params.heap} --threads {threads} --cache-dir {params.cache} --out {output}"
+        " > {log} 2>&1"
 
 
 rule aggregate:
@@ -34,4 +37,32 @@ rule aggregate:
         "../envs/demcal.yaml"
     shell:
         "demcal aggregate --samples {input.samples} --results {input.results}"
-        " --out {output} 2> {log}"
+        " --out {output} > {log} 2>&1"
+
+
+rule validation_table:
+    input:
+        candidates="results/{material}/{study}/candidates/{set}.csv",
+        table="results/{material}/{study}/tables/{set}.csv",
+    output:
+        csv="results/{material}/{study}/validation/{set}.csv",
+        json="results/{material}/{study}/validation/{set}.json",
+    log:
+        "results/{material}/{study}/logs/validation/{set}.log",
+    wildcard_constraints:
+        set=r"validation|(nn|rf)_round\d+",
+    conda:
+        "../envs/demcal.yaml"
+    params:
+        target=calibration_target,
+        method=lambda w: (
+            "grainlearning" if w.study.startswith("gl_") else w.set.split("_")[0]
+        ),
+        round=lambda w: f"--round {w.set.split('round')[1]}" if "round" in w.set else "",
+        scale=HEAP["size_factor"],
+        tolerance=GL["tolerance"],
+    shell:
+        "demcal validation-table --candidates {input.candidates} --table {input.table}"
+        " --target {params.target} --tolerance {params.tolerance} --method {params.method}"
+        " --study {wildcards.study} {params.round} --scale {params.scale}"
+        " --out-csv {output.csv} --out-json {output.json} > {log} 2>&1"

@@ -1,10 +1,42 @@
-# The method comparison: DEM runs spent, failures, best error, validated combinations.
+# The answer per material (calibrated.yaml) and the method comparison.
+
+
+rule calibrated:
+    input:
+        unpack(report_inputs),
+    output:
+        yaml="results/{material}/calibrated.yaml",
+        md=report(
+            "results/{material}/calibrated.md",
+            caption="../report/calibrated.rst",
+            category="Answer",
+            subcategory="{material}",
+            labels={"table": "calibrated parameters"},
+        ),
+        figure=report(
+            "results/{material}/figures/corner.png",
+            caption="../report/corner.rst",
+            category="Answer",
+            subcategory="{material}",
+            labels={"figure": "posterior and validated combinations"},
+        ),
+    log:
+        "results/{material}/logs/report/calibrated.log",
+    conda:
+        "../envs/demcal.yaml"
+    params:
+        material=material_file,
+        depends=material_part("target", "name"),
+        args=lambda w, input: report_arguments(input),
+    shell:
+        "demcal calibrated --material {params.material} {params.args}"
+        " --out-yaml {output.yaml} --out-md {output.md} --out-figure {output.figure}"
+        " > {log} 2>&1"
 
 
 rule compare:
     input:
-        unpack(comparison_inputs),
-        material=material_file,
+        unpack(report_inputs),
     output:
         csv="results/{material}/report/comparison.csv",
         md=report(
@@ -26,15 +58,10 @@ rule compare:
     conda:
         "../envs/demcal.yaml"
     params:
+        material=material_file,
+        depends=material_part("target", "name"),
+        args=lambda w, input: report_arguments(input),
         out_dir=lambda w: f"results/{w.material}/report",
-        gl=lambda w, input: f"--gl-summaries {' '.join(input.gl)}" if input.gl else "",
-        surrogate=lambda w, input: (
-            f"--surrogate-metrics {' '.join(input.metrics)}"
-            f" --validations {' '.join(input.validations)}"
-            f" --training-tables {' '.join(input.tables)}"
-            if input.metrics
-            else ""
-        ),
     shell:
-        "demcal compare --material {input.material} {params.gl} {params.surrogate}"
-        " --out-dir {params.out_dir} 2> {log}"
+        "demcal compare --material {params.material} {params.args}"
+        " --out-dir {params.out_dir} > {log} 2>&1"

@@ -1,10 +1,9 @@
-# Surrogate calibration: training set -> NN and RF -> grid candidates -> DEM validation,
-# repeated for the active-learning rounds.
+# Surrogate calibration: training set -> NN and RF (trained on every calibration-scale run of
+# the material) -> grid candidates -> replicate validation, repeated for the active-learning
+# rounds.
 
 
 rule surrogate_training_samples:
-    input:
-        material=material_file,
     output:
         "results/{material}/surrogate/samples/train.csv",
     log:
@@ -12,20 +11,22 @@ rule surrogate_training_samples:
     conda:
         "../envs/demcal.yaml"
     params:
+        material=material_file,
+        depends=material_part("surrogate_ranges"),
         seed=lambda w: stable_seed("surrogate-sampler", w.material),
         packing_seed=lambda w: stable_seed("surrogate-packing", w.material),
         method=SUR["sampler"],
         n=SUR["training_samples"],
     shell:
-        "demcal sample --material {input.material} --surrogate-ranges"
+        "demcal sample --material {params.material} --surrogate-ranges"
         " --method {params.method} --n {params.n} --seed {params.seed}"
-        " --packing-seed {params.packing_seed} --out {output} 2> {log}"
+        " --packing-seed {params.packing_seed} --out {output} > {log} 2>&1"
 
 
 rule train_nn:
     input:
-        material=material_file,
-        tables=sur_training_tables,
+        tables=sur_split_tables,
+        train_only=sur_train_only_tables,
     output:
         model="results/{material}/surrogate/models/{model}_round{r}.pt",
         metrics="results/{material}/surrogate/models/{model}_round{r}.json",
@@ -37,21 +38,28 @@ rule train_nn:
         "../envs/demcal.yaml"
     threads: SUR["train_threads"]
     params:
+        material=material_file,
+        depends=material_part("surrogate_ranges"),
+        train_only=lambda w, input: (
+            f"--train-only-tables {' '.join(input.train_only)}"
+            if input.train_only
+            else ""
+        ),
         seed=lambda w: stable_seed("nn", w.material, w.r),
         options=(
             f"--search-size {SUR['nn_search_size']} --epochs {SUR['nn_epochs']}"
             f" --batch-size {SUR['nn_batch_size']}"
         ),
     shell:
-        "demcal train-nn --material {input.material} --tables {input.tables}"
-        " {params.options} --seed {params.seed} --threads {threads}"
-        " --out-model {output.model} --out-metrics {output.metrics} 2> {log}"
+        "demcal train-nn --material {params.material} --tables {input.tables}"
+        " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
+        " --out-model {output.model} --out-metrics {output.metrics} > {log} 2>&1"
 
 
 rule train_rf:
     input:
-        material=material_file,
-        tables=sur_training_tables,
+        tables=sur_split_tables,
+        train_only=sur_train_only_tables,
     output:
         model="results/{material}/surrogate/models/{model}_round{r}.joblib",
         metrics="results/{material}/surrogate/models/{model}_round{r}.json",
@@ -63,21 +71,27 @@ rule train_rf:
         "../envs/demcal.yaml"
     threads: SUR["train_threads"]
     params:
+        material=material_file,
+        depends=material_part("surrogate_ranges"),
+        train_only=lambda w, input: (
+            f"--train-only-tables {' '.join(input.train_only)}"
+            if input.train_only
+            else ""
+        ),
         seed=lambda w: stable_seed("rf", w.material, w.r),
         options=f"--n-trees {SUR['rf_trees']} --max-depth {SUR['rf_max_depth']}",
     shell:
-        "demcal train-rf --material {input.material} --tables {input.tables}"
-        " {params.options} --seed {params.seed} --threads {threads}"
-        " --out-model {output.model} --out-metrics {output.metrics} 2> {log}"
+        "demcal train-rf --material {params.material} --tables {input.tables}"
+        " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
+        " --out-model {output.model} --out-metrics {output.metrics} > {log} 2>&1"
 
 
 rule candidates:
     input:
-        material=material_file,
         model=lambda w: f"{sur_dir(w)}/models/{w.model}_round{w.r}"
         + (".pt" if w.model == "nn" else ".joblib"),
-        exclude=sur_previous_validation_tables,
-        failures=sur_training_tables,
+        exclude=sur_train_only_tables,
+        failures=lambda w: sur_split_tables(w) + sur_train_only_tables(w),
     output:
         candidates="results/{material}/surrogate/candidates/{model}_round{r}.csv",
         grid="results/{material}/surrogate/candidates/{model}_round{r}.json",
@@ -88,6 +102,9 @@ rule candidates:
         "../envs/demcal.yaml"
     threads: SUR["train_threads"]
     params:
+        material=material_file,
+        depends=material_part("surrogate_ranges", "target"),
+        target=calibration_target,
         grid_points=lambda w: SUR[f"{w.model}_grid_points"],
         exclude=lambda w, input: (
             f"--exclude-tables {' '.join(input.exclude)}" if input.exclude else ""
@@ -100,39 +117,19 @@ rule candidates:
             f" --min-distance {SUR['min_distance']} --replicates {SUR['replicates']}"
         ),
     shell:
-        "demcal candidates --material {input.material} --kind {wildcards.model}"
-        " --model {input.model} --grid-points {params.grid_points} {params.options}"
+        "demcal candidates --material {params.material} --kind {wildcards.model}"
+        " --model {input.model} --target {params.target}"
+        " --grid-points {params.grid_points} {params.options}"
         " {params.exclude} --failure-tables {input.failures}"
-        " --packing-seed {params.packing_seed}"
+        " --packing-seed {params.packing_seed} --threads {threads}"
         " --out-candidates {output.candidates} --out-samples {output.samples}"
-        " --out-json {output.grid} 2> {log}"
-
-
-rule validation_table:
-    input:
-        material=material_file,
-        candidates="results/{material}/surrogate/candidates/{model}_round{r}.csv",
-        table="results/{material}/surrogate/tables/{model}_round{r}.csv",
-    output:
-        csv="results/{material}/surrogate/validation/{model}_round{r}.csv",
-        json="results/{material}/surrogate/validation/{model}_round{r}.json",
-    log:
-        "results/{material}/surrogate/logs/validation/{model}_round{r}.log",
-    conda:
-        "../envs/demcal.yaml"
-    params:
-        tolerance=SUR["validation_tolerance"],
-    shell:
-        "demcal validation-table --material {input.material}"
-        " --candidates {input.candidates} --table {input.table}"
-        " --tolerance {params.tolerance} --out-csv {output.csv} --out-json {output.json}"
-        " 2> {log}"
+        " --out-json {output.grid} > {log} 2>&1"
 
 
 rule surrogate_plot:
     input:
-        metrics=lambda w: comparison_inputs(w)["metrics"],
-        validations=lambda w: comparison_inputs(w)["validations"],
+        metrics=lambda w: sur_metrics(w.material),
+        validations=lambda w: sur_validations(w.material),
     output:
         parity_nn=report(
             "results/{material}/surrogate/figures/parity_nn.png",
@@ -163,4 +160,4 @@ rule surrogate_plot:
         out_dir=lambda w: f"{sur_dir(w)}/figures",
     shell:
         "demcal surrogate-plot --metrics {input.metrics} --validations {input.validations}"
-        " --out-dir {params.out_dir} 2> {log}"
+        " --out-dir {params.out_dir} > {log} 2>&1"

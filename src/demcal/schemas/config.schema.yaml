@@ -166,6 +166,21 @@ properties:
         type: string
         enum: [none, gmm]
         default: none
+      aor_noise:
+        description: Seed noise of one heap run's AoR (deg); floors the posterior's sigma.
+        type: number
+        minimum: 0
+        default: 0.8
+      validation_candidates:
+        description: Distinct combinations of the study rerun with replicate seeds (K).
+        type: integer
+        minimum: 1
+        default: 4
+      validation_replicates:
+        description: Replicate seeds per validated combination.
+        type: integer
+        minimum: 1
+        default: 2
       tolerance:
         description: A run is a good combination when |AoR - target| <= tolerance (degrees).
         type: number
@@ -247,3 +262,57 @@ properties:
         type: integer
         minimum: 0
         default: 1
+  reference:
+    description: >
+      The answer at the reference scale (heap.reference_scale): cheap-scale validated
+      combinations are rerun there with several seeds, and the cheap-scale target is corrected
+      by space mapping until enough of them hold (docs/scale_transfer.md).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled: {type: boolean, default: true, description: Run the reference-scale stage.}
+      scale_slope:
+        description: >
+          Prior slope b of tan(AoR) = a + b / f (scale study, docs/heap_test.md): the first
+          cheap-scale target is atan(tan(measured) + b (1/size_factor - 1/reference_scale)).
+        type: number
+        default: 2.0
+      combinations:
+        description: Distinct combinations rerun at the reference scale per round.
+        type: integer
+        minimum: 1
+        default: 4
+      replicates:
+        description: Packing seeds per combination at the reference scale.
+        type: integer
+        minimum: 1
+        default: 3
+      required:
+        description: Distinct combinations valid at the reference scale that end the stage.
+        type: integer
+        minimum: 1
+        default: 3
+      rounds:
+        description: Maximum rounds (round 0 uses the prior target, later ones the measured offsets).
+        type: integer
+        minimum: 1
+        maximum: 10
+        default: 2
+      tolerance:
+        description: Valid when abs(mean reference-scale AoR - measured AoR) <= this (degrees).
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      selection_tolerance:
+        description: >
+          Pool combinations whose cheap-scale mean lies within this of the cheap-scale target
+          are preferred (degrees; widened stepwise when too few).
+        type: number
+        exclusiveMinimum: 0
+        default: 0.5
+      min_distance:
+        description: Minimum scaled distance between combinations (unit box of surrogate_ranges).
+        type: number
+        minimum: 0
+        default: 0.05

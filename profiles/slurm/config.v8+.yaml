@@ -1,6 +1,6 @@
 # SLURM workflow profile for demcal (snakemake-executor-plugin-slurm 2.8.0, Snakemake 9).
 #
-#   snakemake --workflow-profile workflow/profiles/slurm
+#   snakemake --workflow-profile profiles/slurm
 #
 # Cluster-agnostic defaults. Site settings (partition, account) and the flags a cluster
 # without accounting needs (--slurm-status-command squeue --slurm-no-account) are described

@@ -1,5 +1,6 @@
 # Local runs: `snakemake --cores 2` picks this profile up automatically
-# (Snakemake reads workflow/profiles/default when no --profile is given).
+# (Snakemake reads profiles/default next to the Snakefile when no --workflow-profile is given;
+# it does not look in workflow/profiles/ when the Snakefile is at the top level).
 cores: 2
 rerun-incomplete: true
 keep-going: true

@@ -1,0 +1,131 @@
+"""The scale-transfer stage on a toy model with a known, parameter-dependent offset between the
+cheap and the reference scale: the rounds find combinations that hit the target at the reference
+scale, through the real stage functions and files."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from demcal.calibrate.tables import write_table
+from demcal.materials import load_material
+from demcal.parameters import PARAMETERS
+from demcal.scale import plan_round, prior_calibration_target
+from demcal.scale.stages import judge_round
+from demcal.validation import validation_samples, validation_table
+
+MATERIAL = load_material("config/materials/limestone.yaml")  # measured AoR 33 deg
+NOISE = 0.3  # seed noise of one toy run (deg)
+
+
+def cheap_aor(theta: np.ndarray) -> np.ndarray:
+    """AoR at the cheap scale: rises with both frictions and the Bond number."""
+    return 20.0 + 15.0 * theta[:, 1] + 15.0 * theta[:, 2] + 5.0 * theta[:, 3]
+
+
+def offset(theta: np.ndarray) -> np.ndarray:
+    """Cheap minus reference AoR: 4 deg, 2 deg more where rolling friction dominates."""
+    return 4.0 + 2.0 * theta[:, 2]
+
+
+def reference_aor(theta: np.ndarray) -> np.ndarray:
+    return cheap_aor(theta) - offset(theta)
+
+
+def _table(samples: pd.DataFrame, aor: np.ndarray) -> pd.DataFrame:
+    table = samples.copy()
+    for column, value in (("status", "ok"), ("reason", ""), ("aor_first", np.nan)):
+        table[column] = value
+    table["aor"] = aor
+    table["aor_profile"] = np.nan
+    table["particles_inserted"] = 100
+    table["particles_kept"] = 50
+    table["sim_time"] = 0.2
+    table["wall_time"] = 1.0
+    return table
+
+
+def _cheap_pool(tmp_path, rng) -> list:
+    """Validation summaries of 400 cheap-scale candidates (2 toy replicates each)."""
+    theta = MATERIAL.surrogate_ranges.from_unit(rng.uniform(0, 1, (400, 4)))
+    candidates = pd.DataFrame(theta, columns=list(PARAMETERS))
+    candidates.insert(0, "candidate", np.arange(len(candidates)))
+    samples = validation_samples(candidates, 2, packing_seed=1)
+    x = samples[list(PARAMETERS)].to_numpy()
+    table = _table(samples, cheap_aor(x) + rng.normal(0, NOISE, len(x)))
+    write_table(tmp_path / "cheap.csv", table)
+    _, summary = validation_table(candidates, table, 36.0, 1.0, method="nn")
+    path = tmp_path / "pool.json"
+    path.write_text(json.dumps(summary | {"study": "surrogate", "round": 0}))
+    return [path]
+
+
+SETTINGS = {
+    "calibration_scale": 8,
+    "reference_scale": 15,
+    # deliberately too small a prior slope: the prior correction is ~2.3 deg, the truth 4-6
+    "scale_slope": 0.8,
+    "combinations": 4,
+    "replicates": 3,
+    "required": 3,
+    "tolerance": 1.0,
+    "selection_tolerance": 0.5,
+    "min_distance": 0.05,
+}
+
+
+def _run_round(tmp_path, rng, pool, j: int) -> dict:
+    previous = [tmp_path / f"round_{i}.json" for i in range(j)]
+    candidates, samples = plan_round(MATERIAL, pool, previous, j, SETTINGS, packing_seed=50)
+    assert len(candidates) == SETTINGS["combinations"]
+    assert len(samples) == SETTINGS["combinations"] * SETTINGS["replicates"]
+    candidates.to_csv(tmp_path / f"candidates_{j}.csv", index=False)
+    x = samples[list(PARAMETERS)].to_numpy()
+    write_table(
+        tmp_path / f"ref_{j}.csv", _table(samples, reference_aor(x) + rng.normal(0, NOISE, len(x)))
+    )
+    verdict = judge_round(
+        MATERIAL,
+        tmp_path / f"candidates_{j}.csv",
+        tmp_path / f"ref_{j}.csv",
+        previous,
+        [tmp_path / "cheap.csv"],
+        j,
+        SETTINGS,
+    )
+    (tmp_path / f"round_{j}.json").write_text(json.dumps(verdict))
+    return verdict
+
+
+def test_prior_target_follows_the_scale_law():
+    t = prior_calibration_target(33.0, 8, 15, 2.0)
+    assert math.tan(math.radians(t)) == pytest.approx(
+        math.tan(math.radians(33)) + 2 * (1 / 8 - 1 / 15)
+    )
+    assert prior_calibration_target(33.0, 15, 15, 2.0) == pytest.approx(33.0)
+
+
+def test_space_mapping_recovers_combinations_valid_at_the_reference_scale(tmp_path):
+    rng = np.random.default_rng(11)
+    pool = _cheap_pool(tmp_path, rng)
+    first = _run_round(tmp_path, rng, pool, 0)
+    assert first["correction"]["method"] == "scale-law prior"
+    # the prior is too weak: round 0 lands high at the reference scale and does not converge
+    assert not first["converged"]
+    assert first["validation"]["n_valid"] < 3
+    assert 4.0 <= first["measured_offset"]["mean"] <= 6.0
+    second = _run_round(tmp_path, rng, pool, 1)
+    assert second["correction"]["method"] == "space mapping"
+    assert second["calibration_target"] == pytest.approx(33.0 + first["measured_offset"]["mean"])
+    assert second["converged"] and second["valid_so_far"] >= 3
+    # what the stage calls valid is valid in truth (known offset), and never re-tried
+    valid = [c for c in first["combinations"] + second["combinations"] if c["valid"]]
+    truth = reference_aor(np.array([[c[p] for p in PARAMETERS] for c in valid]))
+    assert np.all(np.abs(truth - 33.0) < 1.0 + 3 * NOISE / np.sqrt(3))
+    tried = {tuple(c[p] for p in PARAMETERS) for c in first["combinations"]}
+    assert not tried & {tuple(c[p] for p in PARAMETERS) for c in second["combinations"]}
+    assert second["dem_runs"] == {"calibration_scale": 800, "reference_scale": 24}

@@ -1,0 +1,67 @@
+# The answer at the reference scale: cheap-scale validated combinations rerun at
+# heap.reference_scale with several seeds; the cheap-scale target is corrected by space mapping
+# until enough of them hold there (docs/scale_transfer.md). One round = candidates -> reruns ->
+# verdict (a checkpoint: the next round runs only when this one did not converge).
+
+
+rule reference_candidates:
+    input:
+        validations=lambda w: gl_validations(w.material) + sur_validations(w.material),
+        previous=ref_previous,
+    output:
+        candidates="results/{material}/reference/candidates/round_{j}.csv",
+        samples="results/{material}/reference/samples/round_{j}.csv",
+    log:
+        "results/{material}/reference/logs/candidates/round_{j}.log",
+    conda:
+        "../envs/demcal.yaml"
+    params:
+        material=material_file,
+        depends=material_part("target", "surrogate_ranges"),
+        previous=lambda w, input: (
+            f"--previous {' '.join(input.previous)}" if input.previous else ""
+        ),
+        packing_seed=lambda w: stable_seed("reference-packing", w.material, w.j),
+        options=(
+            f"--calibration-scale {HEAP['size_factor']}"
+            f" --reference-scale {HEAP['reference_scale']}"
+            f" --scale-slope {REF['scale_slope']} --combinations {REF['combinations']}"
+            f" --replicates {REF['replicates']}"
+            f" --selection-tolerance {REF['selection_tolerance']}"
+            f" --min-distance {REF['min_distance']}"
+        ),
+    shell:
+        "demcal reference-candidates --material {params.material} --round {wildcards.j}"
+        " --validations {input.validations} {params.previous} {params.options}"
+        " --packing-seed {params.packing_seed} --out-candidates {output.candidates}"
+        " --out-samples {output.samples} > {log} 2>&1"
+
+
+checkpoint reference_verdict:
+    input:
+        candidates="results/{material}/reference/candidates/round_{j}.csv",
+        table="results/{material}/reference/tables/round_{j}.csv",
+        previous=ref_previous,
+        calibration=lambda w: calibration_tables(w.material),
+    output:
+        "results/{material}/reference/round_{j}.json",
+    log:
+        "results/{material}/reference/logs/round_{j}.log",
+    conda:
+        "../envs/demcal.yaml"
+    params:
+        material=material_file,
+        depends=material_part("target"),
+        previous=lambda w, input: (
+            f"--previous {' '.join(input.previous)}" if input.previous else ""
+        ),
+        options=(
+            f"--calibration-scale {HEAP['size_factor']}"
+            f" --reference-scale {HEAP['reference_scale']}"
+            f" --required {REF['required']} --tolerance {REF['tolerance']}"
+        ),
+    shell:
+        "demcal reference-verdict --material {params.material} --round {wildcards.j}"
+        " --candidates {input.candidates} --table {input.table} {params.previous}"
+        " --calibration-tables {input.calibration} {params.options} --out {output}"
+        " > {log} 2>&1"
