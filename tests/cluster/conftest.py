@@ -14,7 +14,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 START = REPO / "scripts" / "slurm" / "start_local_slurm.sh"
 STOP = REPO / "scripts" / "slurm" / "stop_local_slurm.sh"
-SLURM_PROFILE = REPO / "workflow" / "profiles" / "slurm"
+SLURM_PROFILE = REPO / "profiles" / "slurm"
 # Test-only overrides of the SLURM profile for a cluster without accounting (sacct fails, so
 # the plugin must poll squeue; MinJobAge=600 in the test cluster keeps finished jobs visible)
 # and without the plugin's 40 s wait before the first status check.

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+import yaml
 
 from tests.workflow.helpers import (
     REPO,
@@ -23,6 +24,7 @@ from tests.workflow.helpers import (
 MATERIAL = "limestone"
 GL_DIR = Path("results") / MATERIAL / "gl_default"
 SUR_DIR = Path("results") / MATERIAL / "surrogate"
+REF_DIR = Path("results") / MATERIAL / "reference"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -59,6 +61,10 @@ def test_every_declared_output_exists_and_is_well_formed(tiny_run: Path) -> None
     assert (w / GL_DIR / "summary.md").read_text().strip()
     for name in ("parameters_vs_aor", "sigma_ess", "posterior"):
         assert (w / GL_DIR / "figures" / f"{name}.png").read_bytes()[:8] == PNG_MAGIC
+    # GrainLearning's best distinct combinations, rerun with 2 new seeds each.
+    validation = json.loads((w / GL_DIR / "validation" / "validation.json").read_text())
+    assert validation["method"] == "grainlearning"
+    assert (validation["n_candidates"], validation["replicates"]) == (2, 2)
     # Surrogates: training table, two models per round, candidates and their validation.
     assert len(pd.read_csv(w / SUR_DIR / "tables" / "train.csv")) == 12
     for model in ("nn", "rf"):
@@ -70,12 +76,44 @@ def test_every_declared_output_exists_and_is_well_formed(tiny_run: Path) -> None
             validation = json.loads(
                 (w / SUR_DIR / "validation" / f"{model}_round{r}.json").read_text()
             )
-            assert "n_valid" in validation
+            assert (validation["method"], validation["round"]) == (model, r)
+            assert validation["replicates"] == 2 and "n_valid" in validation
     for name in ("parity_nn", "parity_rf", "candidates"):
         assert (w / SUR_DIR / "figures" / f"{name}.png").read_bytes()[:8] == PNG_MAGIC
     comparison = pd.read_csv(w / "results" / MATERIAL / "report" / "comparison.csv")
     assert {"grainlearning", "nn", "rf"} <= set(comparison["method"])
     assert (w / "results" / MATERIAL / "report" / "comparison.png").read_bytes()[:8] == PNG_MAGIC
+
+
+def test_final_combinations_are_rerun_at_the_reference_scale(tiny_run: Path) -> None:
+    w = tiny_run
+    rounds = sorted((w / REF_DIR).glob("round_*.json"))
+    assert rounds, "no reference-scale round ran"
+    first = json.loads(rounds[0].read_text())
+    assert (first["calibration_scale"], first["reference_scale"]) == (3, 4)
+    assert first["correction"]["method"] == "scale-law prior"
+    assert first["calibration_target"] > first["measured_aor"]  # a small heap reads high
+    runs = sorted((w / REF_DIR / "runs" / "round_0").glob("run_*.json"))
+    assert len(runs) == 4  # 2 combinations x 2 seeds
+    for path in runs:
+        assert json.loads(path.read_text())["heap_config"]["size_factor"] == 4
+    for combination in first["combinations"]:
+        assert combination["calibration_replicates"] >= 2
+        assert combination["reference_statuses"].count(";") == 1  # 2 seeds
+    assert first["dem_runs"]["reference_scale"] == 4
+    # the answer shows both scales
+    answer = yaml.safe_load((w / "results" / MATERIAL / "calibrated.yaml").read_text())
+    text = json.dumps(answer)
+    assert "reference" in text and "calibration" in text
+    assert (w / "results" / MATERIAL / "figures" / "corner.png").read_bytes()[:8] == PNG_MAGIC
+
+
+def test_active_learning_round_trains_on_every_earlier_validation(tiny_run: Path) -> None:
+    metrics = json.loads((tiny_run / SUR_DIR / "models" / "nn_round1.json").read_text())
+    used = " ".join(map(str, metrics["tables"] + metrics.get("train_only_tables", [])))
+    for table in ("nn_round0.csv", "rf_round0.csv", "gl_default/tables/validation.csv"):
+        assert table in used, (table, used)
+    assert "gl_default/tables/iter_1.csv" in used  # and on the GrainLearning runs
 
 
 def test_second_invocation_has_nothing_to_do(tiny_run: Path) -> None:

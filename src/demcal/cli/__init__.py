@@ -14,17 +14,19 @@ from demcal import __version__
 from demcal.errors import DemcalError
 
 #: Stage modules contributing subcommands, in the order they appear in `demcal --help`.
-STAGE_MODULES = ("heap", "calibrate", "surrogate", "report")
+STAGE_MODULES = ("heap", "calibrate", "surrogate", "validation", "scale", "report")
 
 #: Which stage module defines each subcommand: a run imports only that module, so a heap job
 #: does not pay for importing torch or scikit-learn (hundreds of jobs start this command).
 COMMAND_MODULES = {
     "heap": "heap",
-    **dict.fromkeys(("sample", "aggregate", "gl-update", "gl-summary", "gl-plot"), "calibrate"),
     **dict.fromkeys(
-        ("train-nn", "train-rf", "candidates", "validation-table", "compare", "surrogate-plot"),
-        "surrogate",
+        ("sample", "aggregate", "gl-update", "gl-summary", "gl-candidates"), "calibrate"
     ),
+    **dict.fromkeys(("train-nn", "train-rf", "candidates"), "surrogate"),
+    "validation-table": "validation",
+    **dict.fromkeys(("reference-candidates", "reference-verdict"), "scale"),
+    **dict.fromkeys(("compare", "calibrated", "gl-plot", "surrogate-plot"), "report"),
 }
 
 
@@ -36,13 +38,7 @@ def build_parser(modules: tuple[str, ...] = STAGE_MODULES) -> argparse.ArgumentP
     parser.add_argument("--version", action="version", version=f"demcal {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in modules:
-        try:
-            module = importlib.import_module(f"demcal.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"demcal.cli.{name}":
-                raise
-            continue
-        module.register(subparsers)
+        importlib.import_module(f"demcal.cli.{name}").register(subparsers)
     return parser
 
 
