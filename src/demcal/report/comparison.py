@@ -1,228 +1,304 @@
-"""Method comparison: GrainLearning studies vs the NN and RF surrogates, as CSV, Markdown, PNG.
+"""Method comparison: one row per GrainLearning study, per surrogate, per reference-scale round.
 
-Per method: DEM runs spent (training + validation, or all iterations), runs failed, best
-|AoR_DEM - target|, distinct validated combinations (of those tried), and wall time
-= sum of the DEM run wall times + surrogate training time.
+Every column means the same for every row:
+
+- runs by purpose: `runs_calibration` (GrainLearning iterations), `runs_training` (runs made
+  to train a surrogate: the `--training-tables`, i.e. the LHS set), `runs_validation`
+  (replicate-validation reruns); `dem_runs` is their sum, split by scale into
+  `runs_calibration_scale` and `runs_reference_scale`.
+- a run is charged to the row that made it. NN and RF share the LHS set: both rows show it
+  (`training_shared_with`), the `total` row counts it once. Runs a surrogate trained on that
+  another row made (GrainLearning runs, the other model's validation runs) are `runs_reused`
+  and not charged again; a model's own earlier validation runs are already in its
+  `runs_validation`.
+- `single_seed_hits`: own single-seed runs within tolerance of the target (GL: iteration runs;
+  surrogates: the shared training runs; never replicate-validated; none for reference rounds).
+- `n_valid` / `n_tried`: distinct candidates rerun with replicate seeds and valid (every seed
+  ok and the replicate mean within tolerance; `demcal.validation`), `hit_rate` their ratio,
+  `best_abs_error` the smallest |replicate mean - target| over candidates whose seeds all
+  finished, `seed_spread` the mean replicate std, `replicates` the seeds per candidate.
+- `wall_time`: summed DEM run wall times (s) of the charged runs plus surrogate training time.
 """
 
 from __future__ import annotations
 
-import io
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from demcal.errors import ConfigError
-from demcal.io import write_bytes_atomic, write_text_atomic
+from demcal.report.inputs import (
+    parameter_vector,
+    read_json,
+    read_reference,
+    read_validation,
+    replicates_of,
+    same_parameters,
+)
 
 COLUMNS = [
     "method",
     "study",
+    "scale",
+    "target",
+    "runs_calibration",
+    "runs_training",
+    "runs_validation",
     "dem_runs",
-    "training_runs",
-    "validation_runs",
+    "runs_calibration_scale",
+    "runs_reference_scale",
+    "runs_reused",
+    "training_shared_with",
     "failed_runs",
-    "best_abs_error",
+    "single_seed_hits",
+    "distinct_single_seed_hits",
     "n_valid",
     "n_tried",
+    "hit_rate",
+    "replicates",
+    "best_abs_error",
+    "seed_spread",
     "training_time",
     "wall_time",
 ]
-GL_KEYS = (
-    "method",
-    "study",
-    "dem_runs",
-    "failed_runs",
-    "best_abs_error",
-    "n_within_tolerance",
-    "wall_time_dem",
-)
+_COUNTS = ("scale", "dem_runs", "failed_runs", "single_seed_hits", "distinct_single_seed_hits")
+INT_COLUMNS = [c for c in COLUMNS if c.startswith(("runs_", "n_")) or c in _COUNTS]
+GL_METHODS = ("grainlearning", "gl")
+REFERENCE = "reference"
 
 
-VALIDATION_KEYS = ("method", "dem_runs", "failed_runs", "n_valid", "n_candidates")
+def _key(path) -> str:
+    return str(Path(path).resolve())
 
 
-def read_json(path, key: str) -> dict:
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ConfigError(path, key, str(path), f"a readable JSON file ({exc})") from exc
-    if not isinstance(data, dict):
-        raise ConfigError(path, key, type(data).__name__, "a JSON object")
-    return data
+def table_stats(paths: Sequence, target: float | None = None, tolerance: float | None = None):
+    """Runs, failed runs, summed wall time and runs within tolerance of AoR tables (each path
+    once); None if a table is missing (a run count must not be guessed)."""
+    from demcal.calibrate.tables import read_table
 
-
-def gl_row(summary: dict, path: object = "<summary>") -> dict:
-    """One row from a GrainLearning summary JSON (keys GL_KEYS)."""
-    missing = [k for k in GL_KEYS if k not in summary]
-    if missing:
-        raise ConfigError(path, missing[0], None, f"a GrainLearning summary with {GL_KEYS}")
-    return {
-        "method": str(summary["method"]),
-        "study": str(summary["study"]),
-        "dem_runs": int(summary["dem_runs"]),
-        "training_runs": int(summary["dem_runs"]),
-        "validation_runs": 0,
-        "failed_runs": int(summary["failed_runs"]),
-        "best_abs_error": summary["best_abs_error"],
-        "n_valid": int(summary["n_within_tolerance"]),
-        "n_tried": int(summary["dem_runs"]),
-        "training_time": 0.0,
-        "wall_time": float(summary["wall_time_dem"]),
-    }
-
-
-def training_cost(tables: Sequence[str | Path]) -> dict:
-    """DEM runs, failed runs and summed wall time of the surrogate training tables."""
-    from demcal.surrogate.dataset import read_aor_table
-
-    runs = failed = 0
+    runs = failed = hits = 0
     wall = 0.0
-    for path in dict.fromkeys(map(str, tables)):  # a table listed twice is counted once
-        table = read_aor_table(path, "--training-tables")
+    for path in dict.fromkeys(map(_key, paths)):
+        if not Path(path).is_file():
+            return None
+        table = read_table(path)
+        aor = pd.to_numeric(table["aor"], errors="coerce").to_numpy(dtype=float)
+        ok = (table["status"] == "ok").to_numpy() & np.isfinite(aor)
         runs += len(table)
-        failed += int(((table["status"] != "ok") | ~np.isfinite(table["aor"])).sum())
+        failed += int((~ok).sum())
+        if target is not None and tolerance is not None:
+            hits += int((ok & (np.abs(aor - target) <= tolerance)).sum())
         if "wall_time" in table:
             wall += float(pd.to_numeric(table["wall_time"], errors="coerce").sum(skipna=True))
-    return {"runs": runs, "failed": failed, "wall_time": wall}
+    return {"runs": runs, "failed": failed, "wall_time": wall, "hits": hits}
 
 
-def surrogate_row(
-    method: str, metrics: Sequence[dict], validations: Sequence[dict], training: dict
-) -> dict:
-    """One row for a surrogate: all its training rounds and validation rounds."""
-    best = [v["best_abs_error"] for v in validations if v.get("best_abs_error") is not None]
-    val_runs = sum(int(v["dem_runs"]) for v in validations)
-    train_time = sum(float(m.get("training_time", 0.0)) for m in metrics)
+def _validation_stats(vals: Sequence[dict]) -> dict:
+    rows = [r for v in vals for r in v["rows"]]
+    spread = [
+        r["dem_aor_std"]
+        for r in rows
+        if r.get("n_failed", 0) == 0 and r.get("dem_aor_std") is not None
+    ]
+    best = [v["best_abs_error"] for v in vals if v.get("best_abs_error") is not None]
+    reps = sorted({replicates_of(v) for v in vals} - {None})
+    n_valid = sum(int(v["n_valid"]) for v in vals)
+    n_tried = sum(int(v["n_candidates"]) for v in vals)
     return {
-        "method": method,
-        "study": "surrogate",
-        "dem_runs": training["runs"] + val_runs,
-        "training_runs": training["runs"],
-        "validation_runs": val_runs,
-        "failed_runs": training["failed"] + sum(int(v["failed_runs"]) for v in validations),
+        "n_valid": n_valid,
+        "n_tried": n_tried,
+        "hit_rate": n_valid / n_tried if n_tried else None,
+        "replicates": "-".join(dict.fromkeys(map(str, (reps[:1] + reps[-1:])))) or None,
         "best_abs_error": min(best) if best else None,
-        "n_valid": sum(int(v["n_valid"]) for v in validations),
-        "n_tried": sum(int(v["n_candidates"]) for v in validations),
-        "training_time": train_time,
-        "wall_time": training["wall_time"]
-        + train_time
-        + sum(float(v.get("wall_time_dem", 0.0)) for v in validations),
+        "seed_spread": float(np.mean(spread)) if spread else None,
     }
 
 
-def pure_training_tables(
-    training_tables: Sequence[str | Path], validations: Sequence[dict]
-) -> list[str]:
-    """The training tables that are not a validation JSON's DEM table: validation tables pooled
-    into later training rounds are counted once, as validation runs of their own method."""
-    validated = {str(Path(v["table"]).resolve()) for v in validations if "table" in v}
-    return [str(t) for t in training_tables if str(Path(t).resolve()) not in validated]
+def _row(method, study, scale, target, vals=(), *, at_reference=False, **runs) -> dict:
+    own = runs.get("calibration", 0) + runs.get("training", 0) + runs.get("validation", 0)
+    return {
+        "method": method,
+        "study": study,
+        "scale": scale,
+        "target": target,
+        "runs_calibration": runs.get("calibration", 0),
+        "runs_training": runs.get("training", 0),
+        "runs_validation": runs.get("validation", 0),
+        "dem_runs": own,
+        "runs_calibration_scale": 0 if at_reference else own,
+        "runs_reference_scale": own if at_reference else 0,
+        "runs_reused": runs.get("reused", 0),
+        "training_shared_with": runs.get("shared", ""),
+        "failed_runs": runs.get("failed", 0),
+        "single_seed_hits": runs.get("single"),
+        "distinct_single_seed_hits": runs.get("distinct"),
+        **_validation_stats(vals),
+        "training_time": runs.get("training_time", 0.0),
+        "wall_time": runs.get("wall", 0.0) + runs.get("training_time", 0.0),
+    }
+
+
+def _val_sum(vals, key: str) -> float:
+    return sum(float(v.get(key) or 0) for v in vals)
+
+
+def _gl_rows(summaries, vals, default_scale) -> list[dict]:
+    """GL rows; a validation belongs to the summary of its `study` (or, without a `study` key,
+    to the only GL study). A GL validation without its summary gets a row of its own."""
+    rows, used = [], set()
+    for s in summaries:
+        mine = [
+            v
+            for v in vals
+            if v.get("study") == s["study"]
+            or ("study" not in v and v["method"] in GL_METHODS and len(summaries) == 1)
+        ]
+        used.update(map(id, mine))
+        scale = s.get("scale") or next((v["scale"] for v in mine if v.get("scale")), None)
+        rows.append(
+            _row(
+                "grainlearning",
+                s["study"],
+                scale or default_scale,
+                s.get("target", s.get("target_aor")),
+                mine,
+                calibration=int(s["dem_runs"]),
+                validation=int(_val_sum(mine, "dem_runs")),
+                failed=int(s["failed_runs"]) + int(_val_sum(mine, "failed_runs")),
+                single=int(s.get("n_single_seed_hits", s["n_within_tolerance"])),
+                distinct=s.get("n_distinct_hits"),
+                wall=float(s["wall_time_dem"]) + _val_sum(mine, "wall_time_dem"),
+            )
+        )
+    for v in vals:
+        if v["method"] in GL_METHODS and id(v) not in used:
+            rows.append(
+                _row(
+                    "grainlearning",
+                    v.get("study", "?"),
+                    v.get("scale") or default_scale,
+                    v["target"],
+                    [v],
+                    validation=int(v["dem_runs"]),
+                    failed=int(v["failed_runs"]),
+                    wall=float(v.get("wall_time_dem") or 0.0),
+                )
+            )
+    return rows
 
 
 def comparison_table(
-    gl_summaries: Sequence[str | Path],
-    surrogate_metrics: Sequence[str | Path],
-    validations: Sequence[str | Path],
-    training_tables: Sequence[str | Path],
+    gl_summaries: Sequence,
+    surrogate_metrics: Sequence,
+    validations: Sequence,
+    training_tables: Sequence,
+    references: Sequence = (),
 ) -> pd.DataFrame:
-    """The comparison rows: one per GrainLearning study, then one per surrogate method.
+    """The comparison rows (COLUMNS) from the files given, then a `total` row (each run once).
 
-    Training runs are the `training_tables` that are not the DEM table of a validation JSON;
-    each surrogate method is charged all of them (both are trained on the same runs).
+    `training_tables` are the runs made to train the surrogates (shared by NN and RF); a table
+    that is a validation JSON's `table` is a validation run and is not charged as training.
     """
-    rows = [gl_row(read_json(p, "--gl-summaries"), p) for p in gl_summaries]
+    from demcal.report.inputs import read_gl_summary
+
+    summaries = [read_gl_summary(p) for p in gl_summaries]
     metrics = [read_json(p, "--surrogate-metrics") for p in surrogate_metrics]
-    vals = [read_json(p, "--validations") for p in validations]
-    for path, val in zip(validations, vals, strict=True):
-        missing = [k for k in VALIDATION_KEYS if k not in val]
-        if missing:
-            raise ConfigError(path, missing[0], None, "a JSON written by demcal validation-table")
-    methods = list(
-        dict.fromkeys(
-            [m.get("method", "unknown") for m in metrics]
-            + [v.get("method", "unknown") for v in vals]
-        )
-    )
-    training = training_cost(pure_training_tables(training_tables, vals))
+    vals = [read_validation(p) for p in validations]
+    refs = sorted((read_reference(p) for p in references), key=lambda r: int(r["round"]))
+    cal_scale = refs[0]["calibration_scale"] if refs else None
+
+    rows = _gl_rows(summaries, vals, cal_scale)
+    sur_vals = [v for v in vals if v["method"] not in (*GL_METHODS, REFERENCE)]
+    val_tables = {_key(v["table"]) for v in vals if v.get("table")}
+    own_tables = [t for t in training_tables if _key(t) not in val_tables]
+    first = next(iter(sur_vals), {})
+    lhs = table_stats(own_tables, first.get("target"), first.get("tolerance")) or {
+        "runs": 0,
+        "failed": 0,
+        "wall_time": 0.0,
+        "hits": 0,
+    }
+    methods = list(dict.fromkeys([m.get("method", "unknown") for m in metrics]))
+    methods += [m for m in dict.fromkeys(v["method"] for v in sur_vals) if m not in methods]
     for method in methods:
+        mine = [v for v in sur_vals if v["method"] == method]
+        models = [m for m in metrics if m.get("method") == method]
+        sources = {_key(t) for m in models for t in m.get("tables", [])}
+        own_val = {_key(v["table"]) for v in mine if v.get("table")}
+        reused = table_stats(sorted(sources - {_key(t) for t in own_tables} - own_val))
         rows.append(
-            surrogate_row(
+            _row(
                 method,
-                [m for m in metrics if m.get("method") == method],
-                [v for v in vals if v.get("method") == method],
-                training,
+                "surrogate",
+                next((v["scale"] for v in mine if v.get("scale")), cal_scale),
+                first.get("target"),
+                mine,
+                training=lhs["runs"],
+                validation=int(_val_sum(mine, "dem_runs")),
+                reused=None if reused is None else reused["runs"],
+                shared="+".join(m for m in methods if m != method) if len(methods) > 1 else "",
+                failed=lhs["failed"] + int(_val_sum(mine, "failed_runs")),
+                single=lhs["hits"] if own_tables and first else None,
+                training_time=sum(float(m.get("training_time", 0.0)) for m in models),
+                wall=lhs["wall_time"] + _val_sum(mine, "wall_time_dem"),
             )
         )
-    return pd.DataFrame(rows, columns=COLUMNS)
-
-
-def to_markdown(table: pd.DataFrame, header: Sequence[str] = ()) -> str:
-    """A GitHub Markdown table (no extra dependency), after the `header` lines."""
-    head = [
-        "method",
-        "study",
-        "DEM runs (train + valid.)",
-        "failed",
-        "best \\|AoR - target\\| (deg)",
-        "distinct valid / tried",
-        "wall time (min)",
-    ]
-    lines = [*header, "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in table.itertuples():
-        best = (
-            "-"
-            if r.best_abs_error is None or pd.isna(r.best_abs_error)
-            else f"{r.best_abs_error:.3f}"
+    for ref in refs:
+        v = ref["validation"]
+        rows.append(
+            _row(
+                REFERENCE,
+                f"round {ref['round']}",
+                ref["reference_scale"],
+                ref["measured_aor"],
+                [v],
+                at_reference=True,
+                validation=int(v["dem_runs"]),
+                failed=int(v["failed_runs"]),
+                wall=float(v.get("wall_time_dem") or 0.0),
+            )
         )
-        lines.append(
-            f"| {r.method} | {r.study} | {r.dem_runs} ({r.training_runs} + "
-            f"{r.validation_runs}) | {r.failed_runs} | {best} | {r.n_valid} / "
-            f"{r.n_tried} | {r.wall_time / 60:.1f} |"
-        )
-    return "\n".join(lines) + "\n"
+    rows.append(_total(rows, vals, lhs))
+    frame = pd.DataFrame(rows, columns=COLUMNS)
+    for column in INT_COLUMNS:  # counts stay integers next to the missing ones
+        frame[column] = pd.array(frame[column].astype(float), dtype="Int64")
+    return frame
 
 
-def comparison_figure(table: pd.DataFrame) -> bytes:
-    """Bar charts of runs, best error, distinct valid combinations and wall time; PNG bytes."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    labels = [f"{m}\n{s}" for m, s in zip(table["method"], table["study"], strict=True)]
-    panels = [
-        ("dem_runs", "DEM runs"),
-        ("best_abs_error", "best |AoR - target| (deg)"),
-        ("n_valid", "distinct valid combinations"),
-        ("wall_time", "wall time (min)"),
-    ]
-    fig, axes = plt.subplots(1, 4, figsize=(14, 3.6))
-    for ax, (column, title) in zip(axes, panels, strict=True):
-        values = pd.to_numeric(table[column], errors="coerce").fillna(0.0).to_numpy()
-        if column == "wall_time":
-            values = values / 60
-        ax.bar(range(len(values)), values, color="tab:blue")
-        ax.set_xticks(range(len(values)), labels, fontsize=7)
-        ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120)
-    plt.close(fig)
-    return buffer.getvalue()
+def _distinct(vals: Sequence[dict], valid_only: bool) -> int:
+    """Distinct parameter combinations over validation rows (equal parameters count once)."""
+    seen: list[np.ndarray] = []
+    for row in (r for v in vals for r in v["rows"] if r["valid"] or not valid_only):
+        x = parameter_vector(row)
+        if not any(same_parameters(x, y) for y in seen):
+            seen.append(x)
+    return len(seen)
 
 
-def write_comparison(
-    table: pd.DataFrame, out_dir: str | Path, header: Sequence[str] = ()
-) -> list[Path]:
-    """DIR/comparison.csv, comparison.md (with `header` lines), comparison.png."""
-    out = Path(out_dir)
-    figure = comparison_figure(table)
-    paths = [out / "comparison.csv", out / "comparison.md", out / "comparison.png"]
-    write_text_atomic(paths[0], table.to_csv(index=False))
-    write_text_atomic(paths[1], to_markdown(table, header))
-    write_bytes_atomic(paths[2], figure)
-    return paths
+def _total(rows: list[dict], vals: Sequence[dict], lhs: dict) -> dict:
+    """Every run once: the shared training set once; candidates distinct across methods at the
+    calibration scale (reference rounds rerun candidates at another scale: not added)."""
+    frame = pd.DataFrame(rows)
+    sur = frame["runs_training"] > 0
+    n_tried = _distinct(vals, valid_only=False)
+    total = {c: None for c in COLUMNS} | {
+        "method": "total",
+        "study": "each run once",
+        "training_shared_with": "",
+        "runs_reused": 0,
+        "training_time": float(frame["training_time"].sum()) if len(frame) else 0.0,
+        "n_valid": _distinct(vals, valid_only=True),
+        "n_tried": n_tried,
+    }
+    for c in ("runs_calibration", "runs_validation", "failed_runs", "wall_time"):
+        total[c] = frame[c].sum() if len(frame) else 0
+    total["runs_training"] = lhs["runs"] if sur.any() else 0
+    total["failed_runs"] -= lhs["failed"] * max(int(sur.sum()) - 1, 0)
+    total["wall_time"] -= lhs["wall_time"] * max(int(sur.sum()) - 1, 0)
+    total["dem_runs"] = sum(total[f"runs_{c}"] for c in ("calibration", "training", "validation"))
+    at_ref = int(frame["runs_reference_scale"].sum()) if len(frame) else 0
+    total["runs_reference_scale"] = at_ref
+    total["runs_calibration_scale"] = total["dem_runs"] - at_ref
+    total["hit_rate"] = total["n_valid"] / n_tried if n_tried else None
+    return total
