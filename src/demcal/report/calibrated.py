@@ -1,0 +1,148 @@
+"""One answer per material: the recommended combination, the validated family, the posterior.
+
+`calibrated_document` returns a plain dict (written as `calibrated.yaml`) with these keys:
+
+- `format` ("demcal-calibrated/1"), `material`, `measured_aor`, `tolerance`,
+  `scales {calibration, reference}` (size factors; null when unknown),
+  `calibration_target` and `correction {method, value_deg, round}` of the last reference round
+  (null without one), `dem_runs` and `wall_time_dem` `{calibration_scale, reference_scale}`
+  summed over reference rounds (each round records the runs it spent).
+- `rule`: the recommendation rule in words; `recommended`: one family member or null;
+  `recommendation`: a plain sentence; `closest`: up to 3 members (when nothing is recommended).
+- `family`: every distinct replicate-validated combination, each with `id` (F1, F2, ...),
+  `source`, `method`, `parameters {4}`, `calibration_scale {scale, target, aor_mean,
+  aor_std, seeds, statuses, valid}` and `reference_scale {scale, round, target, aor_mean,
+  aor_std, seeds, statuses, abs_error, valid}` (null when not rerun there); `seeds` = the number
+  of seeds behind the mean.
+- `posterior`: per GrainLearning study `{study, iteration, scale, target, converged, draws, seed,
+  prior_ranges, intervals {parameter: {p05, p50, p95, width_fraction}}}`.
+- `identification`: `{rule, box, parameters {p: {posterior_width_fraction,
+  family_range_fraction, verdict}}, correlations [{pair, posterior_r, family_r}], ridge_pairs,
+  statement}` (see `demcal.report.identification`).
+
+Numbers are rounded: parameters to 4 significant digits, AoR to 0.01 deg, fractions to 0.001.
+"""
+
+from collections.abc import Sequence
+
+import numpy as np
+import yaml
+
+from demcal.parameters import PARAMETERS
+from demcal.report.family import family, r2, sig
+from demcal.report.identification import identification
+from demcal.report.recommendation import RULE, closest, recommend, recommendation_sentence
+
+FORMAT = "demcal-calibrated/1"
+INTERVALS = (5, 50, 95)
+
+
+def intervals(
+    states: Sequence[dict], draws: Sequence[np.ndarray], f_cal, seed: int = 0
+) -> list[dict]:
+    out = []
+    for state, x in zip(states, draws, strict=True):
+        lo = np.array([state["ranges"][p][0] for p in PARAMETERS], dtype=float)
+        hi = np.array([state["ranges"][p][1] for p in PARAMETERS], dtype=float)
+        q = np.percentile(x, INTERVALS, axis=0)
+        width = np.where(hi > lo, hi - lo, 1.0)
+        out.append(
+            {
+                "study": f"gl_{state['attempt']}",
+                "iteration": int(state["iteration"]),
+                "scale": f_cal,
+                "target": r2(state.get("target", {}).get("aor")),
+                "converged": bool(state["converged"]),
+                "draws": len(x),
+                "seed": seed,
+                "prior_ranges": {
+                    p: [sig(a), sig(b)] for p, a, b in zip(PARAMETERS, lo, hi, strict=True)
+                },
+                "intervals": {
+                    p: {
+                        "p05": sig(q[0, i]),
+                        "p50": sig(q[1, i]),
+                        "p95": sig(q[2, i]),
+                        "width_fraction": round(float((q[2, i] - q[0, i]) / width[i]), 3),
+                    }
+                    for i, p in enumerate(PARAMETERS)
+                },
+            }
+        )
+    return out
+
+
+def calibrated_document(
+    material,
+    states: Sequence[dict],
+    draws: Sequence[np.ndarray],
+    validations: Sequence[dict],
+    references: Sequence[dict],
+    seed: int = 0,
+    summaries: dict | None = None,
+) -> dict:
+    """The calibrated.yaml content (module docstring); `draws[i]` are posterior draws of
+    `states[i]` (physical units), `validations` the calibration-scale validation summaries,
+    `summaries` the GrainLearning summaries by study (for the runs behind each posterior)."""
+    refs = sorted(references, key=lambda r: int(r["round"]))
+    last = refs[-1] if refs else None
+    f_cal = (
+        last["calibration_scale"]
+        if last
+        else next((v["scale"] for v in validations if v.get("scale")), None)
+    )
+    scales = {"calibration": f_cal, "reference": last["reference_scale"] if last else None}
+    members = family(validations, refs, f_cal)
+    chosen = recommend(members)
+    tolerance = next(
+        (float(x["tolerance"]) for x in (*refs[::-1], *validations)), None
+    )  # the latest reference round's, else the validations'
+    replicates = int(last["replicates"]) if last else None
+
+    def per_scale(key, cast):
+        if not refs:
+            return None
+        return {
+            s: cast(sum(float((r.get(key) or {}).get(s) or 0) for r in refs))
+            for s in ("calibration_scale", "reference_scale")
+        }
+
+    posterior = intervals(states, draws, f_cal, seed)
+    for entry in posterior:
+        entry["dem_runs"] = (summaries or {}).get(entry["study"], {}).get("dem_runs")
+    return {
+        "format": FORMAT,
+        "material": material.name,
+        "measured_aor": r2(material.measured_aor),
+        "tolerance": tolerance,
+        "scales": scales,
+        "calibration_target": r2(last["calibration_target"]) if last else None,
+        "correction": None
+        if last is None
+        else {
+            "method": last["correction"]["method"],
+            "value_deg": r2(last["correction"]["value_deg"]),
+            "round": int(last["round"]),
+        },
+        "dem_runs": per_scale("dem_runs", int),
+        "wall_time_dem": per_scale("wall_time_dem", lambda x: round(x, 1)),
+        "rule": RULE.format(replicates=replicates or "R", tolerance=tolerance or 0),
+        "recommended": chosen,
+        "recommendation": recommendation_sentence(chosen, members, refs, scales),
+        "closest": [] if chosen else closest(members),
+        "family": members,
+        "posterior": posterior,
+        "identification": identification(material, states, draws, members),
+    }
+
+
+class _Dumper(yaml.SafeDumper):
+    """Plain YAML: a member listed twice (recommended and in the family) is written twice,
+    never as an anchor and alias."""
+
+    def ignore_aliases(self, data) -> bool:
+        return True
+
+
+def to_yaml(doc: dict) -> str:
+    return yaml.dump(doc, Dumper=_Dumper, sort_keys=False, width=100, allow_unicode=False)

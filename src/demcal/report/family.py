@@ -1,0 +1,148 @@
+"""The family of validated combinations: every distinct replicate-validated combination of
+every method, with its AoR at the calibration scale and, where rerun, at the reference scale.
+
+A member is `{source, method, parameters {4}, calibration_scale {scale, target, aor_mean,
+aor_std, seeds, seeds_run, statuses, valid}, reference_scale {scale, round, target, aor_mean,
+aor_std, seeds, seeds_run, statuses, abs_error, valid} | None}`; `seeds` counts the seeds behind
+the mean (those that finished ok), `seeds_run` the seeds run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from demcal.parameters import PARAMETERS
+from demcal.report.inputs import parameter_vector, replicates_of, same_parameters
+
+GL_METHODS = ("grainlearning", "gl")
+
+
+def sig(x, digits: int = 4):
+    """x rounded to `digits` significant digits, as a plain float (None stays None)."""
+    if x is None or not np.isfinite(x):
+        return None
+    return float(f"{float(x):.{digits}g}")
+
+
+def r2(x):
+    return None if x is None or not np.isfinite(x) else round(float(x), 2)
+
+
+def source_label(validation: dict) -> str:
+    if validation["method"] in GL_METHODS:
+        return str(validation.get("study", "grainlearning"))
+    r = validation.get("round")
+    return validation["method"] if r is None else f"{validation['method']}_round{r}"
+
+
+def method_of(source: str) -> str:
+    """The method family of a reference combination's `source` ('nn_round1' -> 'nn')."""
+    for prefix, method in (("gl", "grainlearning"), ("grainlearning", "grainlearning")):
+        if source.startswith(prefix):
+            return method
+    return source.split("_round")[0] if "_round" in source else source
+
+
+def _params(x: np.ndarray) -> dict:
+    return {p: sig(v) for p, v in zip(PARAMETERS, x, strict=True)}
+
+
+def _calibration_entry(validation: dict, row: dict, f_cal) -> dict:
+    return {
+        "scale": validation.get("scale", f_cal),
+        "target": r2(validation["target"]),
+        "aor_mean": r2(row.get("dem_aor_mean")),
+        "aor_std": r2(row.get("dem_aor_std")),
+        "seeds": int(row.get("n_ok", replicates_of(validation) or 0)),
+        "seeds_run": int(row.get("n_ok", 0)) + int(row.get("n_failed", 0))
+        or replicates_of(validation),
+        "statuses": row.get("statuses"),
+        "valid": bool(row["valid"]),
+    }
+
+
+def reference_entry(ref: dict, combo: dict) -> dict:
+    """The combination at the reference scale, valid by RULE (recomputed from the seeds)."""
+    statuses = str(combo["reference_statuses"]).split(";")
+    mean = combo["reference_aor_mean"]
+    error = None if mean is None else abs(float(mean) - float(ref["measured_aor"]))
+    valid = (
+        len(statuses) == int(ref["replicates"])
+        and all(s == "ok" for s in statuses)
+        and error is not None
+        and error <= float(ref["tolerance"])
+    )
+    return {
+        "scale": ref["reference_scale"],
+        "round": int(ref["round"]),
+        "target": r2(ref["measured_aor"]),
+        "aor_mean": r2(mean),
+        "aor_std": r2(combo["reference_aor_std"]),
+        "seeds": sum(st == "ok" for st in statuses),
+        "seeds_run": int(combo["reference_replicates"]),
+        "statuses": combo["reference_statuses"],
+        "abs_error": r2(error),
+        "valid": bool(valid),
+    }
+
+
+def family(validations: Sequence[dict], references: Sequence[dict], f_cal=None) -> list[dict]:
+    """Distinct replicate-validated combinations across methods (equal parameters once: the
+    first validation wins at the calibration scale, the latest round at the reference scale)."""
+    members: list[tuple[np.ndarray, dict]] = []
+
+    def find(x):
+        return next((m for y, m in members if same_parameters(x, y)), None)
+
+    for v in validations:
+        for row in v["rows"]:
+            x = parameter_vector(row)
+            if row["valid"] and find(x) is None:
+                member = {
+                    "source": source_label(v),
+                    "method": "grainlearning" if v["method"] in GL_METHODS else v["method"],
+                    "parameters": _params(x),
+                    "calibration_scale": _calibration_entry(v, row, f_cal),
+                    "reference_scale": None,
+                }
+                members.append((x, member))
+    for ref in sorted(references, key=lambda r: int(r["round"])):
+        for combo in ref["combinations"]:
+            x = parameter_vector(combo)
+            member = find(x)
+            if member is None:
+                member = {
+                    "source": str(combo["source"]),
+                    "method": method_of(str(combo["source"])),
+                    "parameters": _params(x),
+                    "calibration_scale": {
+                        "scale": ref["calibration_scale"],
+                        "target": r2(ref["calibration_target"]),
+                        "aor_mean": r2(combo["calibration_aor_mean"]),
+                        "aor_std": r2(combo["calibration_aor_std"]),
+                        "seeds": int(combo["calibration_replicates"]),
+                        "seeds_run": int(combo["calibration_replicates"]),
+                        "statuses": None,
+                        "valid": None,
+                    },
+                }
+                members.append((x, member))
+            member["reference_scale"] = reference_entry(ref, combo)
+    ordered = sorted((m for _, m in members), key=_family_order)
+    return [{"id": f"F{i + 1}", **m} for i, m in enumerate(ordered)]
+
+
+def _family_order(m: dict):
+    ref, cal = m["reference_scale"], m["calibration_scale"]
+    cal_error = (
+        abs(cal["aor_mean"] - cal["target"]) if cal["aor_mean"] is not None else float("inf")
+    )
+    return (
+        0 if ref and ref["valid"] else 1 if ref else 2,
+        ref["abs_error"] if ref and ref["abs_error"] is not None else float("inf"),
+        cal_error,
+        m["source"],
+        tuple(m["parameters"][p] for p in PARAMETERS),
+    )

@@ -1,0 +1,73 @@
+"""The recommended combination: the rule, its application, and the plain sentences."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from demcal.parameters import PARAMETERS, SYMBOLS
+
+RULE = (
+    "Among the combinations rerun at the reference scale whose every seed finished ok (all "
+    "{replicates} seeds) and whose seed mean lies within {tolerance:g} deg of the measured AoR, "
+    "the one with the smallest |mean - measured AoR| (compared at 0.01 deg); ties go to the "
+    "smaller seed spread. Validity is recomputed here from each seed's status and the mean, not "
+    "taken from the file. Without such a combination nothing is recommended."
+)
+
+
+def recommend(members: Sequence[dict]) -> dict | None:
+    """RULE: the valid-at-reference member of smallest error (0.01 deg), then smaller spread."""
+    valid = [m for m in members if m["reference_scale"] and m["reference_scale"]["valid"]]
+    if not valid:
+        return None
+
+    def key(m):
+        ref = m["reference_scale"]
+        spread = ref["aor_std"] if ref["aor_std"] is not None else float("inf")
+        return (round(ref["abs_error"], 2), spread, int(m["id"][1:]))
+
+    return min(valid, key=key)
+
+
+def closest(members: Sequence[dict], n: int = 3) -> list[dict]:
+    """Nearest misses: reference reruns by failed seeds then error; else calibration-scale."""
+    rerun = [m for m in members if m["reference_scale"]]
+    if rerun:
+
+        def key(m):
+            ref = m["reference_scale"]
+            failed = sum(s != "ok" for s in str(ref["statuses"]).split(";"))
+            return (failed, float("inf") if ref["abs_error"] is None else ref["abs_error"])
+
+        return sorted(rerun, key=key)[:n]
+    return list(members[:n])
+
+
+def describe(m: dict) -> str:
+    values = ", ".join(f"{SYMBOLS[p]} = {m['parameters'][p]:g}" for p in PARAMETERS)
+    cal, ref = m["calibration_scale"], m["reference_scale"]
+    text = f"{m['id']} ({m['source']}): {values}; AoR {cal['aor_mean']} deg at f = {cal['scale']}"
+    text += f" (mean of {cal['seeds']} seeds, target {cal['target']})"
+    if ref:
+        text += (
+            f", {ref['aor_mean']} +/- {ref['aor_std']} deg at f = {ref['scale']} (mean of "
+            f"{ref['seeds']} of {ref['seeds_run']} seeds, statuses {ref['statuses']})"
+        )
+    return text
+
+
+def recommendation_sentence(chosen, members, references, scales) -> str:
+    if chosen is not None:
+        return f"Recommended for the reference scale f = {scales['reference']}: {describe(chosen)}."
+    if references:
+        n = sum(1 for m in members if m["reference_scale"])
+        return (
+            f"No combination is valid at the reference scale f = {scales['reference']}: none of "
+            f"the {n} combinations rerun there had every seed ok and a mean within the tolerance "
+            "of the measured AoR. Nothing is recommended; the closest are listed."
+        )
+    return (
+        "No reference-scale reruns were given, so nothing is recommended: the validated "
+        f"combinations hit their target only at the calibration scale f = {scales['calibration']},"
+        " where a small heap reads several degrees higher than a large one."
+    )
