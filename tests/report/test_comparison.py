@@ -137,3 +137,9 @@ def test_incomplete_reference_is_an_error_and_writes_nothing(world, tmp_path, ca
     assert run_report(args) == 2
     assert "reference_statuses" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_nothing_given_still_writes_a_page(tmp_path):
+    assert run_report(["compare", "--out-dir", str(tmp_path)]) == 0
+    table = pd.read_csv(tmp_path / "comparison.csv")
+    assert list(table["method"]) == ["total"] and table.loc[0, "dem_runs"] == 0

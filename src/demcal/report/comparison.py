@@ -259,7 +259,7 @@ def comparison_table(
                 wall=float(v.get("wall_time_dem") or 0.0),
             )
         )
-    rows.append(_total(rows, vals, lhs))
+    rows.append(_total(rows, [v for v in vals if v["method"] != REFERENCE], lhs))
     frame = pd.DataFrame(rows, columns=COLUMNS)
     for column in INT_COLUMNS:  # counts stay integers next to the missing ones
         frame[column] = pd.array(frame[column].astype(float), dtype="Int64")
@@ -279,7 +279,7 @@ def _distinct(vals: Sequence[dict], valid_only: bool) -> int:
 def _total(rows: list[dict], vals: Sequence[dict], lhs: dict) -> dict:
     """Every run once: the shared training set once; candidates distinct across methods at the
     calibration scale (reference rounds rerun candidates at another scale: not added)."""
-    frame = pd.DataFrame(rows)
+    frame = pd.DataFrame(rows, columns=COLUMNS)
     sur = frame["runs_training"] > 0
     n_tried = _distinct(vals, valid_only=False)
     total = {c: None for c in COLUMNS} | {
@@ -287,17 +287,17 @@ def _total(rows: list[dict], vals: Sequence[dict], lhs: dict) -> dict:
         "study": "each run once",
         "training_shared_with": "",
         "runs_reused": 0,
-        "training_time": float(frame["training_time"].sum()) if len(frame) else 0.0,
+        "training_time": float(frame["training_time"].sum()),
         "n_valid": _distinct(vals, valid_only=True),
         "n_tried": n_tried,
     }
     for c in ("runs_calibration", "runs_validation", "failed_runs", "wall_time"):
-        total[c] = frame[c].sum() if len(frame) else 0
+        total[c] = frame[c].sum()
     total["runs_training"] = lhs["runs"] if sur.any() else 0
     total["failed_runs"] -= lhs["failed"] * max(int(sur.sum()) - 1, 0)
     total["wall_time"] -= lhs["wall_time"] * max(int(sur.sum()) - 1, 0)
     total["dem_runs"] = sum(total[f"runs_{c}"] for c in ("calibration", "training", "validation"))
-    at_ref = int(frame["runs_reference_scale"].sum()) if len(frame) else 0
+    at_ref = int(frame["runs_reference_scale"].sum())
     total["runs_reference_scale"] = at_ref
     total["runs_calibration_scale"] = total["dem_runs"] - at_ref
     total["hit_rate"] = total["n_valid"] / n_tried if n_tried else None
