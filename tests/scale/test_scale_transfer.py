@@ -128,4 +128,5 @@ def test_space_mapping_recovers_combinations_valid_at_the_reference_scale(tmp_pa
     assert np.all(np.abs(truth - 33.0) < 1.0 + 3 * NOISE / np.sqrt(3))
     tried = {tuple(c[p] for p in PARAMETERS) for c in first["combinations"]}
     assert not tried & {tuple(c[p] for p in PARAMETERS) for c in second["combinations"]}
-    assert second["dem_runs"] == {"calibration_scale": 800, "reference_scale": 24}
+    assert first["dem_runs"] == {"calibration_scale": 800, "reference_scale": 12}
+    assert second["dem_runs"] == {"calibration_scale": 0, "reference_scale": 12}

@@ -442,7 +442,8 @@ def report_inputs(wildcards):
         ],
         "validations": gl_validations(m) + sur_validations(m),
         "metrics": sur_metrics(m),
-        "tables": calibration_tables(m),
+        # the surrogates' own training set (the runs they reuse are read from the metrics)
+        "training": [f"results/{m}/surrogate/tables/train.csv"] * SUR["enabled"],
         "references": ref_rounds(m),
     }
 
@@ -465,20 +466,19 @@ def final_outputs():
     return outputs
 
 
-def report_arguments(input):
-    """The report commands' options for the inputs of `report_inputs` (empty lists left out)."""
+def report_arguments(input, keys):
+    """The report commands' options for the inputs `keys` of `report_inputs` (empty ones left
+    out)."""
     options = {
         "gl": "--gl-summaries",
         "states": "--gl-states",
         "validations": "--validations",
         "metrics": "--surrogate-metrics",
-        "tables": "--tables",
+        "training": "--training-tables",
         "references": "--references",
     }
     # before a checkpoint is resolved the named inputs do not exist yet
-    given = {key: list(getattr(input, key, None) or []) for key in options}
+    given = {key: list(getattr(input, key, None) or []) for key in keys}
     return " ".join(
-        f"{option} {' '.join(given[key])}"
-        for key, option in options.items()
-        if given[key]
+        f"{options[key]} {' '.join(given[key])}" for key in keys if given[key]
     )

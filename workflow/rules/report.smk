@@ -27,7 +27,9 @@ rule calibrated:
     params:
         material=material_file,
         depends=material_part("target", "name"),
-        args=lambda w, input: report_arguments(input),
+        args=lambda w, input: report_arguments(
+            input, ("gl", "states", "validations", "references")
+        ),
     shell:
         "demcal calibrated --material {params.material} {params.args}"
         " --out-yaml {output.yaml} --out-md {output.md} --out-figure {output.figure}"
@@ -60,7 +62,9 @@ rule compare:
     params:
         material=material_file,
         depends=material_part("target", "name"),
-        args=lambda w, input: report_arguments(input),
+        args=lambda w, input: report_arguments(
+            input, ("gl", "validations", "metrics", "training", "references")
+        ),
         out_dir=lambda w: f"results/{w.material}/report",
     shell:
         "demcal compare --material {params.material} {params.args}"

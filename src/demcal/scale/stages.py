@@ -125,7 +125,8 @@ def judge_round(
     round_index: int,
     settings: dict,
 ) -> dict:
-    """The round file of `round_index` (format demcal-reference/1)."""
+    """The round file of `round_index` (format demcal-reference/1). `dem_runs` and
+    `wall_time_dem` count what this round spent (round 0 also the cheap-scale runs before it)."""
     previous = _previous_rounds(previous_paths, round_index)
     candidates = read_candidates(candidates_path)
     table = read_table(table_path)
@@ -146,15 +147,18 @@ def judge_round(
         correction=correction,
         previous=previous,
     )
+    # runs spent in this round: the cheap-scale runs all precede round 0
     cheap = pd.concat([read_table(p) for p in dict.fromkeys(map(str, calibration_tables))])
-    reference_runs = len(table) + sum(
-        len(r["validation"]["rows"]) * r["replicates"] for r in previous
-    )
+    first = round_index == 0
     verdict["material"] = material.name
-    verdict["dem_runs"] = {"calibration_scale": len(cheap), "reference_scale": reference_runs}
+    verdict["dem_runs"] = {
+        "calibration_scale": len(cheap) if first else 0,
+        "reference_scale": len(table),
+    }
     verdict["wall_time_dem"] = {
-        "calibration_scale": float(np.nansum(cheap["wall_time"].to_numpy(dtype=float))),
-        "reference_scale": float(np.nansum(table["wall_time"].to_numpy(dtype=float)))
-        + sum(r["wall_time_dem"]["reference_scale"] for r in previous),
+        "calibration_scale": float(np.nansum(cheap["wall_time"].to_numpy(dtype=float)))
+        if first
+        else 0.0,
+        "reference_scale": float(np.nansum(table["wall_time"].to_numpy(dtype=float))),
     }
     return verdict
