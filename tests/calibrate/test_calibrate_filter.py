@@ -130,6 +130,7 @@ def test_failed_runs_get_zero_weight_and_all_failed_raises():
     aor = toy_aor(theta)
     aor[[1, 4, 7]] = np.nan
     result = run_iteration(theta, aor, np.array([TARGET]), DEFAULT_BOX, FilterSettings(), 10, 0)
+    assert result.sigma_floor > 0.0  # the default floor gives failed runs no weight either
     assert np.all(result.weights[[1, 4, 7]] == 0.0)
     assert result.weights.sum() == pytest.approx(1.0)
     with pytest.raises(DemcalError, match="all 10 runs of this iteration failed"):
@@ -138,7 +139,8 @@ def test_failed_runs_get_zero_weight_and_all_failed_raises():
         )
 
 
-def run_toy_loop(n: int, iterations: int, seed: int = 0):
+def run_toy_loop(n: int, iterations: int, seed: int = 0, settings: FilterSettings | None = None):
+    settings = FilterSettings(aor_noise=0.0) if settings is None else settings
     theta = draw_samples(DEFAULT_BOX, "halton", n)
     sigma, proposal, history = None, None, []
     for k in range(iterations):
@@ -148,7 +150,7 @@ def run_toy_loop(n: int, iterations: int, seed: int = 0):
             toy_aor(theta),
             np.array([TARGET]),
             DEFAULT_BOX,
-            FilterSettings(),
+            settings,
             n,
             seed + k,
             sigma,
@@ -159,8 +161,11 @@ def run_toy_loop(n: int, iterations: int, seed: int = 0):
     return theta, history
 
 
-def test_toy_model_concentrates_on_the_ridge_within_three_iterations():
-    theta, history = run_toy_loop(n=40, iterations=3)
+@pytest.mark.parametrize("aor_noise", [0.0, FilterSettings().aor_noise])
+def test_toy_model_concentrates_on_the_ridge_within_three_iterations(aor_noise):
+    # without (GrainLearning 2.0.5 parity) and with the default seed-noise floor
+    settings = FilterSettings(aor_noise=aor_noise)
+    theta, history = run_toy_loop(n=40, iterations=3, settings=settings)
     residuals = [h[1] for h in history] + [np.abs(toy_aor(theta) - TARGET)]
     within = [np.mean(r <= 1.0) for r in residuals]
     mean_abs = [r.mean() for r in residuals]

@@ -10,8 +10,13 @@ measured y, with a relative variance sigma and normalised observation weights W 
     ESS   = 1 / (N sum_i w_i^2)                                   (1/N <= ESS <= 1)
 
 sigma solves ESS(sigma) = target by bisection in log(sigma) on [sigma_min, sigma_upper], where
-sigma_upper is the previous iteration's sigma (sigma_max at iteration 0). Weights are formed in
-log space (logsumexp), so a tiny sigma never produces 0/0.
+sigma_upper is the previous iteration's solved sigma (sigma_max at iteration 0). Weights are
+formed in log space (logsumexp), so a tiny sigma never produces 0/0.
+
+Noise floor: the posterior (weights, mixture, next samples) uses
+sigma_used = max(sigma_solved, sigma_floor) with sigma_floor = aor_noise^2 / (W_1 y_1^2), the
+relative variance of the seed-to-seed AoR spread (aor_noise in degrees, 0 = no floor). The
+solved sigma stays the bracket of the next iteration and the convergence measure.
 
 >>> r = relative_misfit(np.array([[30.0], [33.0], [36.0], [np.nan]]), np.array([33.0]))
 >>> w = posterior_weights(r, sigma=0.01)
@@ -21,32 +26,105 @@ True
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy.special import logsumexp
 
+from demcal import schemas
 from demcal.calibrate.mixture import Mixture, draw_inside, fit_mixture
-from demcal.errors import DemcalError
+from demcal.errors import ConfigError, DemcalError
 from demcal.parameters import PARAMETERS, ParameterRanges
 
+#: Config section whose schema holds the defaults and ranges of FilterSettings.
+SECTION = "grainlearning"
+_DEFAULTS = schemas.defaults(SECTION)
+
 #: How the posterior weights treat the proposal density the samples were drawn from.
-PROPOSAL_CORRECTIONS = ("none", "gmm")
+PROPOSAL_CORRECTIONS = tuple(schemas.section(SECTION)["properties"]["proposal_correction"]["enum"])
 
 
 @dataclass(frozen=True)
 class FilterSettings:
-    """Knobs of one filter iteration (defaults: the design's)."""
+    """Knobs of one filter iteration, validated against the config schema on construction.
 
-    ess_target: float = 0.3
-    sigma_max: float = 1e6
-    sigma_min: float = 1e-12
-    sigma_tol: float = 1e-3
+    The fields up to `aor_noise` are keys of the schema's `grainlearning` section (their defaults
+    come from there); the last three are internal numerics.
+
+    >>> FilterSettings().ess_target == schemas.defaults("grainlearning")["ess_target"]
+    True
+    >>> FilterSettings(aor_noise=0.66).sigma_floor(33.0)  # (0.66 / 33)^2
+    0.0004
+    """
+
+    ess_target: float = _DEFAULTS["ess_target"]
+    sigma_max: float = _DEFAULTS["sigma_max"]
+    sigma_min: float = _DEFAULTS["sigma_min"]
+    sigma_tol: float = _DEFAULTS["sigma_tol"]
+    max_components: int = _DEFAULTS["max_components"]
+    proposal_correction: str = _DEFAULTS["proposal_correction"]
+    aor_noise: float = _DEFAULTS["aor_noise"]
     sigma_rtol: float = 1e-6
-    max_components: int = 0
-    proposal_correction: str = "none"
     copies_factor: int = 10
     max_draw_rounds: int = 100
+
+    #: The fields that are schema keys.
+    SCHEMA_KEYS = (
+        "ess_target",
+        "sigma_max",
+        "sigma_min",
+        "sigma_tol",
+        "max_components",
+        "proposal_correction",
+        "aor_noise",
+    )
+
+    def __post_init__(self) -> None:
+        self.validate("FilterSettings")
+
+    @classmethod
+    def from_options(
+        cls,
+        values: Mapping,
+        source: object = "<arguments>",
+        key_name: Callable[[str], str] | None = None,
+    ) -> FilterSettings:
+        """Settings from (some) schema keys; the rest take the schema defaults. Errors are one
+        ConfigError(source, key_name(key), value, allowed)."""
+        unknown = sorted(set(values) - set(cls.SCHEMA_KEYS))
+        if unknown:
+            raise ConfigError(source, unknown[0], values[unknown[0]], ", ".join(cls.SCHEMA_KEYS))
+        merged = {**{k: _DEFAULTS[k] for k in cls.SCHEMA_KEYS}, **values}
+        cls._check(merged, source, key_name)
+        return cls(**merged)
+
+    def validate(self, source: object, key_name: Callable[[str], str] | None = None) -> None:
+        """ConfigError unless every schema key is allowed and sigma_min < sigma_max < inf."""
+        self._check({k: getattr(self, k) for k in self.SCHEMA_KEYS}, source, key_name)
+
+    @staticmethod
+    def _check(values: dict, source: object, key_name: Callable[[str], str] | None) -> None:
+        name = key_name or (lambda key: key)
+        for key, value in values.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(source, name(key), value, "a finite number")
+        schemas.check_section(SECTION, values, source, key_name)
+        if not values["sigma_min"] < values["sigma_max"]:
+            raise ConfigError(
+                source,
+                f"{name('sigma_min')}/{name('sigma_max')}",
+                (values["sigma_min"], values["sigma_max"]),
+                "0 < sigma_min < sigma_max < inf",
+            )
+
+    def sigma_floor(self, target: float, observation_weight: float = 1.0) -> float:
+        """(aor_noise / target)^2 / W_1: the seed spread as a relative variance (0 = no floor)."""
+        return float((self.aor_noise / target) ** 2 / observation_weight)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
 
 
 @dataclass(frozen=True)
@@ -64,12 +142,21 @@ class SigmaSolution:
 class IterationResult:
     """Everything one iteration computes (arrays in run order of its table)."""
 
-    weights: np.ndarray
-    sigma: SigmaSolution
+    weights: np.ndarray  # posterior weights at sigma_used
+    sigma: SigmaSolution  # the solved sigma (ESS = target)
     mixture: Mixture
     next_samples: np.ndarray
     correction_applied: bool
     converged: bool
+    sigma_floor: float = 0.0
+    sigma_used: float = np.nan
+    ess_used: float = np.nan
+    converged_by: str | None = None  # "sigma_tol", "noise_floor" or None
+
+    @property
+    def floor_applied(self) -> bool:
+        """True when the floor, not the solved sigma, set the posterior."""
+        return bool(self.sigma_used > self.sigma.sigma)
 
 
 def normalised_observation_weights(weights: np.ndarray) -> np.ndarray:
@@ -187,14 +274,50 @@ def run_iteration(
     solution = solve_sigma(
         r, settings.ess_target, settings.sigma_min, upper, log_q, settings.sigma_rtol
     )
-    weights = posterior_weights(r, solution.sigma, log_q)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    w_obs = normalised_observation_weights(
+        np.ones(len(y)) if observation_weights is None else observation_weights
+    )
+    floor = settings.sigma_floor(float(y[0]), float(w_obs[0]))
+    sigma_used = max(solution.sigma, floor)
+    weights = posterior_weights(r, sigma_used, log_q)
     mixture = fit_mixture(unit, weights, settings.max_components, seed, settings.copies_factor)
     free = ranges.upper_array > ranges.lower_array
     next_unit = draw_inside(mixture, n_next, seed, free, settings.max_draw_rounds)
-    converged = solution.sigma < settings.sigma_tol and solution.bracket != "lower"
+    converged_by = convergence(solution, settings.sigma_tol, floor)
     return IterationResult(
-        weights, solution, mixture, ranges.from_unit(next_unit), correction, converged
+        weights,
+        solution,
+        mixture,
+        ranges.from_unit(next_unit),
+        correction,
+        converged_by is not None,
+        sigma_floor=floor,
+        sigma_used=float(sigma_used),
+        ess_used=effective_sample_size(weights),
+        converged_by=converged_by,
     )
+
+
+def convergence(solution: SigmaSolution, sigma_tol: float, sigma_floor: float) -> str | None:
+    """Why an iteration counts as converged, or None.
+
+    The solved sigma (not the floored one) is tested: 'sigma_tol' when it is below sigma_tol,
+    else 'noise_floor' when a floor is set and the solved sigma is at or below it (the samples
+    are then discriminated more finely than the seed noise allows). A 'lower' bracket (the
+    observables do not discriminate the samples) never counts.
+
+    >>> s = SigmaSolution(5e-4, 0.3, "inside", 1e-12, 1.0)
+    >>> convergence(s, 1e-3, 0.0), convergence(s, 1e-4, 6e-4), convergence(s, 1e-4, 0.0)
+    ('sigma_tol', 'noise_floor', None)
+    """
+    if solution.bracket == "lower":
+        return None
+    if solution.sigma < sigma_tol:
+        return "sigma_tol"
+    if sigma_floor > 0.0 and solution.sigma <= sigma_floor:
+        return "noise_floor"
+    return None
 
 
 def posterior_moments(theta: np.ndarray, weights: np.ndarray) -> tuple[dict, dict]:

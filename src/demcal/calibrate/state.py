@@ -1,16 +1,22 @@
-"""The per-iteration filter state (JSON): what an iteration computed and what comes next."""
+"""The per-iteration filter state (JSON): what an iteration computed and what comes next.
+
+Also the posterior as numbers a report can quote: `posterior_draws` samples the state's
+mixture (the proposal fitted to the weighted ensemble) inside the attempt's box, and
+`weighted_quantiles` gives quantiles of weighted samples (e.g. credible intervals).
+"""
 
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from demcal.calibrate.grainlearning import FilterSettings, IterationResult, posterior_moments
-from demcal.calibrate.mixture import Mixture
+from demcal.calibrate.mixture import Mixture, draw_inside
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
 
@@ -49,8 +55,14 @@ def build_state(
     seed: int,
     packing_seed: int,
     next_samples_path: str | os.PathLike,
+    measured_aor: float | None = None,
 ) -> dict:
-    """The JSON-ready state of iteration `iteration` (see docs/calibration.md for every key)."""
+    """The JSON-ready state of iteration `iteration` (see docs/calibration.md for every key).
+
+    `target` is the AoR the filter used; `measured_aor` the material's (default: the target),
+    so `target.scale_correction` = target - measured_aor.
+    """
+    measured = float(target if measured_aor is None else measured_aor)
     theta = table[list(PARAMETERS)].to_numpy(dtype=float)
     ok = (table["status"] == "ok").to_numpy()
     w = result.weights
@@ -64,7 +76,11 @@ def build_state(
         "attempt": attempt,
         "iteration": iteration,
         "table": str(table_path),
-        "target": {"aor": target},
+        "target": {
+            "aor": float(target),
+            "measured_aor": measured,
+            "scale_correction": float(target) - measured,
+        },
         "ranges": ranges.as_dict(),
         "settings": {
             "ess_target": settings.ess_target,
@@ -72,13 +88,20 @@ def build_state(
             "sigma_min": settings.sigma_min,
             "sigma_tol": settings.sigma_tol,
             "max_components": settings.max_components,
+            "proposal_correction": settings.proposal_correction,
+            "aor_noise": settings.aor_noise,
             "seed": seed,
             "packing_seed": packing_seed,
         },
         "runs": table["run"].astype(int).tolist(),
         "weights": w.tolist(),
         "sigma": s.sigma,
+        "sigma_solved": s.sigma,
+        "sigma_floor": result.sigma_floor,
+        "sigma_used": result.sigma_used,
+        "floor_applied": result.floor_applied,
         "ess": s.ess,
+        "ess_used": result.ess_used,
         "sigma_bracket": {
             "flag": s.bracket,
             "lower": s.lower,
@@ -100,6 +123,7 @@ def build_state(
             for r, st, re in failed.itertuples(index=False)
         ],
         "converged": bool(result.converged),
+        "converged_by": result.converged_by,
         "next_samples": {"path": str(next_samples_path), "n": len(result.next_samples)},
     }
 
@@ -121,3 +145,74 @@ def read_state(path: str | os.PathLike) -> dict:
 
 def state_mixture(state: dict) -> Mixture:
     return Mixture.from_dict(state["mixture"])
+
+
+def state_ranges(state: dict) -> ParameterRanges:
+    """The attempt box a state was computed in."""
+    return ParameterRanges.from_mapping(state["ranges"], "<state>", "ranges")
+
+
+def posterior_draws(state: dict, n: int, seed: int) -> np.ndarray:
+    """n draws (n, 4), physical units, from the state's mixture, strictly inside its box.
+
+    The mixture is the Gaussian mixture fitted to the iteration's weighted ensemble (at the
+    floored sigma); draws outside the attempt's bounds are rejected (`draw_inside`), so the
+    result is the mixture truncated to the box. Zero-width ranges are held at their value.
+    Deterministic given (state, n, seed).
+    """
+    if n < 1:
+        raise ConfigError("<arguments>", "n", n, "an integer >= 1")
+    ranges = state_ranges(state)
+    free = ranges.upper_array > ranges.lower_array
+    return ranges.from_unit(draw_inside(state_mixture(state), n, seed, free))
+
+
+def weighted_quantiles(
+    values: np.ndarray, weights: np.ndarray | None, quantiles: Sequence[float]
+) -> np.ndarray:
+    """Quantiles of weighted samples: (len(quantiles),) for 1-d values, else (len(q), d).
+
+    Points with zero weight are dropped; the sorted points sit at the cumulative-weight
+    midpoints (c_i - w_i / 2) / sum(w) and the quantile is interpolated linearly between them
+    (clamped to the smallest/largest point). With equal weights this is the Hazen quantile.
+
+    >>> weighted_quantiles(np.array([1.0, 2.0, 3.0, 4.0]), None, [0.5, 0.125, 0.0]).tolist()
+    [2.5, 1.0, 1.0]
+    >>> weighted_quantiles(np.array([1.0, 2.0, 3.0]), np.array([0.0, 1.0, 3.0]), [0.5]).tolist()
+    [2.75]
+    """
+    values = np.asarray(values, dtype=float)
+    flat = values.ndim == 1
+    values = values.reshape(len(values), -1)
+    weights = np.ones(len(values)) if weights is None else np.asarray(weights, dtype=float)
+    q = np.asarray(quantiles, dtype=float)
+    if weights.shape != (len(values),) or np.any(weights < 0) or not np.any(weights > 0):
+        raise ValueError("weights: one non-negative weight per value, not all zero")
+    if np.any((q < 0) | (q > 1)):
+        raise ValueError("quantiles must lie in [0, 1]")
+    keep = weights > 0
+    values, weights = values[keep], weights[keep] / weights[keep].sum()
+    out = np.empty((len(q), values.shape[1]))
+    for j in range(values.shape[1]):
+        order = np.argsort(values[:, j], kind="stable")
+        v, w = values[order, j], weights[order]
+        out[:, j] = np.interp(q, np.cumsum(w) - 0.5 * w, v)
+    return out[:, 0] if flat else out
+
+
+def posterior_intervals(
+    state: dict, level: float = 0.95, n: int = 4000, seed: int = 0
+) -> dict[str, dict[str, float]]:
+    """Per parameter: median and the central `level` credible interval of `posterior_draws`.
+
+    Returns {parameter: {"median", "lower", "upper"}} in physical units.
+    """
+    if not 0.0 < level < 1.0:
+        raise ConfigError("<arguments>", "level", level, "a number in (0, 1)")
+    draws = posterior_draws(state, n, seed)
+    tail = 0.5 * (1.0 - level)
+    q = weighted_quantiles(draws, None, [0.5, tail, 1.0 - tail])
+    return {
+        p: {"median": float(q[0, i]), "lower": float(q[1, i]), "upper": float(q[2, i])}
+        for i, p in enumerate(PARAMETERS)
+    }

@@ -171,6 +171,24 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 1.0
+      aor_noise:
+        description: >
+          Seed-to-seed std of the simulated AoR (degrees; 0.8 = measured at f = 8). The
+          posterior never uses a sigma below (aor_noise / target)^2; 0 = no floor.
+        type: number
+        minimum: 0
+        maximum: 90
+        default: 0.8
+      validation_candidates:
+        description: Distinct GrainLearning combinations rerun with replicate seeds (K).
+        type: integer
+        minimum: 1
+        default: 4
+      validation_replicates:
+        description: Packing seeds per GrainLearning validation candidate (new seeds).
+        type: integer
+        minimum: 1
+        default: 2
   surrogate:
     description: Surrogate calibration (neural network and random forest).
     type: object
