@@ -8,18 +8,18 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from demcal.parameters import PARAMETERS, SYMBOLS
+from demcal.calibrate.candidates import METHOD, distinct_rows, ranked_ok_runs, study_runs
+from demcal.parameters import PARAMETERS, SYMBOLS, ParameterRanges
 
-METHOD = "grainlearning"
 
-
-def _combination(row: pd.Series, iteration: int, target: float) -> dict:
+def _combination(row: pd.Series) -> dict:
     return {
-        "iteration": iteration,
+        "iteration": int(row["iteration"]),
         "run": int(row["run"]),
+        "source": str(row["source"]),
         "parameters": {p: float(row[p]) for p in PARAMETERS},
         "aor": float(row["aor"]),
-        "abs_error": float(abs(row["aor"] - target)),
+        "abs_error": float(row["abs_error"]),
     }
 
 
@@ -30,21 +30,29 @@ def summarize(
     tolerance: float,
     material: str,
     attempt: str,
+    *,
+    measured_aor: float | None = None,
+    distinct_box: ParameterRanges | None = None,
+    min_distance: float = 0.0,
 ) -> dict:
     """Summary of a study from its iteration states and tables (both in iteration order).
 
     `within_tolerance` lists every successful run with |AoR - target| <= tolerance over all
-    iterations, sorted by that error; `best` is the run of smallest error (also if outside).
+    iterations (single-seed hits), sorted by that error; `distinct_hits` are those hits that
+    the distinctness rule keeps (`candidates.distinct_rows`, unit box of `distinct_box`, the
+    material's surrogate_ranges); `best` is the run of smallest error (also if outside).
     """
-    runs = pd.concat([t.assign(iteration=k) for k, t in enumerate(tables)], ignore_index=True)
-    ok = runs[runs["status"] == "ok"].copy()
-    ok["abs_error"] = (ok["aor"] - target).abs()
-    ok = ok.sort_values(["abs_error", "iteration", "run"], kind="stable")
-    hits = [
-        _combination(r, int(r["iteration"]), target)
-        for _, r in ok[ok["abs_error"] <= tolerance].iterrows()
-    ]
-    best = _combination(ok.iloc[0], int(ok.iloc[0]["iteration"]), target) if len(ok) else None
+    study = f"gl_{attempt}"
+    measured = float(target if measured_aor is None else measured_aor)
+    runs = study_runs(tables, study)
+    ok = ranked_ok_runs(runs, target)
+    inside = ok[ok["abs_error"] <= tolerance]
+    hits = [_combination(r) for _, r in inside.iterrows()]
+    if distinct_box is None:
+        distinct_box = ParameterRanges.from_mapping(states[-1]["ranges"], "<state>")
+    kept = distinct_rows(inside, inside["abs_error"], distinct_box, tolerance, min_distance)
+    distinct = [hits[i] for i in kept]
+    best = _combination(ok.iloc[0]) if len(ok) else None
     failed = runs[runs["status"] != "ok"]
     reasons = Counter(
         f"{s}: {r}" if r else s for s, r in zip(failed["status"], failed["reason"], strict=True)
@@ -52,29 +60,47 @@ def summarize(
     last = states[-1]
     return {
         "method": METHOD,
-        "study": f"gl_{attempt}",
+        "study": study,
         "material": material,
         "attempt": attempt,
-        "target_aor": target,
+        "target_aor": float(target),
+        "target": float(target),
+        "measured_aor": measured,
+        "scale_correction": float(target) - measured,
         "tolerance": tolerance,
         "iterations": len(states),
         "converged": bool(last["converged"]),
+        "converged_by": last.get("converged_by"),
         "final_sigma": last["sigma"],
+        "final_sigma_used": last.get("sigma_used", last["sigma"]),
+        "sigma_floor": last.get("sigma_floor", 0.0),
         "dem_runs": len(runs),
+        "runs_by_purpose": {"calibration": len(runs)},
         "failed_runs": len(failed),
         "failed_by_status": dict(Counter(failed["status"])),
         "failed_by_reason": dict(reasons),
         "best_abs_error": None if best is None else best["abs_error"],
         "best": best,
         "n_within_tolerance": len(hits),
+        "n_single_seed_hits": len(hits),
         "within_tolerance": hits,
+        "n_distinct_hits": len(distinct),
+        "distinct_hits": distinct,
+        "distinct_rule": {
+            "min_distance": float(min_distance),
+            "box": distinct_box.as_dict(),
+        },
         "posterior": last["posterior"],
         "wall_time_dem": float(np.nansum(runs["wall_time"].to_numpy(dtype=float))),
         "per_iteration": [
             {
                 "iteration": s["iteration"],
+                "target": s["target"]["aor"],
                 "sigma": s["sigma"],
+                "sigma_used": s.get("sigma_used", s["sigma"]),
+                "sigma_floor": s.get("sigma_floor", 0.0),
                 "ess": s["ess"],
+                "ess_used": s.get("ess_used", s["ess"]),
                 "sigma_bracket": s["sigma_bracket"]["flag"],
                 "runs": s["counts"]["runs"],
                 "failed": s["counts"]["failed"],
@@ -95,12 +121,18 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
     lines = [
         f"# GrainLearning calibration: {summary['material']} / {summary['attempt']}",
         "",
-        f"- target AoR: {summary['target_aor']:g} deg, tolerance {summary['tolerance']:g} deg",
+        f"- target AoR: {summary['target']:g} deg (measured {summary['measured_aor']:g} deg, "
+        f"scale correction {summary['scale_correction']:+g} deg), "
+        f"tolerance {summary['tolerance']:g} deg",
         f"- iterations: {summary['iterations']}, "
         f"converged: {'yes' if summary['converged'] else 'no'}"
-        f" (final sigma {_fmt(summary['final_sigma'])})",
+        f" (final sigma {_fmt(summary['final_sigma'])}, used "
+        f"{_fmt(summary['final_sigma_used'])}, noise floor {_fmt(summary['sigma_floor'])})",
         f"- DEM runs: {summary['dem_runs']}, failed: {summary['failed_runs']}"
         f", DEM wall time: {summary['wall_time_dem']:.1f} s",
+        f"- single-seed hits: {summary['n_single_seed_hits']}, distinct: "
+        f"{summary['n_distinct_hits']} (at least {summary['distinct_rule']['min_distance']:g} "
+        "apart in the unit box of the surrogate ranges)",
     ]
     lines += [f"  - {reason}: {n}" for reason, n in summary["failed_by_reason"].items()]
     best = summary["best"]
@@ -125,12 +157,13 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
         "",
         "## Iterations",
         "",
-        "| iteration | sigma | ESS | bracket | runs | failed |",
-        "|---|---|---|---|---|---|",
+        "| iteration | target | sigma | sigma used | ESS | ESS used | bracket | runs | failed |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     lines += [
-        f"| {it['iteration']} | {it['sigma']:.3e} | {it['ess']:.3f} | "
-        f"{it['sigma_bracket']} | {it['runs']} | {it['failed']} |"
+        f"| {it['iteration']} | {it['target']:g} | {it['sigma']:.3e} | {it['sigma_used']:.3e} | "
+        f"{it['ess']:.3f} | {it['ess_used']:.3f} | {it['sigma_bracket']} | {it['runs']} | "
+        f"{it['failed']} |"
         for it in summary["per_iteration"]
     ]
     hits = summary["within_tolerance"]
@@ -141,15 +174,17 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
         "",
     ]
     if hits:
+        distinct = {(h["iteration"], h["run"]) for h in summary["distinct_hits"]}
         lines += [
-            f"| iteration | run | {head} | AoR | abs error |",
-            "|---|---|" + "---|" * len(PARAMETERS) + "---|---|",
+            f"| iteration | run | {head} | AoR | abs error | distinct |",
+            "|---|---|" + "---|" * len(PARAMETERS) + "---|---|---|",
         ]
         for h in hits[:max_rows]:
             values = " | ".join(f"{h['parameters'][p]:.4f}" for p in PARAMETERS)
+            mark = "yes" if (h["iteration"], h["run"]) in distinct else ""
             lines.append(
                 f"| {h['iteration']} | {h['run']} | {values} | {h['aor']:.2f} | "
-                f"{h['abs_error']:.2f} |"
+                f"{h['abs_error']:.2f} | {mark} |"
             )
     else:
         lines.append("None.")
