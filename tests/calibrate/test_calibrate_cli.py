@@ -1,4 +1,5 @@
-"""The sample / aggregate / gl-update / gl-summary / gl-plot subcommands end to end (toy model)."""
+"""The sample / aggregate / gl-update / gl-summary / gl-candidates subcommands end to end (toy
+model)."""
 
 from __future__ import annotations
 
@@ -92,12 +93,6 @@ def test_study_end_to_end(material_file, tmp_path):
     assert markdown.startswith("# GrainLearning calibration: toy / default")
     assert f"within 1 deg of the target ({summary['n_within_tolerance']};" in markdown
 
-    out_dir = tmp_path / "figures"
-    assert cli("gl-plot", *study_args(material_file, states, tables), "--out-dir", out_dir) == 0
-    for name in ("parameters_vs_aor.png", "sigma_ess.png", "posterior.png"):
-        data = (out_dir / name).read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
-
 
 def test_gl_update_is_deterministic_and_writes_weighted_table(material_file, tmp_path):
     run_study(material_file, tmp_path, iterations=1)
@@ -172,3 +167,135 @@ def test_aggregate_names_truncated_file(material_file, tmp_path, capsys):
     results[2].write_text(results[2].read_text()[:40])
     assert aggregate(samples, results, out) == 2
     assert str(results[2]) in capsys.readouterr().err and not out.exists()
+
+
+def test_gl_update_target_and_scale_correction(material_file, tmp_path):
+    run_study(material_file, tmp_path, iterations=1)
+    table = tmp_path / "table_0.csv"
+    shifted = []
+    for name, extra in (("target", ["--target", "35"]), ("corr", ["--scale-correction", "2"])):
+        out = tmp_path / name
+        out.mkdir()
+        assert update(material_file, out, 0, [table], *extra) == 0
+        shifted.append(json.loads((out / "state_0.json").read_text()))
+        shifted[-1]["next_samples"].pop("path")
+    assert shifted[0] == shifted[1]
+    state = shifted[0]
+    assert state["target"] == {"aor": 35.0, "measured_aor": 33.0, "scale_correction": 2.0}
+    assert state["sigma_floor"] == pytest.approx((0.8 / 35.0) ** 2)
+    plain = json.loads((tmp_path / "state_0.json").read_text())
+    assert plain["target"] == {"aor": 33.0, "measured_aor": 33.0, "scale_correction": 0.0}
+    assert state["weights"] != plain["weights"]  # the misfit is measured from 35 deg
+
+
+def test_target_options_are_checked(material_file, tmp_path, capsys):
+    run_study(material_file, tmp_path, iterations=1)
+    table = tmp_path / "table_0.csv"
+    (tmp_path / "state_0.json").unlink()
+    assert update(material_file, tmp_path, 0, [table], "--target", "95") == 2
+    assert "key '--target' has value 95.0" in capsys.readouterr().err
+    assert update(material_file, tmp_path, 0, [table], "--scale-correction", "-40") == 2
+    assert "key '--scale-correction' has value -40.0" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # argparse: not both
+        update(material_file, tmp_path, 0, [table], "--target", "35", "--scale-correction", "2")
+    assert not (tmp_path / "state_0.json").exists()
+
+
+def test_gl_summary_records_target_and_distinct_hits(material_file, tmp_path):
+    states, tables = run_study(material_file, tmp_path)
+    out_json, out_md = tmp_path / "summary.json", tmp_path / "summary.md"
+    outputs = ["--target", "34", "--out-json", out_json, "--out-md", out_md]
+    assert cli("gl-summary", *study_args(material_file, states, tables), *outputs) == 0
+    summary = json.loads(out_json.read_text())
+    assert (summary["target"], summary["measured_aor"], summary["scale_correction"]) == (
+        34.0,
+        33.0,
+        1.0,
+    )
+    assert summary["tolerance"] == 1.0  # the schema default
+    assert summary["distinct_rule"]["min_distance"] == 0.05
+    assert summary["runs_by_purpose"] == {"calibration": 3 * N}
+    assert 1 <= summary["n_distinct_hits"] <= summary["n_single_seed_hits"]
+    assert summary["n_single_seed_hits"] == len(summary["within_tolerance"])
+    assert all(abs(h["aor"] - 34.0) <= 1.0 for h in summary["within_tolerance"])
+    assert "measured 33 deg, scale correction +1 deg" in out_md.read_text()
+
+
+def candidates_args(material, tables, tmp, *extra):
+    return [
+        "gl-candidates", "--material", material, "--attempt", "default", "--tables", *tables,
+        "--packing-seed", "9000", "--out-candidates", tmp / "c.csv",
+        "--out-samples", tmp / "s.csv", "--out-json", tmp / "c.json", *extra,
+    ]  # fmt: skip
+
+
+def test_gl_candidates_end_to_end(material_file, tmp_path):
+    _, tables = run_study(material_file, tmp_path)
+    assert main([str(a) for a in candidates_args(material_file, tables, tmp_path, "--k", 3)]) == 0
+    candidates = pd.read_csv(tmp_path / "c.csv")
+    assert list(candidates.columns) == [
+        "candidate", "restitution", "sliding_friction", "rolling_friction", "bond_number",
+        "predicted_aor", "tolerance_used", "source", "method",
+    ]  # fmt: skip
+    assert len(candidates) == 3 and (candidates["method"] == "grainlearning").all()
+    frames = {f"gl_default/iter_{k}/run_{r}": row for k, t in enumerate(tables)
+              for r, row in pd.read_csv(t).iterrows()}  # fmt: skip
+    for _, c in candidates.iterrows():
+        row = frames[c["source"]]
+        assert row["status"] == "ok" and c["predicted_aor"] == row["aor"]
+        assert c["restitution"] == row["restitution"]
+    samples = read_sample_file(tmp_path / "s.csv")  # a valid sample file for the heap runs
+    assert len(samples) == 3 * 2 and samples["seed"].tolist() == [9000, 9001] * 3
+    info = json.loads((tmp_path / "c.json").read_text())
+    assert info["k"] == 3 and info["replicates"] == 2 and info["method"] == "grainlearning"
+    assert info["study"] == "gl_default" and info["measured_aor"] == 33.0
+    assert {"tolerance_used", "widenings", "pool_size", "distinct"} <= set(info)
+    first = (tmp_path / "c.csv").read_text()
+    assert main([str(a) for a in candidates_args(material_file, tables, tmp_path, "--k", 3)]) == 0
+    assert (tmp_path / "c.csv").read_text() == first
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--k", "0"], "key '--k' has value 0; allowed: an integer >= 1"),
+        (["--replicates", "0"], "key '--replicates' has value 0"),
+        (["--min-distance", "-1"], "key '--min-distance' has value -1.0"),
+        (["--tolerance", "0"], "key '--tolerance' has value 0.0"),
+        (["--attempt", "narrowed"], "inside the attempt ranges"),
+    ],
+)
+def test_gl_candidates_rejects_bad_input(material_file, tmp_path, capsys, extra, message):
+    _, tables = run_study(material_file, tmp_path, iterations=1)
+    assert main([str(a) for a in candidates_args(material_file, tables, tmp_path, *extra)]) == 2
+    assert message in capsys.readouterr().err
+    assert not any((tmp_path / f).exists() for f in ("c.csv", "s.csv", "c.json"))
+
+
+def test_cli_defaults_are_the_schema_defaults(material_file):
+    from demcal import schemas
+    from demcal.cli import build_parser
+
+    gl, sur = schemas.defaults("grainlearning"), schemas.defaults("surrogate")
+    parser = build_parser(("calibrate",))
+    update_args = parser.parse_args(
+        "gl-update --material m --attempt a --iteration 0 --tables t --n-next 4 --seed 1"
+        " --packing-seed 2 --out-state s --out-samples x".split()
+    )
+    for key in ("ess_target", "sigma_max", "sigma_min", "sigma_tol", "max_components",
+                "proposal_correction", "aor_noise"):  # fmt: skip
+        assert getattr(update_args, key) == gl[key], key
+    cand = parser.parse_args(
+        "gl-candidates --material m --attempt a --tables t --packing-seed 1"
+        " --out-candidates c --out-samples s --out-json j".split()
+    )
+    assert (cand.k, cand.replicates, cand.tolerance, cand.min_distance) == (
+        gl["validation_candidates"],
+        gl["validation_replicates"],
+        gl["tolerance"],
+        sur["min_distance"],
+    )
+    summary = parser.parse_args(
+        "gl-summary --material m --attempt a --states s --tables t --out-json j --out-md m".split()
+    )
+    assert (summary.tolerance, summary.min_distance) == (gl["tolerance"], sur["min_distance"])

@@ -1,252 +1,136 @@
-"""`demcal sample | aggregate | gl-update | gl-summary | gl-plot`: sampling and the GL filter.
+"""`demcal sample | aggregate | gl-update | gl-summary | gl-candidates`: sampling, AoR tables
+and the GrainLearning filter.
 
-Every subcommand checks all of its inputs first (ConfigError naming file, key, value and what is
-allowed) and writes its outputs atomically only after everything was computed.
+Each command parses its options, calls one stage function of `demcal.calibrate.stages` (which
+checks every input: one-line ConfigError naming the option, the value and what is allowed) and
+writes the outputs atomically. Option defaults come from the config schema.
 """
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-import numpy as np
+from demcal import schemas
+from demcal.calibrate import stages
+from demcal.calibrate.grainlearning import PROPOSAL_CORRECTIONS, FilterSettings
+from demcal.calibrate.sampling import METHODS, write_sample_file
+from demcal.calibrate.tables import write_table
+from demcal.io import write_json_atomic, write_text_atomic
 
-from demcal.calibrate.grainlearning import PROPOSAL_CORRECTIONS, FilterSettings, run_iteration
-from demcal.calibrate.sampling import METHODS, draw_samples, write_sample_file
-from demcal.calibrate.state import build_state, read_state, state_mixture
-from demcal.calibrate.summary import summarize, summary_markdown
-from demcal.calibrate.tables import aggregate, read_table, write_table
-from demcal.errors import ConfigError, ResultFileError
-from demcal.io import write_bytes_atomic, write_json_atomic, write_text_atomic
-from demcal.materials import load_material
-from demcal.parameters import PARAMETERS
-
-ARGS = "<command line>"
+GL = schemas.defaults("grainlearning")
+SURROGATE = schemas.defaults("surrogate")
 
 
-def _attempt_ranges(material, name: str):
-    if name not in material.attempts:
-        raise ConfigError(
-            material.path,
-            "calibration_attempts",
-            name,
-            f"one of the attempts {', '.join(material.attempts)}",
-        )
-    return material.attempts[name]
+def option(key: str) -> str:
+    """The command-line spelling of a stage parameter: n_next -> --n-next."""
+    return "/".join("--" + part.replace("_", "-") for part in key.split("/"))
 
 
-def _require(ok: bool, key: str, value: object, allowed: str) -> None:
-    if not ok:
-        raise ConfigError(ARGS, key, value, allowed)
-
-
-def _check_within(table, ranges, path) -> None:
-    """Every row of a table must lie in the attempt's box (else the wrong attempt was named)."""
-    theta = table[list(PARAMETERS)].to_numpy(dtype=float)
-    slack = 1e-12 * np.maximum(1.0, np.abs(ranges.upper_array))
-    outside = np.any(
-        (theta < ranges.lower_array - slack) | (theta > ranges.upper_array + slack), axis=1
-    )
-    if outside.any():
-        i = int(np.argmax(outside))
-        raise ConfigError(
-            path,
-            f"run {i} parameters",
-            theta[i].tolist(),
-            f"inside the attempt ranges {ranges.as_dict()}",
-        )
-
-
-def _studies(args):
-    """Material, ranges, states and tables of gl-summary / gl-plot, cross-checked."""
-    material = load_material(args.material)
-    ranges = _attempt_ranges(material, args.attempt)
-    _require(
-        len(args.states) == len(args.tables),
-        "--states/--tables",
-        f"{len(args.states)} states, {len(args.tables)} tables",
-        "one table per state",
-    )
-    states = [read_state(p) for p in args.states]
-    for k, (state, path) in enumerate(zip(states, args.states, strict=True)):
-        if state["iteration"] != k or state["attempt"] != args.attempt:
-            raise ConfigError(
-                path,
-                "iteration/attempt",
-                (state["iteration"], state["attempt"]),
-                f"iteration {k} of attempt {args.attempt!r} (states in order)",
-            )
-    tables = [read_table(p) for p in args.tables]
-    for state, table, path in zip(states, tables, args.tables, strict=True):
-        if state["runs"] != table["run"].tolist():
-            raise ConfigError(
-                path,
-                "run",
-                f"{len(table)} rows",
-                f"the {len(state['runs'])} runs of state iteration "
-                f"{state['iteration']} (tables in iteration order)",
-            )
-    return material, ranges, states, tables
+CHECKS = stages.Checks("<command line>", option)
 
 
 def cmd_sample(args) -> int:
-    material = load_material(args.material)
-    ranges = (
-        material.surrogate_ranges
-        if args.surrogate_ranges
-        else _attempt_ranges(material, args.attempt)
+    values = stages.sample(
+        args.material,
+        args.attempt,
+        args.surrogate_ranges,
+        args.method,
+        args.n,
+        args.seed,
+        args.scramble,
+        CHECKS,
     )
-    _require(args.method in METHODS, "--method", args.method, f"one of {', '.join(METHODS)}")
-    _require(args.n >= 1, "--n", args.n, "an integer >= 1")
-    values = draw_samples(ranges, args.method, args.n, args.seed, args.scramble)
     write_sample_file(args.out, values, args.packing_seed)
     return 0
 
 
 def cmd_aggregate(args) -> int:
-    try:
-        table = aggregate(args.samples, args.results)
-    except ResultFileError as exc:
-        bad = next((r for r in args.results if str(r) in str(exc)), "<the file named above>")
-        raise ResultFileError(
-            f"{exc}. The table was not written. To redo that run, delete the file and rebuild "
-            f"the table and what follows from it: rm {bad} && snakemake --cores 2 "
-            f"--forcerun {args.out}"
-        ) from None
-    write_table(args.out, table)
+    write_table(args.out, stages.aggregate_runs(args.samples, args.results, args.out))
     return 0
 
 
 def cmd_gl_update(args) -> int:
-    material = load_material(args.material)
-    ranges = _attempt_ranges(material, args.attempt)
-    k = args.iteration
-    _require(k >= 0, "--iteration", k, "an integer >= 0")
-    _require(
-        len(args.tables) == k + 1,
-        "--tables",
-        f"{len(args.tables)} files",
-        f"the tables of iterations 0..{k} ({k + 1} files)",
-    )
-    _require(0.0 < args.ess_target <= 1.0, "--ess-target", args.ess_target, "0 < value <= 1")
-    _require(
-        0.0 < args.sigma_min < args.sigma_max < np.inf,
-        "--sigma-min/--sigma-max",
-        (args.sigma_min, args.sigma_max),
-        "0 < sigma_min < sigma_max < inf",
-    )
-    _require(args.sigma_tol > 0.0, "--sigma-tol", args.sigma_tol, "a number > 0")
-    _require(
-        args.max_components >= 0,
-        "--max-components",
-        args.max_components,
-        "an integer >= 0 (0 = N/10)",
-    )
-    _require(
-        args.proposal_correction in PROPOSAL_CORRECTIONS,
-        "--proposal-correction",
-        args.proposal_correction,
-        f"one of {', '.join(PROPOSAL_CORRECTIONS)}",
-    )
-    _require(args.n_next >= 1, "--n-next", args.n_next, "an integer >= 1")
-    _require(
-        (args.previous_state is not None) == (k > 0),
-        "--previous-state",
+    settings = CHECKS.settings({key: getattr(args, key) for key in FilterSettings.SCHEMA_KEYS})
+    out = stages.gl_update(
+        args.material,
+        args.attempt,
+        args.iteration,
+        args.tables,
         args.previous_state,
-        "the state of iteration K-1 exactly when K > 0",
-    )
-    previous = None
-    if args.previous_state is not None:
-        previous = read_state(args.previous_state)
-        if (
-            previous["iteration"] != k - 1
-            or previous["attempt"] != args.attempt
-            or previous["ranges"] != ranges.as_dict()
-        ):
-            raise ConfigError(
-                args.previous_state,
-                "iteration/attempt/ranges",
-                (previous["iteration"], previous["attempt"], previous["ranges"]),
-                f"iteration {k - 1} of attempt {args.attempt!r} with ranges {ranges.as_dict()}",
-            )
-    table = read_table(args.tables[k])
-    _check_within(table, ranges, args.tables[k])
-    # ESS >= 1/N for any sigma: a target at or below 1/N can never be met from above, and sigma
-    # would collapse to sigma_min on the first iteration.
-    _require(
-        args.ess_target > 1.0 / len(table),
-        "--ess-target",
-        args.ess_target,
-        f"> 1/N = {1.0 / len(table):.3g} for the N = {len(table)} runs of {args.tables[k]}",
-    )
-
-    settings = FilterSettings(
-        ess_target=args.ess_target,
-        sigma_max=args.sigma_max,
-        sigma_min=args.sigma_min,
-        sigma_tol=args.sigma_tol,
-        max_components=args.max_components,
-        proposal_correction=args.proposal_correction,
-    )
-    result = run_iteration(
-        table[list(PARAMETERS)].to_numpy(dtype=float),
-        table["aor"].to_numpy(dtype=float),
-        np.array([material.measured_aor]),
-        ranges,
         settings,
         args.n_next,
         args.seed,
-        sigma_previous=None if previous is None else float(previous["sigma"]),
-        proposal=None if previous is None else state_mixture(previous),
+        args.packing_seed,
+        args.out_samples,
+        target=args.target,
+        scale_correction=args.scale_correction,
+        checks=CHECKS,
     )
-    state = build_state(
-        material=material.name,
-        attempt=args.attempt,
-        iteration=k,
-        table_path=args.tables[k],
-        table=table,
-        target=material.measured_aor,
-        ranges=ranges,
-        settings=settings,
-        result=result,
-        seed=args.seed,
-        packing_seed=args.packing_seed,
-        next_samples_path=args.out_samples,
-    )
-    write_sample_file(args.out_samples, result.next_samples, args.packing_seed)
-    write_json_atomic(args.out_state, state)
+    write_sample_file(args.out_samples, out.next_samples, args.packing_seed)
+    write_json_atomic(args.out_state, out.state)
     if args.out_table is not None:
-        write_text_atomic(args.out_table, table.assign(weight=result.weights).to_csv(index=False))
+        write_text_atomic(args.out_table, out.weighted_table.to_csv(index=False))
     return 0
 
 
 def cmd_gl_summary(args) -> int:
-    _require(args.tolerance > 0.0, "--tolerance", args.tolerance, "a number > 0 (degrees)")
-    material, _, states, tables = _studies(args)
-    summary = summarize(
-        states,
-        tables,
-        material.measured_aor,
+    summary, markdown = stages.gl_summary(
+        args.material,
+        args.attempt,
+        args.states,
+        args.tables,
         args.tolerance,
-        material=material.name,
-        attempt=args.attempt,
+        args.min_distance,
+        target=args.target,
+        scale_correction=args.scale_correction,
+        checks=CHECKS,
     )
-    markdown = summary_markdown(summary)
     write_json_atomic(args.out_json, summary)
     write_text_atomic(args.out_md, markdown)
     return 0
 
 
-def cmd_gl_plot(args) -> int:
-    from demcal.report.gl_figures import FIGURE_NAMES, render_figures
-
-    material, ranges, states, tables = _studies(args)
-    figures = render_figures(
-        states, tables, material.measured_aor, ranges, title=f"{material.name} / {args.attempt}"
+def cmd_gl_candidates(args) -> int:
+    selection = stages.gl_candidates(
+        args.material,
+        args.attempt,
+        args.tables,
+        args.k,
+        args.tolerance,
+        args.min_distance,
+        args.replicates,
+        args.packing_seed,
+        target=args.target,
+        scale_correction=args.scale_correction,
+        checks=CHECKS,
     )
-    for name in FIGURE_NAMES:
-        write_bytes_atomic(Path(args.out_dir) / name, figures[name])
+    write_text_atomic(args.out_candidates, selection.candidates.to_csv(index=False))
+    write_text_atomic(args.out_samples, selection.samples.to_csv(index=False))
+    write_json_atomic(args.out_json, selection.info)
     return 0
+
+
+def _target_options(p: argparse.ArgumentParser) -> None:
+    which = p.add_mutually_exclusive_group()
+    which.add_argument(
+        "--target",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="AoR to calibrate against (default: the material's measured_aor)",
+    )
+    which.add_argument(
+        "--scale-correction",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="target = measured_aor + DEG (e.g. the heap-scale shift); recorded as "
+        "scale_correction = target - measured_aor either way",
+    )
+
+
+def _defaulted(p: argparse.ArgumentParser, name: str, kind: type, default, helptext: str) -> None:
+    p.add_argument(name, type=kind, default=default, help=f"{helptext} (default: %(default)s)")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -279,18 +163,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--attempt", required=True)
     p.add_argument("--iteration", type=int, required=True)
     p.add_argument("--tables", nargs="+", required=True, help="tables of iterations 0..K")
-    p.add_argument("--previous-state", default=None)
-    p.add_argument("--ess-target", type=float, default=0.3)
-    p.add_argument("--sigma-max", type=float, default=1e6)
-    p.add_argument("--sigma-min", type=float, default=1e-12)
-    p.add_argument("--sigma-tol", type=float, default=1e-3)
-    p.add_argument("--max-components", type=int, default=0, help="0 = round(N/10)")
-    p.add_argument(
-        "--proposal-correction", default="none", help=f"one of {', '.join(PROPOSAL_CORRECTIONS)}"
+    p.add_argument("--previous-state", default=None, help="state of iteration K-1 (K > 0)")
+    _target_options(p)
+    _defaulted(p, "--ess-target", float, GL["ess_target"], "target effective sample size")
+    _defaulted(p, "--sigma-max", float, GL["sigma_max"], "upper bound of sigma (iteration 0)")
+    _defaulted(p, "--sigma-min", float, GL["sigma_min"], "lower bound of the sigma search")
+    _defaulted(p, "--sigma-tol", float, GL["sigma_tol"], "converged when solved sigma < this")
+    _defaulted(
+        p,
+        "--aor-noise",
+        float,
+        GL["aor_noise"],
+        "seed std of the AoR in degrees: the posterior uses sigma >= (DEG / target)^2; 0 = off",
     )
-    p.add_argument("--n-next", type=int, required=True)
-    p.add_argument("--seed", type=int, required=True)
-    p.add_argument("--packing-seed", type=int, required=True)
+    _defaulted(p, "--max-components", int, GL["max_components"], "0 = round(N/10)")
+    p.add_argument(
+        "--proposal-correction",
+        default=GL["proposal_correction"],
+        help=f"one of {', '.join(PROPOSAL_CORRECTIONS)} (default: %(default)s)",
+    )
+    p.add_argument("--n-next", type=int, required=True, help="samples of iteration K+1")
+    p.add_argument("--seed", type=int, required=True, help="seed of the mixture and its draws")
+    p.add_argument("--packing-seed", type=int, required=True, help="packing seed of next run 0")
     p.add_argument("--out-state", required=True)
     p.add_argument("--out-samples", required=True)
     p.add_argument(
@@ -300,20 +194,45 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.set_defaults(func=cmd_gl_update)
 
-    for name, helptext in (
-        ("gl-summary", "best combinations and posterior of one study"),
-        ("gl-plot", "figures of one study"),
-    ):
-        p = subparsers.add_parser(name, help=helptext)
-        p.add_argument("--material", required=True)
-        p.add_argument("--attempt", required=True)
-        p.add_argument("--states", nargs="+", required=True)
-        p.add_argument("--tables", nargs="+", required=True)
-        if name == "gl-summary":
-            p.add_argument("--tolerance", type=float, default=1.0, help="degrees")
-            p.add_argument("--out-json", required=True)
-            p.add_argument("--out-md", required=True)
-            p.set_defaults(func=cmd_gl_summary)
-        else:
-            p.add_argument("--out-dir", required=True)
-            p.set_defaults(func=cmd_gl_plot)
+    p = subparsers.add_parser("gl-summary", help="best combinations and posterior of one study")
+    p.add_argument("--material", required=True)
+    p.add_argument("--attempt", required=True)
+    p.add_argument("--states", nargs="+", required=True)
+    p.add_argument("--tables", nargs="+", required=True)
+    _target_options(p)
+    _defaulted(p, "--tolerance", float, GL["tolerance"], "hit when |AoR - target| <= DEG")
+    _defaulted(
+        p,
+        "--min-distance",
+        float,
+        SURROGATE["min_distance"],
+        "distinct hits lie this far apart in the unit box of the surrogate ranges",
+    )
+    p.add_argument("--out-json", required=True)
+    p.add_argument("--out-md", required=True)
+    p.set_defaults(func=cmd_gl_summary)
+
+    p = subparsers.add_parser(
+        "gl-candidates", help="K best distinct runs of a study, to rerun with replicate seeds"
+    )
+    p.add_argument("--material", required=True)
+    p.add_argument("--attempt", required=True)
+    p.add_argument("--tables", nargs="+", required=True, help="tables of iterations 0..K")
+    _target_options(p)
+    _defaulted(p, "--k", int, GL["validation_candidates"], "number of candidates")
+    _defaulted(p, "--tolerance", float, GL["tolerance"], "candidate pool: |AoR - target| <= DEG")
+    _defaulted(
+        p,
+        "--min-distance",
+        float,
+        SURROGATE["min_distance"],
+        "candidates lie this far apart in the unit box of the surrogate ranges",
+    )
+    _defaulted(p, "--replicates", int, GL["validation_replicates"], "new seeds per candidate")
+    p.add_argument(
+        "--packing-seed", type=int, required=True, help="replicate r runs with seed P + r"
+    )
+    p.add_argument("--out-candidates", required=True)
+    p.add_argument("--out-samples", required=True)
+    p.add_argument("--out-json", required=True)
+    p.set_defaults(func=cmd_gl_candidates)
