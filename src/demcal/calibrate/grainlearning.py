@@ -95,7 +95,13 @@ class FilterSettings:
         ConfigError(source, key_name(key), value, allowed)."""
         unknown = sorted(set(values) - set(cls.SCHEMA_KEYS))
         if unknown:
-            raise ConfigError(source, unknown[0], values[unknown[0]], ", ".join(cls.SCHEMA_KEYS))
+            name = key_name or (lambda key: key)
+            raise ConfigError(
+                source,
+                name(unknown[0]),
+                values[unknown[0]],
+                f"a known key ({', '.join(cls.SCHEMA_KEYS)})",
+            )
         merged = {**{k: _DEFAULTS[k] for k in cls.SCHEMA_KEYS}, **values}
         cls._check(merged, source, key_name)
         return cls(**merged)
