@@ -189,12 +189,6 @@ def calibration_target(wildcards):
     )
 
 
-def scale_correction(wildcards):
-    return round(
-        calibration_target(wildcards) - MATERIALS[wildcards.material].measured_aor, 6
-    )
-
-
 def study_dir(wildcards):
     return f"results/{wildcards.material}/{wildcards.study}"
 

@@ -37,7 +37,6 @@ checkpoint gl_update:
         material=material_file,
         depends=material_part("ranges", "target"),
         target=calibration_target,
-        correction=scale_correction,
         previous=lambda w, input: (
             f"--previous-state {input.previous[0]}" if input.previous else ""
         ),
@@ -56,7 +55,7 @@ checkpoint gl_update:
     shell:
         "demcal gl-update --material {params.material} --attempt {wildcards.attempt}"
         " --iteration {wildcards.k} --tables {input.tables} {params.previous}"
-        " --target {params.target} --scale-correction {params.correction}"
+        " --target {params.target}"
         " {params.options} --seed {params.seed} --packing-seed {params.packing_seed}"
         " --out-state {output.state} --out-samples {output.samples} > {log} 2>&1"
 
@@ -81,12 +80,12 @@ rule gl_summary:
         material=material_file,
         depends=material_part("ranges", "target"),
         target=calibration_target,
-        correction=scale_correction,
         tolerance=GL["tolerance"],
+        min_distance=SUR["min_distance"],
     shell:
         "demcal gl-summary --material {params.material} --attempt {wildcards.attempt}"
         " --states {input.states} --tables {input.tables} --target {params.target}"
-        " --scale-correction {params.correction} --tolerance {params.tolerance}"
+        " --tolerance {params.tolerance} --min-distance {params.min_distance}"
         " --out-json {output.json} --out-md {output.md} > {log} 2>&1"
 
 
@@ -157,5 +156,5 @@ rule gl_plot:
         out_dir=lambda w: f"{gl_dir(w)}/figures",
     shell:
         "demcal gl-plot --material {params.material} --attempt {wildcards.attempt}"
-        " --states {input.states} --tables {input.tables} --target {params.target}"
+        " --states {input.states} --tables {input.tables}"
         " --out-dir {params.out_dir} > {log} 2>&1"

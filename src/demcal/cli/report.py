@@ -131,15 +131,19 @@ def cmd_calibrated(args) -> int:
 
 
 def cmd_gl_plot(args) -> int:
+    from demcal.calibrate.stages import load_study
     from demcal.io import write_bytes_atomic
     from demcal.report.gl_figures import FIGURE_NAMES, render_figures
-    from demcal.report.inputs import gl_study
 
-    material, ranges, states, tables = gl_study(
-        args.material, args.attempt, args.states, args.tables
-    )
+    study = load_study(args.material, args.attempt, args.states, args.tables)
+    # the target the study calibrated against (shifted at a cheap scale), from its last state
+    target = study.states[-1]["target"]["aor"]
     figures = render_figures(
-        states, tables, material.measured_aor, ranges, title=f"{material.name} / {args.attempt}"
+        study.states,
+        study.tables,
+        target,
+        study.ranges,
+        title=f"{study.material.name} / {args.attempt}",
     )
     for name in FIGURE_NAMES:
         write_bytes_atomic(Path(args.out_dir) / name, figures[name])

@@ -16,7 +16,7 @@ key is read with ``.get`` so older and newer versions of a file both work:
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
@@ -153,45 +153,3 @@ def replicates_of(validation: dict) -> int | None:
     if rows and rows[0].get("seeds"):
         return len(str(rows[0]["seeds"]).split(";"))
     return None
-
-
-def gl_study(material_path, attempt: str, state_paths: Sequence, table_paths: Sequence):
-    """Material, attempt ranges, states and tables of one study, cross-checked (states and
-    tables in iteration order, one table per state, each table the runs of its state)."""
-    from demcal.calibrate.state import read_state
-    from demcal.calibrate.tables import read_table
-    from demcal.materials import load_material
-
-    material = load_material(material_path)
-    if attempt not in material.attempts:
-        raise ConfigError(
-            material.path,
-            "calibration_attempts",
-            attempt,
-            f"one of the attempts {', '.join(material.attempts)}",
-        )
-    if len(state_paths) != len(table_paths):
-        raise ConfigError(
-            CLI,
-            "--states/--tables",
-            f"{len(state_paths)} states, {len(table_paths)} tables",
-            "one table per state",
-        )
-    states = [read_state(p) for p in state_paths]
-    tables = [read_table(p) for p in table_paths]
-    for k, (state, table, path) in enumerate(zip(states, tables, state_paths, strict=True)):
-        if state["iteration"] != k or state["attempt"] != attempt:
-            raise ConfigError(
-                path,
-                "iteration/attempt",
-                (state["iteration"], state["attempt"]),
-                f"iteration {k} of attempt {attempt!r} (states in order)",
-            )
-        if state["runs"] != table["run"].tolist():
-            raise ConfigError(
-                table_paths[k],
-                "run",
-                f"{len(table)} rows",
-                f"the {len(state['runs'])} runs of state iteration {k}",
-            )
-    return material, material.attempts[attempt], states, tables

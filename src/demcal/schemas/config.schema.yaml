@@ -166,21 +166,6 @@ properties:
         type: string
         enum: [none, gmm]
         default: none
-      aor_noise:
-        description: Seed noise of one heap run's AoR (deg); floors the posterior's sigma.
-        type: number
-        minimum: 0
-        default: 0.8
-      validation_candidates:
-        description: Distinct combinations of the study rerun with replicate seeds (K).
-        type: integer
-        minimum: 1
-        default: 4
-      validation_replicates:
-        description: Replicate seeds per validated combination.
-        type: integer
-        minimum: 1
-        default: 2
       tolerance:
         description: A run is a good combination when |AoR - target| <= tolerance (degrees).
         type: number
