@@ -63,11 +63,11 @@ BAD = {
     "aor above 90": (lambda d: d.update(measured_aor=95), "measured_aor"),
     "e above 1": (
         lambda d: d["calibration_attempts"]["default"].update(restitution=[0.5, 1.2]),
-        "calibration_attempts.default.restitution",
+        "calibration_attempts.default.restitution.1",  # the schema names the list item
     ),
     "negative friction": (
         lambda d: d["surrogate_ranges"].update(sliding_friction=[-0.1, 1]),
-        "surrogate_ranges.sliding_friction",
+        "surrogate_ranges.sliding_friction.0",
     ),
     "min above max": (
         lambda d: d["calibration_attempts"]["narrowed"].update(bond_number=[0.5, 0.1]),
@@ -87,13 +87,48 @@ BAD = {
     ),
     "percent above 100": (
         lambda d: d["psd"].update(cumulative_volume_percent=[10, 50, 101]),
-        "psd.cumulative_volume_percent",
+        "psd.cumulative_volume_percent.2",
     ),
     "length mismatch": (
         lambda d: d["psd"].update(cumulative_volume_percent=[10, 50]),
         "psd.cumulative_volume_percent",
     ),
     "unknown psd kind": (lambda d: d["psd"].update(kind="weibull"), "psd.kind"),
+    "missing psd kind": (lambda d: d["psd"].pop("kind"), "psd.kind"),
+    "key of the other psd kind": (lambda d: d["psd"].update(basis="volume"), "psd.basis"),
+    "negative diameter": (
+        lambda d: d["psd"].update(diameters_um=[-97, 138, 194]),
+        "psd.diameters_um.0",
+    ),
+    "flat end segment": (
+        lambda d: d["psd"].update(cumulative_volume_percent=[10, 50, 50]),
+        "psd.cumulative_volume_percent",
+    ),
+    "infinite density": (lambda d: d.update(density=float("inf")), "density"),
+    "nan in a range": (
+        lambda d: d["surrogate_ranges"].update(bond_number=[0.0, float("nan")]),
+        "surrogate_ranges.bond_number.1",
+    ),
+    "range of three values": (
+        lambda d: d["surrogate_ranges"].update(bond_number=[0.0, 0.5, 1.0]),
+        "surrogate_ranges.bond_number",
+    ),
+    "range not a list": (
+        lambda d: d["calibration_attempts"]["default"].update(bond_number="low"),
+        "calibration_attempts.default.bond_number",
+    ),
+    "unknown parameter": (
+        lambda d: d["surrogate_ranges"].update(friction=[0, 1]),
+        "surrogate_ranges.friction",
+    ),
+    "no attempts": (lambda d: d.update(calibration_attempts={}), "calibration_attempts"),
+    "attempt name": (
+        lambda d: d["calibration_attempts"].update({"2nd try": d["surrogate_ranges"]}),
+        "calibration_attempts",
+    ),
+    "blank name": (lambda d: d.update(name="  "), "name"),
+    "description not a string": (lambda d: d.update(description=["a", "b"]), "description"),
+    "psd not a mapping": (lambda d: d.update(psd="fine"), "psd"),
     "lognormal gsd <= 1": (
         lambda d: d.update(
             psd={"kind": "lognormal", "median_um": 100, "geometric_std": 0.9, "basis": "volume"}
@@ -105,6 +140,16 @@ BAD = {
             psd={"kind": "lognormal", "median_um": 100, "geometric_std": 1.3, "basis": "mass"}
         ),
         "psd.basis",
+    ),
+    "lognormal missing basis": (
+        lambda d: d.update(psd={"kind": "lognormal", "median_um": 100, "geometric_std": 1.3}),
+        "psd.basis",
+    ),
+    "lognormal zero median": (
+        lambda d: d.update(
+            psd={"kind": "lognormal", "median_um": 0, "geometric_std": 1.3, "basis": "volume"}
+        ),
+        "psd.median_um",
     ),
 }
 
@@ -119,6 +164,7 @@ def test_bad_material_raises_one_clear_error(tmp_path, case):
     assert err.key == key
     assert err.file == str(path)
     assert str(path) in str(err) and key in str(err) and "allowed" in str(err)
+    assert "\n" not in str(err)
 
 
 def test_nonexistent_file(tmp_path):
@@ -144,3 +190,45 @@ def test_lognormal_material(tmp_path):
     assert m.psd.d50 == pytest.approx(140e-6, rel=1e-3)  # truncation is symmetric in log d
     # Hatch-Choate: number median = volume median * exp(-3 ln^2 gsd).
     assert m.psd.d_num50 == pytest.approx(140e-6 * np.exp(-3 * np.log(1.3) ** 2), rel=0.02)
+
+
+def test_schema_describes_every_key_of_the_shipped_files():
+    """Every key of the material schema has a description, every object refuses unknown keys,
+    and the shipped files validate."""
+    from demcal import schemas
+
+    schema = schemas.load("material")
+
+    def walk(spec, where):
+        if isinstance(spec, dict):
+            if spec.get("type") == "object" and "properties" in spec:
+                assert spec.get("additionalProperties") is not None or "allOf" in spec, where
+            for name, sub in spec.get("properties", {}).items():
+                assert "description" in sub, f"{where}.{name}"
+                walk(sub, f"{where}.{name}")
+            for key in ("allOf", "$defs"):
+                parts = spec.get(key, {})
+                for i, sub in enumerate(parts.values() if isinstance(parts, dict) else parts):
+                    walk(sub.get("then", sub), f"{where}.{key}[{i}]")
+
+    walk(schema, "material")
+    assert schema["additionalProperties"] is False
+    for path in CONFIG.glob("*.yaml"):
+        schemas.check(yaml.safe_load(path.read_text()), schema, path)
+
+
+def test_physics_ignores_target_ranges_and_description(tmp_path):
+    """What a heap run depends on (Material.physics) stays put under edits of the rest."""
+    reference = load_material(CONFIG / "limestone.yaml").physics()
+
+    def edit(d):
+        d.update(description="edited", measured_aor=35.0)
+        d["calibration_attempts"]["default"]["bond_number"] = [0.0, 0.5]
+        d["calibration_attempts"]["extra"] = d["surrogate_ranges"]
+        d["surrogate_ranges"]["restitution"] = [0.6, 1.0]
+
+    assert load_material(_write(tmp_path, _with(edit))).physics() == reference
+    integer = _with(lambda d: d["psd"].update(diameters_um=[97.0, 138.0, 194.0]))
+    assert load_material(_write(tmp_path, integer, "b.yaml")).physics() == reference
+    denser = _with(lambda d: d.update(density=2800))
+    assert load_material(_write(tmp_path, denser, "c.yaml")).physics() != reference

@@ -1,0 +1,130 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  A demcal material file (config/materials/<name>.yaml): bulk data, particle size distribution,
+  measured angle of repose and the parameter ranges to calibrate in. Checked by
+  demcal.materials.load_material, which adds what a schema cannot express (strictly increasing
+  PSD diameters, non-decreasing percentages, min <= max in every range, finite numbers).
+  config/README.md documents every key with an example.
+type: object
+additionalProperties: false
+required: [name, density, collision_time, measured_aor, psd, calibration_attempts, surrogate_ranges]
+properties:
+  name:
+    description: Name of the material (used in titles and result files).
+    type: string
+    minLength: 1
+  description:
+    description: Free text (e.g. the product); optional; does not affect any heap run.
+    type: string
+  density:
+    description: Particle (solid) density in kg/m^3.
+    type: number
+    exclusiveMinimum: 0
+  collision_time:
+    description: >
+      Collision time t_c in s of two particles of the smallest diameter; sets the normal
+      stiffness and damping with the restitution e (choose it well below sqrt(d / g)).
+    type: number
+    exclusiveMinimum: 0
+  measured_aor:
+    description: Measured static angle of repose (degrees), the calibration target.
+    type: number
+    exclusiveMinimum: 0
+    exclusiveMaximum: 90
+  psd:
+    description: >
+      Particle size distribution: kind 'table' (measured cumulative volume percentages) or
+      kind 'lognormal' (median and geometric standard deviation).
+    type: object
+    required: [kind]
+    properties:
+      kind:
+        description: "'table' or 'lognormal'."
+        type: string
+        enum: [table, lognormal]
+    allOf:
+      - if: {required: [kind], properties: {kind: {const: table}}}
+        then:
+          description: A table of the cumulative volume distribution Q3(d).
+          type: object
+          additionalProperties: false
+          required: [kind, diameters_um, cumulative_volume_percent]
+          properties:
+            kind: {description: "'table'.", const: table}
+            diameters_um:
+              description: Diameters (micrometres) of the measured points, strictly increasing.
+              type: array
+              minItems: 2
+              items: {type: number, exclusiveMinimum: 0}
+            cumulative_volume_percent:
+              description: >
+                Volume percentage of particles smaller than each diameter, non-decreasing, one
+                per diameter; the first and last segments are extended linearly to 0 and 100 %.
+              type: array
+              minItems: 2
+              items: {type: number, minimum: 0, maximum: 100}
+      - if: {required: [kind], properties: {kind: {const: lognormal}}}
+        then:
+          description: A log-normal distribution, truncated at median x geometric_std^(+-3).
+          type: object
+          additionalProperties: false
+          required: [kind, median_um, geometric_std, basis]
+          properties:
+            kind: {description: "'lognormal'.", const: lognormal}
+            median_um:
+              description: Median diameter in micrometres (of the distribution named by basis).
+              type: number
+              exclusiveMinimum: 0
+            geometric_std:
+              description: Geometric standard deviation (dimensionless).
+              type: number
+              exclusiveMinimum: 1
+            basis:
+              description: "Which distribution the median refers to: 'volume' (d50) or 'number'."
+              type: string
+              enum: [volume, number]
+  calibration_attempts:
+    description: >
+      Named parameter ranges, one GrainLearning study each (the workflow's
+      grainlearning.attempts picks them by name).
+    type: object
+    minProperties: 1
+    propertyNames:
+      description: An attempt name (letters, digits and '_', not starting with a digit).
+      type: string
+      pattern: "^[A-Za-z_][A-Za-z0-9_]*$"
+    additionalProperties: {$ref: "#/$defs/ranges"}
+  surrogate_ranges:
+    description: The box of the surrogate training set and grids (also scales their inputs).
+    $ref: "#/$defs/ranges"
+$defs:
+  ranges:
+    description: "[min, max] of each of the four contact parameters (min <= max)."
+    type: object
+    additionalProperties: false
+    required: [restitution, sliding_friction, rolling_friction, bond_number]
+    properties:
+      restitution:
+        description: Coefficient of restitution e, [min, max] within [0, 1].
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, minimum: 0, maximum: 1}
+      sliding_friction:
+        description: Sliding friction mu_s, [min, max] with min >= 0.
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, minimum: 0}
+      rolling_friction:
+        description: Rolling friction mu_r, [min, max] with min >= 0.
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, minimum: 0}
+      bond_number:
+        description: Bond number Bo, [min, max] with min >= 0 (heap.adhesion_mass defines m_a).
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, minimum: 0}
