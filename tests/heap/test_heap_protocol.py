@@ -122,7 +122,8 @@ def test_time_limits_give_timeout_with_phase():
 
 
 def test_far_too_large_time_step_is_unstable():
-    result = run_heap_test(MATERIAL, BASE, 1, replace(TINY, dt_fraction=3.0))
+    # dt = t_c, the largest time step the schema allows
+    result = run_heap_test(MATERIAL, BASE, 1, replace(TINY, dt_fraction=1.0))
     assert result["status"] == "unstable" and result["aor"] is None
     assert result["reason"].startswith("fill")
     validate_result(result)

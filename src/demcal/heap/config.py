@@ -2,23 +2,50 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
+from demcal import schemas
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, PHYSICAL_LIMITS
 
-REST_CRITERIA = ("elastic", "potential")
+#: The `heap:` section of the workflow config schema (src/demcal/schemas/config.schema.yaml) is
+#: the single source of every default and allowed range of a heap setting; keys that describe
+#: the workflow rather than one run (which scale the answer is for) are not HeapConfig fields.
+WORKFLOW_KEYS = ("reference_scale",)
+_SPEC = {
+    key: spec
+    for key, spec in schemas.section("heap")["properties"].items()
+    if key not in WORKFLOW_KEYS
+}
+_DEFAULTS = {key: spec["default"] for key, spec in _SPEC.items()}
+REST_CRITERIA = tuple(_SPEC["rest_criterion"]["enum"])
 #: Mass m_a in the adhesion limit F_max = Bo g m_a (physics.md): MercuryDPM's CalibrationHeap
 #: passes the d50 diameter as a radius, rho (4/3) pi d50^3; the textbook one is rho pi d50^3 / 6.
-ADHESION_MASSES = ("mercurydpm", "d50_particle")
+ADHESION_MASSES = tuple(_SPEC["adhesion_mass"]["enum"])
+#: Fields that limit how a run is carried out on this machine but not what it computes: they are
+#: left out of the run-cache key (docs/heap_test.md).
+NOT_PHYSICS = ("max_wall_time", "snapshot")
+
+
+def _typed(key: str, value):
+    """A schema-valid value as the field's Python type (8 and 8.0 are the same setting)."""
+    kind = _SPEC[key].get("type")
+    if kind == "number":
+        return float(value)
+    if kind == "integer":
+        return int(value)
+    return value
 
 
 @dataclass(frozen=True)
 class HeapConfig:
     """How one heap test is built and run (see docs/heap_test.md).
+
+    Defaults and allowed ranges are those of the config schema's `heap:` section.
 
     size_factor      f in R = max(f d_num50, 3 d50, d_max)
     dt_fraction      time step dt = collision_time * dt_fraction
@@ -34,92 +61,93 @@ class HeapConfig:
                      code's, 8x) or "d50_particle" (rho pi d50^3 / 6)
     threads          numba threads of the DEM engine
     snapshot         write a VTK file and a PNG of the final heap
+
+    >>> HeapConfig(size_factor=3).size_factor, HeapConfig().max_sim_time
+    (3.0, 1.0)
     """
 
-    size_factor: float = 8.0
-    dt_fraction: float = 0.05
-    check_interval: int = 1000
-    rest_ratio: float = 0.01
-    rest_criterion: str = "elastic"
-    solid_fraction: float = 0.3
-    measure_window: float = 0.05
-    max_sim_time: float = 5.0
-    max_wall_time: float = 3600.0
-    max_overlap_fraction: float = 0.5
-    adhesion_mass: str = "mercurydpm"
-    threads: int = 1
+    size_factor: float = float(_DEFAULTS["size_factor"])
+    dt_fraction: float = float(_DEFAULTS["dt_fraction"])
+    check_interval: int = int(_DEFAULTS["check_interval"])
+    rest_ratio: float = float(_DEFAULTS["rest_ratio"])
+    rest_criterion: str = _DEFAULTS["rest_criterion"]
+    solid_fraction: float = float(_DEFAULTS["solid_fraction"])
+    measure_window: float = float(_DEFAULTS["measure_window"])
+    max_sim_time: float = float(_DEFAULTS["max_sim_time"])
+    max_wall_time: float = float(_DEFAULTS["max_wall_time"])
+    max_overlap_fraction: float = float(_DEFAULTS["max_overlap_fraction"])
+    adhesion_mass: str = _DEFAULTS["adhesion_mass"]
+    threads: int = int(_DEFAULTS["threads"])
     snapshot: bool = False
 
     def __post_init__(self) -> None:
         self.validate()
+        for f in fields(self):
+            if f.name in _SPEC:
+                object.__setattr__(self, f.name, _typed(f.name, getattr(self, f.name)))
 
     def validate(
         self, file: object = "<heap config>", key_name: Callable[[str], str] = str
     ) -> None:
         """Raise ConfigError for the first invalid field; key_name maps a field to its key."""
-
-        def bad(name: str, allowed: str):
-            raise ConfigError(file, key_name(name), getattr(self, name), allowed)
-
-        def number(name: str, lo: float, hi: float = np.inf, lo_open: bool = True) -> None:
-            v = getattr(self, name)
-            if (
-                not isinstance(v, int | float)
-                or isinstance(v, bool)
-                or not np.isfinite(v)
-                or v < lo
-                or v > hi
-                or (lo_open and v == lo)
-            ):
-                op = ">" if lo_open else ">="
-                bad(name, f"a number {op} {lo}" + (f" and <= {hi}" if np.isfinite(hi) else ""))
-
-        number("size_factor", 0.0)
-        number("dt_fraction", 0.0)
-        number("rest_ratio", 0.0)
-        number("solid_fraction", 0.0, 0.5)
-        number("measure_window", 0.0, lo_open=False)
-        number("max_sim_time", 0.0)
-        number("max_wall_time", 0.0)
-        number("max_overlap_fraction", 0.0, 1.0)
-        for name in ("check_interval", "threads"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
-                bad(name, "an integer >= 1")
-        if self.rest_criterion not in REST_CRITERIA:
-            bad("rest_criterion", " or ".join(REST_CRITERIA))
-        if self.adhesion_mass not in ADHESION_MASSES:
-            bad("adhesion_mass", " or ".join(ADHESION_MASSES))
-        if not isinstance(self.snapshot, bool):
-            bad("snapshot", "true or false")
+        check_settings({f.name: getattr(self, f.name) for f in fields(self)}, file, key_name)
 
     @classmethod
     def from_mapping(
-        cls, mapping: dict, file: object = "<heap config>", key: str = "heap"
+        cls, mapping: Mapping, file: object = "<heap config>", key: str = "heap"
     ) -> HeapConfig:
-        """Build from a config mapping (e.g. the workflow's `heap:` section); unknown keys fail."""
-        if not isinstance(mapping, dict):
+        """Build from a config mapping (e.g. the workflow's `heap:` section): unknown keys and
+        bad values fail naming `file` and `key.<name>`; workflow-level keys (reference_scale)
+        are checked and then ignored; missing keys take the schema's defaults."""
+        if not isinstance(mapping, Mapping):
             raise ConfigError(file, key, mapping, "a mapping of heap settings")
-        names = [f.name for f in fields(cls)]
-        for k, v in mapping.items():
-            if k not in names:
-                raise ConfigError(file, f"{key}.{k}", v, f"one of {', '.join(names)}")
-        defaults = cls()
-        values = {n: mapping.get(n, getattr(defaults, n)) for n in names}
-        # Validate on an unchecked instance so the error names this file and key.
-        obj = object.__new__(cls)
-        for n, v in values.items():
-            object.__setattr__(obj, n, v)
-        obj.validate(file, lambda name: f"{key}.{name}")
-        return cls(**values)
+        values = check_settings(mapping, file, lambda name: f"{key}.{name}")
+        return cls(**{k: v for k, v in values.items() if k not in WORKFLOW_KEYS})
 
     def as_dict(self) -> dict:
         return asdict(self)
 
+    def physics_dict(self) -> dict:
+        """The settings that decide what a run computes (all but NOT_PHYSICS): the run cache
+        keys on these."""
+        return {k: v for k, v in asdict(self).items() if k not in NOT_PHYSICS}
+
     def adhesion_reference_mass(self, density: float, d50: float) -> float:
-        """m_a of F_max = Bo g m_a for this config's `adhesion_mass` definition (kg)."""
+        """m_a of F_max = Bo g m_a for this config's `adhesion_mass` definition (kg).
+
+        >>> m = HeapConfig(adhesion_mass="mercurydpm").adhesion_reference_mass(1.0, 1.0)
+        >>> m / HeapConfig(adhesion_mass="d50_particle").adhesion_reference_mass(1.0, 1.0)
+        8.0
+        """
         radius = d50 if self.adhesion_mass == "mercurydpm" else 0.5 * d50
         return density * 4.0 / 3.0 * np.pi * radius**3
+
+
+def defaults() -> dict:
+    """Default of every HeapConfig field (the schema's, plus snapshot = False)."""
+    return HeapConfig().as_dict()
+
+
+def check_settings(
+    values: Mapping, file: object = "<heap config>", key_name: Callable[[str], str] = str
+) -> dict:
+    """Validate heap settings (any of the schema's `heap:` keys, plus `snapshot`) with the config
+    schema and return them completed with the defaults, as the fields' types. The first problem
+    raises one ConfigError naming file, key_name(key), the value and what is allowed."""
+    values = dict(values)
+    snapshot = values.pop("snapshot", False)
+    schemas.check_section("heap", values, file, key_name)
+    # JSON schema has no notion of a finite number: nan > 0 is not an error there.
+    for name, value in values.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(file, key_name(name), value, schemas.allowed(_SPEC[name]))
+    if not isinstance(snapshot, bool):
+        raise ConfigError(file, key_name("snapshot"), snapshot, "true or false")
+    merged = {**_DEFAULTS, **values}
+    return {
+        **{k: _typed(k, v) if k in _SPEC else v for k, v in merged.items()},
+        "snapshot": snapshot,
+    }
 
 
 def validate_parameters(
