@@ -57,6 +57,13 @@ def test_parameters_at_the_limits_are_accepted():
         ("max_wall_time", 0),
         ("threads", 0),
         ("max_overlap_fraction", 2.0),
+        ("dt_fraction", 1.5),
+        ("max_sim_time", float("nan")),
+        ("max_wall_time", float("inf")),
+        ("size_factor", True),
+        ("adhesion_mass", "grams"),
+        ("adhesion_mass", "MercuryDPM"),
+        ("snapshot", "yes"),
     ],
 )
 def test_bad_heap_config(field, value):
@@ -66,6 +73,16 @@ def test_bad_heap_config(field, value):
     with pytest.raises(ConfigError) as info:
         HeapConfig.from_mapping({field: value}, "config/config.yaml", "heap")
     assert info.value.key == f"heap.{field}" and info.value.file == "config/config.yaml"
+    assert "\n" not in str(info.value) and "allowed" in str(info.value)
+
+
+def test_unknown_adhesion_mass_names_the_key_and_the_choices():
+    with pytest.raises(ConfigError) as info:
+        HeapConfig.from_mapping({"adhesion_mass": "grams"}, "config/config.yaml", "heap")
+    assert str(info.value) == (
+        "config/config.yaml: key 'heap.adhesion_mass' has value 'grams'; "
+        "allowed: one of mercurydpm, d50_particle"
+    )
 
 
 def test_heap_config_from_mapping():
@@ -75,6 +92,11 @@ def test_heap_config_from_mapping():
     with pytest.raises(ConfigError) as info:
         HeapConfig.from_mapping({"sise_factor": 8})
     assert info.value.key == "heap.sise_factor"
+    # the workflow's whole heap: section is accepted; reference_scale is not a run setting
+    assert HeapConfig.from_mapping({"reference_scale": 15, "size_factor": 8}) == HeapConfig()
+    with pytest.raises(ConfigError) as info:
+        HeapConfig.from_mapping({"reference_scale": 0})
+    assert info.value.key == "heap.reference_scale"
 
 
 def _result(**change):
@@ -104,7 +126,14 @@ def _result(**change):
 def test_read_result_accepts_a_valid_file(tmp_path):
     path = tmp_path / "run.json"
     path.write_text(json.dumps(_result()))
-    assert read_result(path)["aor"] == 31.2
+    assert read_result(path)["aor"] == 31.2  # also without the fields added in version 1
+    new_fields = {"limit": None, "startup_time": 0.4, "engine_hash": "22a5f02907b6c422"}
+    path.write_text(json.dumps(_result(**new_fields)))
+    assert read_result(path)["startup_time"] == 0.4
+    for limit in ("max_sim_time", "max_wall_time"):
+        timeout = _result(status="timeout", limit=limit, aor=None, aor_first=None)
+        path.write_text(json.dumps({**timeout, "aor_profile": None}))
+        assert read_result(path)["limit"] == limit
 
 
 @pytest.mark.parametrize(
@@ -118,6 +147,11 @@ def test_read_result_accepts_a_valid_file(tmp_path):
         json.dumps(_result(status="crashed")),
         json.dumps(_result(status="timeout")),  # a failed run must not carry an AoR
         json.dumps(_result(aor="31")),
+        json.dumps(_result(limit="max_wall_time")),  # a limit without a timeout
+        json.dumps(
+            _result(status="timeout", limit="patience", aor=None, aor_first=None, aor_profile=None)
+        ),
+        json.dumps(_result(startup_time="slow")),
     ],
     ids=[
         "truncated",
@@ -128,6 +162,9 @@ def test_read_result_accepts_a_valid_file(tmp_path):
         "status",
         "aor-on-fail",
         "aor-type",
+        "limit-on-ok",
+        "unknown-limit",
+        "startup-type",
     ],
 )
 def test_read_result_rejects_bad_files(tmp_path, text):

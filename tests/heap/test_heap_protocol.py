@@ -40,6 +40,7 @@ def test_baseline_run_is_ok_and_valid(baseline):
     total = sum(result["sim_time"][k] for k in ("fill", "settle", "measure"))
     assert result["sim_time"]["total"] == pytest.approx(total)
     assert result["particle_timesteps_per_second"] > 0
+    assert result["limit"] is None and result["startup_time"] >= 0
 
 
 def test_casing_removed_only_after_rest(baseline):
@@ -112,13 +113,15 @@ def test_frictionless_heap_spreads(tmp_path):
 def test_time_limits_give_timeout_with_phase():
     result = run_heap_test(MATERIAL, BASE, 1, replace(TINY, max_sim_time=0.003))
     assert result["status"] == "timeout" and result["phase"] == "fill"
-    assert "max_sim_time" in result["reason"]
+    assert "max_sim_time" in result["reason"] and result["limit"] == "max_sim_time"
     assert result["sim_time"]["fill"] == pytest.approx(result["sim_time"]["total"])
     assert result["sim_time"]["fill"] > 0.003
     assert result["aor"] is None and result["aor_first"] is None
     validate_result(result)
     wall = run_heap_test(MATERIAL, BASE, 1, replace(TINY, max_wall_time=1e-6))
     assert wall["status"] == "timeout" and "max_wall_time" in wall["reason"]
+    assert wall["limit"] == "max_wall_time"
+    validate_result(wall)
 
 
 def test_far_too_large_time_step_is_unstable():

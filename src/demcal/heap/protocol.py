@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from demcal import __version__
+from demcal import __version__, fingerprint
 from demcal.heap.config import HeapConfig, validate_parameters
 from demcal.heap.geometry import HeapGeometry, insert_particles
 from demcal.heap.measure import aor_center_of_mass, aor_profile
@@ -30,11 +30,12 @@ logger = logging.getLogger("demcal.heap")
 
 
 class _Stop(Exception):
-    """Ends a run early with a status (timeout or unstable); caught in run_heap_test."""
+    """Ends a run early with a status (timeout or unstable); caught in run_heap_test. `limit`
+    names the limit of a timeout (max_sim_time or max_wall_time)."""
 
-    def __init__(self, status: str, reason: str):
+    def __init__(self, status: str, reason: str, limit: str | None = None):
         super().__init__(reason)
-        self.status, self.reason = status, reason
+        self.status, self.reason, self.limit = status, reason, limit
 
 
 class _Run:
@@ -77,12 +78,14 @@ class _Run:
                 "timeout",
                 f"{self.phase}: simulated time {sim.time:.4g} s exceeds "
                 f"max_sim_time {cfg.max_sim_time} s",
+                "max_sim_time",
             )
         wall = time.perf_counter() - self.wall_start
         if wall > cfg.max_wall_time:
             raise _Stop(
                 "timeout",
                 f"{self.phase}: wall time {wall:.1f} s exceeds max_wall_time {cfg.max_wall_time} s",
+                "max_wall_time",
             )
         return sim.n_particles == 0 or e.kinetic < cfg.rest_ratio * reference
 
@@ -93,6 +96,83 @@ class _Run:
             at_rest = self.advance()
             if at_rest and self.sim.time - self.phase_start >= self.rest_time:
                 return self.sim.time - self.phase_start
+
+
+def contact_model(material: Material, parameters: dict, config: HeapConfig):
+    """The heap test's `ContactModel`: k and gamma from the collision time and e for two
+    particles of the smallest PSD diameter (m_ref = rho pi d_min^3 / 6); adhesion limit
+    F_max = Bo g m_a with m_a from `config.adhesion_mass` (`HeapConfig.adhesion_reference_mass`:
+    rho 4/3 pi d50^3 for "mercurydpm", 8x rho pi d50^3 / 6 of "d50_particle")."""
+    from demcal.dem import ContactModel
+
+    psd = material.psd
+    return ContactModel.from_collision(
+        collision_time=material.collision_time,
+        restitution=parameters["restitution"],
+        reference_mass=material.particle_mass(psd.d_min),
+        sliding_friction=parameters["sliding_friction"],
+        rolling_friction=parameters["rolling_friction"],
+        adhesion_force=parameters["bond_number"]
+        * GRAVITY
+        * config.adhesion_reference_mass(material.density, psd.d50),
+    )
+
+
+def warm_up_engine(threads: int = 1) -> float:
+    """Compile or load from numba's cache every kernel a heap run uses, so that the stepping
+    that follows measures the engine alone; return the seconds it took.
+
+    Uses `demcal.dem.warm_up` when the engine offers one; otherwise runs two touching,
+    adhesive particles on a rough pedestal inside a casing for a few steps (with a neighbour
+    rebuild and the energies), then without the casing and with the deletion plane, as a heap
+    run does. Within one process only the first call compiles or loads anything.
+    """
+    import inspect
+
+    import demcal.dem as dem
+
+    start = time.perf_counter()
+    hook = getattr(dem, "warm_up", None)
+    if callable(hook):
+        if "threads" in inspect.signature(hook).parameters:
+            hook(threads=threads)
+        else:
+            hook()
+        return time.perf_counter() - start
+    radius, density, t_c = 1e-4, 2500.0, 1e-5
+    mass = density * np.pi * (2 * radius) ** 3 / 6.0
+    model = dem.ContactModel.from_collision(
+        collision_time=t_c,
+        restitution=0.5,
+        reference_mass=mass,
+        sliding_friction=0.5,
+        rolling_friction=0.1,
+        adhesion_force=GRAVITY * mass,
+    )
+    walls = dem.Walls(
+        planes=(),
+        pedestal=dem.Pedestal(radius=4 * radius, sliding_friction=1.0, rolling_friction=1.0),
+        casing=dem.Casing(radius=4 * radius),
+    )
+    positions = [[-0.99 * radius, 0.0, radius], [0.99 * radius, 0.0, radius]]
+    sim = dem.Simulation(
+        positions,
+        [radius, radius],
+        density,
+        model,
+        walls,
+        t_c / 20,
+        gravity=(0.0, 0.0, -GRAVITY),
+        threads=threads,
+        velocities=[[0.0, 0.0, -0.5], [0.0, 0.0, 0.0]],
+    )
+    sim.run(10)
+    sim.energies()
+    sim.remove_casing()
+    sim.set_deletion_plane(z=0.0)
+    sim.run(10)
+    sim.energies()
+    return time.perf_counter() - start
 
 
 def _measure(sim, radius: float) -> tuple[float, float | None]:
@@ -113,13 +193,15 @@ def run_heap_test(
 ) -> dict:
     """Run one heap test and return its result mapping (format demcal-heap-result/1).
 
-    Contact model: k and gamma from material.collision_time and e for two particles of the
-    smallest PSD diameter (m_ref); adhesion F_max = Bo g m_a with m_a from
-    config.adhesion_mass (default MercuryDPM's rho 4/3 pi d50^3);
-    pedestal friction max(1, mu_s), max(1, mu_r); casing frictionless. Timeouts, blow-ups and
-    unexpected exceptions become statuses `timeout`, `unstable`, `error` (never raised); only
-    invalid parameters raise ConfigError. With `snapshot_dir` (and config.snapshot) the final
-    heap is written there as heap.vtp and heap.png.
+    Contact model: `contact_model` (k and gamma from material.collision_time and e for two
+    particles of the smallest PSD diameter; adhesion F_max = Bo g m_a with m_a from
+    config.adhesion_mass, default MercuryDPM's rho 4/3 pi d50^3); pedestal friction
+    max(1, mu_s), max(1, mu_r); casing frictionless. Timeouts, blow-ups and unexpected
+    exceptions become statuses `timeout`, `unstable`, `error` (never raised); only invalid
+    parameters raise ConfigError. With `snapshot_dir` (and config.snapshot) the final
+    heap is written there as heap.vtp and heap.png. The engine is warmed up first
+    (`warm_up_engine`, field `startup_time`), so `particle_timesteps_per_second` counts time
+    stepping only; a timeout names its limit in `limit`.
     """
     config = config or HeapConfig()
     params = validate_parameters(parameters)
@@ -143,6 +225,8 @@ def run_heap_test(
         "sim_time": {"fill": 0.0, "settle": 0.0, "measure": 0.0, "total": 0.0},
         "wall_time": 0.0,
         "particle_timesteps_per_second": 0.0,
+        "startup_time": 0.0,
+        "limit": None,
         "steps": 0,
         "geometry": {
             "pedestal_radius": geometry.radius,
@@ -156,25 +240,19 @@ def run_heap_test(
         "material": {"name": material.name, "path": material.path},
         "heap_config": config.as_dict(),
         "demcal_version": __version__,
+        "engine_hash": fingerprint.engine_hash(),
     }
     run = None
     try:
-        from demcal.dem import Casing, ContactModel, Pedestal, Simulation, Walls
+        from demcal.dem import Casing, Pedestal, Simulation, Walls
 
+        # JIT compilation or numba-cache loading is startup, not engine speed.
+        result["startup_time"] = warm_up_engine(config.threads)
         packing = insert_particles(psd, geometry, config.solid_fraction, int(seed))
         result["particles_inserted"] = len(packing.radii)
         result["geometry"]["fill_height"] = packing.height
         mu_s, mu_r = params["sliding_friction"], params["rolling_friction"]
-        model = ContactModel.from_collision(
-            collision_time=material.collision_time,
-            restitution=params["restitution"],
-            reference_mass=material.particle_mass(psd.d_min),
-            sliding_friction=mu_s,
-            rolling_friction=mu_r,
-            adhesion_force=params["bond_number"]
-            * GRAVITY
-            * config.adhesion_reference_mass(material.density, psd.d50),
-        )
+        model = contact_model(material, params, config)
         walls = Walls(
             planes=(),
             pedestal=Pedestal(
@@ -221,7 +299,7 @@ def run_heap_test(
         if config.snapshot and snapshot_dir is not None:
             result["snapshot"] = _write_snapshot(sim, geometry.radius, result, snapshot_dir)
     except _Stop as stop:
-        result.update(status=stop.status, reason=stop.reason)
+        result.update(status=stop.status, reason=stop.reason, limit=stop.limit)
         result["sim_time"][run.phase] = run.sim.time - run.phase_start
     except Exception as exc:  # a failed run is data: record it, do not crash
         where = traceback.extract_tb(exc.__traceback__)[-1]

@@ -1,4 +1,10 @@
-"""The run result file (`demcal-heap-result/1` JSON): required fields and a validating reader."""
+"""The run result file (`demcal-heap-result/1` JSON): required fields and a validating reader.
+
+Fields added within format version 1 are optional for readers, so older files stay valid:
+`limit` (which limit a `timeout` hit: "max_sim_time" or "max_wall_time"; null otherwise),
+`startup_time` (s of kernel compilation or cache loading before the stepping) and
+`engine_hash` (`demcal.fingerprint.engine_hash()` of the code that computed the run).
+"""
 
 from __future__ import annotations
 
@@ -13,8 +19,10 @@ FORMAT = "demcal-heap-result/1"
 STATUSES = ("ok", "timeout", "unstable", "error")
 PHASES = ("insert", "fill", "settle", "measure", "done")
 AOR_FIELDS = ("aor", "aor_first", "aor_profile")
+#: The limits whose excess ends a run with status `timeout` (field `limit`).
+LIMITS = ("max_sim_time", "max_wall_time")
 #: Fields that differ between two runs of the same inputs (everything else must be identical).
-WALL_CLOCK_FIELDS = ("wall_time", "particle_timesteps_per_second")
+WALL_CLOCK_FIELDS = ("wall_time", "particle_timesteps_per_second", "startup_time")
 REQUIRED = (
     "format",
     "status",
@@ -26,7 +34,8 @@ REQUIRED = (
     "particles_inserted",
     "particles_kept",
     "sim_time",
-    *WALL_CLOCK_FIELDS,
+    "wall_time",
+    "particle_timesteps_per_second",
     "material",
     "heap_config",
     "demcal_version",
@@ -71,6 +80,11 @@ def validate_result(data: object, source: object = "<result>") -> dict:
     for key in ("particles_inserted", "particles_kept"):
         if not isinstance(data[key], int) or isinstance(data[key], bool) or data[key] < 0:
             fail(f"{key} must be an integer >= 0")
+    limit = data.get("limit")
+    if limit is not None and (data["status"] != "timeout" or limit not in LIMITS):
+        fail(f"limit {limit!r} must be null, or one of {', '.join(LIMITS)} with status timeout")
+    if not _number_or_null(data.get("startup_time")):
+        fail("startup_time must be a number")
     if not isinstance(data["sim_time"], dict) or "total" not in data["sim_time"]:
         fail("sim_time must be a mapping with a 'total'")
     if not isinstance(data["heap_config"], dict) or not isinstance(data["material"], dict):
