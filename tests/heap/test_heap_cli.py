@@ -98,17 +98,51 @@ def test_cli_takes_a_row_of_a_sample_file(tmp_path):
         (["--check-interval", "0"], "--check-interval"),
         (["--measure-window", "-1"], "--measure-window"),
         (["--threads", "0"], "--threads"),
+        (["--adhesion-mass", "grams"], "--adhesion-mass"),
+        (["--rest-criterion", "sleepy"], "--rest-criterion"),
+        (["--solid-fraction", "0.9"], "--solid-fraction"),
+        (["--size-factor", "big"], "--size-factor"),
+        (["--max-sim-time", "nan"], "--max-sim-time"),
+        (["--check-interval", "2.5"], "--check-interval"),
+        (["--max-overlap-fraction", "0"], "--max-overlap-fraction"),
+        (["--bond-number", "strong"], "--bond-number"),
+        (["--seed", "-1"], "--seed"),
+        (["--seed", "one"], "--seed"),
     ],
 )
 def test_cli_rejects_bad_values_and_writes_nothing(tmp_path, capsys, argv, key):
     out = tmp_path / "run.json"
+    store = tmp_path / "store"
     base = dict(zip(PARAMS[::2], PARAMS[1::2], strict=True))
     base.update(dict(zip(argv[::2], argv[1::2], strict=True)))
     flat = [x for pair in base.items() for x in pair]
-    code = main(["heap", "--material", LIMESTONE, *TINY, *flat, "--out", str(out), "--quiet"])
-    assert code == 2 and not out.exists()
+    argv = ["heap", "--material", LIMESTONE, *TINY, *flat, "--out", str(out), "--quiet"]
+    code = main([*argv, "--cache-dir", str(store)])
+    assert code == 2 and not out.exists() and not store.exists()
     err = capsys.readouterr().err
     assert key in err and "allowed" in err
+    assert err.count("\n") == 1  # one line, no traceback, no usage text
+
+
+def test_bad_adhesion_mass_message(tmp_path, capsys):
+    out = tmp_path / "run.json"
+    argv = ["heap", "--material", LIMESTONE, *PARAMS, "--adhesion-mass", "grams"]
+    assert main([*argv, "--out", str(out)]) == 2 and not out.exists()
+    assert capsys.readouterr().err == (
+        "demcal heap: error: command line: key '--adhesion-mass' has value 'grams'; "
+        "allowed: one of mercurydpm, d50_particle\n"
+    )
+    assert main([*argv[:-1], "0.7", "--out", str(out)]) == 2
+    assert "key '--adhesion-mass' has value '0.7'" in capsys.readouterr().err
+
+
+def test_cli_adhesion_mass_reaches_the_result(tmp_path):
+    out = tmp_path / "run.json"
+    argv = ["heap", "--material", LIMESTONE, *PARAMS, *TINY, "--max-sim-time", "0.002"]
+    assert main([*argv, "--adhesion-mass", "d50_particle", "--quiet", "--out", str(out)]) == 0
+    result = read_result(out)
+    assert result["heap_config"]["adhesion_mass"] == "d50_particle"
+    assert result["status"] == "timeout" and result["limit"] == "max_sim_time"
 
 
 def test_cli_input_errors(tmp_path, capsys):
@@ -184,8 +218,14 @@ def test_help_names_every_option_with_its_unit(capsys):
         "--max-wall-time",
         "--threads",
         "--rest-criterion",
+        "--adhesion-mass",
+        "--max-overlap-fraction",
+        "--rest-ratio",
+        "--solid-fraction",
+        "--cache-dir",
     ):
         assert option in text
+    assert "mercurydpm" in text and "d50_particle" in text
     assert "seconds" in text and "dimensionless" in text
 
 

@@ -87,6 +87,14 @@ WORKFLOW_CASES = [
         "cumulative_volume_percent",
     ),
     ("negative-aor", LIMESTONE, "measured_aor", -5, "measured_aor"),
+    (
+        "material-range-of-three",
+        LIMESTONE,
+        "surrogate_ranges.bond_number",
+        [0, 0.5, 1],
+        "bond_number",
+    ),
+    ("material-psd-kind", LIMESTONE, "psd.kind", "weibull", "psd.kind"),
 ]
 
 
@@ -138,6 +146,8 @@ CLI_CASES = [
     ("negative-sliding-friction", ["--sliding-friction", "-0.1"], "sliding"),
     ("negative-bond-number", ["--bond-number", "-1"], "bond"),
     ("size-factor-zero", ["--size-factor", "0"], "size"),
+    ("unknown-adhesion-mass", ["--adhesion-mass", "grams"], "--adhesion-mass"),
+    ("size-factor-text", ["--size-factor", "big"], "--size-factor"),
     ("missing-material", ["--material", "config/materials/granite.yaml"], "granite"),
 ]
 

@@ -3,8 +3,17 @@
 Snakemake marks a job's output incomplete while the job runs and, after a hard kill, cannot
 tell a run that finished in its last moments from one that did not: `--rerun-incomplete` then
 deletes and redoes it. The store lets `demcal heap` hand back such a run instead of computing
-it again, so a completed DEM run is never recomputed. Results with status `error` (a defect of
-the code, not an outcome of the physics) are not stored, so they are retried.
+it again, so a completed DEM run is never recomputed.
+
+The key (`run_key`) is built from what decides a run's numbers only: the material's physics
+(density, collision time, PSD; not its name, description, measured AoR or parameter ranges), the
+four parameters, the packing seed, the heap settings except `max_wall_time` and `snapshot`, and
+the fingerprint of the engine's source (`demcal.fingerprint.engine_hash`). Editing a material
+file's target or ranges therefore keeps every stored run; changing the engine's code retires
+them all.
+
+Not stored (`reusable`): status `error` (a defect of the code, retried) and timeouts on
+`max_wall_time` (a loaded machine, not the physics); a timeout on `max_sim_time` is stored.
 """
 
 from __future__ import annotations
@@ -13,38 +22,53 @@ import hashlib
 import json
 from pathlib import Path
 
-from demcal import __version__
+from demcal import fingerprint
 from demcal.errors import ResultFileError
 from demcal.heap.config import HeapConfig
 from demcal.heap.result import read_result
 from demcal.io import write_json_atomic
+from demcal.materials import Material
 
 
-def run_key(material_path: str | Path, parameters: dict, seed: int, config: HeapConfig) -> str:
-    """sha256 of the material file's bytes, the parameters, the seed, the heap config and the
-    demcal version: two runs with the same key give the same result."""
-    material = hashlib.sha256(Path(material_path).read_bytes()).hexdigest()
+def run_key(material: Material, parameters: dict, seed: int, config: HeapConfig) -> str:
+    """sha256 (hex) of the material's physics, the parameters, the seed, the heap settings
+    that decide the numbers (all but max_wall_time and snapshot) and the engine hash: two runs
+    with the same key give the same result."""
     payload = {
-        "material": material,
-        "parameters": {k: float(v) for k, v in parameters.items()},
+        "material": material.physics(),
+        "parameters": {k: float(v) for k, v in sorted(parameters.items())},
         "seed": int(seed),
-        "heap_config": config.as_dict(),
-        "demcal_version": __version__,
+        "heap_config": config.physics_dict(),
+        "engine": fingerprint.engine_hash(),
     }
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 
+def reusable(result: dict) -> bool:
+    """Whether a result may be handed back for a later run with the same key: not an `error`,
+    and not a timeout unless it was on simulated time."""
+    status = result.get("status")
+    if status == "error":
+        return False
+    return status != "timeout" or result.get("limit") == "max_sim_time"
+
+
 def lookup(cache_dir: str | Path, key: str) -> dict | None:
-    """The stored result for `key`, or None (also for an unreadable entry, which is redone)."""
+    """The stored result for `key`, or None (also for an unreadable or non-reusable entry,
+    which is redone)."""
     path = Path(cache_dir) / f"{key}.json"
     if not path.is_file():
         return None
     try:
-        return read_result(path)
+        result = read_result(path)
     except ResultFileError:
         return None
+    return result if reusable(result) else None
 
 
-def store(cache_dir: str | Path, key: str, result: dict) -> None:
-    if result["status"] != "error":
-        write_json_atomic(Path(cache_dir) / f"{key}.json", result)
+def store(cache_dir: str | Path, key: str, result: dict) -> bool:
+    """Keep `result` under `key` if it is `reusable`; return whether it was stored."""
+    if not reusable(result):
+        return False
+    write_json_atomic(Path(cache_dir) / f"{key}.json", result)
+    return True
