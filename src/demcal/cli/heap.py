@@ -11,72 +11,64 @@ import logging
 import sys
 from pathlib import Path
 
+from demcal import schemas
 from demcal.errors import ConfigError
 from demcal.heap.config import ADHESION_MASSES, REST_CRITERIA, defaults
 from demcal.parameters import PARAMETERS
 
-#: Heap setting (HeapConfig field, schema key) -> (CLI option, metavar, type, help).
+#: Heap setting (HeapConfig field, schema key) -> (CLI option, metavar, help); the default and
+#: the type (number, integer, string) come from the config schema.
 SETTINGS = {
     "size_factor": (
         "--size-factor",
         "F",
-        "number",
         "size factor f: pedestal radius R = max(f d_num50, 3 d50, d_max) (dimensionless)",
     ),
     "dt_fraction": (
         "--dt-fraction",
         "X",
-        "number",
         "time step as a fraction of the collision time (dt = X t_c)",
     ),
     "check_interval": (
         "--check-interval",
         "STEPS",
-        "integer",
         "time steps between energy checks (rest test, limits, log line)",
     ),
-    "rest_ratio": ("--rest-ratio", "X", "number", "at rest when E_kin < X * E_ref (dimensionless)"),
+    "rest_ratio": ("--rest-ratio", "X", "at rest when E_kin < X * E_ref (dimensionless)"),
     "rest_criterion": (
         "--rest-criterion",
         "{" + ",".join(REST_CRITERIA) + "}",
-        "string",
         "E_ref: elastic energy of the contacts or potential energy m g z",
     ),
     "solid_fraction": (
         "--solid-fraction",
         "X",
-        "number",
         "inserted solid volume / casing volume pi R^2 H",
     ),
     "measure_window": (
         "--measure-window",
         "S",
-        "number",
         "simulated seconds of repeated AoR measurement after the first rest",
     ),
     "max_sim_time": (
         "--max-sim-time",
         "S",
-        "number",
         "limit on simulated time in seconds (exceeded: status timeout)",
     ),
     "max_wall_time": (
         "--max-wall-time",
         "S",
-        "number",
         "limit on wall-clock time in seconds "
         "(exceeded: status timeout, never kept in the run cache)",
     ),
     "max_overlap_fraction": (
         "--max-overlap-fraction",
         "X",
-        "number",
         "overlap / smaller radius beyond which the run is unstable (dimensionless)",
     ),
     "adhesion_mass": (
         "--adhesion-mass",
         "{" + ",".join(ADHESION_MASSES) + "}",
-        "string",
         "m_a of the adhesion limit F_max = Bo g m_a: mercurydpm = rho 4/3 pi d50^3 "
         "(MercuryDPM's CalibrationHeap, Bond numbers transfer unchanged), "
         "d50_particle = rho pi d50^3 / 6 (8x less force)",
@@ -84,7 +76,6 @@ SETTINGS = {
     "threads": (
         "--threads",
         "N",
-        "integer",
         "numba threads of the DEM engine (1 for workflow jobs)",
     ),
 }
@@ -183,7 +174,8 @@ def register(subparsers) -> None:
     )
     g.add_argument("--run", type=_integer, metavar="I", help="row index `run` in --samples")
     h = p.add_argument_group("heap test settings")
-    for name, (option, metavar, kind, text) in SETTINGS.items():
+    for name, (option, metavar, text) in SETTINGS.items():
+        kind = schemas.section("heap")["properties"][name]["type"]
         h.add_argument(
             option, dest=name, type=_TYPES[kind], default=default[name], metavar=metavar, help=text
         )
