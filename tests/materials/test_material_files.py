@@ -232,3 +232,27 @@ def test_physics_ignores_target_ranges_and_description(tmp_path):
     assert load_material(_write(tmp_path, integer, "b.yaml")).physics() == reference
     denser = _with(lambda d: d.update(density=2800))
     assert load_material(_write(tmp_path, denser, "c.yaml")).physics() != reference
+
+
+def test_config_readme_documents_every_material_key_and_its_examples_load(tmp_path):
+    import re
+
+    from demcal import schemas
+
+    text = (CONFIG.parents[1] / "config" / "README.md").read_text()
+    section = text[text.index("## Material file keys") :]
+    schema = schemas.load("material")
+    keys = list(schema["properties"])
+    for branch in schema["properties"]["psd"]["allOf"]:
+        keys += [f"psd.{k}" for k in branch["then"]["properties"] if k != "kind"]
+    keys += list(schema["$defs"]["ranges"]["properties"])
+    for key in keys:
+        assert f"`{key}`" in section, key
+    table, lognormal = re.findall(r"```yaml\n(.*?)```", section, re.S)
+    full = yaml.safe_load(table)
+    assert (
+        load_material(_write(tmp_path, full)).physics()
+        == load_material(CONFIG / "limestone.yaml").physics()
+    )
+    full["psd"] = yaml.safe_load(lognormal)["psd"]
+    assert isinstance(load_material(_write(tmp_path, full, "ln.yaml")).psd, LogNormalPSD)
