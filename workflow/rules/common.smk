@@ -81,18 +81,6 @@ HEAP = config["heap"]
 GL = config["grainlearning"]
 SUR = config["surrogate"]
 REF = config["reference"]
-HEAP_OPTIONS = {
-    "dt_fraction": "--dt-fraction",
-    "check_interval": "--check-interval",
-    "rest_ratio": "--rest-ratio",
-    "rest_criterion": "--rest-criterion",
-    "solid_fraction": "--solid-fraction",
-    "measure_window": "--measure-window",
-    "max_sim_time": "--max-sim-time",
-    "max_wall_time": "--max-wall-time",
-    "max_overlap_fraction": "--max-overlap-fraction",
-    "adhesion_mass": "--adhesion-mass",
-}
 
 
 def material_file(wildcards):
@@ -233,10 +221,16 @@ def run_scale(wildcards):
 
 
 def heap_options(wildcards):
-    """The heap settings of the config as `demcal heap` options (threads come from the rule)."""
-    options = [f"--size-factor {run_scale(wildcards)}"]
-    options += [f"{option} {HEAP[key]}" for key, option in HEAP_OPTIONS.items()]
-    return " ".join(options)
+    """Every heap setting of the config as `demcal heap` options, at the study's scale (the
+    threads come from the rule, so `--set-threads` reaches numba)."""
+    from demcal.cli.heap import SETTINGS
+
+    values = {**HEAP, "size_factor": run_scale(wildcards)}
+    return " ".join(
+        f"{option} {values[key]}"
+        for key, (option, _, _) in SETTINGS.items()
+        if key != "threads"
+    )
 
 
 def heap_physics(wildcards):

@@ -15,6 +15,7 @@ naming the file, the key, the value and what is allowed.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
@@ -71,20 +72,43 @@ def allowed(spec: dict) -> str:
     if kind == "boolean":
         return "true or false"
     if kind == "string":
-        return "a string" + (f" matching {spec['pattern']}" if "pattern" in spec else "")
+        if "pattern" in spec:
+            return f"a string matching {spec['pattern']}"
+        return "a non-empty string" if spec.get("minLength") else "a string"
     if kind == "array":
-        items = spec.get("items", {})
-        size = f" of at least {spec['minItems']}" if spec.get("minItems") else ""
+        items, lo, hi = spec.get("items", {}), spec.get("minItems"), spec.get("maxItems")
+        if lo is not None and lo == hi:
+            size = f" of exactly {lo}"
+        else:
+            size = (f" of at least {lo}" if lo else "") + (f" of at most {hi}" if hi else "")
         return f"a list{size} of {allowed(items) if items else 'values'}"
     if kind == "object":
         known = ", ".join(spec.get("properties", {}))
-        return f"a mapping with keys {known}" if known else "a mapping"
+        if known:
+            return f"a mapping with keys {known}"
+        return "a non-empty mapping" if spec.get("minProperties") else "a mapping"
     return spec.get("description", "a valid value")
+
+
+def _non_finite(value: object, path: tuple[str, ...] = ()):
+    """(path, value) of every NaN or infinite number (JSON schemas let them through)."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            yield from _non_finite(item, (*path, str(key)))
+    elif isinstance(value, list):
+        for index, item in enumerate(value):
+            yield from _non_finite(item, (*path, str(index)))
+    elif isinstance(value, float) and not math.isfinite(value):
+        yield list(path), value
 
 
 def first_error(instance: object, schema: dict) -> tuple[list[str], object, str] | None:
     """(key path, value, allowed) of the most relevant violation, or None if valid."""
     import jsonschema
+
+    bad = next(_non_finite(instance), None)
+    if bad is not None:
+        return bad[0], bad[1], "a finite number"
 
     error = jsonschema.exceptions.best_match(
         jsonschema.Draft202012Validator(schema).iter_errors(instance)
