@@ -14,7 +14,7 @@ import pytest
 from demcal.calibrate.tables import write_table
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
-from demcal.scale import plan_round, prior_calibration_target
+from demcal.scale import choose_combinations, plan_round, prior_calibration_target
 from demcal.scale.stages import judge_round
 from demcal.validation import validation_samples, validation_table
 
@@ -80,7 +80,7 @@ SETTINGS = {
 
 def _run_round(tmp_path, rng, pool, j: int) -> dict:
     previous = [tmp_path / f"round_{i}.json" for i in range(j)]
-    candidates, samples = plan_round(MATERIAL, pool, previous, j, SETTINGS, packing_seed=50)
+    candidates, samples = plan_round(MATERIAL, pool, [], previous, j, SETTINGS, packing_seed=50)
     assert len(candidates) == SETTINGS["combinations"]
     assert len(samples) == SETTINGS["combinations"] * SETTINGS["replicates"]
     candidates.to_csv(tmp_path / f"candidates_{j}.csv", index=False)
@@ -130,3 +130,20 @@ def test_space_mapping_recovers_combinations_valid_at_the_reference_scale(tmp_pa
     assert not tried & {tuple(c[p] for p in PARAMETERS) for c in second["combinations"]}
     assert first["dem_runs"] == {"calibration_scale": 800, "reference_scale": 12}
     assert second["dem_runs"] == {"calibration_scale": 0, "reference_scale": 12}
+
+
+def test_single_runs_fill_up_only_when_replicated_ones_are_too_few():
+    ranges = MATERIAL.surrogate_ranges
+    theta = ranges.from_unit(np.array([[0.1] * 4, [0.5] * 4, [0.9] * 4, [0.3] * 4, [0.7] * 4]))
+    pool = pd.DataFrame(theta, columns=list(PARAMETERS))
+    pool["calibration_aor_mean"] = [36.0, 36.2, 45.0, 36.1, 36.05]
+    pool["calibration_aor_std"] = None
+    pool["calibration_replicates"] = [2, 2, 2, 1, 1]
+    pool["source"] = ["a", "b", "c", "d", "e"]
+    near = choose_combinations(pool, 36.0, 2, 0.5, ranges, 0.05)
+    assert list(near["source"]) == ["a", "b"]  # replicated ones suffice
+    more = choose_combinations(pool, 36.0, 4, 0.5, ranges, 0.05)
+    # the replicated one far off the target is not taken while single runs lie near it
+    assert sorted(more["source"]) == ["a", "b", "d", "e"]
+    tried = choose_combinations(pool, 36.0, 2, 0.5, ranges, 0.05, exclude=pool.iloc[:1])
+    assert "a" not in set(tried["source"])

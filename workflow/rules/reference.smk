@@ -7,6 +7,7 @@
 rule reference_candidates:
     input:
         validations=lambda w: gl_validations(w.material) + sur_validations(w.material),
+        tables=lambda w: calibration_tables(w.material),
         previous=ref_previous,
     output:
         candidates="results/{material}/reference/candidates/round_{j}.csv",
@@ -32,7 +33,8 @@ rule reference_candidates:
         ),
     shell:
         "demcal reference-candidates --material {params.material} --round {wildcards.j}"
-        " --validations {input.validations} {params.previous} {params.options}"
+        " --validations {input.validations} --tables {input.tables}"
+        " {params.previous} {params.options}"
         " --packing-seed {params.packing_seed} --out-candidates {output.candidates}"
         " --out-samples {output.samples} > {log} 2>&1"
 

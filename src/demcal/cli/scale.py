@@ -39,7 +39,13 @@ def cmd_candidates(args) -> int:
     settings = _settings(args)
     material = load_material(args.material)
     candidates, samples = plan_round(
-        material, args.validations, args.previous, args.round, settings, args.packing_seed
+        material,
+        args.validations,
+        args.tables,
+        args.previous,
+        args.round,
+        settings,
+        args.packing_seed,
     )
     write_text_atomic(args.out_candidates, candidates.to_csv(index=False))
     write_text_atomic(args.out_samples, samples.to_csv(index=False))
@@ -93,6 +99,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     common(p, ["scale_slope", "combinations", "replicates", "selection_tolerance", "min_distance"])
     p.add_argument(
         "--validations", nargs="+", required=True, help="cheap-scale validation JSONs (the pool)"
+    )
+    p.add_argument(
+        "--tables",
+        nargs="*",
+        default=[],
+        help="cheap-scale AoR tables: their single runs fill up the pool",
     )
     p.add_argument("--packing-seed", type=int, required=True, help="seed of replicate 0")
     p.add_argument("--out-candidates", required=True)

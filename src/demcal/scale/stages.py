@@ -85,12 +85,14 @@ def calibration_target(
 def plan_round(
     material: Material,
     validations: Sequence[str | Path],
+    tables: Sequence[str | Path],
     previous_paths: Sequence[str | Path],
     round_index: int,
     settings: dict,
     packing_seed: int,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(candidates, reference-scale sample file) of round `round_index`.
+    """(candidates, reference-scale sample file) of round `round_index`; `tables` are the
+    cheap-scale AoR tables whose single runs may fill up the pool.
 
     settings: calibration_scale, reference_scale and the `reference` config section
     (scale_slope, combinations, replicates, selection_tolerance, min_distance).
@@ -101,8 +103,9 @@ def plan_round(
     tried = pd.DataFrame(
         [c for r in previous for c in r["combinations"]], columns=[*PARAMETERS, "candidate"]
     )
+    singles = [(str(p), read_table(p)) for p in dict.fromkeys(map(str, tables))]
     candidates = choose_combinations(
-        calibration_pool(summaries),
+        calibration_pool(summaries, singles),
         target,
         settings["combinations"],
         settings["selection_tolerance"],

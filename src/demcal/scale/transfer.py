@@ -8,8 +8,9 @@ cheap scale f_cal reads several degrees low at the reference scale f_ref. The wo
 1. **Prior**: calibrate at f_cal against t_cal = atan(tan(t_ref) + b (1/f_cal - 1/f_ref)),
    b the scale-law slope measured in the scale study (`prior_calibration_target`).
 2. **Round j**: from the pool of cheap-scale combinations whose replicates all finished and
-   whose replicate mean is near the current t_cal, pick K distinct ones
-   (`choose_combinations`) and rerun each at f_ref with R seeds.
+   whose replicate mean is near the current t_cal (single runs fill up when too few replicated
+   ones are near it), pick K distinct untried ones (`choose_combinations`) and rerun each at
+   f_ref with R seeds.
 3. **Verdict** (`round_verdict`): valid = every reference seed ok and the R-seed mean within
    the tolerance of t_ref. The measured offsets (calibration mean - reference mean) of all
    rounds so far update the correction: t_cal <- t_ref + mean offset. The study has converged
@@ -25,6 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from demcal.errors import DemcalError
 from demcal.parameters import PARAMETERS, ParameterRanges
 from demcal.validation import select_distinct, validation_table
 
@@ -41,11 +43,22 @@ def prior_calibration_target(
     return math.degrees(math.atan(shifted))
 
 
-def calibration_pool(validations: Sequence[dict]) -> pd.DataFrame:
-    """The cheap-scale combinations with complete replicates, from validation summaries.
+POOL_COLUMNS = [
+    *PARAMETERS,
+    "calibration_aor_mean",
+    "calibration_aor_std",
+    "calibration_replicates",
+    "source",
+]
 
-    One row per validated candidate whose replicates all finished `ok`: the four parameters,
-    `calibration_aor_mean`, `calibration_aor_std`, `calibration_replicates`, `source`.
+
+def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd.DataFrame]] = ()):
+    """The cheap-scale evidence: validated candidates with complete replicates, then single runs.
+
+    One row per validated candidate whose replicates all finished `ok` (from the validation
+    summaries) and one per `ok` run of the AoR `tables` ((name, table) pairs): the four
+    parameters, `calibration_aor_mean`, `calibration_aor_std`, `calibration_replicates` (1 for
+    a single run), `source`.
     """
     rows = []
     for summary in validations:
@@ -64,14 +77,19 @@ def calibration_pool(validations: Sequence[dict]) -> pd.DataFrame:
                     "source": f"{source}/candidate_{row['candidate']}",
                 }
             )
-    columns = [
-        *PARAMETERS,
-        "calibration_aor_mean",
-        "calibration_aor_std",
-        "calibration_replicates",
-        "source",
-    ]
-    return pd.DataFrame(rows, columns=columns)
+    for name, table in tables:
+        ok = table[(table["status"] == "ok") & np.isfinite(table["aor"].to_numpy(dtype=float))]
+        for _, row in ok.iterrows():
+            rows.append(
+                {
+                    **{p: float(row[p]) for p in PARAMETERS},
+                    "calibration_aor_mean": float(row["aor"]),
+                    "calibration_aor_std": None,
+                    "calibration_replicates": 1,
+                    "source": f"{name}/run_{int(row['run'])}",
+                }
+            )
+    return pd.DataFrame(rows, columns=POOL_COLUMNS)
 
 
 def choose_combinations(
@@ -85,31 +103,50 @@ def choose_combinations(
 ) -> pd.DataFrame:
     """K distinct pool rows whose calibration mean is nearest `calibration_target`.
 
-    Distances are in the unit box of `ranges`; rows within `min_distance` of `exclude` (the
-    combinations already run at the reference scale) are not taken. Fewer than K rows come back
-    only when the pool is smaller than K.
+    Replicated rows (validated candidates) come first; single runs fill up only when too few
+    replicated ones lie within the (widened) tolerance of the target, which happens after the
+    target moved in a later round. Distances are in the unit box of `ranges`; rows within
+    `min_distance` of `exclude` (combinations already run at the reference scale) or of a
+    chosen row are not taken.
     """
-    if len(pool) == 0:
-        raise ValueError("no cheap-scale combination finished all its replicates")
     unit = ranges.to_unit(pool[list(PARAMETERS)].to_numpy(dtype=float))
     error = np.abs(pool["calibration_aor_mean"].to_numpy(dtype=float) - calibration_target)
-    excluded = None
+    taken = np.empty((0, len(PARAMETERS)))
     if exclude is not None and len(exclude):
-        excluded = ranges.to_unit(exclude[list(PARAMETERS)].to_numpy(dtype=float))
-    selection = select_distinct(
-        unit, error, k, tolerance, min_distance=min_distance, exclude_unit=excluded, fill=False
-    )
-    rows = selection.rows
-    if len(rows) < k and excluded is not None:
-        # a pool exhausted near the target: take the next best untried rows
-        distance = np.min(np.linalg.norm(unit[:, None] - excluded[None], axis=2), axis=1)
-        spare = [i for i in np.argsort(error, kind="stable") if distance[i] > 0 and i not in rows]
-        rows = np.concatenate([rows, spare[: k - len(rows)]]).astype(int)
-    chosen = pool.iloc[rows].reset_index(drop=True)
-    chosen.insert(0, "candidate", np.arange(len(chosen)))
-    chosen["calibration_target"] = calibration_target
-    chosen["selection_tolerance"] = selection.tolerance
-    return chosen
+        taken = ranges.to_unit(exclude[list(PARAMETERS)].to_numpy(dtype=float))
+    replicated = pool["calibration_replicates"].to_numpy() >= 2
+    chosen, tolerances = [], []
+    # first only rows within the tolerance (replicated, then single runs); then the tolerance
+    # widens over what is left, in the same order
+    for widen in (False, True):
+        for tier in (replicated, ~replicated):
+            need = k - len(chosen)
+            index = np.flatnonzero(tier & (widen | (error <= tolerance)))
+            index = index[~np.isin(index, chosen)]
+            if need <= 0 or len(index) == 0:
+                continue
+            blocked = np.vstack([taken, unit[chosen]]) if chosen else taken
+            selection = select_distinct(
+                unit[index],
+                error[index],
+                need,
+                tolerance,
+                min_distance=min_distance,
+                exclude_unit=blocked if len(blocked) else None,
+                fill=False,
+            )
+            chosen += index[selection.rows].tolist()
+            tolerances.append(selection.tolerance)
+    if len(chosen) < k:
+        raise DemcalError(
+            f"only {len(chosen)} distinct untried cheap-scale combinations for the "
+            f"{k} reference-scale reruns of this round; run more calibration-scale samples"
+        )
+    result = pool.iloc[chosen].reset_index(drop=True)
+    result.insert(0, "candidate", np.arange(len(result)))
+    result["calibration_target"] = calibration_target
+    result["selection_tolerance"] = max(tolerances)
+    return result
 
 
 def round_verdict(
