@@ -28,8 +28,9 @@ def cheap_aor(theta: np.ndarray) -> np.ndarray:
 
 
 def offset(theta: np.ndarray) -> np.ndarray:
-    """Cheap minus reference AoR: 4 deg, 2 deg more where rolling friction dominates."""
-    return 4.0 + 2.0 * theta[:, 2]
+    """Cheap minus reference AoR: 3 deg, up to 4 deg more where rolling friction dominates (so
+    no single shift of the target serves every combination)."""
+    return 3.0 + 4.0 * theta[:, 2]
 
 
 def reference_aor(theta: np.ndarray) -> np.ndarray:
@@ -117,10 +118,12 @@ def test_space_mapping_recovers_combinations_valid_at_the_reference_scale(tmp_pa
     # the prior is too weak: round 0 lands high at the reference scale and does not converge
     assert not first["converged"]
     assert first["validation"]["n_valid"] < 3
-    assert 4.0 <= first["measured_offset"]["mean"] <= 6.0
+    measured = [c["offset"] for c in first["combinations"]]
+    assert 3.0 <= min(measured) and max(measured) <= 7.0 + 3 * NOISE
     second = _run_round(tmp_path, rng, pool, 1)
-    assert second["correction"]["method"] == "space mapping"
-    assert second["calibration_target"] == pytest.approx(33.0 + first["measured_offset"]["mean"])
+    assert second["correction"]["method"] == "space mapping (local offsets)"
+    low, high = second["correction"]["range_deg"]
+    assert min(measured) - 1e-9 <= low <= high <= max(measured) + 1e-9
     assert second["converged"] and second["valid_so_far"] >= 3
     # what the stage calls valid is valid in truth (known offset), and never re-tried
     valid = [c for c in first["combinations"] + second["combinations"] if c["valid"]]
@@ -140,10 +143,10 @@ def test_single_runs_fill_up_only_when_replicated_ones_are_too_few():
     pool["calibration_aor_std"] = None
     pool["calibration_replicates"] = [2, 2, 2, 1, 1]
     pool["source"] = ["a", "b", "c", "d", "e"]
-    near = choose_combinations(pool, 36.0, 2, 0.5, ranges, 0.05)
+    near = choose_combinations(pool, 3.0, 33.0, 2, 0.5, ranges, 0.05)
     assert list(near["source"]) == ["a", "b"]  # replicated ones suffice
-    more = choose_combinations(pool, 36.0, 4, 0.5, ranges, 0.05)
+    more = choose_combinations(pool, 3.0, 33.0, 4, 0.5, ranges, 0.05)
     # the replicated one far off the target is not taken while single runs lie near it
     assert sorted(more["source"]) == ["a", "b", "d", "e"]
-    tried = choose_combinations(pool, 36.0, 2, 0.5, ranges, 0.05, exclude=pool.iloc[:1])
+    tried = choose_combinations(pool, 3.0, 33.0, 2, 0.5, ranges, 0.05, exclude=pool.iloc[:1])
     assert "a" not in set(tried["source"])

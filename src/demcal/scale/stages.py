@@ -21,6 +21,7 @@ from demcal.scale.transfer import (
     FORMAT,
     calibration_pool,
     choose_combinations,
+    local_offsets,
     prior_calibration_target,
     round_verdict,
 )
@@ -49,37 +50,46 @@ def _previous_rounds(paths: Sequence[str | Path], round_index: int) -> list[dict
     return rounds
 
 
-def calibration_target(
-    material: Material, round_index: int, previous: Sequence[dict], settings: dict
-) -> tuple[float, dict]:
-    """The cheap-scale target of a round and the correction it embodies."""
-    if round_index == 0:
-        target = prior_calibration_target(
+def expected_offsets(
+    material: Material, unit: np.ndarray, previous: Sequence[dict], settings: dict
+) -> tuple[np.ndarray, dict]:
+    """Expected calibration-minus-reference offset at each pool point, and the correction's
+    description: the scale-law prior in round 0, the measured offsets after it."""
+    prior = (
+        prior_calibration_target(
             material.measured_aor,
             settings["calibration_scale"],
             settings["reference_scale"],
             settings["scale_slope"],
         )
-        details = {"scale_slope": settings["scale_slope"]}
-        method = "scale-law prior"
-    else:
-        last = previous[-1]
-        if last["next_calibration_target"] is None:
-            raise ConfigError(
-                f"round {round_index - 1} file",
-                "next_calibration_target",
-                None,
-                "a target (the previous round converged or measured no offset: nothing to do)",
-            )
-        target = float(last["next_calibration_target"])
-        details = dict(last["measured_offset"])
-        method = "space mapping"
-    correction = {
-        "method": method,
-        "value_deg": target - material.measured_aor,
-        "details": details,
+        - material.measured_aor
+    )
+    pairs = [c for r in previous for c in r["combinations"] if c["offset"] is not None]
+    if previous and not pairs:
+        raise ConfigError(
+            "reference rounds so far",
+            "offset",
+            None,
+            "at least one combination with every reference seed ok (none measured an offset)",
+        )
+    measured = material.surrogate_ranges.to_unit(
+        np.array([[c[p] for p in PARAMETERS] for c in pairs]).reshape(-1, len(PARAMETERS))
+    )
+    offsets = np.array([c["offset"] for c in pairs])
+    expected = local_offsets(unit, measured, offsets, prior)
+    if not pairs:
+        return expected, {
+            "method": "scale-law prior",
+            "details": {"scale_slope": settings["scale_slope"], "offset_deg": prior},
+        }
+    return expected, {
+        "method": "space mapping (local offsets)",
+        "details": {
+            "pairs": len(pairs),
+            "measured_offset_mean": float(offsets.mean()),
+            "measured_offset_range": [float(offsets.min()), float(offsets.max())],
+        },
     }
-    return target, correction
 
 
 def plan_round(
@@ -98,15 +108,25 @@ def plan_round(
     (scale_slope, combinations, replicates, selection_tolerance, min_distance).
     """
     previous = _previous_rounds(previous_paths, round_index)
-    target, correction = calibration_target(material, round_index, previous, settings)
     summaries = [_read_json(p, "--validations", "demcal-validation/1") for p in validations]
+    singles = [(str(p), read_table(p)) for p in dict.fromkeys(map(str, tables))]
+    pool = calibration_pool(summaries, singles)
+    if len(pool) == 0:
+        raise ConfigError(
+            ", ".join(map(str, validations)),
+            "rows",
+            0,
+            "at least one cheap-scale combination whose runs finished ok",
+        )
+    unit = material.surrogate_ranges.to_unit(pool[list(PARAMETERS)].to_numpy(dtype=float))
+    expected, correction = expected_offsets(material, unit, previous, settings)
     tried = pd.DataFrame(
         [c for r in previous for c in r["combinations"]], columns=[*PARAMETERS, "candidate"]
     )
-    singles = [(str(p), read_table(p)) for p in dict.fromkeys(map(str, tables))]
     candidates = choose_combinations(
-        calibration_pool(summaries, singles),
-        target,
+        pool,
+        expected,
+        material.measured_aor,
         settings["combinations"],
         settings["selection_tolerance"],
         material.surrogate_ranges,
@@ -114,7 +134,6 @@ def plan_round(
         exclude=tried,
     )
     candidates["correction_method"] = correction["method"]
-    candidates["correction_deg"] = correction["value_deg"]
     samples = validation_samples(candidates, settings["replicates"], packing_seed)
     return candidates, samples
 
@@ -133,10 +152,14 @@ def judge_round(
     previous = _previous_rounds(previous_paths, round_index)
     candidates = read_candidates(candidates_path)
     table = read_table(table_path)
-    row = candidates.iloc[0]
     correction = {
-        "method": str(row["correction_method"]),
-        "value_deg": float(row["correction_deg"]),
+        "method": str(candidates["correction_method"].iloc[0]),
+        # mean expected offset of the round's combinations (one each when offsets are local)
+        "value_deg": float(candidates["expected_offset"].mean()),
+        "range_deg": [
+            float(candidates["expected_offset"].min()),
+            float(candidates["expected_offset"].max()),
+        ],
     }
     verdict = round_verdict(
         candidates,

@@ -8,14 +8,17 @@ cheap scale f_cal reads several degrees low at the reference scale f_ref. The wo
 1. **Prior**: calibrate at f_cal against t_cal = atan(tan(t_ref) + b (1/f_cal - 1/f_ref)),
    b the scale-law slope measured in the scale study (`prior_calibration_target`).
 2. **Round j**: from the pool of cheap-scale combinations whose replicates all finished and
-   whose replicate mean is near the current t_cal (single runs fill up when too few replicated
-   ones are near it), pick K distinct untried ones (`choose_combinations`) and rerun each at
-   f_ref with R seeds.
+   whose replicate mean is near the calibration target (single runs fill up when too few
+   replicated ones are near it), pick K distinct untried ones (`choose_combinations`) and
+   rerun each at f_ref with R seeds.
 3. **Verdict** (`round_verdict`): valid = every reference seed ok and the R-seed mean within
-   the tolerance of t_ref. The measured offsets (calibration mean - reference mean) of all
-   rounds so far update the correction: t_cal <- t_ref + mean offset. The study has converged
-   when enough distinct combinations are valid at f_ref; otherwise round j + 1 picks new
-   combinations for the updated t_cal.
+   the tolerance of t_ref. Each rerun combination measures its offset (calibration mean -
+   reference mean). The study has converged when enough distinct combinations are valid at
+   f_ref; otherwise round j + 1 picks new combinations with the offsets measured so far:
+   the expected offset at a pool point is the inverse-square-distance weighted mean of the
+   measured ones (`local_offsets`; the scale study shows that the offset depends on the
+   parameters, so one global shift cannot serve the whole ridge), and the point is expected to
+   hit when its calibration mean minus that offset is near t_ref.
 """
 
 from __future__ import annotations
@@ -92,25 +95,43 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
     return pd.DataFrame(rows, columns=POOL_COLUMNS)
 
 
+def local_offsets(
+    unit: np.ndarray, measured_unit: np.ndarray, offsets: np.ndarray, prior: float
+) -> np.ndarray:
+    """Expected offset (calibration minus reference AoR, deg) at each point of `unit`: the
+    inverse-square-distance weighted mean of the offsets measured at `measured_unit`, or
+    `prior` where nothing was measured yet. Points within ~0.05 of a measured one take its
+    offset."""
+    if len(offsets) == 0:
+        return np.full(len(unit), float(prior))
+    d2 = ((np.asarray(unit)[:, None, :] - np.asarray(measured_unit)[None, :, :]) ** 2).sum(-1)
+    weights = 1.0 / (d2 + 0.05**2)
+    return weights @ np.asarray(offsets, dtype=float) / weights.sum(axis=1)
+
+
 def choose_combinations(
     pool: pd.DataFrame,
-    calibration_target: float,
+    expected_offset: np.ndarray,
+    measured_aor: float,
     k: int,
     tolerance: float,
     ranges: ParameterRanges,
     min_distance: float,
     exclude: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
-    """K distinct pool rows whose calibration mean is nearest `calibration_target`.
+    """K distinct pool rows expected to hit `measured_aor` at the reference scale: those whose
+    calibration mean minus `expected_offset` (one per row) is nearest it.
 
     Replicated rows (validated candidates) come first; single runs fill up only when too few
-    replicated ones lie within the (widened) tolerance of the target, which happens after the
-    target moved in a later round. Distances are in the unit box of `ranges`; rows within
-    `min_distance` of `exclude` (combinations already run at the reference scale) or of a
-    chosen row are not taken.
+    replicated ones lie within the (widened) tolerance, which happens after the target moved
+    in a later round. Distances are in the unit box of `ranges`; rows within `min_distance`
+    of `exclude` (combinations already run at the reference scale) or of a chosen row are
+    not taken.
     """
     unit = ranges.to_unit(pool[list(PARAMETERS)].to_numpy(dtype=float))
-    error = np.abs(pool["calibration_aor_mean"].to_numpy(dtype=float) - calibration_target)
+    expected_offset = np.broadcast_to(np.asarray(expected_offset, dtype=float), (len(pool),))
+    predicted = pool["calibration_aor_mean"].to_numpy(dtype=float) - expected_offset
+    error = np.abs(predicted - measured_aor)
     taken = np.empty((0, len(PARAMETERS)))
     if exclude is not None and len(exclude):
         taken = ranges.to_unit(exclude[list(PARAMETERS)].to_numpy(dtype=float))
@@ -144,7 +165,9 @@ def choose_combinations(
         )
     result = pool.iloc[chosen].reset_index(drop=True)
     result.insert(0, "candidate", np.arange(len(result)))
-    result["calibration_target"] = calibration_target
+    result["expected_offset"] = expected_offset[chosen]
+    result["calibration_target"] = measured_aor + expected_offset[chosen]
+    result["predicted_reference_aor"] = predicted[chosen]
     result["selection_tolerance"] = max(tolerances)
     return result
 
@@ -174,6 +197,7 @@ def round_verdict(
                 **{p: float(cand[p]) for p in PARAMETERS},
                 "source": cand["source"],
                 "calibration_aor_mean": float(cand["calibration_aor_mean"]),
+                "expected_offset": float(cand["expected_offset"]),
                 "calibration_aor_std": _number(cand["calibration_aor_std"]),
                 "calibration_replicates": int(cand["calibration_replicates"]),
                 "reference_aor_mean": row["dem_aor_mean"],
@@ -198,7 +222,8 @@ def round_verdict(
         "calibration_scale": calibration_scale,
         "reference_scale": reference_scale,
         "measured_aor": measured_aor,
-        "calibration_target": float(candidates["calibration_target"].iloc[0]),
+        # one target per combination when the offsets are local: their mean here
+        "calibration_target": float(candidates["calibration_target"].mean()),
         "correction": correction,
         "tolerance": tolerance,
         "replicates": summary["replicates"],
