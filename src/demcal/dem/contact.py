@@ -1,4 +1,6 @@
-"""The contact law as pure functions of 3-tuples (no arrays: no reference counting in loops).
+"""The contact law as pure functions of 3-tuples (no arrays: no reference counting in loops):
+the wall contacts, and `evaluate_pairs` (tests, tools) over the engine's pair kernel. The pair
+law itself is evaluated in blocks by `demcal.dem.pairs`.
 
 Forces act on i (j gets the opposite), n = (x_i - x_j)/|x_i - x_j|, overlap delta = r_i + r_j - d:
 
@@ -23,7 +25,8 @@ import math
 import numpy as np
 from numba import njit
 
-from demcal.dem.model import F_MAX, GAMMA, GAMMA_R, GAMMA_T, GAP, K_C, K_R, K_T, MU_R, MU_S, K
+from demcal.dem.model import GAMMA, GAMMA_R, GAMMA_T, K_R, K_T, K
+from demcal.dem.pairs import pair_rows
 from demcal.dem.walls import CASING, PLANE
 
 ZERO3 = (0.0, 0.0, 0.0)
@@ -54,9 +57,10 @@ def _tangential(a, n):
 def spring(h, n, u, p, kk, gg, cap, dt):
     """Rotate spring h into the plane normal to n keeping its length, add u dt; force
     -kk h - gg p capped at `cap` with slip reset. Returns (force, new spring)."""
-    len2 = _dot(h, h)
-    if len2 > 0.0:
-        h = _tangential(h, n)
+    hn = _dot(h, n)
+    if hn != 0.0:  # else h is in the plane already and the rescaling would be exactly 1
+        len2 = _dot(h, h)
+        h = _axpy(-hn, n, h)
         p2 = _dot(h, h)
         scale = math.sqrt(len2 / p2) if p2 > 0.0 else 0.0
         h = (h[0] * scale, h[1] * scale, h[2] * scale)
@@ -66,67 +70,9 @@ def spring(h, n, u, p, kk, gg, cap, dt):
     if f2 > cap * cap:
         c = cap / math.sqrt(f2)
         f = (f[0] * c, f[1] * c, f[2] * c)
-        h = (-(f[0] + gg * p[0]) / kk, -(f[1] + gg * p[1]) / kk, -(f[2] + gg * p[2]) / kk)
+        inv = 1.0 / kk
+        h = (-(f[0] + gg * p[0]) * inv, -(f[1] + gg * p[1]) * inv, -(f[2] + gg * p[2]) * inv)
     return f, h
-
-
-@njit(cache=True, inline="always")
-def pair_law(dx, ri, rj, vi, vj, wi, wj, pi, pj, qi, qj, ht, hr, c, dt):
-    """Pair (i, j) with x_i - x_j = dx and springs ht, hr.
-
-    Returns (touching, force on i, torque on i, torque on j, new ht, new hr, delta/min(r)).
-    Outside the overlap the springs are zero; beyond the adhesion range the force is zero.
-    """
-    d2 = _dot(dx, dx)
-    rs = ri + rj
-    reach = rs + c[GAP]
-    if d2 >= reach * reach or d2 == 0.0:
-        return False, ZERO3, ZERO3, ZERO3, ZERO3, ZERO3, 0.0
-    d = math.sqrt(d2)
-    n = (dx[0] / d, dx[1] / d, dx[2] / d)
-    delta = rs - d
-    if delta <= 0.0:  # adhesive gap: attraction only, no spring history
-        fa = -(c[F_MAX] + c[K_C] * delta)
-        return False, (fa * n[0], fa * n[1], fa * n[2]), ZERO3, ZERO3, ZERO3, ZERO3, 0.0
-    ai = ri - 0.5 * delta
-    aj = rj - 0.5 * delta
-    # Contact point velocity of i relative to j: v_i - a_i (w_i x n) - v_j - a_j (w_j x n).
-    cpi, cpj = _cross(qi, n), _cross(qj, n)
-    pv = (
-        pi[0] - ai * cpi[0] - pj[0] - aj * cpj[0],
-        pi[1] - ai * cpi[1] - pj[1] - aj * cpj[1],
-        pi[2] - ai * cpi[2] - pj[2] - aj * cpj[2],
-    )
-    pn = _dot(pv, n)
-    fn = c[K] * delta - c[GAMMA] * pn
-    cap = abs(fn)
-    ft = ZERO3
-    couple = ZERO3
-    if c[MU_S] > 0.0 or c[MU_R] > 0.0:
-        cui, cuj = _cross(wi, n), _cross(wj, n)
-        if c[MU_S] > 0.0:
-            uv = (
-                vi[0] - ai * cui[0] - vj[0] - aj * cuj[0],
-                vi[1] - ai * cui[1] - vj[1] - aj * cuj[1],
-                vi[2] - ai * cui[2] - vj[2] - aj * cuj[2],
-            )
-            ft, ht = spring(
-                ht, n, _tangential(uv, n), _tangential(pv, n), c[K_T], c[GAMMA_T], c[MU_S] * cap, dt
-            )
-        if c[MU_R] > 0.0:
-            # v_r = -l n x (w_i - w_j) = l ((w_i x n) - (w_j x n))
-            lever = 2.0 * ri * rj / rs
-            ur = (lever * (cui[0] - cuj[0]), lever * (cui[1] - cuj[1]), lever * (cui[2] - cuj[2]))
-            pr = (lever * (cpi[0] - cpj[0]), lever * (cpi[1] - cpj[1]), lever * (cpi[2] - cpj[2]))
-            fr, hr = spring(hr, n, ur, pr, c[K_R], c[GAMMA_R], c[MU_R] * cap, dt)
-            t = _cross(n, fr)
-            couple = (lever * t[0], lever * t[1], lever * t[2])
-    force = _axpy(fn - c[F_MAX], n, ft)
-    # Sliding torques: contact point of i at -a_i n, of j at +a_j n: T = -a (n x F_t) on both.
-    q = _cross(n, ft)
-    ti = (couple[0] - ai * q[0], couple[1] - ai * q[1], couple[2] - ai * q[2])
-    tj = (-couple[0] - aj * q[0], -couple[1] - aj * q[1], -couple[2] - aj * q[2])
-    return True, force, ti, tj, ht, hr, delta / min(ri, rj)
 
 
 @njit(cache=True, inline="always")
@@ -154,8 +100,8 @@ def wall_contact(px, py, pz, kind, g0, g1, g2, g3, g4, g5):
 
 @njit(cache=True, inline="always")
 def wall_law(dist, n, ri, vi, wi, pi, qi, ht, hr, c, mu_s, mu_r, dt):
-    """Particle against a resting wall at `dist` along n (same returns as pair_law, without
-    the torque on j)."""
+    """Particle against a resting wall at `dist` along n. Returns (touching, force, torque,
+    new xi_t, new xi_r, delta / r)."""
     delta = ri - dist
     if delta <= 0.0:
         return False, ZERO3, ZERO3, ZERO3, ZERO3, 0.0
@@ -190,30 +136,46 @@ def consts(cp):
     return (cp[0], cp[1], cp[2], cp[3], cp[4], cp[5], cp[6], cp[7], cp[8], cp[9], cp[10])
 
 
-@njit(cache=True)
 def evaluate_pairs(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
-    """Evaluate P independent pairs (arrays of shape (P, 3) / (P,)); for tests and tools.
+    """Evaluate P independent pairs (arrays of shape (P, 3) / (P,)) with the engine's pair
+    kernel (`demcal.dem.pairs.pair_rows`); for tests and tools.
 
     One velocity serves springs and dashpots, as between steps. Returns (force on i, torque on
     i, torque on j) as (P, 3) arrays; xt, xr are updated in place.
     """
-    c = consts(cp)
     n = xi.shape[0]
-    force = np.zeros((n, 3))
-    ti = np.zeros((n, 3))
-    tj = np.zeros((n, 3))
-    for p in range(n):
-        dx = (xi[p, 0] - xj[p, 0], xi[p, 1] - xj[p, 1], xi[p, 2] - xj[p, 2])
-        a = (vi[p, 0], vi[p, 1], vi[p, 2])
-        b = (vj[p, 0], vj[p, 1], vj[p, 2])
-        wa = (wi[p, 0], wi[p, 1], wi[p, 2])
-        wb = (wj[p, 0], wj[p, 1], wj[p, 2])
-        ht = (xt[p, 0], xt[p, 1], xt[p, 2])
-        hr = (xr[p, 0], xr[p, 1], xr[p, 2])
-        _, f, t1, t2, ht, hr, _ = pair_law(
-            dx, ri[p], rj[p], a, b, wa, wb, a, b, wa, wb, ht, hr, c, dt
-        )
-        for k in range(3):
-            force[p, k], ti[p, k], tj[p, k] = f[k], t1[k], t2[k]
-            xt[p, k], xr[p, k] = ht[k], hr[k]
-    return force, ti, tj
+    x = np.ascontiguousarray(np.concatenate([xi, xj]), dtype=np.float64)
+    v = np.ascontiguousarray(np.concatenate([vi, vj]), dtype=np.float64)
+    w = np.ascontiguousarray(np.concatenate([wi, wj]), dtype=np.float64)
+    r = np.ascontiguousarray(np.concatenate([ri, rj]), dtype=np.float64)
+    offsets = np.concatenate([np.arange(n + 1), np.full(n, n)]).astype(np.int64)
+    nbr = np.arange(n, 2 * n, dtype=np.int64)
+    f = np.zeros((2 * n, 3))
+    tq = np.zeros((2 * n, 3))
+    springs_t = np.ascontiguousarray(xt, dtype=np.float64)
+    springs_r = np.ascontiguousarray(xr, dtype=np.float64)
+    live = np.ones(n, dtype=np.uint8)
+    pair_rows(
+        0,
+        2 * n,
+        offsets,
+        nbr,
+        x,
+        v,
+        w,
+        v.copy(),
+        w.copy(),
+        r,
+        springs_t,
+        springs_r,
+        live,
+        np.asarray(cp, dtype=np.float64),
+        dt,
+        f,
+        tq,
+        f,
+        tq,
+    )
+    xt[...] = springs_t
+    xr[...] = springs_r
+    return f[:n].copy(), tq[:n].copy(), tq[n:].copy()

@@ -2,8 +2,15 @@
 
 The list holds every pair i < j with |x_i - x_j| < r_i + r_j + reach, where reach = adhesion
 range + Verlet skin. It stays valid while no particle moves more than skin / 2 from its position
-at the build, so it is rebuilt only then. Rows are sorted by j, so an old and a new list (both
-sorted by (i, j) after mapping old indices to new ones) are merged to carry xi_t and xi_r over.
+at the build, so it is rebuilt only then. Rows are sorted by j.
+
+The engine sorts the particles in cell order at every build (`cell_sort`, then a permutation of
+the state), so that `ordered_half_list` finds each pair once with a half stencil in one pass: the
+13 forward cells of a cell (plus the rest of its own) are five runs of consecutive particle
+indices, all greater than i, visited in increasing order (rows come out sorted). `carry_history`
+moves the springs of the old list to the new one in O(M): each live old pair is looked up in
+its short, sorted new row. `half_list` / `half_list_parallel` build the same list for particles
+in any order (two passes over the 27 cells; for tests and tools).
 """
 
 from __future__ import annotations
@@ -177,6 +184,118 @@ def transfer_history(old_offsets, old_nbr, old_xt, old_xr, remap, new_offsets, n
                     new_xt[s, c] = sign[rank[p]] * old_xt[q, c]
                     new_xr[s, c] = old_xr[q, c]
     return new_xt, new_xr
+
+
+@njit(cache=True, inline="always")
+def _run(x0, x1, x2, ri, x, r, reach, a, b, nbr, k):
+    """Append the j in a..b-1 within r_i + r_j + reach of (x0, x1, x2) to nbr[k:] (branch-free:
+    every candidate is written, k advances only for the near ones). Returns the new k."""
+    for j in range(a, b):
+        dx = x0 - x[j, 0]
+        dy = x1 - x[j, 1]
+        dz = x2 - x[j, 2]
+        cut = ri + r[j] + reach
+        nbr[k] = j
+        k += np.int64(dx * dx + dy * dy + dz * dz < cut * cut)
+    return k
+
+
+@njit(cache=True, error_model="numpy")
+def ordered_half_list(x, r, reach, start, dims, capacity):
+    """CSR half list (offsets[N + 1], neighbours[M]) of pairs i < j within r_i + r_j + reach for
+    particles in cell order (cell c holds particles start[c]..start[c + 1] - 1; see cell_sort).
+
+    One pass, half stencil: the forward neighbours of particle i in cell (cx, cy, cz) are the
+    later particles of cells (cx..cx+1, cy, cz), then of (cx-1..cx+1, cy+1, cz), then of
+    (cx-1..cx+1, cy-1..cy+1, cz+1): five runs of consecutive indices in increasing order, so
+    rows come out sorted by j. `capacity` is a first guess of M; the output grows as needed.
+    """
+    n = x.shape[0]
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    offsets = np.empty(n + 1, dtype=np.int64)
+    nbr = np.empty(max(capacity, 16), dtype=np.int64)
+    runs = np.empty((5, 2), dtype=np.int64)
+    k = 0
+    for cz in range(nz):
+        for cy in range(ny):
+            for cx in range(nx):
+                c = (cz * ny + cy) * nx + cx
+                if start[c] == start[c + 1]:
+                    continue
+                x_lo, x_hi = max(cx - 1, 0), min(cx + 1, nx - 1)
+                # run 0: own cell (after i) and the next cell in x, begin set per particle
+                runs[0, 1] = start[(cz * ny + cy) * nx + x_hi + 1]
+                count = 1
+                if cy + 1 < ny:
+                    base = (cz * ny + cy + 1) * nx
+                    runs[count, 0], runs[count, 1] = start[base + x_lo], start[base + x_hi + 1]
+                    count += 1
+                if cz + 1 < nz:
+                    for yy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                        base = ((cz + 1) * ny + yy) * nx
+                        runs[count, 0] = start[base + x_lo]
+                        runs[count, 1] = start[base + x_hi + 1]
+                        count += 1
+                span = 0
+                for q in range(1, count):
+                    span += runs[q, 1] - runs[q, 0]
+                for i in range(start[c], start[c + 1]):
+                    offsets[i] = k
+                    need = k + span + runs[0, 1] - i
+                    if need > nbr.shape[0]:
+                        grown = np.empty(max(2 * nbr.shape[0], need), dtype=np.int64)
+                        grown[:k] = nbr[:k]
+                        nbr = grown
+                    x0, x1, x2, ri = x[i, 0], x[i, 1], x[i, 2], r[i]
+                    k = _run(x0, x1, x2, ri, x, r, reach, i + 1, runs[0, 1], nbr, k)
+                    for q in range(1, count):
+                        k = _run(x0, x1, x2, ri, x, r, reach, runs[q, 0], runs[q, 1], nbr, k)
+    offsets[n] = k
+    return offsets, nbr[:k].copy()
+
+
+@njit(cache=True)
+def carry_history(old_offsets, old_nbr, old_xt, old_xr, old_live, remap, new_offsets, new_nbr):
+    """Springs (and live flags) of the new list from the old one; remap[old index] = new index
+    or -1 (deleted). Each live old pair is found by a linear scan of its new row (rows are short
+    and sorted by j), so the cost is O(M).
+
+    A pair whose order flips (new i > new j) gets xi_t negated: v_t is antisymmetric in (i, j)
+    while v_r = -l n x (w_i - w_j) is symmetric, so xi_r keeps its sign.
+    """
+    m_new = new_nbr.shape[0]
+    new_xt = np.zeros((m_new, 3))
+    new_xr = np.zeros((m_new, 3))
+    new_live = np.zeros(m_new, dtype=np.uint8)
+    for i in range(old_offsets.shape[0] - 1):
+        a = remap[i]
+        if a < 0:
+            continue
+        for s in range(old_offsets[i], old_offsets[i + 1]):
+            if old_live[s] == 0:
+                continue
+            b = remap[old_nbr[s]]
+            if b < 0:
+                continue
+            if (
+                old_xt[s, 0] == 0.0
+                and old_xt[s, 1] == 0.0
+                and old_xt[s, 2] == 0.0
+                and old_xr[s, 0] == 0.0
+                and old_xr[s, 1] == 0.0
+                and old_xr[s, 2] == 0.0
+            ):
+                continue
+            row, col, sign = (a, b, 1.0) if a < b else (b, a, -1.0)
+            for t in range(new_offsets[row], new_offsets[row + 1]):
+                if new_nbr[t] >= col:
+                    if new_nbr[t] == col:
+                        for c in range(3):
+                            new_xt[t, c] = sign * old_xt[s, c]
+                            new_xr[t, c] = old_xr[s, c]
+                        new_live[t] = 1
+                    break
+    return new_xt, new_xr, new_live
 
 
 def balanced_chunks(offsets: np.ndarray, n_chunks: int) -> np.ndarray:

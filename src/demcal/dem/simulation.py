@@ -64,8 +64,9 @@ class Simulation:
         dt: time step; gravity: acceleration vector; max_overlap_fraction: blow-up threshold
         (overlap / smaller radius). threads: 1 = serial; n > 1 = numba threads over n fixed
         chunks (numba's OpenMP layer; results depend on n, not on the cores available).
-        skin: Verlet skin (default 0.5 * smallest radius); reorder_interval: particles are
-        sorted in cell order every that many neighbour rebuilds.
+        skin: Verlet skin (default 0.5 * smallest radius); reorder_interval: accepted for
+        compatibility and ignored: the particles are sorted in cell order at every neighbour
+        rebuild (the one-pass list builder relies on it).
 
     The state properties are read-only views; change state through `set_state`.
     """
@@ -140,6 +141,8 @@ class Simulation:
         self._nbr = np.zeros(0, dtype=np.int64)
         self._xt = np.zeros((0, 3))
         self._xr = np.zeros((0, 3))
+        self._live = np.zeros(0, dtype=np.uint8)  # list entries whose springs may be non-zero
+        self._wall_worst = 0.0  # largest wall overlap ratio of the pending step
         self._x0 = self._x.copy()
         self._deletion_z: float | None = None
         self._list_stale = True  # positions changed outside the time loop
@@ -255,7 +258,7 @@ class Simulation:
         return self.model.adhesion_range + self.skin
 
     def _rebuild(self) -> None:
-        """Delete below the deletion plane, sort in cell order now and then, rebuild the list."""
+        """Delete below the deletion plane, then sort in cell order and rebuild the list."""
         n = self.n_particles
         remap = np.arange(n, dtype=np.int64)
         if self._deletion_z is not None:
@@ -263,28 +266,25 @@ class Simulation:
             if not keep.all():
                 remap = np.where(keep, np.cumsum(keep) - 1, -1).astype(np.int64)
                 self._permute(np.flatnonzero(keep))
-        if self.rebuilds % self.reorder_interval == 0 and self.n_particles > 1:
-            *_, order = self._cells()
-            inverse = np.empty_like(order)
-            inverse[order] = np.arange(order.size)
-            self._permute(order)
-            remap = np.where(remap >= 0, inverse[np.maximum(remap, 0)], -1)
         self._rebuild_list(remap)
 
-    def _cells(self):
-        cell_size = 2.0 * (self._r.max() if self.n_particles else 1.0) + self._reach
-        lo, cs, dims = neighbours.make_grid(
-            self._x, cell_size, _MAX_CELLS_PER_PARTICLE * self.n_particles + 64
-        )
-        cell, start, order = neighbours.cell_sort(self._x, lo, cs, dims)
-        return dims, cs, cell, start, order
-
     def _rebuild_list(self, remap: np.ndarray) -> None:
-        dims, _, cell, start, order = self._cells()
-        build = neighbours.half_list if self.threads == 1 else neighbours.half_list_parallel
-        offsets, nbr = build(self._x, self._r, self._reach, cell, start, order, dims)
-        self._xt, self._xr = neighbours.transfer_history(
-            self._offsets, self._nbr, self._xt, self._xr, remap, offsets, nbr
+        """Sort the particles in cell order (remap: old list index -> current index, -1 for
+        deleted) and build the list in one pass; the springs follow their pairs."""
+        n = self.n_particles
+        cell_size = 2.0 * (self._r.max() if n else 1.0) + self._reach
+        lo, cs, dims = neighbours.make_grid(self._x, cell_size, _MAX_CELLS_PER_PARTICLE * n + 64)
+        _, start, order = neighbours.cell_sort(self._x, lo, cs, dims)
+        if not np.array_equal(order, np.arange(n)):
+            inverse = np.empty_like(order)
+            inverse[order] = np.arange(n)
+            self._permute(order)
+            remap = np.where(remap >= 0, inverse[np.maximum(remap, 0)], -1)
+        offsets, nbr = neighbours.ordered_half_list(
+            self._x, self._r, self._reach, start, dims, int(1.25 * self._nbr.size) + 8 * n
+        )
+        self._xt, self._xr, self._live = neighbours.carry_history(
+            self._offsets, self._nbr, self._xt, self._xr, self._live, remap, offsets, nbr
         )
         self._offsets, self._nbr = offsets, nbr
         self._x0 = self._x.copy()
@@ -298,21 +298,31 @@ class Simulation:
                 self._tb = np.zeros((self.threads, n, 3))
 
     # -- time loop -------------------------------------------------------------------------
-    def _common_args(self, vp, wp):
-        return (
+    def _refresh_forces(self) -> None:
+        """Re-evaluate forces at the current time without advancing the springs."""
+        if self._list_stale:
+            self._rebuild()
+        # Between steps the velocities are known at the force time: they serve the dashpots.
+        args = (
             self._x,
             self._v,
             self._w,
-            vp,
-            wp,
+            self._vp,
+            self._wp,
+            self._f,
+            self._tq,
             self._r,
             self._m,
+            1.0 / self._m,
+            1.0 / self._inertia,
             self._g,
             self._ext,
+            self._x0,
             self._offsets,
             self._nbr,
             self._xt,
             self._xr,
+            self._live,
             self._cp,
             self._kind,
             self._geo,
@@ -320,13 +330,10 @@ class Simulation:
             self._wxt,
             self._wxr,
         )
-
-    def _refresh_forces(self) -> None:
-        """Re-evaluate forces at the current time without advancing the springs."""
-        if self._list_stale:
-            self._rebuild()
-        # Between steps the velocities are known at the force time: they serve the dashpots.
-        integrate.forces_serial(*self._common_args(self._v, self._w), 0.0, self._f, self._tq)
+        if self.threads == 1:
+            integrate.refresh_serial(*args)
+        else:
+            integrate.refresh_chunked(*args, self._rows, self._fb, self._tb)
         self._forces_stale = False
 
     def run(self, n_steps: int) -> StepOutcome:
@@ -363,6 +370,7 @@ class Simulation:
                 self._nbr,
                 self._xt,
                 self._xr,
+                self._live,
                 self._cp,
                 self._kind,
                 self._geo,
@@ -371,11 +379,14 @@ class Simulation:
                 self._wxr,
                 self.dt,
                 self.max_overlap_fraction,
+                self._wall_worst,
             )
             if self.threads == 1:
-                steps, code, value = integrate.run_serial(*args)
+                steps, code, value, self._wall_worst = integrate.run_serial(*args)
             else:
-                steps, code, value = integrate.run_chunked(*args, self._rows, self._fb, self._tb)
+                steps, code, value, self._wall_worst = integrate.run_chunked(
+                    *args, self._rows, self._fb, self._tb
+                )
             done += steps
             self.step_count += steps
             self.time = self.step_count * self.dt

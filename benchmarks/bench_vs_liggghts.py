@@ -1,0 +1,310 @@
+"""demcal's DEM engine against LIGGGHTS on the same heap fill, one core, one after the other.
+
+Both codes start from the same packing of a limestone heap (demcal.heap.geometry.insert_particles,
+the heap test's PSD, pedestal radius and fill height for the size factor f) and integrate the same
+number of time steps of the fill phase (particles fall into the casing onto the pedestal and pile
+up) with the same contact constants: k and gamma from t_c and e for two d_min particles
+(physics.md), k_t = 2/7 k, gamma_t = 2/7 gamma, dt = t_c / 20, sliding friction mu_s between
+grains and max(1, mu_s) on the rough pedestal, a frictionless casing, and the rolling cap mapped to
+LIGGGHTS' `rolling_friction epsd2` (see docs/benchmarks.md for what differs). Parameter set A of
+docs/heap_test.md (e 0.5, mu_s 0.5, mu_r 0.1, Bo 0): no adhesion, so no cohesion model is needed.
+
+Counted: demcal, the CPU and wall time of `Simulation.run` only (after the kernels are compiled
+or loaded and the first neighbour list is built); LIGGGHTS, its "Loop time" (wall) and the CPU
+time of the process minus that of the same input with `run 0` (set-up, reading the data file).
+Prints particle-timesteps per second of both and the ratio demcal / LIGGGHTS.
+
+    python benchmarks/bench_vs_liggghts.py [--size-factor 10.5] [--steps 20000] [--skin ...]
+
+Needs the `liggghts` executable (Debian: `apt-get install liggghts`). A benchmark, not a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import re
+import resource
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+import demcal.dem  # noqa: E402
+from demcal.dem import Casing, ContactModel, Pedestal, Simulation, Walls  # noqa: E402
+from demcal.heap.geometry import HeapGeometry, insert_particles  # noqa: E402
+from demcal.materials import load_material  # noqa: E402
+
+GRAVITY = 9.81
+ROOT = Path(__file__).resolve().parents[1]
+SET_A = {"restitution": 0.5, "sliding_friction": 0.5, "rolling_friction": 0.1}
+# LIGGGHTS atom types: 1 grains, 2 pedestal (rough), 3 casing (frictionless).
+TYPES = 3
+
+
+def _parse() -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--material", default=str(ROOT / "config/materials/limestone.yaml"))
+    p.add_argument("--size-factor", type=float, default=10.5, help="heap size factor f")
+    p.add_argument("--seed", type=int, default=1, help="packing seed")
+    p.add_argument("--steps", type=int, default=20000, help="time steps of the fill phase")
+    p.add_argument("--dt-fraction", type=float, default=0.05, help="dt = t_c * this")
+    p.add_argument(
+        "--liggghts-skin",
+        type=float,
+        default=None,
+        help="LIGGGHTS neighbour skin in m (default: half the smallest radius)",
+    )
+    p.add_argument("--liggghts", default="liggghts", help="LIGGGHTS executable")
+    p.add_argument("--keep", type=Path, help="keep the LIGGGHTS input, data and log here")
+    p.add_argument("--skip-liggghts", action="store_true", help="time demcal only")
+    return p.parse_args()
+
+
+def heap_setup(args):
+    """Material, packing and the demcal contact model and walls of the heap test (set A)."""
+    material = load_material(args.material)
+    psd = material.psd
+    geometry = HeapGeometry.from_psd(psd, args.size_factor)
+    packing = insert_particles(psd, geometry, 0.3, args.seed)
+    mu_s, mu_r = SET_A["sliding_friction"], SET_A["rolling_friction"]
+    model = ContactModel.from_collision(
+        collision_time=material.collision_time,
+        restitution=SET_A["restitution"],
+        reference_mass=material.particle_mass(psd.d_min),
+        sliding_friction=mu_s,
+        rolling_friction=mu_r,
+        adhesion_force=0.0,
+    )
+    walls = Walls(
+        pedestal=Pedestal(geometry.radius, max(1.0, mu_s), max(1.0, mu_r)),
+        casing=Casing(geometry.radius),
+    )
+    dt = material.collision_time * args.dt_fraction
+    return material, geometry, packing, model, walls, dt
+
+
+def run_demcal(args, material, packing, model, walls, dt) -> dict:
+    warm = getattr(demcal.dem, "warm_up", None)
+    jit = warm() if warm is not None else float("nan")
+
+    def make():
+        return Simulation(
+            packing.positions, packing.radii, material.density, model, walls, dt, threads=1
+        )
+
+    if warm is None:  # an engine without warm_up: compile on a throwaway copy
+        start = time.perf_counter()
+        make().run(2)
+        jit = time.perf_counter() - start
+    sim = make()
+    sim.run(0)  # first neighbour list and forces at t = 0 (not time stepping)
+    load = os.getloadavg()[0]
+    wall, cpu = time.perf_counter(), time.process_time()
+    outcome = sim.run(args.steps)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    assert outcome.ok, outcome.reason
+    n = sim.n_particles
+    return {
+        "n": n,
+        "wall": wall,
+        "cpu": cpu,
+        "pts_wall": n * args.steps / wall,
+        "pts_cpu": n * args.steps / cpu,
+        "rebuilds": sim.rebuilds,
+        "contacts": sim.contacts(),
+        "jit": jit,
+        "load": load,
+        "skin": sim.skin,
+        "z_mean": float(np.mean(sim.positions[:, 2])),
+    }
+
+
+def liggghts_input(args, geometry, packing, model, dt, skin: float, steps: int) -> str:
+    """LIGGGHTS input (units si) for the same fill: grains type 1, pedestal top face (z = 0
+    plane, type 2) and casing (z cylinder of radius R, type 3)."""
+    k, gamma = model.stiffness, model.damping
+    mu_s, mu_r = SET_A["sliding_friction"], SET_A["rolling_friction"]
+
+    def matrix(grain_grain, grain_pedestal, grain_casing, walls_walls=0.0):
+        # peratomtypepair: row-major TYPES x TYPES, symmetric
+        m = np.full((TYPES, TYPES), walls_walls)
+        m[0, 0] = grain_grain
+        m[0, 1] = m[1, 0] = grain_pedestal
+        m[0, 2] = m[2, 0] = grain_casing
+        return " ".join(f"{v:.17g}" for v in m.ravel())
+
+    model_args = "model hooke/stiffness tangential history rolling_friction epsd2"
+    settings = "absolute_damping on"  # gamma in kg/s, not per unit effective mass
+    # epsd2: torque cap mu r_eff |F_n| with r_eff = r_i r_j / (r_i + r_j) (walls: r_i); demcal
+    # caps the rolling couple at mu_r l |F_n| with l = 2 r_eff (walls: l = r_i).
+    return f"""# demcal bench_vs_liggghts: heap fill, f = {args.size_factor}, seed {args.seed}
+atom_style granular
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units si
+processors 1 1 1
+read_data data.heap
+neighbor {skin:.17g} bin
+neigh_modify delay 0
+fix m1 all property/global kn peratomtypepair {TYPES} {matrix(k, k, k, k)}
+fix m2 all property/global kt peratomtypepair {TYPES} {matrix(2 / 7 * k, 2 / 7 * k, 2 / 7 * k, k)}
+fix m3 all property/global gamman_abs peratomtypepair {TYPES} {matrix(gamma, gamma, gamma, gamma)}
+fix m4 all property/global gammat_abs peratomtypepair {TYPES} \
+{matrix(2 / 7 * gamma, 2 / 7 * gamma, 2 / 7 * gamma, gamma)}
+fix m5 all property/global coefficientFriction peratomtypepair {TYPES} \
+{matrix(mu_s, max(1.0, mu_s), 0.0)}
+fix m6 all property/global coefficientRollingFriction peratomtypepair {TYPES} \
+{matrix(2 * mu_r, max(1.0, mu_r), 0.0)}
+pair_style gran {model_args} {settings}
+pair_coeff * *
+timestep {dt:.17g}
+fix gravi all gravity {GRAVITY} vector 0.0 0.0 -1.0
+fix pedestal all wall/gran {model_args} primitive type 2 zplane 0.0 {settings}
+fix casing all wall/gran {model_args} primitive type 3 zcylinder {geometry.radius:.17g} 0.0 0.0 \
+{settings}
+fix integr all nve/sphere
+thermo_style custom step atoms ke
+thermo 1000
+run {steps}
+"""
+
+
+def liggghts_data(geometry, packing, density: float) -> str:
+    r = geometry.radius
+    top = max(packing.height, float(packing.positions[:, 2].max() + packing.radii.max())) * 1.1
+    lines = [
+        "demcal heap packing",
+        "",
+        f"{len(packing.radii)} atoms",
+        f"{TYPES} atom types",
+        "",
+        f"{-1.05 * r:.17g} {1.05 * r:.17g} xlo xhi",
+        f"{-1.05 * r:.17g} {1.05 * r:.17g} ylo yhi",
+        f"{-0.1 * r:.17g} {top:.17g} zlo zhi",
+        "",
+        "Atoms",
+        "",
+    ]
+    for i, ((x, y, z), radius) in enumerate(zip(packing.positions, packing.radii, strict=True)):
+        lines.append(f"{i + 1} 1 {2 * radius:.17g} {density:.17g} {x:.17g} {y:.17g} {z:.17g}")
+    return "\n".join(lines) + "\n"
+
+
+def _run_liggghts(exe: str, folder: Path, name: str) -> tuple[float, str]:
+    """Run LIGGGHTS on folder/name; return (CPU seconds of the process, its log text)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    proc = subprocess.run(
+        [exe, "-in", name, "-log", f"{name}.log", "-echo", "none", "-screen", "none"],
+        cwd=folder,
+        env=dict(os.environ, OMP_NUM_THREADS="1"),
+        capture_output=True,
+        text=True,
+    )
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    log = (folder / f"{name}.log").read_text() if (folder / f"{name}.log").exists() else ""
+    if proc.returncode != 0 or "ERROR" in log:
+        raise SystemExit(f"LIGGGHTS failed ({proc.returncode}):\n{log[-3000:]}\n{proc.stderr}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return cpu, log
+
+
+def run_liggghts(args, material, geometry, packing, model, dt, skin: float) -> dict:
+    exe = shutil.which(args.liggghts)
+    if exe is None:
+        raise SystemExit(f"{args.liggghts} not found: apt-get install liggghts")
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = args.keep or Path(tmp)
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "data.heap").write_text(liggghts_data(geometry, packing, material.density))
+        (folder / "in.setup").write_text(
+            liggghts_input(args, geometry, packing, model, dt, skin, 0)
+        )
+        (folder / "in.heap").write_text(
+            liggghts_input(args, geometry, packing, model, dt, skin, args.steps)
+        )
+        setup_cpu, _ = _run_liggghts(exe, folder, "in.setup")
+        load = os.getloadavg()[0]
+        cpu, log = _run_liggghts(exe, folder, "in.heap")
+    loop = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+)", log)
+    if not loop:
+        raise SystemExit(f"no 'Loop time' in the LIGGGHTS log:\n{log[-2000:]}")
+    wall, procs, steps, atoms = loop[-1]
+    wall, n = float(wall), int(atoms)
+    neigh = re.findall(r"Neighbor list builds = (\d+)", log)
+    breakdown = {
+        name: float(value)
+        for name, value in re.findall(
+            r"^(Pair|Neigh|Comm|Outpt|Modify|Other)\s+time \(%\) = ([0-9.eE+-]+)", log, re.M
+        )
+    }
+    ke = re.findall(rf"^\s*{args.steps}\s+(\d+)\s+([0-9.eE+-]+)\s*$", log, re.M)
+    return {
+        "n": n,
+        "procs": int(procs),
+        "steps": int(steps),
+        "wall": wall,
+        "cpu": cpu - setup_cpu,
+        "pts_wall": n * int(steps) / wall,
+        "pts_cpu": n * int(steps) / max(cpu - setup_cpu, 1e-9),
+        "rebuilds": int(neigh[-1]) if neigh else -1,
+        "breakdown": breakdown,
+        "atoms_end": int(ke[-1][0]) if ke else -1,
+        "load": load,
+        "skin": skin,
+    }
+
+
+def main() -> None:
+    args = _parse()
+    material, geometry, packing, model, walls, dt = heap_setup(args)
+    n = len(packing.radii)
+    print(
+        f"machine: {platform.node()} {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} cpus; load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}"
+    )
+    print(
+        f"heap: f = {args.size_factor}, seed {args.seed}, N = {n} grains, R = "
+        f"{geometry.radius * 1e3:.3f} mm, fill height {packing.height * 1e3:.3f} mm, "
+        f"dt = {dt:.4g} s, {args.steps} steps ({args.steps * dt:.4g} s simulated); "
+        f"k = {model.stiffness:.6g} N/m, gamma = {model.damping:.6g} kg/s"
+    )
+    d = run_demcal(args, material, packing, model, walls, dt)
+    print(
+        f"demcal:   {d['pts_wall'] / 1e6:6.2f} M particle-timesteps/s wall, "
+        f"{d['pts_cpu'] / 1e6:6.2f} M per CPU-s ({d['wall']:.2f} s wall, {d['cpu']:.2f} s CPU; "
+        f"{d['rebuilds']} list builds, skin {d['skin'] * 1e6:.2f} um, {d['contacts']} contacts "
+        f"at the end, warm-up {d['jit']:.2f} s not counted; load {d['load']:.2f})"
+    )
+    if args.skip_liggghts:
+        return
+    skin = (
+        args.liggghts_skin if args.liggghts_skin is not None else 0.5 * float(packing.radii.min())
+    )
+    lg = run_liggghts(args, material, geometry, packing, model, dt, skin)
+    parts = ", ".join(f"{k} {v:.2f} s" for k, v in lg["breakdown"].items())
+    print(
+        f"LIGGGHTS: {lg['pts_wall'] / 1e6:6.2f} M particle-timesteps/s wall, "
+        f"{lg['pts_cpu'] / 1e6:6.2f} M per CPU-s ({lg['wall']:.2f} s loop, {lg['cpu']:.2f} s CPU; "
+        f"{lg['rebuilds']} list builds, skin {lg['skin'] * 1e6:.2f} um, {lg['atoms_end']} atoms "
+        f"at the end; {parts}; load {lg['load']:.2f})"
+    )
+    if lg["n"] != n or lg["atoms_end"] not in (-1, n):
+        print(f"WARNING: LIGGGHTS ran {lg['n']} atoms, ended with {lg['atoms_end']} (demcal {n})")
+    print(
+        f"ratio demcal / LIGGGHTS: {d['pts_wall'] / lg['pts_wall']:.2f} (wall), "
+        f"{d['pts_cpu'] / lg['pts_cpu']:.2f} (CPU); load average now "
+        f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}; {time.strftime('%Y-%m-%d %H:%M:%S')}"
+    )
+
+
+if __name__ == "__main__":
+    main()
