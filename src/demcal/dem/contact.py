@@ -155,26 +155,27 @@ def evaluate_pairs(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
     springs_t = np.ascontiguousarray(xt, dtype=np.float64)
     springs_r = np.ascontiguousarray(xr, dtype=np.float64)
     live = np.ones(n, dtype=np.uint8)
+    flat_f, flat_tq = f.reshape(-1), tq.reshape(-1)
     pair_rows(
         0,
         2 * n,
         offsets,
         nbr,
-        x,
-        v,
-        w,
-        v.copy(),
-        w.copy(),
+        x.reshape(-1),
+        v.reshape(-1),
+        w.reshape(-1),
+        v.reshape(-1).copy(),  # the dashpots' velocities: the same, in their own arrays
+        w.reshape(-1).copy(),
         r,
-        springs_t,
-        springs_r,
+        springs_t.reshape(-1),
+        springs_r.reshape(-1),
         live,
         np.asarray(cp, dtype=np.float64),
         dt,
-        f,
-        tq,
-        f,
-        tq,
+        flat_f,
+        flat_tq,
+        flat_f,
+        flat_tq,
     )
     xt[...] = springs_t
     xr[...] = springs_r

@@ -5,13 +5,13 @@ w += dt/2 T/I. Springs advance with the half-step velocities, whose integral is 
 displacement x(t + dt) - x(t) (the scheme of MercuryDPM and LAMMPS granular); dashpots use the
 velocities predicted at the force time, vp = v_half + dt/2 F(t)/m.
 
-Two sweeps per step. `particle_pass` does everything that needs one particle only: the second
-half kick of the previous step (with its non-finite check), the first half kick and the drift of
-this step, the predicted velocities, the largest displacement since the neighbour build, the
-force reset to gravity and external force, and the wall contacts. `pairs.pair_rows` then adds the
-pair forces. The loops run many steps per call and return early when the neighbour list must be
-rebuilt (some particle moved more than half the skin; the step is then finished after the
-rebuild: its drift and wall forces are done, the pair forces are due) or on a blow-up.
+Per step: `kick_pass` (the second half kick of the previous step with its non-finite check, the
+first half kick and the drift of this step, the predicted velocities, the skin check, the force
+reset to gravity and external force: one vectorised sweep), `wall_pass` (a cheap test per
+particle, the wall law for the few near a wall) and `pairs.pair_rows` (the pair forces). The
+loops run many steps per call and return early when the neighbour list must be rebuilt (some
+particle moved more than half the skin; the step is then finished after the rebuild: its drift
+and wall forces are done, the pair forces are due) or on a blow-up.
 
 Threaded variants split the particles (rows of the half list) into a fixed number of chunks (the
 `threads` setting), each writing its own spill buffer for forces on later chunks' particles;
@@ -28,10 +28,11 @@ from numba import njit, prange
 
 from demcal.dem.contact import consts, wall_contact, wall_law
 from demcal.dem.model import K_R, K_T, K
-from demcal.dem.pairs import pair_rows
+from demcal.dem.pairs import NoAliasCompiler, pair_rows
 from demcal.dem.walls import CASING, PEDESTAL
 
 DONE, REBUILD, OVERLAP, NONFINITE = 0, 1, 2, 3
+U1, U2, U3 = np.uint64(1), np.uint64(2), np.uint64(3)  # unsigned index arithmetic
 
 
 @njit(cache=True, inline="always")
@@ -47,11 +48,15 @@ def _surely_apart(px, py, pz, ri, kind, radius):
 
 
 @njit(cache=True, inline="always")
-def _walls_of(i, x, v, w, vp, wp, r, kind, geo, mu, wxt, wxr, c, dt, f, tq):
-    """Wall contacts of particle i added to f[i], tq[i]; returns its largest overlap ratio."""
+def _walls_of(i, px, py, pz, ri, vi, wi, pi, qi, kind, geo, mu, wxt, wxr, c, dt):
+    """Wall contacts of particle i at (px, py, pz) with velocities vi, wi (half step) and pi, qi
+    (predicted); wall springs flat at (i * W + wall) * 3. Returns (force, torque, largest
+    overlap ratio)."""
     worst = 0.0
+    fx = fy = fz = tx = ty = tz = 0.0
+    n_walls = np.uint64(kind.shape[0])
     for wall in range(kind.shape[0]):
-        px, py, pz, ri = x[i, 0], x[i, 1], x[i, 2], r[i]
+        b = (i * n_walls + np.uint64(wall)) * U3
         touching = False
         dist, n = 0.0, (0.0, 0.0, 1.0)
         if not _surely_apart(px, py, pz, ri, kind[wall], geo[wall, 0]):
@@ -70,41 +75,185 @@ def _walls_of(i, x, v, w, vp, wp, r, kind, geo, mu, wxt, wxr, c, dt, f, tq):
             touching = dist < ri
         if not touching:
             for k in range(3):
-                if wxt[i, wall, k] != 0.0:  # read first: most walls are not touched
-                    wxt[i, wall, k] = 0.0
-                if wxr[i, wall, k] != 0.0:
-                    wxr[i, wall, k] = 0.0
+                q = b + np.uint64(k)
+                if wxt[q] != 0.0:  # read first: most walls are not touched
+                    wxt[q] = 0.0
+                if wxr[q] != 0.0:
+                    wxr[q] = 0.0
             continue
         _, force, ti, ht, hr, ratio = wall_law(
             dist,
             n,
             ri,
-            (v[i, 0], v[i, 1], v[i, 2]),
-            (w[i, 0], w[i, 1], w[i, 2]),
-            (vp[i, 0], vp[i, 1], vp[i, 2]),
-            (wp[i, 0], wp[i, 1], wp[i, 2]),
-            (wxt[i, wall, 0], wxt[i, wall, 1], wxt[i, wall, 2]),
-            (wxr[i, wall, 0], wxr[i, wall, 1], wxr[i, wall, 2]),
+            vi,
+            wi,
+            pi,
+            qi,
+            (wxt[b], wxt[b + U1], wxt[b + U2]),
+            (wxr[b], wxr[b + U1], wxr[b + U2]),
             c,
             mu[wall, 0],
             mu[wall, 1],
             dt,
         )
-        for k in range(3):
-            wxt[i, wall, k] = ht[k]
-            wxr[i, wall, k] = hr[k]
-            f[i, k] += force[k]
-            tq[i, k] += ti[k]
+        wxt[b], wxt[b + U1], wxt[b + U2] = ht
+        wxr[b], wxr[b + U1], wxr[b + U2] = hr
+        fx += force[0]
+        fy += force[1]
+        fz += force[2]
+        tx += ti[0]
+        ty += ti[1]
+        tz += ti[2]
+        worst = max(worst, ratio)
+    return fx, fy, fz, tx, ty, tz, worst
+
+
+@njit(cache=True, error_model="numpy", pipeline_class=NoAliasCompiler)
+def kick_pass(
+    lo, hi, finish, start, x, v, w, vp, wp, f, tq, m, inv_m, inv_i, g, ext, x0, half_skin2, dt
+):
+    """One sweep over particles lo..hi (flat (N, 3) arrays; LLVM vectorises it).
+
+    finish: second half kick of the step whose forces f, tq are done; start: first half kick
+    and drift of the next step, with the predicted velocities vp = v + dt/2 F/m (wp alike).
+    Then f = m g + ext and tq = 0 (the walls and pairs add to them). Returns (some particle
+    moved more than half the skin since the neighbour build, some state is non-finite after
+    `finish`), as integers.
+    """
+    h = 0.5 * dt
+    gx, gy, gz = g[0], g[1], g[2]
+    moved = 0
+    broken = 0
+    for t in range(lo, hi):
+        i = np.uint64(t)  # unsigned: no negative-index wrap-around per access
+        a, a1, a2 = U3 * i, U3 * i + U1, U3 * i + U2
+        im, ii = inv_m[i], inv_i[i]
+        fx, fy, fz, tx, ty, tz = f[a], f[a1], f[a2], tq[a], tq[a1], tq[a2]
+        vx, vy, vz, wx, wy, wz = v[a], v[a1], v[a2], w[a], w[a1], w[a2]
+        if finish:
+            vx += h * fx * im
+            vy += h * fy * im
+            vz += h * fz * im
+            wx += h * tx * ii
+            wy += h * ty * ii
+            wz += h * tz * ii
+            total = (x[a] + vx + wx) + (x[a1] + vy + wy) + (x[a2] + vz + wz)
+            broken |= np.int64(not math.isfinite(total))
+        if start:
+            dvx, dvy, dvz = h * fx * im, h * fy * im, h * fz * im
+            dwx, dwy, dwz = h * tx * ii, h * ty * ii, h * tz * ii
+            vx += dvx
+            vy += dvy
+            vz += dvz
+            wx += dwx
+            wy += dwy
+            wz += dwz
+            vp[a], vp[a1], vp[a2] = vx + dvx, vy + dvy, vz + dvz
+            wp[a], wp[a1], wp[a2] = wx + dwx, wy + dwy, wz + dwz
+            px, py, pz = x[a] + dt * vx, x[a1] + dt * vy, x[a2] + dt * vz
+            x[a], x[a1], x[a2] = px, py, pz
+            ex, ey, ez = px - x0[a], py - x0[a1], pz - x0[a2]
+            moved |= np.int64(ex * ex + ey * ey + ez * ez > half_skin2)
+        v[a], v[a1], v[a2] = vx, vy, vz
+        w[a], w[a1], w[a2] = wx, wy, wz
+        mi = m[i]
+        f[a], f[a1], f[a2] = mi * gx + ext[a], mi * gy + ext[a1], mi * gz + ext[a2]
+        tq[a] = tq[a1] = tq[a2] = 0.0
+    return moved, broken
+
+
+@njit(cache=True, error_model="numpy")
+def wall_pass(lo, hi, x, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt):
+    """Wall contacts of particles lo..hi added to f, tq (flat arrays; springs advance by dt,
+    dt = 0 re-evaluates); returns the largest wall overlap ratio. Most particles are rejected
+    by a test without square roots; wlive[i] != 0 marks particles whose wall springs may be
+    non-zero (cleared once when the particle is surely apart from every wall)."""
+    c = consts(cp)
+    worst = 0.0
+    n_walls = kind.shape[0]
+    if n_walls == 0:
+        return worst
+    for t in range(lo, hi):
+        i = np.uint64(t)
+        a, a1, a2 = U3 * i, U3 * i + U1, U3 * i + U2
+        px, py, pz, ri = x[a], x[a1], x[a2], r[i]
+        near = False
+        for wall in range(n_walls):
+            if not _surely_apart(px, py, pz, ri, kind[wall], geo[wall, 0]):
+                near = True
+        if not near:
+            if wlive[i] != 0:
+                for q in range(3 * n_walls * t, 3 * n_walls * (t + 1)):
+                    wxt[q] = 0.0
+                    wxr[q] = 0.0
+                wlive[i] = 0
+            continue
+        wlive[i] = 1
+        fx, fy, fz, tx, ty, tz, ratio = _walls_of(
+            i,
+            px,
+            py,
+            pz,
+            ri,
+            (v[a], v[a1], v[a2]),
+            (w[a], w[a1], w[a2]),
+            (vp[a], vp[a1], vp[a2]),
+            (wp[a], wp[a1], wp[a2]),
+            kind,
+            geo,
+            mu,
+            wxt,
+            wxr,
+            c,
+            dt,
+        )
+        f[a] += fx
+        f[a1] += fy
+        f[a2] += fz
+        tq[a] += tx
+        tq[a1] += ty
+        tq[a2] += tz
         worst = max(worst, ratio)
     return worst
 
 
 @njit(cache=True, error_model="numpy")
-def particle_pass(
-    lo,
-    hi,
+def first_broken(lo, hi, x, v, w):
+    """Index of the first particle in lo..hi with a non-finite position or velocity, or -1."""
+    for t in range(lo, hi):
+        i = np.uint64(t)
+        total = 0.0
+        for k in range(3):
+            q = U3 * i + np.uint64(k)
+            total += x[q] + v[q] + w[q]
+        if not math.isfinite(total):
+            return t
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def final_kick(lo, hi, x, v, w, f, tq, inv_m, inv_i, dt):
+    """Second half kick alone (the end of a run; flat arrays as kick_pass); returns the
+    first particle with a non-finite state, or -1."""
+    h = 0.5 * dt
+    bad = -1
+    for t in range(lo, hi):
+        i = np.uint64(t)
+        im, ii = inv_m[i], inv_i[i]
+        total = 0.0
+        for k in range(3):
+            q = U3 * i + np.uint64(k)
+            v[q] += h * f[q] * im
+            w[q] += h * tq[q] * ii
+            total += x[q] + v[q] + w[q]
+        if bad < 0 and not math.isfinite(total):
+            bad = t
+    return bad
+
+
+@njit(cache=True)
+def _advance(
     finish,
-    start,
     x,
     v,
     w,
@@ -112,78 +261,32 @@ def particle_pass(
     wp,
     f,
     tq,
+    r,
     m,
     inv_m,
     inv_i,
     g,
     ext,
     x0,
-    r,
+    half_skin2,
     kind,
     geo,
     mu,
     wxt,
     wxr,
+    wlive,
     cp,
     dt,
 ):
-    """One sweep over particles lo..hi.
-
-    finish: second half kick of the step whose forces f, tq are done; start: first half kick
-    and drift of the next step, with the predicted velocities vp = v + dt/2 F/m (wp alike).
-    Then f = m g + ext, tq = 0 and the wall contacts at the new positions (springs advance by
-    dt; dt = 0 re-evaluates). Returns (largest squared displacement since the neighbour build,
-    largest wall overlap ratio, first particle with a non-finite state after `finish` or -1).
-    """
-    c = consts(cp)
-    h = 0.5 * dt
-    md = 0.0
-    worst = 0.0
-    bad = -1
-    for i in range(lo, hi):
-        im, ii = inv_m[i], inv_i[i]
-        if finish:
-            s = 0.0
-            for k in range(3):
-                v[i, k] += h * f[i, k] * im
-                w[i, k] += h * tq[i, k] * ii
-                s += x[i, k] + v[i, k] + w[i, k]
-            if bad < 0 and not math.isfinite(s):
-                bad = i
-        if start:
-            d2 = 0.0
-            for k in range(3):
-                dv = h * f[i, k] * im
-                dw = h * tq[i, k] * ii
-                v[i, k] += dv
-                w[i, k] += dw
-                vp[i, k] = v[i, k] + dv
-                wp[i, k] = w[i, k] + dw
-                x[i, k] += dt * v[i, k]
-                d2 += (x[i, k] - x0[i, k]) ** 2
-            md = max(md, d2)
-        for k in range(3):
-            f[i, k] = m[i] * g[k] + ext[i, k]
-            tq[i, k] = 0.0
-        worst = max(worst, _walls_of(i, x, v, w, vp, wp, r, kind, geo, mu, wxt, wxr, c, dt, f, tq))
-    return md, worst, bad
-
-
-@njit(cache=True, error_model="numpy")
-def final_kick(lo, hi, x, v, w, f, tq, inv_m, inv_i, dt):
-    """Second half kick alone (the end of a run); returns the first particle with a non-finite
-    state, or -1."""
-    h = 0.5 * dt
-    bad = -1
-    for i in range(lo, hi):
-        s = 0.0
-        for k in range(3):
-            v[i, k] += h * f[i, k] * inv_m[i]
-            w[i, k] += h * tq[i, k] * inv_i[i]
-            s += x[i, k] + v[i, k] + w[i, k]
-        if bad < 0 and not math.isfinite(s):
-            bad = i
-    return bad
+    """kick_pass then wall_pass over all particles: (moved, first broken particle or -1,
+    largest wall overlap ratio)."""
+    n = r.shape[0]
+    moved, broken = kick_pass(
+        0, n, finish, True, x, v, w, vp, wp, f, tq, m, inv_m, inv_i, g, ext, x0, half_skin2, dt
+    )
+    bad = first_broken(0, n, x, v, w) if broken else -1
+    worst = wall_pass(0, n, x, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt)
+    return moved, bad, worst
 
 
 @njit(cache=True)
@@ -216,48 +319,25 @@ def run_serial(
     mu,
     wxt,
     wxr,
+    wlive,
     dt,
     max_ratio,
     wall_worst,
 ):
     """Up to n_steps steps from between steps (pending False: v, w, f, tq of the last step)
     or from a step whose drift and wall forces are done (pending True; wall_worst = their
-    largest overlap ratio).
+    largest overlap ratio). All (N, 3) and (M, 3) arrays flat.
 
     Returns (steps completed, code, value, wall_worst): code DONE, REBUILD (the next step's
     drift and walls done; wall_worst for the next call), OVERLAP (value = overlap ratio) or
     NONFINITE (value = particle index).
     """
-    n = x.shape[0]
+    n = r.shape[0]
+    state = (x, v, w, vp, wp, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2)
+    walls = (kind, geo, mu, wxt, wxr, wlive, cp, dt)
     if not pending:
-        md, wall_worst, _ = particle_pass(
-            0,
-            n,
-            False,
-            True,
-            x,
-            v,
-            w,
-            vp,
-            wp,
-            f,
-            tq,
-            m,
-            inv_m,
-            inv_i,
-            g,
-            ext,
-            x0,
-            r,
-            kind,
-            geo,
-            mu,
-            wxt,
-            wxr,
-            cp,
-            dt,
-        )
-        if md > half_skin2:
+        moved, _, wall_worst = _advance(False, *state, *walls)
+        if moved:
             return 0, REBUILD, 0.0, wall_worst
     for s in range(n_steps):
         worst, _ = pair_rows(
@@ -272,36 +352,10 @@ def run_serial(
             if bad >= 0:
                 return s + 1, NONFINITE, float(bad), 0.0
             break
-        md, wall_worst, bad = particle_pass(
-            0,
-            n,
-            True,
-            True,
-            x,
-            v,
-            w,
-            vp,
-            wp,
-            f,
-            tq,
-            m,
-            inv_m,
-            inv_i,
-            g,
-            ext,
-            x0,
-            r,
-            kind,
-            geo,
-            mu,
-            wxt,
-            wxr,
-            cp,
-            dt,
-        )
-        if bad >= 0:  # the state is lost; the next step was started for the others
+        moved, bad, wall_worst = _advance(True, *state, *walls)
+        if bad >= 0:  # the state is lost; the next step was started for all particles
             return s + 1, NONFINITE, float(bad), 0.0
-        if md > half_skin2:
+        if moved:
             return s + 1, REBUILD, 0.0, wall_worst
     return n_steps, DONE, 0.0, 0.0
 
@@ -333,45 +387,21 @@ def refresh_serial(
     mu,
     wxt,
     wxr,
+    wlive,
 ):
     """Forces and torques at the current state without advancing the springs (dt = 0), the
     velocities serving the dashpots (vp, wp are overwritten with them)."""
     vp[:] = v
     wp[:] = w
-    n = x.shape[0]
-    _, a, _ = particle_pass(
-        0,
-        n,
-        False,
-        False,
-        x,
-        v,
-        w,
-        vp,
-        wp,
-        f,
-        tq,
-        m,
-        inv_m,
-        inv_i,
-        g,
-        ext,
-        x0,
-        r,
-        kind,
-        geo,
-        mu,
-        wxt,
-        wxr,
-        cp,
-        0.0,
-    )
+    n = r.shape[0]
+    kick_pass(0, n, False, False, x, v, w, vp, wp, f, tq, m, inv_m, inv_i, g, ext, x0, 0.0, 0.0)
+    a = wall_pass(0, n, x, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, 0.0)
     b, _ = pair_rows(0, n, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, 0.0, f, tq, f, tq)
     return max(a, b)
 
 
 @njit(cache=True, parallel=True)
-def _pass_chunks(
+def _advance_chunks(
     rows,
     finish,
     start,
@@ -382,29 +412,33 @@ def _pass_chunks(
     wp,
     f,
     tq,
+    r,
     m,
     inv_m,
     inv_i,
     g,
     ext,
     x0,
-    r,
+    half_skin2,
     kind,
     geo,
     mu,
     wxt,
     wxr,
+    wlive,
     cp,
     dt,
 ):
+    """kick_pass (start=False: no drift) and wall_pass over the chunks, one per thread."""
     n_chunks = rows.shape[0] - 1
-    md = np.zeros(n_chunks)
-    worst = np.zeros(n_chunks)
+    moved = np.zeros(n_chunks, dtype=np.int64)
     bad = np.empty(n_chunks, dtype=np.int64)
+    worst = np.zeros(n_chunks)
     for c in prange(n_chunks):
-        md[c], worst[c], bad[c] = particle_pass(
-            rows[c],
-            rows[c + 1],
+        lo, hi = rows[c], rows[c + 1]
+        moved[c], broken = kick_pass(
+            lo,
+            hi,
             finish,
             start,
             x,
@@ -420,21 +454,19 @@ def _pass_chunks(
             g,
             ext,
             x0,
-            r,
-            kind,
-            geo,
-            mu,
-            wxt,
-            wxr,
-            cp,
+            half_skin2,
             dt,
+        )
+        bad[c] = first_broken(lo, hi, x, v, w) if broken else -1
+        worst[c] = wall_pass(
+            lo, hi, x, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt
         )
     first = -1
     for c in range(n_chunks):
         if bad[c] >= 0:
             first = bad[c]
             break
-    return md.max(), worst.max(), first
+    return moved.max(), first, worst.max()
 
 
 @njit(cache=True, parallel=True)
@@ -442,9 +474,9 @@ def _pairs_chunks(rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, 
     """pair_rows over the chunks rows[c]..rows[c + 1], one per thread, then the spills.
 
     Chunk c owns the forces of its particles; forces on later particles go to its spill buffers
-    fb[c], tb[c] (zero outside the spilled range), which are added to the owners' forces in chunk
-    order 0..c-1 and cleared again. Particles are in cell order, so spills stay near the chunk
-    boundary and the buffers cost little traffic.
+    fb[c], tb[c] (flat, zero outside the spilled range), which are added to the owners' forces
+    in chunk order 0..c-1 and cleared again. Particles are in cell order, so spills stay near
+    the chunk boundary and the buffers cost little traffic.
     """
     n_chunks = rows.shape[0] - 1
     worst = np.zeros(n_chunks)
@@ -474,12 +506,11 @@ def _pairs_chunks(rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, 
     for c in prange(n_chunks):
         lo, hi = rows[c], rows[c + 1]
         for k in range(c):
-            for i in range(lo, min(hi, spill[k] + 1)):
-                for a in range(3):
-                    f[i, a] += fb[k, i, a]
-                    tq[i, a] += tb[k, i, a]
-                    fb[k, i, a] = 0.0
-                    tb[k, i, a] = 0.0
+            for q in range(3 * lo, 3 * min(hi, spill[k] + 1)):
+                f[q] += fb[k, q]
+                tq[q] += tb[k, q]
+                fb[k, q] = 0.0
+                tb[k, q] = 0.0
     return worst.max()
 
 
@@ -525,6 +556,7 @@ def run_chunked(
     mu,
     wxt,
     wxr,
+    wlive,
     dt,
     max_ratio,
     wall_worst,
@@ -533,34 +565,11 @@ def run_chunked(
     tb,
 ):
     """run_serial over fixed chunks with numba threads (same returns)."""
+    state = (x, v, w, vp, wp, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2)
+    walls = (kind, geo, mu, wxt, wxr, wlive, cp, dt)
     if not pending:
-        md, wall_worst, _ = _pass_chunks(
-            rows,
-            False,
-            True,
-            x,
-            v,
-            w,
-            vp,
-            wp,
-            f,
-            tq,
-            m,
-            inv_m,
-            inv_i,
-            g,
-            ext,
-            x0,
-            r,
-            kind,
-            geo,
-            mu,
-            wxt,
-            wxr,
-            cp,
-            dt,
-        )
-        if md > half_skin2:
+        moved, _, wall_worst = _advance_chunks(rows, False, True, *state, *walls)
+        if moved:
             return 0, REBUILD, 0.0, wall_worst
     for s in range(n_steps):
         worst = _pairs_chunks(
@@ -575,35 +584,10 @@ def run_chunked(
             if bad >= 0:
                 return s + 1, NONFINITE, float(bad), 0.0
             break
-        md, wall_worst, bad = _pass_chunks(
-            rows,
-            True,
-            True,
-            x,
-            v,
-            w,
-            vp,
-            wp,
-            f,
-            tq,
-            m,
-            inv_m,
-            inv_i,
-            g,
-            ext,
-            x0,
-            r,
-            kind,
-            geo,
-            mu,
-            wxt,
-            wxr,
-            cp,
-            dt,
-        )
+        moved, bad, wall_worst = _advance_chunks(rows, True, True, *state, *walls)
         if bad >= 0:
             return s + 1, NONFINITE, float(bad), 0.0
-        if md > half_skin2:
+        if moved:
             return s + 1, REBUILD, 0.0, wall_worst
     return n_steps, DONE, 0.0, 0.0
 
@@ -635,6 +619,7 @@ def refresh_chunked(
     mu,
     wxt,
     wxr,
+    wlive,
     rows,
     fb,
     tb,
@@ -642,7 +627,7 @@ def refresh_chunked(
     """refresh_serial over the chunks."""
     vp[:] = v
     wp[:] = w
-    _, a, _ = _pass_chunks(
+    _, _, a = _advance_chunks(
         rows,
         False,
         False,
@@ -653,18 +638,20 @@ def refresh_chunked(
         wp,
         f,
         tq,
+        r,
         m,
         inv_m,
         inv_i,
         g,
         ext,
         x0,
-        r,
+        0.0,
         kind,
         geo,
         mu,
         wxt,
         wxr,
+        wlive,
         cp,
         0.0,
     )

@@ -119,6 +119,8 @@ class Simulation:
         self._r = radii
         self._m = rho * 4.0 / 3.0 * np.pi * radii**3
         self._inertia = 0.4 * self._m * radii**2
+        self._inv_m = 1.0 / self._m
+        self._inv_i = 1.0 / self._inertia
         self._ids = np.arange(n, dtype=np.int64)
         self._ext = np.zeros((n, 3))
         self._f = np.zeros((n, 3))
@@ -137,6 +139,7 @@ class Simulation:
         self._kind, self._geo, self._mu = pack_walls(self._walls)
         self._wxt = np.zeros((n, len(self._walls), 3))
         self._wxr = np.zeros((n, len(self._walls), 3))
+        self._wlive = np.ones(n, dtype=np.uint8)  # wall springs may be non-zero
         self._offsets = np.zeros(n + 1, dtype=np.int64)
         self._nbr = np.zeros(0, dtype=np.int64)
         self._xt = np.zeros((0, 3))
@@ -245,10 +248,13 @@ class Simulation:
             "_r",
             "_m",
             "_inertia",
+            "_inv_m",
+            "_inv_i",
             "_ids",
             "_ext",
             "_wxt",
             "_wxr",
+            "_wlive",
         ):
             setattr(self, attr, np.ascontiguousarray(getattr(self, attr)[index]))
 
@@ -293,43 +299,51 @@ class Simulation:
         if self.threads > 1:
             n = self.n_particles
             self._rows = neighbours.balanced_chunks(offsets, self.threads)
-            if getattr(self, "_fb", np.zeros((0, 0, 3))).shape[1] != n:
-                self._fb = np.zeros((self.threads, n, 3))
-                self._tb = np.zeros((self.threads, n, 3))
+            if getattr(self, "_fb", np.zeros((0, 0))).shape[1] != 3 * n:
+                self._fb = np.zeros((self.threads, 3 * n))  # flat spill buffers
+                self._tb = np.zeros((self.threads, 3 * n))
 
     # -- time loop -------------------------------------------------------------------------
-    def _refresh_forces(self) -> None:
-        """Re-evaluate forces at the current time without advancing the springs."""
-        if self._list_stale:
-            self._rebuild()
-        # Between steps the velocities are known at the force time: they serve the dashpots.
-        args = (
-            self._x,
-            self._v,
-            self._w,
-            self._vp,
-            self._wp,
-            self._f,
-            self._tq,
+    def _state_args(self) -> tuple:
+        """Particle state as the kernels take it: (N, 3) arrays as flat views."""
+        flat = [
+            a.reshape(-1)
+            for a in (self._x, self._v, self._w, self._vp, self._wp, self._f, self._tq)
+        ]
+        return (
+            *flat,
             self._r,
             self._m,
-            1.0 / self._m,
-            1.0 / self._inertia,
+            self._inv_m,
+            self._inv_i,
             self._g,
-            self._ext,
-            self._x0,
+            self._ext.reshape(-1),
+            self._x0.reshape(-1),
+        )
+
+    def _list_args(self) -> tuple:
+        """Neighbour list, springs (flat), model constants and walls as the kernels take them."""
+        return (
             self._offsets,
             self._nbr,
-            self._xt,
-            self._xr,
+            self._xt.reshape(-1),
+            self._xr.reshape(-1),
             self._live,
             self._cp,
             self._kind,
             self._geo,
             self._mu,
-            self._wxt,
-            self._wxr,
+            self._wxt.reshape(-1),
+            self._wxr.reshape(-1),
+            self._wlive,
         )
+
+    def _refresh_forces(self) -> None:
+        """Re-evaluate forces at the current time without advancing the springs."""
+        if self._list_stale:
+            self._rebuild()
+        # Between steps the velocities are known at the force time: they serve the dashpots.
+        args = (*self._state_args(), *self._list_args())
         if self.threads == 1:
             integrate.refresh_serial(*args)
         else:
@@ -351,32 +365,9 @@ class Simulation:
             args = (
                 n_steps - done,
                 self._pending,
-                self._x,
-                self._v,
-                self._w,
-                self._vp,
-                self._wp,
-                self._f,
-                self._tq,
-                self._r,
-                self._m,
-                1.0 / self._m,
-                1.0 / self._inertia,
-                self._g,
-                self._ext,
-                self._x0,
+                *self._state_args(),
                 (0.5 * self.skin) ** 2,
-                self._offsets,
-                self._nbr,
-                self._xt,
-                self._xr,
-                self._live,
-                self._cp,
-                self._kind,
-                self._geo,
-                self._mu,
-                self._wxt,
-                self._wxr,
+                *self._list_args(),
                 self.dt,
                 self.max_overlap_fraction,
                 self._wall_worst,
