@@ -187,13 +187,13 @@ def transfer_history(old_offsets, old_nbr, old_xt, old_xr, remap, new_offsets, n
 
 
 @njit(cache=True, inline="always")
-def _run(x0, x1, x2, ri, x, r, reach, a, b, nbr, k):
+def _run(x0, x1, x2, ri, xs, ys, zs, r, reach, a, b, nbr, k):
     """Append the j in a..b-1 within r_i + r_j + reach of (x0, x1, x2) to nbr[k:] (branch-free:
     every candidate is written, k advances only for the near ones). Returns the new k."""
     for j in range(a, b):
-        dx = x0 - x[j, 0]
-        dy = x1 - x[j, 1]
-        dz = x2 - x[j, 2]
+        dx = x0 - xs[j]
+        dy = x1 - ys[j]
+        dz = x2 - zs[j]
         cut = ri + r[j] + reach
         nbr[k] = j
         k += np.int64(dx * dx + dy * dy + dz * dz < cut * cut)
@@ -215,6 +215,9 @@ def ordered_half_list(x, r, reach, start, dims, capacity):
     offsets = np.empty(n + 1, dtype=np.int64)
     nbr = np.empty(max(capacity, 16), dtype=np.int64)
     runs = np.empty((5, 2), dtype=np.int64)
+    xs = np.ascontiguousarray(x[:, 0])  # contiguous coordinates for the candidate loops
+    ys = np.ascontiguousarray(x[:, 1])
+    zs = np.ascontiguousarray(x[:, 2])
     k = 0
     for cz in range(nz):
         for cy in range(ny):
@@ -246,10 +249,11 @@ def ordered_half_list(x, r, reach, start, dims, capacity):
                         grown = np.empty(max(2 * nbr.shape[0], need), dtype=np.int64)
                         grown[:k] = nbr[:k]
                         nbr = grown
-                    x0, x1, x2, ri = x[i, 0], x[i, 1], x[i, 2], r[i]
-                    k = _run(x0, x1, x2, ri, x, r, reach, i + 1, runs[0, 1], nbr, k)
+                    x0, x1, x2, ri = xs[i], ys[i], zs[i], r[i]
+                    k = _run(x0, x1, x2, ri, xs, ys, zs, r, reach, i + 1, runs[0, 1], nbr, k)
                     for q in range(1, count):
-                        k = _run(x0, x1, x2, ri, x, r, reach, runs[q, 0], runs[q, 1], nbr, k)
+                        a, b = runs[q, 0], runs[q, 1]
+                        k = _run(x0, x1, x2, ri, xs, ys, zs, r, reach, a, b, nbr, k)
     offsets[n] = k
     return offsets, nbr[:k].copy()
 

@@ -24,6 +24,12 @@ from demcal.dem.walls import Casing, Walls, pack_walls
 from demcal.errors import ConfigError
 
 _MAX_CELLS_PER_PARTICLE = 4
+#: Bounds of the adaptive skin, in units of the smallest radius.
+_SKIN_MIN, _SKIN_MAX = 0.1, 1.0
+#: Cost of a neighbour rebuild per particle, in units of the pair kernel's cost per list entry
+#: and step (measured on the limestone heap fill, N = 4186: ~1.3 ms per rebuild, ~4 ns per
+#: entry and step; docs/benchmarks.md).
+_BUILD_COST = 75.0
 
 
 @dataclass(frozen=True)
@@ -64,7 +70,8 @@ class Simulation:
         dt: time step; gravity: acceleration vector; max_overlap_fraction: blow-up threshold
         (overlap / smaller radius). threads: 1 = serial; n > 1 = numba threads over n fixed
         chunks (numba's OpenMP layer; results depend on n, not on the cores available).
-        skin: Verlet skin (default 0.5 * smallest radius); reorder_interval: accepted for
+        skin: Verlet skin; default None = adaptive (see `_adapt_skin`), starting at half the
+        smallest radius and kept between 0.1 and 1 smallest radius; reorder_interval: accepted for
         compatibility and ignored: the particles are sorted in cell order at every neighbour
         rebuild (the one-pass list builder relies on it).
 
@@ -133,7 +140,11 @@ class Simulation:
         self.gravity = gravity
         self.threads = threads
         self.max_overlap_fraction = float(max_overlap_fraction)
-        self.skin = float(skin) if skin is not None else 0.5 * (radii.min() if n else 1.0)
+        r_min = radii.min() if n else 1.0
+        self.adaptive_skin = skin is None
+        self.skin = float(skin) if skin is not None else 0.5 * r_min
+        self._skin_range = (_SKIN_MIN * r_min, _SKIN_MAX * r_min)
+        self._build_step = 0  # step of the last neighbour build
         self.reorder_interval = reorder_interval
         self._walls = walls.all()
         self._kind, self._geo, self._mu = pack_walls(self._walls)
@@ -256,15 +267,41 @@ class Simulation:
             "_wxr",
             "_wlive",
         ):
-            setattr(self, attr, np.ascontiguousarray(getattr(self, attr)[index]))
+            setattr(self, attr, np.take(getattr(self, attr), index, axis=0))
 
     # -- neighbour list --------------------------------------------------------------------
     @property
     def _reach(self) -> float:
         return self.model.adhesion_range + self.skin
 
-    def _rebuild(self) -> None:
-        """Delete below the deletion plane, then sort in cell order and rebuild the list."""
+    def _adapt_skin(self) -> None:
+        """Choose the skin of the next list from the interval that just ended (called when some
+        particle moved more than half the skin).
+
+        Per step the pair kernel pays ~c_e per list entry, a rebuild ~c_b per particle. With
+        M(s) = M_0 + rho s entries (rho from the old list: its entries beyond reach at the last
+        force evaluation, per unit skin) and a rebuild every s / (2 u) steps (u = largest
+        displacement per step, from the old interval), the cost per step c_e (M_0 + rho s) +
+        c_b N 2 u / s is least at s* = sqrt(2 (c_b / c_e) N u / rho). The new skin is the
+        geometric mean of the old one and s*, within the bounds. A deterministic function of the
+        run's history (no timings), so runs stay reproducible.
+        """
+        steps = self.step_count - self._build_step
+        m = self._nbr.size
+        if steps <= 0 or m == 0:
+            return
+        far = m - int(np.count_nonzero(self._live))
+        rho = max(far, 1) / self.skin
+        u = 0.5 * self.skin / steps
+        best = math.sqrt(2.0 * _BUILD_COST * self.n_particles * u / rho)
+        lo, hi = self._skin_range
+        self.skin = min(max(math.sqrt(self.skin * best), lo), hi)
+
+    def _rebuild(self, moved: bool = False) -> None:
+        """Delete below the deletion plane, then sort in cell order and rebuild the list
+        (moved: some particle moved more than half the skin; an adaptive skin is updated)."""
+        if moved and self.adaptive_skin:
+            self._adapt_skin()
         n = self.n_particles
         remap = np.arange(n, dtype=np.int64)
         if self._deletion_z is not None:
@@ -294,6 +331,7 @@ class Simulation:
         )
         self._offsets, self._nbr = offsets, nbr
         self._x0 = self._x.copy()
+        self._build_step = self.step_count
         self._list_stale = False
         self.rebuilds += 1
         if self.threads > 1:
@@ -361,7 +399,7 @@ class Simulation:
         done = 0
         while done < n_steps:
             if self._pending and self._list_stale:
-                self._rebuild()
+                self._rebuild(moved=True)
             args = (
                 n_steps - done,
                 self._pending,
