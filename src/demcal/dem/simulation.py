@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from dataclasses import dataclass
 
 import numba
@@ -20,7 +21,7 @@ import numpy as np
 
 from demcal.dem import integrate, neighbours
 from demcal.dem.model import ContactModel
-from demcal.dem.walls import Casing, Walls, pack_walls
+from demcal.dem.walls import Casing, Pedestal, Walls, pack_walls
 from demcal.errors import ConfigError
 
 _MAX_CELLS_PER_PARTICLE = 4
@@ -473,6 +474,29 @@ class Simulation:
         i = np.repeat(np.arange(self.n_particles), np.diff(self._offsets))
         d = np.linalg.norm(self._x[i] - self._x[self._nbr], axis=1)
         return int(np.count_nonzero(self._r[i] + self._r[self._nbr] - d > 0))
+
+
+def warm_up() -> float:
+    """Compile (first process) or load from numba's cache (later ones) every serial kernel a heap
+    run uses, on a tiny system; returns the seconds it took. Call it before timing runs so that
+    particle-timesteps per second count time stepping only."""
+    start = time.perf_counter()
+    r = 1e-4
+    model = ContactModel.from_collision(1e-4, 0.5, 1e-8, 0.5, 0.1, adhesion_force=1e-8)
+    walls = Walls(pedestal=Pedestal(8 * r, 1.0, 1.0), casing=Casing(8 * r))
+    # A column on the pedestal, one grain against the casing; fast enough to trigger rebuilds.
+    x = [[0.0, 0.0, 0.99 * r], [0.0, 0.0, 2.97 * r], [0.5 * r, 0.0, 4.9 * r], [7.1 * r, 0, r]]
+    v = [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.3, 0.0, -1.0], [1.0, 0.0, 0.0]]
+    sim = Simulation(x, [r, r, r, 0.9 * r], 2500.0, model, walls, 1e-6, velocities=v)
+    sim.run(40)
+    sim.energies()
+    sim.contacts()
+    sim.remove_casing()
+    sim.set_deletion_plane(z=0.0)
+    sim.run(40)
+    sim.delete_below(1.5 * r)
+    sim.energies()
+    return time.perf_counter() - start
 
 
 def _set_threading_layer() -> None:
