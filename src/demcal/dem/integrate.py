@@ -109,74 +109,58 @@ def _walls_of(i, px, py, pz, ri, vi, wi, pi, qi, kind, geo, mu, wxt, wxr, c, dt)
 
 
 @njit(cache=True, error_model="numpy", pipeline_class=NoAliasCompiler)
-def kick_pass(
-    lo, hi, finish, start, x, v, w, vp, wp, f, tq, m, inv_m, inv_i, g, ext, x0, half_skin2, dt
-):
-    """One sweep over particles lo..hi (flat (N, 3) arrays; LLVM vectorises it).
+def kick_pass(lo, hi, finish, start, x, v, w, vp, wp, f, tq, body, im3, ii3, dt):
+    """One sweep over the components of particles lo..hi (all flat (N, 3) arrays, elementwise:
+    LLVM vectorises it). im3, ii3: 1/m and 1/I per component; body: m g + external force.
 
     finish: second half kick of the step whose forces f, tq are done; start: first half kick
     and drift of the next step, with the predicted velocities vp = v + dt/2 F/m (wp alike).
-    Then f = m g + ext and tq = 0 (the walls and pairs add to them). Returns (some particle
-    moved more than half the skin since the neighbour build, some state is non-finite after
-    `finish`), as integers.
+    Then f = body and tq = 0 (the walls and pairs add to them). Returns whether some state is
+    non-finite after `finish` (an integer).
     """
     h = 0.5 * dt
-    gx, gy, gz = g[0], g[1], g[2]
-    moved = 0
     broken = 0
-    for t in range(lo, hi):
-        i = np.uint64(t)  # unsigned: no negative-index wrap-around per access
-        a, a1, a2 = U3 * i, U3 * i + U1, U3 * i + U2
-        im, ii = inv_m[i], inv_i[i]
-        fx, fy, fz, tx, ty, tz = f[a], f[a1], f[a2], tq[a], tq[a1], tq[a2]
-        vx, vy, vz, wx, wy, wz = v[a], v[a1], v[a2], w[a], w[a1], w[a2]
+    for q in range(3 * lo, 3 * hi):
+        fq, tq_q, im, ii = f[q], tq[q], im3[q], ii3[q]
+        vq, wq = v[q], w[q]
         if finish:
-            vx += h * fx * im
-            vy += h * fy * im
-            vz += h * fz * im
-            wx += h * tx * ii
-            wy += h * ty * ii
-            wz += h * tz * ii
-            total = (x[a] + vx + wx) + (x[a1] + vy + wy) + (x[a2] + vz + wz)
-            broken |= np.int64(not math.isfinite(total))
+            vq += h * fq * im
+            wq += h * tq_q * ii
+            broken |= np.int64(not math.isfinite(x[q] + vq + wq))
         if start:
-            dvx, dvy, dvz = h * fx * im, h * fy * im, h * fz * im
-            dwx, dwy, dwz = h * tx * ii, h * ty * ii, h * tz * ii
-            vx += dvx
-            vy += dvy
-            vz += dvz
-            wx += dwx
-            wy += dwy
-            wz += dwz
-            vp[a], vp[a1], vp[a2] = vx + dvx, vy + dvy, vz + dvz
-            wp[a], wp[a1], wp[a2] = wx + dwx, wy + dwy, wz + dwz
-            px, py, pz = x[a] + dt * vx, x[a1] + dt * vy, x[a2] + dt * vz
-            x[a], x[a1], x[a2] = px, py, pz
-            ex, ey, ez = px - x0[a], py - x0[a1], pz - x0[a2]
-            moved |= np.int64(ex * ex + ey * ey + ez * ez > half_skin2)
-        v[a], v[a1], v[a2] = vx, vy, vz
-        w[a], w[a1], w[a2] = wx, wy, wz
-        mi = m[i]
-        f[a], f[a1], f[a2] = mi * gx + ext[a], mi * gy + ext[a1], mi * gz + ext[a2]
-        tq[a] = tq[a1] = tq[a2] = 0.0
-    return moved, broken
+            dv = h * fq * im
+            dw = h * tq_q * ii
+            vq += dv
+            wq += dw
+            vp[q] = vq + dv
+            wp[q] = wq + dw
+            x[q] += dt * vq
+        v[q] = vq
+        w[q] = wq
+        f[q] = body[q]
+        tq[q] = 0.0
+    return broken
 
 
 @njit(cache=True, error_model="numpy")
-def wall_pass(lo, hi, x, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt):
+def wall_pass(
+    lo, hi, x, x0, half_skin2, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt
+):
     """Wall contacts of particles lo..hi added to f, tq (flat arrays; springs advance by dt,
-    dt = 0 re-evaluates); returns the largest wall overlap ratio. Most particles are rejected
-    by a test without square roots; wlive[i] != 0 marks particles whose wall springs may be
-    non-zero (cleared once when the particle is surely apart from every wall)."""
+    dt = 0 re-evaluates), and the skin check. Returns (largest wall overlap ratio, whether some
+    particle moved more than half the skin from x0). Most particles are rejected by a test
+    without square roots; wlive[i] != 0 marks particles whose wall springs may be non-zero
+    (cleared once when the particle is surely apart from every wall)."""
     c = consts(cp)
     worst = 0.0
+    moved = 0
     n_walls = kind.shape[0]
-    if n_walls == 0:
-        return worst
     for t in range(lo, hi):
         i = np.uint64(t)
         a, a1, a2 = U3 * i, U3 * i + U1, U3 * i + U2
         px, py, pz, ri = x[a], x[a1], x[a2], r[i]
+        ex, ey, ez = px - x0[a], py - x0[a1], pz - x0[a2]
+        moved |= np.int64(ex * ex + ey * ey + ez * ez > half_skin2)
         near = False
         for wall in range(n_walls):
             if not _surely_apart(px, py, pz, ri, kind[wall], geo[wall, 0]):
@@ -214,7 +198,7 @@ def wall_pass(lo, hi, x, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive,
         tq[a1] += ty
         tq[a2] += tz
         worst = max(worst, ratio)
-    return worst
+    return worst, moved
 
 
 @njit(cache=True, error_model="numpy")
@@ -232,23 +216,16 @@ def first_broken(lo, hi, x, v, w):
 
 
 @njit(cache=True, error_model="numpy")
-def final_kick(lo, hi, x, v, w, f, tq, inv_m, inv_i, dt):
-    """Second half kick alone (the end of a run; flat arrays as kick_pass); returns the
-    first particle with a non-finite state, or -1."""
+def final_kick(lo, hi, x, v, w, f, tq, im3, ii3, dt):
+    """Second half kick alone (the end of a run; flat arrays as kick_pass); returns the first
+    particle with a non-finite state, or -1."""
     h = 0.5 * dt
-    bad = -1
-    for t in range(lo, hi):
-        i = np.uint64(t)
-        im, ii = inv_m[i], inv_i[i]
-        total = 0.0
-        for k in range(3):
-            q = U3 * i + np.uint64(k)
-            v[q] += h * f[q] * im
-            w[q] += h * tq[q] * ii
-            total += x[q] + v[q] + w[q]
-        if bad < 0 and not math.isfinite(total):
-            bad = t
-    return bad
+    broken = 0
+    for q in range(3 * lo, 3 * hi):
+        v[q] += h * f[q] * im3[q]
+        w[q] += h * tq[q] * ii3[q]
+        broken |= np.int64(not math.isfinite(x[q] + v[q] + w[q]))
+    return first_broken(lo, hi, x, v, w) if broken else -1
 
 
 @njit(cache=True)
@@ -262,11 +239,9 @@ def _advance(
     f,
     tq,
     r,
-    m,
-    inv_m,
-    inv_i,
-    g,
-    ext,
+    body,
+    im3,
+    ii3,
     x0,
     half_skin2,
     kind,
@@ -281,11 +256,11 @@ def _advance(
     """kick_pass then wall_pass over all particles: (moved, first broken particle or -1,
     largest wall overlap ratio)."""
     n = r.shape[0]
-    moved, broken = kick_pass(
-        0, n, finish, True, x, v, w, vp, wp, f, tq, m, inv_m, inv_i, g, ext, x0, half_skin2, dt
-    )
+    broken = kick_pass(0, n, finish, True, x, v, w, vp, wp, f, tq, body, im3, ii3, dt)
     bad = first_broken(0, n, x, v, w) if broken else -1
-    worst = wall_pass(0, n, x, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt)
+    worst, moved = wall_pass(
+        0, n, x, x0, half_skin2, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt
+    )
     return moved, bad, worst
 
 
@@ -301,11 +276,9 @@ def run_serial(
     f,
     tq,
     r,
-    m,
-    inv_m,
-    inv_i,
-    g,
-    ext,
+    body,
+    im3,
+    ii3,
     x0,
     half_skin2,
     offsets,
@@ -326,14 +299,15 @@ def run_serial(
 ):
     """Up to n_steps steps from between steps (pending False: v, w, f, tq of the last step)
     or from a step whose drift and wall forces are done (pending True; wall_worst = their
-    largest overlap ratio). All (N, 3) and (M, 3) arrays flat.
+    largest overlap ratio). All (N, 3) and (M, 3) arrays flat; body = m g + external force,
+    im3, ii3 = 1/m, 1/I per component.
 
     Returns (steps completed, code, value, wall_worst): code DONE, REBUILD (the next step's
     drift and walls done; wall_worst for the next call), OVERLAP (value = overlap ratio) or
     NONFINITE (value = particle index).
     """
     n = r.shape[0]
-    state = (x, v, w, vp, wp, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2)
+    state = (x, v, w, vp, wp, f, tq, r, body, im3, ii3, x0, half_skin2)
     walls = (kind, geo, mu, wxt, wxr, wlive, cp, dt)
     if not pending:
         moved, _, wall_worst = _advance(False, *state, *walls)
@@ -345,10 +319,10 @@ def run_serial(
         )
         worst = max(worst, wall_worst)
         if worst > max_ratio or not math.isfinite(worst):
-            final_kick(0, n, x, v, w, f, tq, inv_m, inv_i, dt)
+            final_kick(0, n, x, v, w, f, tq, im3, ii3, dt)
             return s + 1, OVERLAP, worst, 0.0
         if s == n_steps - 1:
-            bad = final_kick(0, n, x, v, w, f, tq, inv_m, inv_i, dt)
+            bad = final_kick(0, n, x, v, w, f, tq, im3, ii3, dt)
             if bad >= 0:
                 return s + 1, NONFINITE, float(bad), 0.0
             break
@@ -370,11 +344,9 @@ def refresh_serial(
     f,
     tq,
     r,
-    m,
-    inv_m,
-    inv_i,
-    g,
-    ext,
+    body,
+    im3,
+    ii3,
     x0,
     offsets,
     nbr,
@@ -394,8 +366,10 @@ def refresh_serial(
     vp[:] = v
     wp[:] = w
     n = r.shape[0]
-    kick_pass(0, n, False, False, x, v, w, vp, wp, f, tq, m, inv_m, inv_i, g, ext, x0, 0.0, 0.0)
-    a = wall_pass(0, n, x, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, 0.0)
+    kick_pass(0, n, False, False, x, v, w, vp, wp, f, tq, body, im3, ii3, 0.0)
+    a, _ = wall_pass(
+        0, n, x, x0, np.inf, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, 0.0
+    )
     b, _ = pair_rows(0, n, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, 0.0, f, tq, f, tq)
     return max(a, b)
 
@@ -413,11 +387,9 @@ def _advance_chunks(
     f,
     tq,
     r,
-    m,
-    inv_m,
-    inv_i,
-    g,
-    ext,
+    body,
+    im3,
+    ii3,
     x0,
     half_skin2,
     kind,
@@ -436,30 +408,29 @@ def _advance_chunks(
     worst = np.zeros(n_chunks)
     for c in prange(n_chunks):
         lo, hi = rows[c], rows[c + 1]
-        moved[c], broken = kick_pass(
+        broken = kick_pass(lo, hi, finish, start, x, v, w, vp, wp, f, tq, body, im3, ii3, dt)
+        bad[c] = first_broken(lo, hi, x, v, w) if broken else -1
+        worst[c], moved[c] = wall_pass(
             lo,
             hi,
-            finish,
-            start,
             x,
+            x0,
+            half_skin2,
             v,
             w,
             vp,
             wp,
             f,
             tq,
-            m,
-            inv_m,
-            inv_i,
-            g,
-            ext,
-            x0,
-            half_skin2,
+            r,
+            kind,
+            geo,
+            mu,
+            wxt,
+            wxr,
+            wlive,
+            cp,
             dt,
-        )
-        bad[c] = first_broken(lo, hi, x, v, w) if broken else -1
-        worst[c] = wall_pass(
-            lo, hi, x, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt
         )
     first = -1
     for c in range(n_chunks):
@@ -515,11 +486,11 @@ def _pairs_chunks(rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, 
 
 
 @njit(cache=True, parallel=True)
-def _final_kick_chunks(rows, x, v, w, f, tq, inv_m, inv_i, dt):
+def _final_kick_chunks(rows, x, v, w, f, tq, im3, ii3, dt):
     n_chunks = rows.shape[0] - 1
     bad = np.empty(n_chunks, dtype=np.int64)
     for c in prange(n_chunks):
-        bad[c] = final_kick(rows[c], rows[c + 1], x, v, w, f, tq, inv_m, inv_i, dt)
+        bad[c] = final_kick(rows[c], rows[c + 1], x, v, w, f, tq, im3, ii3, dt)
     for c in range(n_chunks):
         if bad[c] >= 0:
             return bad[c]
@@ -538,11 +509,9 @@ def run_chunked(
     f,
     tq,
     r,
-    m,
-    inv_m,
-    inv_i,
-    g,
-    ext,
+    body,
+    im3,
+    ii3,
     x0,
     half_skin2,
     offsets,
@@ -565,7 +534,7 @@ def run_chunked(
     tb,
 ):
     """run_serial over fixed chunks with numba threads (same returns)."""
-    state = (x, v, w, vp, wp, f, tq, r, m, inv_m, inv_i, g, ext, x0, half_skin2)
+    state = (x, v, w, vp, wp, f, tq, r, body, im3, ii3, x0, half_skin2)
     walls = (kind, geo, mu, wxt, wxr, wlive, cp, dt)
     if not pending:
         moved, _, wall_worst = _advance_chunks(rows, False, True, *state, *walls)
@@ -577,10 +546,10 @@ def run_chunked(
         )
         worst = max(worst, wall_worst)
         if worst > max_ratio or not math.isfinite(worst):
-            _final_kick_chunks(rows, x, v, w, f, tq, inv_m, inv_i, dt)
+            _final_kick_chunks(rows, x, v, w, f, tq, im3, ii3, dt)
             return s + 1, OVERLAP, worst, 0.0
         if s == n_steps - 1:
-            bad = _final_kick_chunks(rows, x, v, w, f, tq, inv_m, inv_i, dt)
+            bad = _final_kick_chunks(rows, x, v, w, f, tq, im3, ii3, dt)
             if bad >= 0:
                 return s + 1, NONFINITE, float(bad), 0.0
             break
@@ -602,11 +571,9 @@ def refresh_chunked(
     f,
     tq,
     r,
-    m,
-    inv_m,
-    inv_i,
-    g,
-    ext,
+    body,
+    im3,
+    ii3,
     x0,
     offsets,
     nbr,
@@ -639,13 +606,11 @@ def refresh_chunked(
         f,
         tq,
         r,
-        m,
-        inv_m,
-        inv_i,
-        g,
-        ext,
+        body,
+        im3,
+        ii3,
         x0,
-        0.0,
+        np.inf,
         kind,
         geo,
         mu,

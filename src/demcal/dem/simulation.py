@@ -344,21 +344,16 @@ class Simulation:
 
     # -- time loop -------------------------------------------------------------------------
     def _state_args(self) -> tuple:
-        """Particle state as the kernels take it: (N, 3) arrays as flat views."""
+        """Particle state as the kernels take it: (N, 3) arrays as flat views, the body force
+        m g + external force and 1/m, 1/I per component."""
         flat = [
             a.reshape(-1)
             for a in (self._x, self._v, self._w, self._vp, self._wp, self._f, self._tq)
         ]
-        return (
-            *flat,
-            self._r,
-            self._m,
-            self._inv_m,
-            self._inv_i,
-            self._g,
-            self._ext.reshape(-1),
-            self._x0.reshape(-1),
-        )
+        body = (self._m[:, None] * self._g + self._ext).reshape(-1)
+        im3 = np.repeat(self._inv_m, 3)
+        ii3 = np.repeat(self._inv_i, 3)
+        return (*flat, self._r, body, im3, ii3, self._x0.reshape(-1))
 
     def _list_args(self) -> tuple:
         """Neighbour list, springs (flat), model constants and walls as the kernels take them."""
