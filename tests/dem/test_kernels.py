@@ -276,7 +276,7 @@ def test_ordered_half_list_equals_brute_force(seed):
     lo, cs, dims = nb.make_grid(x, 2 * r.max() + reach, 4 * n)
     _, start, order = nb.cell_sort(x, lo, cs, dims)
     x, r = x[order], r[order]  # cell order, as the engine keeps it
-    offsets, nbr = nb.ordered_half_list(x, r, reach, start, dims, 16)  # the output must grow
+    offsets, nbr = nb.ordered_half_list(x, r, reach, lo, cs, dims, start, 16)  # must grow
     rows = np.repeat(np.arange(n), np.diff(offsets))
     assert set(zip(rows.tolist(), nbr.tolist(), strict=True)) == _brute_pairs(x, r, reach)
     assert (nbr > rows).all()

@@ -15,6 +15,8 @@ in any order (two passes over the 27 cells; for tests and tools).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
@@ -200,24 +202,36 @@ def _run(x0, x1, x2, ri, xs, ys, zs, r, reach, a, b, nbr, k):
     return k
 
 
-@njit(cache=True, error_model="numpy")
-def ordered_half_list(x, r, reach, start, dims, capacity):
-    """CSR half list (offsets[N + 1], neighbours[M]) of pairs i < j within r_i + r_j + reach for
-    particles in cell order (cell c holds particles start[c]..start[c + 1] - 1; see cell_sort).
+@njit(cache=True, inline="always")
+def _gap(value, low, high):
+    """Distance from value to the interval [low, high] (0 inside)."""
+    return max(low - value, value - high, 0.0)
 
-    One pass, half stencil: the forward neighbours of particle i in cell (cx, cy, cz) are the
-    later particles of cells (cx..cx+1, cy, cz), then of (cx-1..cx+1, cy+1, cz), then of
-    (cx-1..cx+1, cy-1..cy+1, cz+1): five runs of consecutive indices in increasing order, so
-    rows come out sorted by j. `capacity` is a first guess of M; the output grows as needed.
+
+@njit(cache=True, error_model="numpy")
+def ordered_half_list(x, r, reach, lo, cs, dims, start, capacity):
+    """CSR half list (offsets[N + 1], neighbours[M]) of pairs i < j within r_i + r_j + reach for
+    particles in cell order (grid of make_grid: origin lo, cell size cs; cell c holds particles
+    start[c]..start[c + 1] - 1; see cell_sort).
+
+    One pass, half stencil: with S = ceil((2 max(r) + reach) / cs) cells of reach per direction,
+    the forward neighbours of particle i in cell (cx, cy, cz) lie in the rest of its own row of
+    cells (cx..cx+S, cy, cz), in the rows (cy+1..cy+S, cz) and in the rows (cy-S..cy+S, cz+1..
+    cz+S): each row is a run of consecutive indices, and the runs come in increasing order, so
+    rows of the list come out sorted by j. Rows of cells farther than r_i + max(r) + reach from
+    particle i are skipped and the runs trimmed to the cells within that distance in x.
+    `capacity` is a first guess of M; the output grows as needed.
     """
     n = x.shape[0]
     nx, ny, nz = dims[0], dims[1], dims[2]
     offsets = np.empty(n + 1, dtype=np.int64)
     nbr = np.empty(max(capacity, 16), dtype=np.int64)
-    runs = np.empty((5, 2), dtype=np.int64)
     xs = np.ascontiguousarray(x[:, 0])  # contiguous coordinates for the candidate loops
     ys = np.ascontiguousarray(x[:, 1])
     zs = np.ascontiguousarray(x[:, 2])
+    r_max = r.max() if n else 0.0
+    span = max(1, int(math.ceil((2.0 * r_max + reach) / cs)))
+    rows = np.empty((2 * span + 1) * (span + 1), dtype=np.int64)  # row bases of a particle
     k = 0
     for cz in range(nz):
         for cy in range(ny):
@@ -225,35 +239,36 @@ def ordered_half_list(x, r, reach, start, dims, capacity):
                 c = (cz * ny + cy) * nx + cx
                 if start[c] == start[c + 1]:
                     continue
-                x_lo, x_hi = max(cx - 1, 0), min(cx + 1, nx - 1)
-                # run 0: own cell (after i) and the next cell in x, begin set per particle
-                runs[0, 1] = start[(cz * ny + cy) * nx + x_hi + 1]
-                count = 1
-                if cy + 1 < ny:
-                    base = (cz * ny + cy + 1) * nx
-                    runs[count, 0], runs[count, 1] = start[base + x_lo], start[base + x_hi + 1]
-                    count += 1
-                if cz + 1 < nz:
-                    for yy in range(max(cy - 1, 0), min(cy + 2, ny)):
-                        base = ((cz + 1) * ny + yy) * nx
-                        runs[count, 0] = start[base + x_lo]
-                        runs[count, 1] = start[base + x_hi + 1]
-                        count += 1
-                span = 0
-                for q in range(1, count):
-                    span += runs[q, 1] - runs[q, 0]
                 for i in range(start[c], start[c + 1]):
                     offsets[i] = k
-                    need = k + span + runs[0, 1] - i
+                    px, py, pz, ri = xs[i], ys[i], zs[i], r[i]
+                    cut = ri + r_max + reach  # largest cutoff of a pair with i
+                    cut2 = cut * cut
+                    xa = max(int((px - cut - lo[0]) / cs), cx - span, 0)
+                    xb = min(int((px + cut - lo[0]) / cs), cx + span, nx - 1)
+                    # the rows within reach, in increasing order of their cells
+                    count = 0
+                    for zz in range(cz, min(cz + span + 1, nz)):
+                        dz = _gap(pz, lo[2] + zz * cs, lo[2] + (zz + 1) * cs)
+                        y_first = cy + 1 if zz == cz else max(cy - span, 0)
+                        for yy in range(y_first, min(cy + span + 1, ny)):
+                            dy = _gap(py, lo[1] + yy * cs, lo[1] + (yy + 1) * cs)
+                            if dy * dy + dz * dz < cut2:
+                                rows[count] = (zz * ny + yy) * nx
+                                count += 1
+                    own = (cz * ny + cy) * nx
+                    need = k + start[own + max(xb, cx) + 1] - i
+                    for q in range(count):
+                        need += start[rows[q] + xb + 1] - start[rows[q] + xa]
                     if need > nbr.shape[0]:
                         grown = np.empty(max(2 * nbr.shape[0], need), dtype=np.int64)
                         grown[:k] = nbr[:k]
                         nbr = grown
-                    x0, x1, x2, ri = xs[i], ys[i], zs[i], r[i]
-                    k = _run(x0, x1, x2, ri, xs, ys, zs, r, reach, i + 1, runs[0, 1], nbr, k)
-                    for q in range(1, count):
-                        a, b = runs[q, 0], runs[q, 1]
-                        k = _run(x0, x1, x2, ri, xs, ys, zs, r, reach, a, b, nbr, k)
+                    end = start[own + max(xb, cx) + 1]
+                    k = _run(px, py, pz, ri, xs, ys, zs, r, reach, i + 1, end, nbr, k)
+                    for q in range(count):
+                        a, b = start[rows[q] + xa], start[rows[q] + xb + 1]
+                        k = _run(px, py, pz, ri, xs, ys, zs, r, reach, a, b, nbr, k)
     offsets[n] = k
     return offsets, nbr[:k].copy()
 

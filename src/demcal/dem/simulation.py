@@ -316,7 +316,7 @@ class Simulation:
         """Sort the particles in cell order (remap: old list index -> current index, -1 for
         deleted) and build the list in one pass; the springs follow their pairs."""
         n = self.n_particles
-        cell_size = 2.0 * (self._r.max() if n else 1.0) + self._reach
+        cell_size = 2.0 * (self._r.max() if n else 1.0) + self._reach  # finer cells: slower
         lo, cs, dims = neighbours.make_grid(self._x, cell_size, _MAX_CELLS_PER_PARTICLE * n + 64)
         _, start, order = neighbours.cell_sort(self._x, lo, cs, dims)
         if not np.array_equal(order, np.arange(n)):
@@ -325,7 +325,7 @@ class Simulation:
             self._permute(order)
             remap = np.where(remap >= 0, inverse[np.maximum(remap, 0)], -1)
         offsets, nbr = neighbours.ordered_half_list(
-            self._x, self._r, self._reach, start, dims, int(1.25 * self._nbr.size) + 8 * n
+            self._x, self._r, self._reach, lo, cs, dims, start, int(1.25 * self._nbr.size) + 8 * n
         )
         self._xt, self._xr, self._live = neighbours.carry_history(
             self._offsets, self._nbr, self._xt, self._xr, self._live, remap, offsets, nbr
