@@ -31,7 +31,10 @@ import math
 
 import numpy as np
 from numba import njit
-from numba.core.compiler import Compiler
+from numba.core.compiler import Compiler, DefaultPassBuilder
+from numba.core.compiler_machinery import register_pass
+from numba.core.lowering import Lower
+from numba.core.typed_passes import NativeLowering
 
 from demcal.dem.model import F_MAX, GAMMA, GAMMA_R, GAMMA_T, GAP, K_C, K_R, K_T, MU_R, MU_S, K
 
@@ -59,14 +62,40 @@ _DX, _DY, _DZ = np.uint64(DX * BLOCK), np.uint64(DY * BLOCK), np.uint64(DZ * BLO
 _RI, _RJ, _BLOCK = np.uint64(RI * BLOCK), np.uint64(RJ * BLOCK), np.uint64(BLOCK)
 
 
+class _WideLower(Lower):
+    """numba's lowering, plus the LLVM function attributes that let the x86 backend use its
+    widest vectors (AVX-512 where the CPU has it; LLVM prefers 256 bits by default on such CPUs,
+    and numba offers no per-function switch). Harmless on CPUs without 512-bit vectors."""
+
+    def lower_normal_function(self, fndesc):
+        super().lower_normal_function(fndesc)
+        for attribute in ('"prefer-vector-width"="512"', '"min-legal-vector-width"="512"'):
+            set.add(self.function.attributes, attribute)  # llvmlite validates only known names
+
+
+@register_pass(mutates_CFG=True, analysis_only=False)
+class _WideNativeLowering(NativeLowering):
+    _name = "demcal_wide_native_lowering"
+
+    @property
+    def lowering_class(self):
+        return _WideLower
+
+
 class NoAliasCompiler(Compiler):
-    """numba's pipeline with every array argument marked `noalias` (numba's own `noalias` flag,
-    which its parfor lowering sets for arrays it proved distinct). Only for kernels whose
-    callers never pass overlapping arrays that the kernel writes."""
+    """numba's nopython pipeline for the vectorised kernels: every array argument `noalias`
+    (numba's own flag, which its parfor lowering sets for arrays it proved distinct; only for
+    kernels whose callers never pass overlapping arrays that the kernel writes), and the widest
+    vectors (_WideLower)."""
 
     def define_pipelines(self):
         self.state.flags.noalias = True
-        return super().define_pipelines()
+        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.add_pass_after(_WideNativeLowering, NativeLowering)
+        pm.passes = [p for p in pm.passes if p[0] is not NativeLowering]
+        pm._finalized = False
+        pm.finalize()
+        return [pm]
 
 
 @njit(cache=True, error_model="numpy", fastmath=FASTMATH, pipeline_class=NoAliasCompiler)
