@@ -14,7 +14,7 @@ or loaded and the first neighbour list is built); LIGGGHTS, its "Loop time" (wal
 time of the process minus that of the same input with `run 0` (set-up, reading the data file).
 Prints particle-timesteps per second of both and the ratio demcal / LIGGGHTS.
 
-    python benchmarks/bench_vs_liggghts.py [--size-factor 10.5] [--steps 20000] [--skin ...]
+    python benchmarks/bench_vs_liggghts.py [--size-factor 10.5] [--steps 20000] [--liggghts-skin M]
 
 Needs the `liggghts` executable (Debian: `apt-get install liggghts`). A benchmark, not a test.
 """
@@ -59,7 +59,8 @@ def _parse() -> argparse.Namespace:
         "--liggghts-skin",
         type=float,
         default=None,
-        help="LIGGGHTS neighbour skin in m (default: half the smallest radius)",
+        help="LIGGGHTS neighbour skin in m (default: 0.9 x the smallest radius, its fastest "
+        "of the skins tried in docs/benchmarks.md)",
     )
     p.add_argument("--liggghts", default="liggghts", help="LIGGGHTS executable")
     p.add_argument("--keep", type=Path, help="keep the LIGGGHTS input, data and log here")
@@ -122,7 +123,7 @@ def run_demcal(args, material, packing, model, walls, dt) -> dict:
         "jit": jit,
         "load": load,
         "skin": sim.skin,
-        "z_mean": float(np.mean(sim.positions[:, 2])),
+        "z_com": float(np.average(sim.positions[:, 2], weights=sim.masses)),
     }
 
 
@@ -172,7 +173,8 @@ fix pedestal all wall/gran {model_args} primitive type 2 zplane 0.0 {settings}
 fix casing all wall/gran {model_args} primitive type 3 zcylinder {geometry.radius:.17g} 0.0 0.0 \
 {settings}
 fix integr all nve/sphere
-thermo_style custom step atoms ke
+compute cm all com
+thermo_style custom step atoms ke c_cm[3]
 thermo 1000
 run {steps}
 """
@@ -246,7 +248,7 @@ def run_liggghts(args, material, geometry, packing, model, dt, skin: float) -> d
             r"^(Pair|Neigh|Comm|Outpt|Modify|Other)\s+time \(%\) = ([0-9.eE+-]+)", log, re.M
         )
     }
-    ke = re.findall(rf"^\s*{args.steps}\s+(\d+)\s+([0-9.eE+-]+)\s*$", log, re.M)
+    ke = re.findall(rf"^\s*{args.steps}\s+(\d+)\s+([0-9.eE+-]+)\s+([0-9.eE+-]+)\s*$", log, re.M)
     return {
         "n": n,
         "procs": int(procs),
@@ -258,6 +260,7 @@ def run_liggghts(args, material, geometry, packing, model, dt, skin: float) -> d
         "rebuilds": int(neigh[-1]) if neigh else -1,
         "breakdown": breakdown,
         "atoms_end": int(ke[-1][0]) if ke else -1,
+        "z_com": float(ke[-1][2]) if ke else float("nan"),
         "load": load,
         "skin": skin,
     }
@@ -282,12 +285,13 @@ def main() -> None:
         f"demcal:   {d['pts_wall'] / 1e6:6.2f} M particle-timesteps/s wall, "
         f"{d['pts_cpu'] / 1e6:6.2f} M per CPU-s ({d['wall']:.2f} s wall, {d['cpu']:.2f} s CPU; "
         f"{d['rebuilds']} list builds, skin {d['skin'] * 1e6:.2f} um, {d['contacts']} contacts "
-        f"at the end, warm-up {d['jit']:.2f} s not counted; load {d['load']:.2f})"
+        f"at the end, centre of mass at z = {d['z_com'] * 1e3:.4f} mm; warm-up "
+        f"{d['jit']:.2f} s not counted; load {d['load']:.2f})"
     )
     if args.skip_liggghts:
         return
     skin = (
-        args.liggghts_skin if args.liggghts_skin is not None else 0.5 * float(packing.radii.min())
+        args.liggghts_skin if args.liggghts_skin is not None else 0.9 * float(packing.radii.min())
     )
     lg = run_liggghts(args, material, geometry, packing, model, dt, skin)
     parts = ", ".join(f"{k} {v:.2f} s" for k, v in lg["breakdown"].items())
@@ -295,7 +299,8 @@ def main() -> None:
         f"LIGGGHTS: {lg['pts_wall'] / 1e6:6.2f} M particle-timesteps/s wall, "
         f"{lg['pts_cpu'] / 1e6:6.2f} M per CPU-s ({lg['wall']:.2f} s loop, {lg['cpu']:.2f} s CPU; "
         f"{lg['rebuilds']} list builds, skin {lg['skin'] * 1e6:.2f} um, {lg['atoms_end']} atoms "
-        f"at the end; {parts}; load {lg['load']:.2f})"
+        f"and centre of mass at z = {lg['z_com'] * 1e3:.4f} mm at the end; {parts}; "
+        f"load {lg['load']:.2f})"
     )
     if lg["n"] != n or lg["atoms_end"] not in (-1, n):
         print(f"WARNING: LIGGGHTS ran {lg['n']} atoms, ended with {lg['atoms_end']} (demcal {n})")
