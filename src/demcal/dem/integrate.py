@@ -2,13 +2,21 @@
 
 One step:  v += dt/2 F/m, w += dt/2 T/I;  x += dt v;  forces F(x, v_half), T;  v += dt/2 F/m,
 w += dt/2 T/I. Springs advance with the half-step velocities, whose integral is exactly the
-displacement x(t + dt) - x(t) (the scheme of MercuryDPM and LAMMPS granular).
+displacement x(t + dt) - x(t) (the scheme of MercuryDPM and LAMMPS granular); dashpots use the
+velocities predicted at the force time, vp = v_half + dt/2 F(t)/m.
 
-The loops run many steps per call and return early when the neighbour list must be rebuilt (some
-particle moved more than half the skin; the step is then finished after the rebuild) or on a
-blow-up. Threaded variants split pair rows into a fixed number of chunks (the `threads` setting),
-each writing its own force buffer; buffers are summed in chunk order, so results depend on the
-setting only, not on how many threads actually run, and differ from serial only by round-off.
+Per step: `kick_pass` (the second half kick of the previous step with its non-finite check, the
+first half kick and the drift of this step, the predicted velocities, the skin check, the force
+reset to gravity and external force: one vectorised sweep), `wall_pass` (a cheap test per
+particle, the wall law for the few near a wall) and `pairs.pair_rows` (the pair forces). The
+loops run many steps per call and return early when the neighbour list must be rebuilt (some
+particle moved more than half the skin; the step is then finished after the rebuild: its drift
+and wall forces are done, the pair forces are due) or on a blow-up.
+
+Threaded variants split the particles (rows of the half list) into a fixed number of chunks (the
+`threads` setting), each writing its own spill buffer for forces on later chunks' particles;
+buffers are added in chunk order, so results depend on the setting only, not on how many threads
+actually run, and differ from serial only by round-off.
 """
 
 from __future__ import annotations
@@ -18,127 +26,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from demcal.dem.contact import consts, pair_law, wall_contact, wall_law
-from demcal.dem.model import GAP, K_R, K_T, K
+from demcal.dem.contact import consts, wall_contact, wall_law
+from demcal.dem.model import K_R, K_T, K
+from demcal.dem.pairs import NoAliasCompiler, pair_rows
 from demcal.dem.walls import CASING, PEDESTAL
 
 DONE, REBUILD, OVERLAP, NONFINITE = 0, 1, 2, 3
-
-
-@njit(cache=True)
-def kick_drift(lo, hi, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt):
-    """First half kick and drift of particles lo..hi, and the velocities predicted at the end of
-    the step for the dashpots (vp = v_half + dt/2 F/m); returns the largest squared displacement
-    since the last neighbour build."""
-    h = 0.5 * dt
-    md = 0.0
-    for i in range(lo, hi):
-        d2 = 0.0
-        for c in range(3):
-            dv = h * f[i, c] * inv_m[i]
-            dw = h * tq[i, c] * inv_i[i]
-            v[i, c] += dv
-            w[i, c] += dw
-            vp[i, c] = v[i, c] + dv
-            wp[i, c] = w[i, c] + dw
-            x[i, c] += dt * v[i, c]
-            d2 += (x[i, c] - x0[i, c]) ** 2
-        md = max(md, d2)
-    return md
-
-
-@njit(cache=True)
-def final_kick(lo, hi, x, v, w, f, tq, inv_m, inv_i, dt):
-    """Second half kick; returns the first particle with a non-finite state, or -1."""
-    h = 0.5 * dt
-    bad = -1
-    for i in range(lo, hi):
-        s = 0.0
-        for c in range(3):
-            v[i, c] += h * f[i, c] * inv_m[i]
-            w[i, c] += h * tq[i, c] * inv_i[i]
-            s += x[i, c] + v[i, c] + w[i, c]
-        if bad < 0 and not math.isfinite(s):
-            bad = i
-    return bad
-
-
-@njit(cache=True)
-def pair_rows(lo, hi, offsets, nbr, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq, sf, st):
-    """Pair forces of list rows lo..hi into f, tq; returns (largest overlap ratio, highest
-    particle index spilled). Forces on particles j >= hi go to the spill buffers sf, st instead
-    (threads: each chunk owns the particles of its rows; serial: hi = N, nothing spills).
-
-    Array access stays in this loop; the law is a function of tuples, so numba emits no
-    reference counting per pair.
-    """
-    c = consts(cp)
-    worst = 0.0
-    spill = -1
-    for i in range(lo, hi):
-        xi, vi, wi, pi, qi, ri = (
-            (x[i, 0], x[i, 1], x[i, 2]),
-            (v[i, 0], v[i, 1], v[i, 2]),
-            (w[i, 0], w[i, 1], w[i, 2]),
-            (vp[i, 0], vp[i, 1], vp[i, 2]),
-            (wp[i, 0], wp[i, 1], wp[i, 2]),
-            r[i],
-        )
-        fx = fy = fz = tx = ty = tz = 0.0
-        for s in range(offsets[i], offsets[i + 1]):
-            j = nbr[s]
-            dx = (xi[0] - x[j, 0], xi[1] - x[j, 1], xi[2] - x[j, 2])
-            reach = ri + r[j] + c[GAP]
-            if dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2] >= reach * reach:
-                # Reads first: most listed pairs are apart and their springs already zero.
-                if xt[s, 0] != 0.0 or xt[s, 1] != 0.0 or xt[s, 2] != 0.0:
-                    xt[s, 0] = xt[s, 1] = xt[s, 2] = 0.0
-                if xr[s, 0] != 0.0 or xr[s, 1] != 0.0 or xr[s, 2] != 0.0:
-                    xr[s, 0] = xr[s, 1] = xr[s, 2] = 0.0
-                continue
-            _, force, ti, tj, ht, hr, ratio = pair_law(
-                dx,
-                ri,
-                r[j],
-                vi,
-                (v[j, 0], v[j, 1], v[j, 2]),
-                wi,
-                (w[j, 0], w[j, 1], w[j, 2]),
-                pi,
-                (vp[j, 0], vp[j, 1], vp[j, 2]),
-                qi,
-                (wp[j, 0], wp[j, 1], wp[j, 2]),
-                (xt[s, 0], xt[s, 1], xt[s, 2]),
-                (xr[s, 0], xr[s, 1], xr[s, 2]),
-                c,
-                dt,
-            )
-            for k in range(3):
-                xt[s, k] = ht[k]
-                xr[s, k] = hr[k]
-            if j < hi:
-                for k in range(3):
-                    f[j, k] -= force[k]
-                    tq[j, k] += tj[k]
-            else:
-                spill = max(spill, j)
-                for k in range(3):
-                    sf[j, k] -= force[k]
-                    st[j, k] += tj[k]
-            fx += force[0]
-            fy += force[1]
-            fz += force[2]
-            tx += ti[0]
-            ty += ti[1]
-            tz += ti[2]
-            worst = max(worst, ratio)
-        f[i, 0] += fx
-        f[i, 1] += fy
-        f[i, 2] += fz
-        tq[i, 0] += tx
-        tq[i, 1] += ty
-        tq[i, 2] += tz
-    return worst, spill
+U1, U2, U3 = np.uint64(1), np.uint64(2), np.uint64(3)  # unsigned index arithmetic
 
 
 @njit(cache=True, inline="always")
@@ -153,26 +47,23 @@ def _surely_apart(px, py, pz, ri, kind, radius):
     return False
 
 
-@njit(cache=True)
-def body_and_walls(lo, hi, x, v, w, vp, wp, r, m, g, ext, kind, geo, mu, wxt, wxr, cp, dt, f, tq):
-    """Gravity, external forces and wall contacts of particles lo..hi; largest overlap ratio."""
-    c = consts(cp)
+@njit(cache=True, inline="always")
+def _walls_of(i, px, py, pz, ri, vi, wi, pi, qi, kind, geo, mu, wxt, wxr, c, dt):
+    """Wall contacts of particle i at (px, py, pz) with velocities vi, wi (half step) and pi, qi
+    (predicted); wall springs flat at (i * W + wall) * 3. Returns (force, torque, largest
+    overlap ratio)."""
     worst = 0.0
-    for i in range(lo, hi):
-        for k in range(3):
-            f[i, k] += m[i] * g[k] + ext[i, k]
-        for wall in range(kind.shape[0]):
-            if _surely_apart(x[i, 0], x[i, 1], x[i, 2], r[i], kind[wall], geo[wall, 0]):
-                for k in range(3):
-                    if wxt[i, wall, k] != 0.0:  # read first: most walls are not touched
-                        wxt[i, wall, k] = 0.0
-                    if wxr[i, wall, k] != 0.0:
-                        wxr[i, wall, k] = 0.0
-                continue
+    fx = fy = fz = tx = ty = tz = 0.0
+    n_walls = np.uint64(kind.shape[0])
+    for wall in range(kind.shape[0]):
+        b = (i * n_walls + np.uint64(wall)) * U3
+        touching = False
+        dist, n = 0.0, (0.0, 0.0, 1.0)
+        if not _surely_apart(px, py, pz, ri, kind[wall], geo[wall, 0]):
             dist, n = wall_contact(
-                x[i, 0],
-                x[i, 1],
-                x[i, 2],
+                px,
+                py,
+                pz,
                 kind[wall],
                 geo[wall, 0],
                 geo[wall, 1],
@@ -181,110 +72,196 @@ def body_and_walls(lo, hi, x, v, w, vp, wp, r, m, g, ext, kind, geo, mu, wxt, wx
                 geo[wall, 4],
                 geo[wall, 5],
             )
-            if dist >= r[i]:
-                for k in range(3):
-                    if wxt[i, wall, k] != 0.0:  # read first: most walls are not touched
-                        wxt[i, wall, k] = 0.0
-                    if wxr[i, wall, k] != 0.0:
-                        wxr[i, wall, k] = 0.0
-                continue
-            ht = (wxt[i, wall, 0], wxt[i, wall, 1], wxt[i, wall, 2])
-            hr = (wxr[i, wall, 0], wxr[i, wall, 1], wxr[i, wall, 2])
-            _, force, ti, ht, hr, ratio = wall_law(
-                dist,
-                n,
-                r[i],
-                (v[i, 0], v[i, 1], v[i, 2]),
-                (w[i, 0], w[i, 1], w[i, 2]),
-                (vp[i, 0], vp[i, 1], vp[i, 2]),
-                (wp[i, 0], wp[i, 1], wp[i, 2]),
-                ht,
-                hr,
-                c,
-                mu[wall, 0],
-                mu[wall, 1],
-                dt,
-            )
+            touching = dist < ri
+        if not touching:
             for k in range(3):
-                wxt[i, wall, k] = ht[k]
-                wxr[i, wall, k] = hr[k]
-                f[i, k] += force[k]
-                tq[i, k] += ti[k]
-            worst = max(worst, ratio)
-    return worst
+                q = b + np.uint64(k)
+                if wxt[q] != 0.0:  # read first: most walls are not touched
+                    wxt[q] = 0.0
+                if wxr[q] != 0.0:
+                    wxr[q] = 0.0
+            continue
+        _, force, ti, ht, hr, ratio = wall_law(
+            dist,
+            n,
+            ri,
+            vi,
+            wi,
+            pi,
+            qi,
+            (wxt[b], wxt[b + U1], wxt[b + U2]),
+            (wxr[b], wxr[b + U1], wxr[b + U2]),
+            c,
+            mu[wall, 0],
+            mu[wall, 1],
+            dt,
+        )
+        wxt[b], wxt[b + U1], wxt[b + U2] = ht
+        wxr[b], wxr[b + U1], wxr[b + U2] = hr
+        fx += force[0]
+        fy += force[1]
+        fz += force[2]
+        tx += ti[0]
+        ty += ti[1]
+        tz += ti[2]
+        worst = max(worst, ratio)
+    return fx, fy, fz, tx, ty, tz, worst
+
+
+@njit(cache=True, error_model="numpy", pipeline_class=NoAliasCompiler)
+def kick_pass(lo, hi, finish, start, x, v, w, vp, wp, f, tq, body, im3, ii3, dt):
+    """One sweep over the components of particles lo..hi (all flat (N, 3) arrays, elementwise:
+    LLVM vectorises it). im3, ii3: 1/m and 1/I per component; body: m g + external force.
+
+    finish: second half kick of the step whose forces f, tq are done; start: first half kick
+    and drift of the next step, with the predicted velocities vp = v + dt/2 F/m (wp alike).
+    Then f = body and tq = 0 (the walls and pairs add to them). Returns whether some state is
+    non-finite after `finish` (an integer).
+    """
+    h = 0.5 * dt
+    broken = 0
+    for q in range(3 * lo, 3 * hi):
+        fq, tq_q, im, ii = f[q], tq[q], im3[q], ii3[q]
+        vq, wq = v[q], w[q]
+        if finish:
+            vq += h * fq * im
+            wq += h * tq_q * ii
+            broken |= np.int64(not math.isfinite(x[q] + vq + wq))
+        if start:
+            dv = h * fq * im
+            dw = h * tq_q * ii
+            vq += dv
+            wq += dw
+            vp[q] = vq + dv
+            wp[q] = wq + dw
+            x[q] += dt * vq
+        v[q] = vq
+        w[q] = wq
+        f[q] = body[q]
+        tq[q] = 0.0
+    return broken
+
+
+@njit(cache=True, error_model="numpy")
+def wall_pass(
+    lo, hi, x, x0, half_skin2, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt
+):
+    """Wall contacts of particles lo..hi added to f, tq (flat arrays; springs advance by dt,
+    dt = 0 re-evaluates), and the skin check. Returns (largest wall overlap ratio, whether some
+    particle moved more than half the skin from x0). Most particles are rejected by a test
+    without square roots; wlive[i] != 0 marks particles whose wall springs may be non-zero
+    (cleared once when the particle is surely apart from every wall)."""
+    c = consts(cp)
+    worst = 0.0
+    moved = 0
+    n_walls = kind.shape[0]
+    for t in range(lo, hi):
+        i = np.uint64(t)
+        a, a1, a2 = U3 * i, U3 * i + U1, U3 * i + U2
+        px, py, pz, ri = x[a], x[a1], x[a2], r[i]
+        ex, ey, ez = px - x0[a], py - x0[a1], pz - x0[a2]
+        moved |= np.int64(ex * ex + ey * ey + ez * ez > half_skin2)
+        near = False
+        for wall in range(n_walls):
+            if not _surely_apart(px, py, pz, ri, kind[wall], geo[wall, 0]):
+                near = True
+        if not near:
+            if wlive[i] != 0:
+                for q in range(3 * n_walls * t, 3 * n_walls * (t + 1)):
+                    wxt[q] = 0.0
+                    wxr[q] = 0.0
+                wlive[i] = 0
+            continue
+        wlive[i] = 1
+        fx, fy, fz, tx, ty, tz, ratio = _walls_of(
+            i,
+            px,
+            py,
+            pz,
+            ri,
+            (v[a], v[a1], v[a2]),
+            (w[a], w[a1], w[a2]),
+            (vp[a], vp[a1], vp[a2]),
+            (wp[a], wp[a1], wp[a2]),
+            kind,
+            geo,
+            mu,
+            wxt,
+            wxr,
+            c,
+            dt,
+        )
+        f[a] += fx
+        f[a1] += fy
+        f[a2] += fz
+        tq[a] += tx
+        tq[a1] += ty
+        tq[a2] += tz
+        worst = max(worst, ratio)
+    return worst, moved
+
+
+@njit(cache=True, error_model="numpy")
+def first_broken(lo, hi, x, v, w):
+    """Index of the first particle in lo..hi with a non-finite position or velocity, or -1."""
+    for t in range(lo, hi):
+        i = np.uint64(t)
+        total = 0.0
+        for k in range(3):
+            q = U3 * i + np.uint64(k)
+            total += x[q] + v[q] + w[q]
+        if not math.isfinite(total):
+            return t
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def final_kick(lo, hi, x, v, w, f, tq, im3, ii3, dt):
+    """Second half kick alone (the end of a run; flat arrays as kick_pass); returns the first
+    particle with a non-finite state, or -1."""
+    h = 0.5 * dt
+    broken = 0
+    for q in range(3 * lo, 3 * hi):
+        v[q] += h * f[q] * im3[q]
+        w[q] += h * tq[q] * ii3[q]
+        broken |= np.int64(not math.isfinite(x[q] + v[q] + w[q]))
+    return first_broken(lo, hi, x, v, w) if broken else -1
 
 
 @njit(cache=True)
-def forces_serial(
-    x, v, w, vp, wp, r, m, g, ext, offsets, nbr, xt, xr, cp, kind, geo, mu, wxt, wxr, dt, f, tq
-):
-    """All forces and torques; dt advances the springs (0 re-evaluates). Returns worst overlap."""
-    f[:] = 0.0
-    tq[:] = 0.0
-    n = x.shape[0]
-    a, _ = pair_rows(0, n, offsets, nbr, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq, f, tq)
-    b = body_and_walls(0, n, x, v, w, vp, wp, r, m, g, ext, kind, geo, mu, wxt, wxr, cp, dt, f, tq)
-    return max(a, b)
-
-
-@njit(cache=True, parallel=True)
-def forces_chunked(
+def _advance(
+    finish,
     x,
     v,
     w,
     vp,
     wp,
+    f,
+    tq,
     r,
-    m,
-    g,
-    ext,
-    offsets,
-    nbr,
-    xt,
-    xr,
-    cp,
+    body,
+    im3,
+    ii3,
+    x0,
+    half_skin2,
     kind,
     geo,
     mu,
     wxt,
     wxr,
+    wlive,
+    cp,
     dt,
-    f,
-    tq,
-    rows,
-    fb,
-    tb,
 ):
-    """forces_serial over the chunks rows[c]..rows[c + 1], one per thread.
-
-    Chunk c owns the forces of its particles; forces on later particles go to its spill buffers
-    fb[c], tb[c] (zero outside the spilled range), which are added to the owners' forces in chunk
-    order 0..c-1 and cleared again. Particles are in cell order, so spills stay near the chunk
-    boundary and the buffers cost little traffic.
-    """
-    n_chunks = rows.shape[0] - 1
-    worst = np.zeros(2 * n_chunks)
-    spill = np.empty(n_chunks, dtype=np.int64)
-    for c in prange(n_chunks):
-        lo, hi = rows[c], rows[c + 1]
-        f[lo:hi] = 0.0
-        tq[lo:hi] = 0.0
-        worst[c], spill[c] = pair_rows(
-            lo, hi, offsets, nbr, x, v, w, vp, wp, r, xt, xr, cp, dt, f, tq, fb[c], tb[c]
-        )
-    for c in prange(n_chunks):
-        lo, hi = rows[c], rows[c + 1]
-        for k in range(c):
-            for i in range(lo, min(hi, spill[k] + 1)):
-                for a in range(3):
-                    f[i, a] += fb[k, i, a]
-                    tq[i, a] += tb[k, i, a]
-                    fb[k, i, a] = 0.0
-                    tb[k, i, a] = 0.0
-        worst[n_chunks + c] = body_and_walls(
-            lo, hi, x, v, w, vp, wp, r, m, g, ext, kind, geo, mu, wxt, wxr, cp, dt, f, tq
-        )
-    return worst.max()
+    """kick_pass then wall_pass over all particles: (moved, first broken particle or -1,
+    largest wall overlap ratio)."""
+    n = r.shape[0]
+    broken = kick_pass(0, n, finish, True, x, v, w, vp, wp, f, tq, body, im3, ii3, dt)
+    bad = first_broken(0, n, x, v, w) if broken else -1
+    worst, moved = wall_pass(
+        0, n, x, x0, half_skin2, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt
+    )
+    return moved, bad, worst
 
 
 @njit(cache=True)
@@ -299,84 +276,221 @@ def run_serial(
     f,
     tq,
     r,
-    m,
-    inv_m,
-    inv_i,
-    g,
-    ext,
+    body,
+    im3,
+    ii3,
     x0,
     half_skin2,
     offsets,
     nbr,
     xt,
     xr,
+    live,
     cp,
     kind,
     geo,
     mu,
     wxt,
     wxr,
+    wlive,
     dt,
     max_ratio,
+    wall_worst,
 ):
-    """Up to n_steps steps; `pending` = the first step's drift is done, forces are due.
+    """Up to n_steps steps from between steps (pending False: v, w, f, tq of the last step)
+    or from a step whose drift and wall forces are done (pending True; wall_worst = their
+    largest overlap ratio). All (N, 3) and (M, 3) arrays flat; body = m g + external force,
+    im3, ii3 = 1/m, 1/I per component.
 
-    Returns (steps completed, code, value): code DONE, REBUILD (drift of the next step done),
-    OVERLAP (value = overlap ratio) or NONFINITE (value = particle index).
+    Returns (steps completed, code, value, wall_worst): code DONE, REBUILD (the next step's
+    drift and walls done; wall_worst for the next call), OVERLAP (value = overlap ratio) or
+    NONFINITE (value = particle index).
     """
-    n = x.shape[0]
+    n = r.shape[0]
+    state = (x, v, w, vp, wp, f, tq, r, body, im3, ii3, x0, half_skin2)
+    walls = (kind, geo, mu, wxt, wxr, wlive, cp, dt)
+    if not pending:
+        moved, _, wall_worst = _advance(False, *state, *walls)
+        if moved:
+            return 0, REBUILD, 0.0, wall_worst
     for s in range(n_steps):
-        if not pending:
-            if kick_drift(0, n, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt) > half_skin2:
-                return s, REBUILD, 0.0
-        pending = False
-        worst = forces_serial(
+        worst, _ = pair_rows(
+            0, n, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, f, tq, f, tq
+        )
+        worst = max(worst, wall_worst)
+        if worst > max_ratio or not math.isfinite(worst):
+            final_kick(0, n, x, v, w, f, tq, im3, ii3, dt)
+            return s + 1, OVERLAP, worst, 0.0
+        if s == n_steps - 1:
+            bad = final_kick(0, n, x, v, w, f, tq, im3, ii3, dt)
+            if bad >= 0:
+                return s + 1, NONFINITE, float(bad), 0.0
+            break
+        moved, bad, wall_worst = _advance(True, *state, *walls)
+        if bad >= 0:  # the state is lost; the next step was started for all particles
+            return s + 1, NONFINITE, float(bad), 0.0
+        if moved:
+            return s + 1, REBUILD, 0.0, wall_worst
+    return n_steps, DONE, 0.0, 0.0
+
+
+@njit(cache=True)
+def refresh_serial(
+    x,
+    v,
+    w,
+    vp,
+    wp,
+    f,
+    tq,
+    r,
+    body,
+    im3,
+    ii3,
+    x0,
+    offsets,
+    nbr,
+    xt,
+    xr,
+    live,
+    cp,
+    kind,
+    geo,
+    mu,
+    wxt,
+    wxr,
+    wlive,
+):
+    """Forces and torques at the current state without advancing the springs (dt = 0), the
+    velocities serving the dashpots (vp, wp are overwritten with them)."""
+    vp[:] = v
+    wp[:] = w
+    n = r.shape[0]
+    kick_pass(0, n, False, False, x, v, w, vp, wp, f, tq, body, im3, ii3, 0.0)
+    a, _ = wall_pass(
+        0, n, x, x0, np.inf, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, 0.0
+    )
+    b, _ = pair_rows(0, n, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, 0.0, f, tq, f, tq)
+    return max(a, b)
+
+
+@njit(cache=True, parallel=True)
+def _advance_chunks(
+    rows,
+    finish,
+    start,
+    x,
+    v,
+    w,
+    vp,
+    wp,
+    f,
+    tq,
+    r,
+    body,
+    im3,
+    ii3,
+    x0,
+    half_skin2,
+    kind,
+    geo,
+    mu,
+    wxt,
+    wxr,
+    wlive,
+    cp,
+    dt,
+):
+    """kick_pass (start=False: no drift) and wall_pass over the chunks, one per thread."""
+    n_chunks = rows.shape[0] - 1
+    moved = np.zeros(n_chunks, dtype=np.int64)
+    bad = np.empty(n_chunks, dtype=np.int64)
+    worst = np.zeros(n_chunks)
+    for c in prange(n_chunks):
+        lo, hi = rows[c], rows[c + 1]
+        broken = kick_pass(lo, hi, finish, start, x, v, w, vp, wp, f, tq, body, im3, ii3, dt)
+        bad[c] = first_broken(lo, hi, x, v, w) if broken else -1
+        worst[c], moved[c] = wall_pass(
+            lo,
+            hi,
+            x,
+            x0,
+            half_skin2,
+            v,
+            w,
+            vp,
+            wp,
+            f,
+            tq,
+            r,
+            kind,
+            geo,
+            mu,
+            wxt,
+            wxr,
+            wlive,
+            cp,
+            dt,
+        )
+    first = -1
+    for c in range(n_chunks):
+        if bad[c] >= 0:
+            first = bad[c]
+            break
+    return moved.max(), first, worst.max()
+
+
+@njit(cache=True, parallel=True)
+def _pairs_chunks(rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, f, tq, fb, tb):
+    """pair_rows over the chunks rows[c]..rows[c + 1], one per thread, then the spills.
+
+    Chunk c owns the forces of its particles; forces on later particles go to its spill buffers
+    fb[c], tb[c] (flat, zero outside the spilled range), which are added to the owners' forces
+    in chunk order 0..c-1 and cleared again. Particles are in cell order, so spills stay near
+    the chunk boundary and the buffers cost little traffic.
+    """
+    n_chunks = rows.shape[0] - 1
+    worst = np.zeros(n_chunks)
+    spill = np.empty(n_chunks, dtype=np.int64)
+    for c in prange(n_chunks):
+        worst[c], spill[c] = pair_rows(
+            rows[c],
+            rows[c + 1],
+            offsets,
+            nbr,
             x,
             v,
             w,
             vp,
             wp,
             r,
-            m,
-            g,
-            ext,
-            offsets,
-            nbr,
             xt,
             xr,
+            live,
             cp,
-            kind,
-            geo,
-            mu,
-            wxt,
-            wxr,
             dt,
             f,
             tq,
+            fb[c],
+            tb[c],
         )
-        bad = final_kick(0, n, x, v, w, f, tq, inv_m, inv_i, dt)
-        if bad >= 0:
-            return s + 1, NONFINITE, float(bad)
-        if worst > max_ratio or not math.isfinite(worst):
-            return s + 1, OVERLAP, worst
-    return n_steps, DONE, 0.0
-
-
-@njit(cache=True, parallel=True)
-def _kick_drift_chunks(rows, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt):
-    n_chunks = rows.shape[0] - 1
-    md = np.zeros(n_chunks)
     for c in prange(n_chunks):
-        md[c] = kick_drift(rows[c], rows[c + 1], x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt)
-    return md.max()
+        lo, hi = rows[c], rows[c + 1]
+        for k in range(c):
+            for q in range(3 * lo, 3 * min(hi, spill[k] + 1)):
+                f[q] += fb[k, q]
+                tq[q] += tb[k, q]
+                fb[k, q] = 0.0
+                tb[k, q] = 0.0
+    return worst.max()
 
 
 @njit(cache=True, parallel=True)
-def _final_kick_chunks(rows, x, v, w, f, tq, inv_m, inv_i, dt):
+def _final_kick_chunks(rows, x, v, w, f, tq, im3, ii3, dt):
     n_chunks = rows.shape[0] - 1
     bad = np.empty(n_chunks, dtype=np.int64)
     for c in prange(n_chunks):
-        bad[c] = final_kick(rows[c], rows[c + 1], x, v, w, f, tq, inv_m, inv_i, dt)
+        bad[c] = final_kick(rows[c], rows[c + 1], x, v, w, f, tq, im3, ii3, dt)
     for c in range(n_chunks):
         if bad[c] >= 0:
             return bad[c]
@@ -395,68 +509,119 @@ def run_chunked(
     f,
     tq,
     r,
-    m,
-    inv_m,
-    inv_i,
-    g,
-    ext,
+    body,
+    im3,
+    ii3,
     x0,
     half_skin2,
     offsets,
     nbr,
     xt,
     xr,
+    live,
     cp,
     kind,
     geo,
     mu,
     wxt,
     wxr,
+    wlive,
     dt,
     max_ratio,
+    wall_worst,
     rows,
     fb,
     tb,
 ):
     """run_serial over fixed chunks with numba threads (same returns)."""
+    state = (x, v, w, vp, wp, f, tq, r, body, im3, ii3, x0, half_skin2)
+    walls = (kind, geo, mu, wxt, wxr, wlive, cp, dt)
+    if not pending:
+        moved, _, wall_worst = _advance_chunks(rows, False, True, *state, *walls)
+        if moved:
+            return 0, REBUILD, 0.0, wall_worst
     for s in range(n_steps):
-        if not pending:
-            if _kick_drift_chunks(rows, x, v, w, vp, wp, f, tq, inv_m, inv_i, x0, dt) > half_skin2:
-                return s, REBUILD, 0.0
-        pending = False
-        worst = forces_chunked(
-            x,
-            v,
-            w,
-            vp,
-            wp,
-            r,
-            m,
-            g,
-            ext,
-            offsets,
-            nbr,
-            xt,
-            xr,
-            cp,
-            kind,
-            geo,
-            mu,
-            wxt,
-            wxr,
-            dt,
-            f,
-            tq,
-            rows,
-            fb,
-            tb,
+        worst = _pairs_chunks(
+            rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, f, tq, fb, tb
         )
-        bad = _final_kick_chunks(rows, x, v, w, f, tq, inv_m, inv_i, dt)
-        if bad >= 0:
-            return s + 1, NONFINITE, float(bad)
+        worst = max(worst, wall_worst)
         if worst > max_ratio or not math.isfinite(worst):
-            return s + 1, OVERLAP, worst
-    return n_steps, DONE, 0.0
+            _final_kick_chunks(rows, x, v, w, f, tq, im3, ii3, dt)
+            return s + 1, OVERLAP, worst, 0.0
+        if s == n_steps - 1:
+            bad = _final_kick_chunks(rows, x, v, w, f, tq, im3, ii3, dt)
+            if bad >= 0:
+                return s + 1, NONFINITE, float(bad), 0.0
+            break
+        moved, bad, wall_worst = _advance_chunks(rows, True, True, *state, *walls)
+        if bad >= 0:
+            return s + 1, NONFINITE, float(bad), 0.0
+        if moved:
+            return s + 1, REBUILD, 0.0, wall_worst
+    return n_steps, DONE, 0.0, 0.0
+
+
+@njit(cache=True)
+def refresh_chunked(
+    x,
+    v,
+    w,
+    vp,
+    wp,
+    f,
+    tq,
+    r,
+    body,
+    im3,
+    ii3,
+    x0,
+    offsets,
+    nbr,
+    xt,
+    xr,
+    live,
+    cp,
+    kind,
+    geo,
+    mu,
+    wxt,
+    wxr,
+    wlive,
+    rows,
+    fb,
+    tb,
+):
+    """refresh_serial over the chunks."""
+    vp[:] = v
+    wp[:] = w
+    _, _, a = _advance_chunks(
+        rows,
+        False,
+        False,
+        x,
+        v,
+        w,
+        vp,
+        wp,
+        f,
+        tq,
+        r,
+        body,
+        im3,
+        ii3,
+        x0,
+        np.inf,
+        kind,
+        geo,
+        mu,
+        wxt,
+        wxr,
+        wlive,
+        cp,
+        0.0,
+    )
+    b = _pairs_chunks(rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, 0.0, f, tq, fb, tb)
+    return max(a, b)
 
 
 @njit(cache=True)

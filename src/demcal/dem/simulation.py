@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from dataclasses import dataclass
 
 import numba
@@ -20,10 +21,16 @@ import numpy as np
 
 from demcal.dem import integrate, neighbours
 from demcal.dem.model import ContactModel
-from demcal.dem.walls import Casing, Walls, pack_walls
+from demcal.dem.walls import Casing, Pedestal, Walls, pack_walls
 from demcal.errors import ConfigError
 
 _MAX_CELLS_PER_PARTICLE = 4
+#: Bounds of the adaptive skin, in units of the smallest radius.
+_SKIN_MIN, _SKIN_MAX = 0.1, 1.0
+#: Cost of a neighbour rebuild per particle, in units of the pair kernel's cost per list entry
+#: and step (measured on the limestone heap fill, N = 4186: ~1.3 ms per rebuild, ~4 ns per
+#: entry and step; docs/benchmarks.md).
+_BUILD_COST = 75.0
 
 
 @dataclass(frozen=True)
@@ -64,8 +71,10 @@ class Simulation:
         dt: time step; gravity: acceleration vector; max_overlap_fraction: blow-up threshold
         (overlap / smaller radius). threads: 1 = serial; n > 1 = numba threads over n fixed
         chunks (numba's OpenMP layer; results depend on n, not on the cores available).
-        skin: Verlet skin (default 0.5 * smallest radius); reorder_interval: particles are
-        sorted in cell order every that many neighbour rebuilds.
+        skin: Verlet skin; default None = adaptive (see `_adapt_skin`), starting at half the
+        smallest radius and kept between 0.1 and 1 smallest radius; reorder_interval: accepted for
+        compatibility and ignored: the particles are sorted in cell order at every neighbour
+        rebuild (the one-pass list builder relies on it).
 
     The state properties are read-only views; change state through `set_state`.
     """
@@ -118,6 +127,8 @@ class Simulation:
         self._r = radii
         self._m = rho * 4.0 / 3.0 * np.pi * radii**3
         self._inertia = 0.4 * self._m * radii**2
+        self._inv_m = 1.0 / self._m
+        self._inv_i = 1.0 / self._inertia
         self._ids = np.arange(n, dtype=np.int64)
         self._ext = np.zeros((n, 3))
         self._f = np.zeros((n, 3))
@@ -130,16 +141,23 @@ class Simulation:
         self.gravity = gravity
         self.threads = threads
         self.max_overlap_fraction = float(max_overlap_fraction)
-        self.skin = float(skin) if skin is not None else 0.5 * (radii.min() if n else 1.0)
+        r_min = radii.min() if n else 1.0
+        self.adaptive_skin = skin is None
+        self.skin = float(skin) if skin is not None else 0.5 * r_min
+        self._skin_range = (_SKIN_MIN * r_min, _SKIN_MAX * r_min)
+        self._build_step = 0  # step of the last neighbour build
         self.reorder_interval = reorder_interval
         self._walls = walls.all()
         self._kind, self._geo, self._mu = pack_walls(self._walls)
         self._wxt = np.zeros((n, len(self._walls), 3))
         self._wxr = np.zeros((n, len(self._walls), 3))
+        self._wlive = np.ones(n, dtype=np.uint8)  # wall springs may be non-zero
         self._offsets = np.zeros(n + 1, dtype=np.int64)
         self._nbr = np.zeros(0, dtype=np.int64)
         self._xt = np.zeros((0, 3))
         self._xr = np.zeros((0, 3))
+        self._live = np.zeros(0, dtype=np.uint8)  # list entries whose springs may be non-zero
+        self._wall_worst = 0.0  # largest wall overlap ratio of the pending step
         self._x0 = self._x.copy()
         self._deletion_z: float | None = None
         self._list_stale = True  # positions changed outside the time loop
@@ -242,20 +260,49 @@ class Simulation:
             "_r",
             "_m",
             "_inertia",
+            "_inv_m",
+            "_inv_i",
             "_ids",
             "_ext",
             "_wxt",
             "_wxr",
+            "_wlive",
         ):
-            setattr(self, attr, np.ascontiguousarray(getattr(self, attr)[index]))
+            setattr(self, attr, np.take(getattr(self, attr), index, axis=0))
 
     # -- neighbour list --------------------------------------------------------------------
     @property
     def _reach(self) -> float:
         return self.model.adhesion_range + self.skin
 
-    def _rebuild(self) -> None:
-        """Delete below the deletion plane, sort in cell order now and then, rebuild the list."""
+    def _adapt_skin(self) -> None:
+        """Choose the skin of the next list from the interval that just ended (called when some
+        particle moved more than half the skin).
+
+        Per step the pair kernel pays ~c_e per list entry, a rebuild ~c_b per particle. With
+        M(s) = M_0 + rho s entries (rho from the old list: its entries beyond reach at the last
+        force evaluation, per unit skin) and a rebuild every s / (2 u) steps (u = largest
+        displacement per step, from the old interval), the cost per step c_e (M_0 + rho s) +
+        c_b N 2 u / s is least at s* = sqrt(2 (c_b / c_e) N u / rho). The new skin is the
+        geometric mean of the old one and s*, within the bounds. A deterministic function of the
+        run's history (no timings), so runs stay reproducible.
+        """
+        steps = self.step_count - self._build_step
+        m = self._nbr.size
+        if steps <= 0 or m == 0:
+            return
+        far = m - int(np.count_nonzero(self._live))
+        rho = max(far, 1) / self.skin
+        u = 0.5 * self.skin / steps
+        best = math.sqrt(2.0 * _BUILD_COST * self.n_particles * u / rho)
+        lo, hi = self._skin_range
+        self.skin = min(max(math.sqrt(self.skin * best), lo), hi)
+
+    def _rebuild(self, moved: bool = False) -> None:
+        """Delete below the deletion plane, then sort in cell order and rebuild the list
+        (moved: some particle moved more than half the skin; an adaptive skin is updated)."""
+        if moved and self.adaptive_skin:
+            self._adapt_skin()
         n = self.n_particles
         remap = np.arange(n, dtype=np.int64)
         if self._deletion_z is not None:
@@ -263,62 +310,66 @@ class Simulation:
             if not keep.all():
                 remap = np.where(keep, np.cumsum(keep) - 1, -1).astype(np.int64)
                 self._permute(np.flatnonzero(keep))
-        if self.rebuilds % self.reorder_interval == 0 and self.n_particles > 1:
-            *_, order = self._cells()
-            inverse = np.empty_like(order)
-            inverse[order] = np.arange(order.size)
-            self._permute(order)
-            remap = np.where(remap >= 0, inverse[np.maximum(remap, 0)], -1)
         self._rebuild_list(remap)
 
-    def _cells(self):
-        cell_size = 2.0 * (self._r.max() if self.n_particles else 1.0) + self._reach
-        lo, cs, dims = neighbours.make_grid(
-            self._x, cell_size, _MAX_CELLS_PER_PARTICLE * self.n_particles + 64
-        )
-        cell, start, order = neighbours.cell_sort(self._x, lo, cs, dims)
-        return dims, cs, cell, start, order
-
     def _rebuild_list(self, remap: np.ndarray) -> None:
-        dims, _, cell, start, order = self._cells()
-        build = neighbours.half_list if self.threads == 1 else neighbours.half_list_parallel
-        offsets, nbr = build(self._x, self._r, self._reach, cell, start, order, dims)
-        self._xt, self._xr = neighbours.transfer_history(
-            self._offsets, self._nbr, self._xt, self._xr, remap, offsets, nbr
+        """Sort the particles in cell order (remap: old list index -> current index, -1 for
+        deleted) and build the list in one pass; the springs follow their pairs."""
+        n = self.n_particles
+        cell_size = 2.0 * (self._r.max() if n else 1.0) + self._reach  # finer cells: slower
+        lo, cs, dims = neighbours.make_grid(self._x, cell_size, _MAX_CELLS_PER_PARTICLE * n + 64)
+        _, start, order = neighbours.cell_sort(self._x, lo, cs, dims)
+        if not np.array_equal(order, np.arange(n)):
+            inverse = np.empty_like(order)
+            inverse[order] = np.arange(n)
+            self._permute(order)
+            remap = np.where(remap >= 0, inverse[np.maximum(remap, 0)], -1)
+        offsets, nbr = neighbours.ordered_half_list(
+            self._x, self._r, self._reach, lo, cs, dims, start, int(1.25 * self._nbr.size) + 8 * n
+        )
+        self._xt, self._xr, self._live = neighbours.carry_history(
+            self._offsets, self._nbr, self._xt, self._xr, self._live, remap, offsets, nbr
         )
         self._offsets, self._nbr = offsets, nbr
         self._x0 = self._x.copy()
+        self._build_step = self.step_count
         self._list_stale = False
         self.rebuilds += 1
         if self.threads > 1:
             n = self.n_particles
             self._rows = neighbours.balanced_chunks(offsets, self.threads)
-            if getattr(self, "_fb", np.zeros((0, 0, 3))).shape[1] != n:
-                self._fb = np.zeros((self.threads, n, 3))
-                self._tb = np.zeros((self.threads, n, 3))
+            if getattr(self, "_fb", np.zeros((0, 0))).shape[1] != 3 * n:
+                self._fb = np.zeros((self.threads, 3 * n))  # flat spill buffers
+                self._tb = np.zeros((self.threads, 3 * n))
 
     # -- time loop -------------------------------------------------------------------------
-    def _common_args(self, vp, wp):
+    def _state_args(self) -> tuple:
+        """Particle state as the kernels take it: (N, 3) arrays as flat views, the body force
+        m g + external force and 1/m, 1/I per component."""
+        flat = [
+            a.reshape(-1)
+            for a in (self._x, self._v, self._w, self._vp, self._wp, self._f, self._tq)
+        ]
+        body = (self._m[:, None] * self._g + self._ext).reshape(-1)
+        im3 = np.repeat(self._inv_m, 3)
+        ii3 = np.repeat(self._inv_i, 3)
+        return (*flat, self._r, body, im3, ii3, self._x0.reshape(-1))
+
+    def _list_args(self) -> tuple:
+        """Neighbour list, springs (flat), model constants and walls as the kernels take them."""
         return (
-            self._x,
-            self._v,
-            self._w,
-            vp,
-            wp,
-            self._r,
-            self._m,
-            self._g,
-            self._ext,
             self._offsets,
             self._nbr,
-            self._xt,
-            self._xr,
+            self._xt.reshape(-1),
+            self._xr.reshape(-1),
+            self._live,
             self._cp,
             self._kind,
             self._geo,
             self._mu,
-            self._wxt,
-            self._wxr,
+            self._wxt.reshape(-1),
+            self._wxr.reshape(-1),
+            self._wlive,
         )
 
     def _refresh_forces(self) -> None:
@@ -326,7 +377,11 @@ class Simulation:
         if self._list_stale:
             self._rebuild()
         # Between steps the velocities are known at the force time: they serve the dashpots.
-        integrate.forces_serial(*self._common_args(self._v, self._w), 0.0, self._f, self._tq)
+        args = (*self._state_args(), *self._list_args())
+        if self.threads == 1:
+            integrate.refresh_serial(*args)
+        else:
+            integrate.refresh_chunked(*args, self._rows, self._fb, self._tb)
         self._forces_stale = False
 
     def run(self, n_steps: int) -> StepOutcome:
@@ -340,42 +395,23 @@ class Simulation:
         done = 0
         while done < n_steps:
             if self._pending and self._list_stale:
-                self._rebuild()
+                self._rebuild(moved=True)
             args = (
                 n_steps - done,
                 self._pending,
-                self._x,
-                self._v,
-                self._w,
-                self._vp,
-                self._wp,
-                self._f,
-                self._tq,
-                self._r,
-                self._m,
-                1.0 / self._m,
-                1.0 / self._inertia,
-                self._g,
-                self._ext,
-                self._x0,
+                *self._state_args(),
                 (0.5 * self.skin) ** 2,
-                self._offsets,
-                self._nbr,
-                self._xt,
-                self._xr,
-                self._cp,
-                self._kind,
-                self._geo,
-                self._mu,
-                self._wxt,
-                self._wxr,
+                *self._list_args(),
                 self.dt,
                 self.max_overlap_fraction,
+                self._wall_worst,
             )
             if self.threads == 1:
-                steps, code, value = integrate.run_serial(*args)
+                steps, code, value, self._wall_worst = integrate.run_serial(*args)
             else:
-                steps, code, value = integrate.run_chunked(*args, self._rows, self._fb, self._tb)
+                steps, code, value, self._wall_worst = integrate.run_chunked(
+                    *args, self._rows, self._fb, self._tb
+                )
             done += steps
             self.step_count += steps
             self.time = self.step_count * self.dt
@@ -433,6 +469,29 @@ class Simulation:
         i = np.repeat(np.arange(self.n_particles), np.diff(self._offsets))
         d = np.linalg.norm(self._x[i] - self._x[self._nbr], axis=1)
         return int(np.count_nonzero(self._r[i] + self._r[self._nbr] - d > 0))
+
+
+def warm_up() -> float:
+    """Compile (first process) or load from numba's cache (later ones) every serial kernel a heap
+    run uses, on a tiny system; returns the seconds it took. Call it before timing runs so that
+    particle-timesteps per second count time stepping only."""
+    start = time.perf_counter()
+    r = 1e-4
+    model = ContactModel.from_collision(1e-4, 0.5, 1e-8, 0.5, 0.1, adhesion_force=1e-8)
+    walls = Walls(pedestal=Pedestal(8 * r, 1.0, 1.0), casing=Casing(8 * r))
+    # A column on the pedestal, one grain against the casing; fast enough to trigger rebuilds.
+    x = [[0.0, 0.0, 0.99 * r], [0.0, 0.0, 2.97 * r], [0.5 * r, 0.0, 4.9 * r], [7.1 * r, 0, r]]
+    v = [[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.3, 0.0, -1.0], [1.0, 0.0, 0.0]]
+    sim = Simulation(x, [r, r, r, 0.9 * r], 2500.0, model, walls, 1e-6, velocities=v)
+    sim.run(40)
+    sim.energies()
+    sim.contacts()
+    sim.remove_casing()
+    sim.set_deletion_plane(z=0.0)
+    sim.run(40)
+    sim.delete_below(1.5 * r)
+    sim.energies()
+    return time.perf_counter() - start
 
 
 def _set_threading_layer() -> None:
