@@ -7,15 +7,12 @@ from pathlib import Path
 
 import pytest
 
-import demcal.dem
 from demcal import fingerprint
 from demcal.calibrate.sampling import read_sample_file
 from demcal.errors import ConfigError
-from demcal.heap import HeapConfig, run_heap_test
-from demcal.heap.protocol import warm_up_engine
+from demcal.heap import HeapConfig
 from demcal.heap.samples import read_sample_row
 from demcal.heap.stage import prepare, run_or_reuse
-from demcal.materials import load_material
 
 ROOT = Path(__file__).resolve().parents[2]
 LIMESTONE = ROOT / "config" / "materials" / "limestone.yaml"
@@ -95,20 +92,6 @@ def test_nothing_is_written_for_bad_input(tmp_path):
             snapshot_dir=snap,
         )
     assert not store.exists() and not snap.exists()
-
-
-def test_warm_up_runs_the_engine_and_uses_its_hook_when_there_is_one(monkeypatch):
-    assert warm_up_engine(1) >= 0.0
-    calls = []
-    monkeypatch.setattr(
-        demcal.dem, "warm_up", lambda threads=1: calls.append(threads), raising=False
-    )
-    material = load_material(LIMESTONE)
-    result = run_heap_test(
-        material, PARAMS, 1, HeapConfig(size_factor=3, max_sim_time=0.002), log=lambda _: None
-    )
-    assert calls == [1]
-    assert result["status"] == "timeout" and result["particle_timesteps_per_second"] > 0
 
 
 def test_result_records_startup_and_engine(tmp_path):

@@ -118,61 +118,12 @@ def contact_model(material: Material, parameters: dict, config: HeapConfig):
     )
 
 
-def warm_up_engine(threads: int = 1) -> float:
-    """Compile or load from numba's cache every kernel a heap run uses, so that the stepping
-    that follows measures the engine alone; return the seconds it took.
+def warm_up_engine() -> float:
+    """Compile, or load from numba's cache, every kernel a heap run uses (`demcal.dem.warm_up`)
+    so that the stepping that follows measures the engine alone; return the seconds it took."""
+    from demcal.dem import warm_up
 
-    Uses `demcal.dem.warm_up` when the engine offers one; otherwise runs two touching,
-    adhesive particles on a rough pedestal inside a casing for a few steps (with a neighbour
-    rebuild and the energies), then without the casing and with the deletion plane, as a heap
-    run does. Within one process only the first call compiles or loads anything.
-    """
-    import inspect
-
-    import demcal.dem as dem
-
-    start = time.perf_counter()
-    hook = getattr(dem, "warm_up", None)
-    if callable(hook):
-        if "threads" in inspect.signature(hook).parameters:
-            hook(threads=threads)
-        else:
-            hook()
-        return time.perf_counter() - start
-    radius, density, t_c = 1e-4, 2500.0, 1e-5
-    mass = density * np.pi * (2 * radius) ** 3 / 6.0
-    model = dem.ContactModel.from_collision(
-        collision_time=t_c,
-        restitution=0.5,
-        reference_mass=mass,
-        sliding_friction=0.5,
-        rolling_friction=0.1,
-        adhesion_force=GRAVITY * mass,
-    )
-    walls = dem.Walls(
-        planes=(),
-        pedestal=dem.Pedestal(radius=4 * radius, sliding_friction=1.0, rolling_friction=1.0),
-        casing=dem.Casing(radius=4 * radius),
-    )
-    positions = [[-0.99 * radius, 0.0, radius], [0.99 * radius, 0.0, radius]]
-    sim = dem.Simulation(
-        positions,
-        [radius, radius],
-        density,
-        model,
-        walls,
-        t_c / 20,
-        gravity=(0.0, 0.0, -GRAVITY),
-        threads=threads,
-        velocities=[[0.0, 0.0, -0.5], [0.0, 0.0, 0.0]],
-    )
-    sim.run(10)
-    sim.energies()
-    sim.remove_casing()
-    sim.set_deletion_plane(z=0.0)
-    sim.run(10)
-    sim.energies()
-    return time.perf_counter() - start
+    return warm_up()
 
 
 def _measure(sim, radius: float) -> tuple[float, float | None]:
@@ -247,7 +198,7 @@ def run_heap_test(
         from demcal.dem import Casing, Pedestal, Simulation, Walls
 
         # JIT compilation or numba-cache loading is startup, not engine speed.
-        result["startup_time"] = warm_up_engine(config.threads)
+        result["startup_time"] = warm_up_engine()
         packing = insert_particles(psd, geometry, config.solid_fraction, int(seed))
         result["particles_inserted"] = len(packing.radii)
         result["geometry"]["fill_height"] = packing.height
