@@ -56,3 +56,21 @@ def random_table(path: Path, n: int, seed: int, failed: tuple[int, ...] = ()) ->
     frame = table_frame(RANGES.from_unit(unit), failed=failed)
     write_table(path, frame)
     return frame
+
+
+class AnalyticModel:
+    """A surrogate with a known mean (the analytic model), a known uncertainty and support:
+    `std(x_unit)` gives the uncertainty, `support_unit` the fitted inputs."""
+
+    def __init__(self, std=None, support_unit=None, offset: float = 0.0):
+        self._std = std or (lambda x: np.zeros(len(x)))
+        self.support_unit = (
+            np.random.default_rng(0).random((400, 4)) if support_unit is None else support_unit
+        )
+        self.offset = offset
+
+    def screen(self, x_unit):
+        return analytic_unit(x_unit) + self.offset
+
+    def predict_with_std(self, x_unit):
+        return self.screen(x_unit), np.asarray(self._std(np.asarray(x_unit)), dtype=float)

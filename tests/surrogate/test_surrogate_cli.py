@@ -1,66 +1,53 @@
-"""The surrogate subcommands end to end on tiny inputs, and input errors that write nothing."""
+"""The surrogate subcommands end to end on tiny inputs, defaults from the schema, and input
+errors that write nothing."""
 
 from __future__ import annotations
 
+import argparse
 import json
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from demcal.calibrate.tables import write_table
-from demcal.cli import main
+from demcal.cli import build_parser, main
 from demcal.parameters import PARAMETERS
-from tests.surrogate.surrogate_helpers import (
-    MATERIAL,
-    TARGET,
-    analytic_aor,
-    random_table,
-    table_frame,
-)
+from demcal.schemas import defaults
+from demcal.surrogate.settings import CandidateSettings, NNSettings, RFSettings
+from tests.surrogate.surrogate_helpers import MATERIAL, TARGET, analytic_aor, random_table
+
+
+def _train(d, kind, *extra):
+    out = d / ("nn.pt" if kind == "nn" else "rf.joblib")
+    return main(
+        [
+            f"train-{kind}",
+            "--material",
+            str(MATERIAL),
+            "--tables",
+            str(d / "train.csv"),
+            "--train-only-tables",
+            str(d / "al.csv"),
+            "--seed",
+            "1",
+            "--threads",
+            "1",
+            *extra,
+            "--out-model",
+            str(out),
+            "--out-metrics",
+            str(d / f"{kind}.json"),
+        ]
+    )
 
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     d = tmp_path_factory.mktemp("surrogate")
     random_table(d / "train.csv", 120, seed=3, failed=(4, 9, 50))
-    common = ["--material", str(MATERIAL), "--tables", str(d / "train.csv"), "--seed", "1"]
-    assert (
-        main(
-            [
-                "train-nn",
-                *common,
-                "--search-size",
-                "2",
-                "--epochs",
-                "5",
-                "--out-model",
-                str(d / "nn.pt"),
-                "--out-metrics",
-                str(d / "nn.json"),
-            ]
-        )
-        == 0
-    )
-    assert (
-        main(
-            [
-                "train-rf",
-                *common,
-                "--n-trees",
-                "10",
-                "--max-depth",
-                "0",
-                "--cv-folds",
-                "2",
-                "--out-model",
-                str(d / "rf.joblib"),
-                "--out-metrics",
-                str(d / "rf.json"),
-            ]
-        )
-        == 0
-    )
+    random_table(d / "al.csv", 10, seed=8, failed=(2,))
+    assert _train(d, "nn", "--search-size", "3", "--ensemble-size", "2", "--epochs", "20") == 0
+    assert _train(d, "rf", "--n-trees", "20", "--search") == 0
     return d
 
 
@@ -78,12 +65,14 @@ def _candidates(d, kind, tag, *extra):
             "8",
             "--k",
             "3",
+            "--keep",
+            "2000",
             "--replicates",
             "2",
             "--packing-seed",
             "50",
-            "--tolerance-fraction",
-            "0.01",
+            "--threads",
+            "1",
             *extra,
             "--out-candidates",
             str(d / f"{tag}_cand.csv"),
@@ -97,130 +86,102 @@ def _candidates(d, kind, tag, *extra):
 
 def test_training_metrics(trained):
     for kind in ("nn", "rf"):
-        metrics = json.loads((trained / f"{kind}.json").read_text())
-        assert metrics["method"] == kind
-        assert metrics["excluded"]["count"] == 3
-        assert metrics["training_rows"] + metrics["heldout_rows"] == 117
-        assert metrics["mae"] > 0 and metrics["training_time"] > 0
-    assert len(json.loads((trained / "nn.json").read_text())["search"]) == 2
+        m = json.loads((trained / f"{kind}.json").read_text())
+        assert m["method"] == kind
+        assert m["excluded"]["count"] == 4  # 3 design rows + 1 active-learning row
+        # 117 ok design rows split 70 / 15 / 15; the 9 ok active-learning rows all train
+        assert (m["training_rows"], m["validation_rows"], m["test_rows"]) == (81 + 9, 18, 18)
+        assert m["heldout_rows"] == m["test_rows"]
+        assert m["mae"] == m["test_mae"] > 0 and m["rmse"] == m["test_rmse"]
+        assert m["validation_mae"] > 0 and m["training_time"] > 0
+        roles = {s["role"]: s for s in m["sources"]}
+        assert roles["train_only"]["train"] == 9 and roles["train_only"]["test"] == 0
+        assert m["train_only_tables"] == [str(trained / "al.csv")]
+    nn = json.loads((trained / "nn.json").read_text())
+    assert len(nn["search"]) == 3 and 1 <= len(nn["ensemble"]) <= 2
     rf = json.loads((trained / "rf.json").read_text())
-    assert "feature_importances" in rf and len(rf["cv_search"]) == 9
+    assert "feature_importances" in rf and len(rf["search_table"]) == 9
 
 
-def test_candidates_validation_compare_and_plots(trained):
+def test_candidates_by_probability_and_by_tolerance(trained):
     d = trained
     assert _candidates(d, "rf", "rf") == 0
     grid = json.loads((d / "rf_grid.json").read_text())
-    assert grid["grid_size"] == 8**4 and grid["selected"] == 3
+    assert grid["grid_size"] == 8**4 and grid["selected"] == 3 and grid["rule"] == "probability"
+    assert grid["target"] == TARGET and grid["target_source"] == "measured_aor"
     cand = pd.read_csv(d / "rf_cand.csv")
-    assert (np.abs(cand["predicted_aor"] - TARGET) <= grid["tolerance_used"]).all()
+    assert list(cand.columns) == [
+        "candidate",
+        *PARAMETERS,
+        "predicted_aor",
+        "predicted_std",
+        "p_valid",
+        "failure_probability",
+        "support_distance",
+        "rule",
+        "threshold_used",
+        "surrogate",
+    ]
+    assert (cand["p_valid"] >= grid["threshold_used"]).all()
     samples = pd.read_csv(d / "rf_samples.csv")
     assert len(samples) == 6 and list(samples["seed"]) == [50, 51] * 3
 
-    # 'run' the validation samples with the analytic model; one replicate fails
-    params = samples[list(PARAMETERS)].to_numpy()
-    write_table(
-        d / "rf_val_table.csv", table_frame(params, seeds=samples["seed"].to_numpy(), failed=(1,))
-    )
-    assert (
-        main(
-            [
-                "validation-table",
-                "--material",
-                str(MATERIAL),
-                "--candidates",
-                str(d / "rf_cand.csv"),
-                "--table",
-                str(d / "rf_val_table.csv"),
-                "--tolerance",
-                "1.0",
-                "--out-csv",
-                str(d / "rf_val.csv"),
-                "--out-json",
-                str(d / "rf_val.json"),
-            ]
-        )
-        == 0
-    )
-    val = json.loads((d / "rf_val.json").read_text())
-    truth = np.abs(analytic_aor(cand[list(PARAMETERS)].to_numpy()) - TARGET) <= 1.0
-    assert [r["valid"] for r in val["rows"]] == truth.tolist()
-    assert val["failed_runs"] == 1 and val["method"] == "rf"
-
-    # next round: the NN avoids what was validated (and where training runs failed)
-    extra = ["--exclude-tables", str(d / "rf_val_table.csv"), "--min-distance", "0.2"]
-    extra += ["--failure-tables", str(d / "train.csv")]
+    # an explicit target, the tolerance rule, excluded points and a failure classifier
+    extra = ["--target", "36", "--rule", "tolerance", "--tolerance-fraction", "0.01"]
+    extra += ["--exclude-tables", str(d / "al.csv"), "--min-distance", "0.2"]
+    extra += ["--failure-tables", str(d / "train.csv"), str(d / "al.csv")]
     assert _candidates(d, "nn", "nn", *extra) == 0
-    failure_model = json.loads((d / "nn_grid.json").read_text())["failure_model"]
-    assert failure_model["failed"] == 3 and failure_model["rows"] == 120
+    grid = json.loads((d / "nn_grid.json").read_text())
+    assert grid["target"] == 36.0 and grid["target_source"] == "--target"
+    assert grid["failure_model"]["failed"] == 4 and grid["failure_model"]["rows"] == 130
     nn_cand = pd.read_csv(d / "nn_cand.csv")
+    assert (np.abs(nn_cand["predicted_aor"] - 36.0) <= grid["threshold_used"]).all()
+    al = pd.read_csv(d / "al.csv")[list(PARAMETERS)].to_numpy()
+    width = np.array([0.5, 1, 1, 1])
     gaps = np.linalg.norm(
-        (nn_cand[list(PARAMETERS)].to_numpy()[:, None] - params[None]) / np.array([0.5, 1, 1, 1]),
-        axis=2,
+        (nn_cand[list(PARAMETERS)].to_numpy()[:, None] - al[None]) / width, axis=2
     )
     assert gaps.min() >= 0.2 - 1e-9
+    assert np.isfinite(analytic_aor(nn_cand[list(PARAMETERS)].to_numpy())).all()
 
-    gl = {
-        "method": "grainlearning",
-        "study": "gl_default",
-        "dem_runs": 40,
-        "failed_runs": 2,
-        "best_abs_error": 0.3,
-        "n_within_tolerance": 5,
-        "wall_time_dem": 80.0,
-    }
-    (d / "gl.json").write_text(json.dumps(gl))
-    assert (
-        main(
-            [
-                "compare",
-                "--gl-summaries",
-                str(d / "gl.json"),
-                "--surrogate-metrics",
-                str(d / "nn.json"),
-                str(d / "rf.json"),
-                "--validations",
-                str(d / "rf_val.json"),
-                "--training-tables",
-                str(d / "train.csv"),
-                str(d / "rf_val_table.csv"),  # pooled later: still counted once, as validation
-                "--material",
-                str(MATERIAL),
-                "--out-dir",
-                str(d / "cmp"),
-            ]
-        )
-        == 0
-    )
-    table = pd.read_csv(d / "cmp" / "comparison.csv").set_index("method")
-    assert table.loc["grainlearning", "dem_runs"] == 40
-    assert table.loc["rf", "dem_runs"] == 126 and table.loc["rf", "failed_runs"] == 4
-    assert table.loc["rf", "n_valid"] == val["n_valid"]
-    rf_time = json.loads((d / "rf.json").read_text())["training_time"]
-    assert table.loc["rf", "wall_time"] == pytest.approx(120 * 2.0 + 6 * 2.0 + rf_time)
-    assert table.loc["nn", "validation_runs"] == 0
-    markdown = (d / "cmp" / "comparison.md").read_text()
-    assert "| rf | surrogate | 126 (120 + 6) | 4 |" in markdown
-    assert markdown.startswith("# Method comparison: limestone (target AoR 33 deg)")
-    assert (d / "cmp" / "comparison.png").read_bytes()[:4] == b"\x89PNG"
 
-    assert (
-        main(
-            [
-                "surrogate-plot",
-                "--metrics",
-                str(d / "nn.json"),
-                str(d / "rf.json"),
-                "--validations",
-                str(d / "rf_val.json"),
-                "--out-dir",
-                str(d / "fig"),
-            ]
-        )
-        == 0
-    )
-    for name in ("parity_nn.png", "parity_rf.png", "candidates.png"):
-        assert (d / "fig" / name).read_bytes()[:4] == b"\x89PNG"
+def test_same_inputs_same_outputs(trained, tmp_path):
+    for tag in ("a", "b"):
+        (tmp_path / tag).mkdir()
+        random_table(tmp_path / tag / "train.csv", 120, seed=3, failed=(4, 9, 50))
+        random_table(tmp_path / tag / "al.csv", 10, seed=8, failed=(2,))
+        assert _train(tmp_path / tag, "rf", "--n-trees", "10") == 0
+        assert _candidates(tmp_path / tag, "rf", "rf") == 0
+    a, b = (pd.read_csv(tmp_path / t / "rf_cand.csv") for t in ("a", "b"))
+    assert a.equals(b)
+
+
+def _subparser(name: str) -> argparse.ArgumentParser:
+    parser = build_parser(("surrogate",))
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return action.choices[name]
+
+
+@pytest.mark.parametrize(
+    ("command", "cls", "context"),
+    [
+        ("train-nn", NNSettings, {}),
+        ("train-rf", RFSettings, {}),
+        ("candidates", CandidateSettings, {"kind": "rf"}),
+    ],
+)
+def test_option_defaults_are_the_schema_defaults(command, cls, context):
+    schema = defaults("surrogate")
+    parser = _subparser(command)
+    for field, key in cls.schema_keys(**context).items():
+        default = parser.get_default(field)
+        if field == "grid_points":
+            assert default is None  # the kind's grid size
+        else:
+            assert default == schema[key], field
+    assert parser.get_default("threads") == schema["train_threads"]
+    settings = cls.from_values({}, **context)
+    assert all(getattr(settings, f) == schema[k] for f, k in cls.schema_keys(**context).items())
 
 
 @pytest.mark.parametrize(
@@ -228,8 +189,12 @@ def test_candidates_validation_compare_and_plots(trained):
     [
         ["--search-size", "0"],
         ["--epochs", "-1"],
+        ["--ensemble-size", "300"],
         ["--tables", "missing.csv"],
         ["--test-fraction", "1.5"],
+        ["--validation-fraction", "0.4", "--test-fraction", "0.3"],
+        ["--seed", "-1"],
+        ["--threads", "0"],
     ],
 )
 def test_bad_training_input_writes_nothing(trained, tmp_path, capsys, bad):
@@ -239,6 +204,8 @@ def test_bad_training_input_writes_nothing(trained, tmp_path, capsys, bad):
         str(MATERIAL),
         "--tables",
         str(trained / "train.csv"),
+        "--seed",
+        "0",
         "--out-model",
         str(tmp_path / "m.pt"),
         "--out-metrics",
@@ -246,11 +213,25 @@ def test_bad_training_input_writes_nothing(trained, tmp_path, capsys, bad):
         *bad,
     ]
     assert main(args) == 2
-    assert bad[0] in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert bad[-2] in err and len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
 
 
-def test_bad_candidates_input_writes_nothing(trained, tmp_path, capsys):
+@pytest.mark.parametrize(
+    ("bad", "named"),
+    [
+        (["--model", "NN"], "--model"),  # an NN file given as the RF model
+        (["--k", "0"], "--k"),
+        (["--keep", "2"], "--keep"),
+        (["--min-probability", "0"], "--min-probability"),
+        (["--max-support-distance", "3"], "--max-support-distance"),
+        (["--target", "-4"], "--target"),
+        (["--failure-tables", "missing.csv"], "missing.csv"),
+    ],
+)
+def test_bad_candidates_input_writes_nothing(trained, tmp_path, capsys, bad, named):
+    bad = [str(trained / "nn.pt") if b == "NN" else b for b in bad]
     args = [
         "candidates",
         "--material",
@@ -258,7 +239,16 @@ def test_bad_candidates_input_writes_nothing(trained, tmp_path, capsys):
         "--kind",
         "rf",
         "--model",
-        str(trained / "nn.pt"),
+        str(trained / "rf.joblib"),
+        "--packing-seed",
+        "1",
+        "--grid-points",
+        "6",
+        "--keep",
+        "100",
+        "--k",
+        "3",
+        *bad,
         "--out-candidates",
         str(tmp_path / "c.csv"),
         "--out-samples",
@@ -266,16 +256,6 @@ def test_bad_candidates_input_writes_nothing(trained, tmp_path, capsys):
         "--out-json",
         str(tmp_path / "g.json"),
     ]
-    assert main(args) == 2  # an NN file given as the RF model
-    assert "--model" in capsys.readouterr().err
-    assert main([*args[:-6], "--k", "0", *args[-6:]]) == 2
+    assert main(args) == 2
+    assert named in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
-
-
-def test_compare_rejects_foreign_json_and_writes_nothing(tmp_path, capsys):
-    (tmp_path / "val.json").write_text(json.dumps({"method": "nn", "dem_runs": 4}))
-    out = tmp_path / "cmp"
-    code = main(["compare", "--validations", str(tmp_path / "val.json"), "--out-dir", str(out)])
-    assert code == 2
-    assert "failed_runs" in capsys.readouterr().err
-    assert not out.exists()

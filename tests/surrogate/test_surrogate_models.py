@@ -1,4 +1,5 @@
-"""NN and RF surrogates on an analytic forward model: accuracy, determinism, save/load.
+"""NN ensemble and RF surrogates on an analytic forward model: accuracy, selection on the
+validation part, uncertainty, determinism, save/load.
 
 Thresholds: the analytic AoR has a standard deviation of about 5.4 deg over the box, so predicting
 the mean gives an MAE of about 4.4 deg. A smooth 4-d linear map is easy for a ReLU MLP: 0.5 deg is
@@ -11,33 +12,90 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
 from demcal.surrogate.dataset import Dataset, split_arrays
 from demcal.surrogate.nn import load_nn, search_nn, search_plan, train_mlp
 from demcal.surrogate.rf import load_rf, train_rf
+from demcal.surrogate.settings import NNSettings, RFSettings
 from tests.surrogate.surrogate_helpers import RANGES, analytic_unit
+
+torch.set_num_threads(1)
+
+
+def _dataset(x: np.ndarray, y: np.ndarray, seed: int = 0) -> Dataset:
+    return Dataset(*split_arrays(x, y, seed=seed), RANGES, {}, ())
 
 
 @pytest.fixture(scope="module")
 def data() -> Dataset:
     x = np.random.default_rng(0).random((300, 4))
-    return Dataset(*split_arrays(x, analytic_unit(x), seed=0), RANGES, {}, ())
+    return _dataset(x, analytic_unit(x))
 
 
-def test_nn_search_reaches_threshold_and_reports(data):
-    model, metrics = search_nn(data, 3, epochs=50, seed=0)
-    assert metrics["mae"] < 0.5
-    assert metrics["mae"] == min(row["mae"] for row in metrics["search"])
-    assert len(metrics["search"]) == 3
-    assert metrics["rmse"] >= metrics["mae"]
-    assert len(metrics["parity"]["true"]) == len(data.y_test)
-    assert (model.layers, model.neurons) == (
+def _nn(**values) -> NNSettings:
+    return NNSettings.from_values({"epochs": 50, **values})
+
+
+def test_nn_search_picks_on_validation_and_reports_test_error(data):
+    model, metrics = search_nn(data, _nn(search_size=4, ensemble_size=2), seed=0)
+    assert metrics["mae"] == metrics["test_mae"] < 0.5
+    assert metrics["rmse"] == metrics["test_rmse"] >= metrics["mae"]
+    table = metrics["search"]
+    ranked = sorted(table, key=lambda row: row["validation_mae"])
+    assert [row["rank"] for row in ranked] == [0, 1, 2, 3]
+    # the ensemble is the two best by validation MAE, best first
+    assert [(m["layers"], m["neurons"]) for m in metrics["ensemble"]] == [
+        (row["layers"], row["neurons"]) for row in ranked[:2]
+    ]
+    assert (model.members[0].layers, model.members[0].neurons) == (
         metrics["architecture"]["layers"],
         metrics["architecture"]["neurons"],
     )
+    # the reported error is the ensemble mean's on the test part
+    mean = model.predict(data.x_test)
+    assert metrics["test_mae"] == pytest.approx(np.mean(np.abs(mean - data.y_test)))
+    assert len(metrics["parity"]["true"]) == len(data.y_test) == metrics["parity"]["std"].__len__()
+    assert np.array_equal(model.screen(data.x_test), model.members[0].predict(data.x_test))
 
 
-def test_nn_same_seed_same_model(data):
+def test_nn_ensemble_is_unsure_where_it_has_no_data():
+    # train on the half box e_unit < 0.5 only: the members disagree on the other half
+    rng = np.random.default_rng(3)
+    x = rng.random((300, 4))
+    x[:, 0] *= 0.5
+    model, metrics = search_nn(_dataset(x, analytic_unit(x)), _nn(search_size=8, ensemble_size=4))
+    assert len(model.members) == 4
+    inside, outside = rng.random((500, 4)), rng.random((500, 4))
+    inside[:, 0] *= 0.5
+    outside[:, 0] = 1.0
+    _, std_in = model.predict_with_std(inside)
+    _, std_out = model.predict_with_std(outside)
+    assert np.median(std_out) > 2 * np.median(std_in)
+
+
+def test_members_far_worse_than_the_best_are_left_out(data):
+    # after 20 epochs one net has learned the map (MAE 1.9 deg), the others are near the mean
+    # predictor (4.1-4.7 deg)
+    model, metrics = search_nn(data, _nn(search_size=12, ensemble_size=12, epochs=20), seed=1)
+    best = metrics["ensemble"][0]["validation_mae"]
+    kept = [m["validation_mae"] for m in metrics["ensemble"]]
+    assert kept == sorted(kept) and max(kept) <= 2.0 * best
+    left_out = [r for r in metrics["search"] if r["validation_mae"] > 2.0 * best]
+    assert left_out and len(model.members) == 12 - len(left_out)
+
+
+def test_nn_same_seed_same_ensemble(data):
+    settings = _nn(search_size=2, ensemble_size=2, epochs=3)
+    a, _ = search_nn(data, settings, seed=4)
+    b, _ = search_nn(data, settings, seed=4)
+    c, _ = search_nn(data, settings, seed=5)
+    for x in (data.x_test,):
+        assert np.array_equal(a.predict_with_std(x)[1], b.predict_with_std(x)[1])
+        assert not np.array_equal(a.predict(x), c.predict(x))
+
+
+def test_train_mlp_is_seeded(data):
     a = train_mlp(data.x_train, data.y_train, 3, 8, epochs=3, seed=4)
     b = train_mlp(data.x_train, data.y_train, 3, 8, epochs=3, seed=4)
     c = train_mlp(data.x_train, data.y_train, 3, 8, epochs=3, seed=5)
@@ -56,51 +114,79 @@ def test_search_plan_covers_grid_then_repeats():
 
 
 def test_nn_save_load_roundtrip(data, tmp_path):
-    model = train_mlp(data.x_train, data.y_train, 2, 5, epochs=2, seed=0)
+    model, _ = search_nn(data, _nn(search_size=3, ensemble_size=2, epochs=2))
     model.save(tmp_path / "nn.pt", {"lower": list(RANGES.lower), "upper": list(RANGES.upper)})
     loaded, saved = load_nn(tmp_path / "nn.pt")
     assert saved["lower"] == list(RANGES.lower)
-    assert np.array_equal(loaded.predict(data.x_test), model.predict(data.x_test))
+    for got, want in zip(
+        loaded.predict_with_std(data.x_test), model.predict_with_std(data.x_test), strict=True
+    ):
+        assert np.array_equal(got, want)
+    assert np.array_equal(loaded.support_unit, data.x_train)
+    assert loaded.validation_mae == model.validation_mae
 
 
 def test_rf_reaches_threshold_importances_and_roundtrip(data, tmp_path):
-    model, metrics = train_rf(data, n_trees=50, seed=0)
-    assert metrics["mae"] < 1.5
+    settings = RFSettings.from_values({"n_trees": 50})
+    model, metrics = train_rf(data, settings, seed=0)
+    assert metrics["mae"] == metrics["test_mae"] < 1.5
     imp = metrics["feature_importances"]
     # coefficient x range: mu_r 15 > mu_s 10 > Bo 5 > e 1
     assert (
         imp["rolling_friction"] > imp["sliding_friction"] > imp["bond_number"] > imp["restitution"]
     )
-    again, _ = train_rf(data, n_trees=50, seed=0)
+    again, _ = train_rf(data, settings, seed=0)
     assert np.array_equal(again.predict(data.x_test), model.predict(data.x_test))
     model.save(tmp_path / "rf.joblib", {"lower": [0.0] * 4})
     loaded, _ = load_rf(tmp_path / "rf.joblib")
     assert np.array_equal(loaded.predict(data.x_test), model.predict(data.x_test))
+    assert np.array_equal(loaded.support_unit, data.x_train)
 
 
-def test_rf_threads_do_not_change_predictions(data):
-    model, _ = train_rf(data, n_trees=20, seed=1, threads=2)
+def test_rf_spread_is_the_trees_spread_and_threads_do_not_change_it(data):
+    model, _ = train_rf(data, RFSettings.from_values({"n_trees": 20}), seed=1, threads=2)
     x = np.random.default_rng(9).random((5000, 4))
+    mean, std = model.predict_with_std(x)
+    trees = np.stack([t.predict(x.astype(np.float32)) for t in model.forest.estimators_])
+    assert np.allclose(mean, trees.mean(axis=0)) and np.allclose(std, trees.std(axis=0, ddof=1))
+    assert np.allclose(mean, model.predict(x))
     parallel = model.predict(x)
     model.set_threads(1)
     assert np.array_equal(parallel, model.predict(x))
+    assert np.array_equal(std, model.predict_with_std(x)[1])
+
+
+def test_rf_noise_free_data_give_a_small_spread_near_the_data():
+    # a step in mu_s: trees agree far from the step and disagree at it
+    rng = np.random.default_rng(2)
+    x = rng.random((400, 4))
+    y = np.where(x[:, 1] > 0.5, 40.0, 30.0)
+    model, _ = train_rf(_dataset(x, y), RFSettings.from_values({"n_trees": 50}), seed=0)
+    probe = rng.random((200, 4))
+    far, step = probe.copy(), probe.copy()
+    far[:, 1], step[:, 1] = 0.1, 0.5
+    assert np.median(model.predict_with_std(far)[1]) < 0.5
+    assert np.median(model.predict_with_std(step)[1]) > 2.0
 
 
 def test_nn_search_in_worker_processes_equals_serial(data):
-    serial, m1 = search_nn(data, 2, epochs=2, seed=3, threads=1)
-    parallel, m2 = search_nn(data, 2, epochs=2, seed=3, threads=2)
-    assert [r["mae"] for r in m1["search"]] == [r["mae"] for r in m2["search"]]
+    settings = _nn(search_size=2, ensemble_size=2, epochs=2)
+    serial, m1 = search_nn(data, settings, seed=3, threads=1)
+    parallel, m2 = search_nn(data, settings, seed=3, threads=2)
+    assert [r["validation_mae"] for r in m1["search"]] == [
+        r["validation_mae"] for r in m2["search"]
+    ]
     assert np.array_equal(serial.predict(data.x_test), parallel.predict(data.x_test))
 
 
-def test_rf_cross_validation_picks_lowest_cv_error(data):
-    model, metrics = train_rf(data, n_trees=20, seed=0, cv_folds=3)
-    table = metrics["cv_search"]
+def test_rf_search_picks_lowest_validation_error(data):
+    model, metrics = train_rf(data, RFSettings.from_values({"n_trees": 20, "search": True}))
+    table = metrics["search_table"]
     assert len(table) == 9
-    best = min(table, key=lambda row: row["cv_mae"])
-    assert (metrics["max_depth"], metrics["min_samples_leaf"]) == (
+    best = min(table, key=lambda row: row["validation_mae"])
+    assert (metrics["max_depth_used"], metrics["min_samples_leaf_used"]) == (
         best["max_depth"],
         best["min_samples_leaf"],
     )
-    assert model.forest.max_depth == best["max_depth"]
+    assert model.forest.min_samples_leaf == best["min_samples_leaf"]
     assert metrics["mae"] < 1.5

@@ -188,59 +188,185 @@ properties:
         type: string
         enum: [lhs, random, sobol, halton]
         default: lhs
+      validation_fraction:
+        description: >
+          Share of the splittable rows (training design, GrainLearning runs) held out to pick
+          the model (NN architectures, RF hyperparameters). Active-learning rows always train.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.4
+        default: 0.15
+      test_fraction:
+        description: >
+          Share of the splittable rows held out for the reported error (test MAE and RMSE);
+          never used to fit or pick a model.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.4
+        default: 0.15
       nn_search_size:
         description: Number of MLP architectures tried (the paper tried 250).
         type: integer
         minimum: 1
         maximum: 250
         default: 12
-      nn_epochs: {type: integer, minimum: 1, default: 50, description: Training epochs per MLP.}
-      nn_batch_size: {type: integer, minimum: 1, default: 32, description: Adam mini-batch size.}
-      rf_trees: {type: integer, minimum: 1, default: 200, description: Trees of the random forest.}
+      nn_ensemble:
+        description: >
+          The best architectures of the search (by validation MAE) kept as an ensemble; its
+          mean is the prediction, its spread the NN's uncertainty.
+        type: integer
+        minimum: 1
+        maximum: 250
+        default: 5
+      nn_epochs:
+        description: Training epochs per MLP.
+        type: integer
+        minimum: 1
+        maximum: 100000
+        default: 50
+      nn_batch_size:
+        description: Adam mini-batch size.
+        type: integer
+        minimum: 1
+        maximum: 100000
+        default: 32
+      nn_learning_rate:
+        description: Adam step size.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 10
+        default: 0.001
+      rf_trees:
+        description: Trees of the random forest (their spread is the RF's uncertainty).
+        type: integer
+        minimum: 2
+        maximum: 100000
+        default: 200
       rf_max_depth:
         description: Maximum tree depth (0 = unlimited).
         type: integer
         minimum: 0
+        maximum: 1000
         default: 0
-      train_threads:
-        description: Threads of a training job.
+      rf_min_samples_leaf:
+        description: Fewest training rows per leaf.
         type: integer
         minimum: 1
+        maximum: 100000
+        default: 1
+      rf_search:
+        description: >
+          Choose max depth and leaf size among (unlimited, 12, 8) x (1, 2, 4) by the
+          validation MAE instead of taking rf_max_depth and rf_min_samples_leaf.
+        type: boolean
+        default: false
+      train_threads:
+        description: Threads of a training or candidates job.
+        type: integer
+        minimum: 1
+        maximum: 256
         default: 2
       nn_grid_points:
         description: Grid values per parameter for the NN (30 -> 810,000 combinations).
         type: integer
         minimum: 2
+        maximum: 200
         default: 30
       rf_grid_points:
         description: Grid values per parameter for the RF (38 -> 2,085,136 combinations).
         type: integer
         minimum: 2
+        maximum: 200
         default: 38
+      grid_keep:
+        description: >
+          Grid points kept for candidate selection: those with the smallest |prediction -
+          target| (the NN screens with its best member); uncertainty, failure probability and
+          support are evaluated on these only.
+        type: integer
+        minimum: 1
+        maximum: 10000000
+        default: 50000
+      grid_chunk:
+        description: Grid points predicted per chunk (bounds the memory).
+        type: integer
+        minimum: 1
+        maximum: 100000000
+        default: 65536
       candidates:
         description: Distinct candidates validated per model and round (K).
         type: integer
         minimum: 1
+        maximum: 10000
         default: 10
-      tolerance_fraction:
-        description: Candidate tolerance as a fraction of the target AoR (widened if needed).
+      candidate_rule:
+        description: >
+          'probability': rank grid points by the predicted probability that the validation
+          succeeds (every replicate ok, replicate mean within validation_tolerance), from the
+          model's mean and uncertainty, the seed noise and the failure classifier, among points
+          near successful training runs; 'tolerance': |prediction - target| within
+          tolerance_fraction * target (widened if needed), the rule before uncertainty.
+        type: string
+        enum: [probability, tolerance]
+        default: probability
+      min_probability:
+        description: >
+          'probability' rule: the pool holds points with at least this predicted probability
+          of a valid validation; lowered stepwise (x 0.8) until K distinct points exist.
         type: number
         exclusiveMinimum: 0
-        default: 0.001
-      min_distance:
-        description: Minimum scaled distance of new candidates from validated ones.
+        maximum: 1
+        default: 0.5
+      seed_noise:
+        description: >
+          Standard deviation (deg) of one heap run's AoR over packing seeds (measured 0.7-0.8
+          at f = 8); part of the predictive spread of a replicate mean.
         type: number
         minimum: 0
+        maximum: 90
+        default: 0.8
+      max_support_distance:
+        description: >
+          Candidates lie within this distance (unit box) of a successful run the model was
+          fitted on, where it interpolates instead of extrapolating (2 = no limit).
+        type: number
+        exclusiveMinimum: 0
+        maximum: 2
+        default: 0.2
+      max_failure_probability:
+        description: >
+          Grid points whose failure probability (classifier on the failed and ok runs) exceeds
+          this are not candidates.
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.5
+      tolerance_fraction:
+        description: >
+          'tolerance' rule: candidate tolerance as a fraction of the target AoR (doubled until
+          K distinct points exist).
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.001
+      min_distance:
+        description: >
+          Minimum scaled distance between candidates and from points validated before.
+        type: number
+        minimum: 0
+        maximum: 2
         default: 0.05
       replicates:
         description: Packing seeds per validation candidate.
         type: integer
         minimum: 1
+        maximum: 1000
         default: 2
       validation_tolerance:
         description: A candidate is valid when |mean DEM AoR - target| <= this (degrees).
         type: number
         exclusiveMinimum: 0
+        maximum: 90
         default: 1.0
       active_learning_rounds:
         description: Extra rounds of retrain -> new candidates -> validation.

@@ -1,120 +1,333 @@
-"""Distinct candidates from a grid evaluation, and the validation sample file.
+"""Candidates from a surrogate's grid: where the model expects a validation to succeed.
 
-A grid point is a candidate when |AoR_hat - target| <= tol. Of the candidates, K distinct ones
-are chosen by greedy farthest-point selection in the unit box: start from the best candidate,
-then repeatedly add the one maximising min_j ||u - u_j|| over those already chosen, as long as
-that distance is at least `min_distance`. Points closer than `min_distance` to already validated
-points (active learning), or flagged by the failure classifier, are not eligible. If fewer
-than K can be chosen, the tolerance is
-multiplied by `widen_factor` and the selection repeated; the tolerance used is recorded.
+1. **Grid** (`demcal.surrogate.grid`): the model's cheap prediction (`screen`) on the n^4 grid;
+   the `keep` points nearest the target survive.
+2. **Scores** of the kept points (`score_points`): mean m and uncertainty s of the model (NN:
+   ensemble mean and spread; RF: mean and spread of the trees), the failure probability
+   P_fail of the classifier (`demcal.surrogate.failures`), and the support distance d, the
+   distance in the unit box to the nearest successful run the model was fitted on.
+3. **Probability of a valid validation** (`probability_valid`): the validation takes R
+   replicates at one point and is valid when every replicate finishes ok and their mean lies
+   within the validation tolerance tol of the target T. With the true AoR at the point taken as
+   N(m, s^2) and the replicate mean scattering around it by seed_noise / sqrt(R),
+
+       p = (1 - P_fail)^R * [Phi((tol - (m - T)) / sigma) - Phi((-tol - (m - T)) / sigma)],
+       sigma^2 = s^2 + seed_noise^2 / R.
+
+4. **Selection** (`select`), rule `probability`: eligible are points with d <= the maximum
+   support distance and P_fail <= its maximum; the pool holds those with p >= min_probability;
+   K distinct points are chosen from it by greedy farthest-point selection
+   (`demcal.validation.select_distinct`, the same distinctness rule as every method's
+   validation), starting from the point with the highest p, at least `min_distance` from each
+   other and from points validated before. If fewer than K exist, the allowance 1 - p is
+   widened (x 1.25 per step, so the threshold goes 0.5, 0.375, 0.22, 0.02, 0); if that is not
+   enough, the support criterion is dropped, and last the pool is filled in plain
+   farthest-point order so the validation fan-out keeps its fixed size K x R. Rule `tolerance`
+   (the rule before uncertainty): the pool is |m - T| <= tolerance_fraction * T, doubled until
+   K distinct points exist, failure filter only.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
+from scipy.stats import norm
 
+from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
-from demcal.surrogate.grid import GridResult
+from demcal.surrogate.grid import GridResult, evaluate_grid
+from demcal.surrogate.settings import CandidateSettings
+from demcal.validation import select_distinct, validation_samples
+
+#: Widening of the allowance 1 - p per step of the probability rule.
+PROBABILITY_WIDEN = 1.25
+#: Widening of the tolerance per step of the tolerance rule.
+TOLERANCE_WIDEN = 2.0
 
 
-def farthest_point(points: np.ndarray, k: int, min_distance: float = 0.0) -> list[int]:
-    """Greedy farthest-point selection from row 0 of `points`; stops early when the next point
-    would lie closer than `min_distance` to a chosen one."""
-    if len(points) == 0 or k <= 0:
-        return []
-    chosen = [0]
-    nearest = np.linalg.norm(points - points[0], axis=1)
-    while len(chosen) < min(k, len(points)):
-        j = int(np.argmax(nearest))
-        if nearest[j] < min_distance or nearest[j] == 0.0:
-            break
-        chosen.append(j)
-        nearest = np.minimum(nearest, np.linalg.norm(points - points[j], axis=1))
-    return chosen
+def probability_valid(
+    mean: np.ndarray,
+    std: np.ndarray,
+    target: float,
+    tolerance: float,
+    seed_noise: float,
+    replicates: int,
+    failure: np.ndarray | None = None,
+) -> np.ndarray:
+    """Probability that R replicates all finish ok and their mean is within tolerance of the
+    target (module docstring, step 3)."""
+    mean = np.asarray(mean, dtype=float)
+    sigma = np.sqrt(np.asarray(std, dtype=float) ** 2 + seed_noise**2 / replicates)
+    offset = mean - target
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inside = np.where(
+            sigma > 0,
+            norm.cdf((tolerance - offset) / sigma) - norm.cdf((-tolerance - offset) / sigma),
+            (np.abs(offset) <= tolerance).astype(float),
+        )
+    if failure is not None:
+        inside = inside * (1.0 - np.asarray(failure, dtype=float)) ** replicates
+    return inside
+
+
+@dataclass(frozen=True)
+class ScoredPoints:
+    """The kept grid points (unit box) with everything the selection needs."""
+
+    unit: np.ndarray
+    screen: np.ndarray  # the grid's cheap prediction
+    mean: np.ndarray
+    std: np.ndarray
+    failure: np.ndarray  # P_fail (0 without a classifier)
+    support: np.ndarray  # distance to the nearest successful fitting run (inf: none known)
+    p_valid: np.ndarray
+    seconds: float
+
+
+def support_distance(points: np.ndarray, support_unit: np.ndarray) -> np.ndarray:
+    """Distance of each point to the nearest of `support_unit` (inf when there is none)."""
+    if support_unit is None or len(support_unit) == 0:
+        return np.full(len(points), np.inf)
+    distance, _ = cKDTree(np.asarray(support_unit, dtype=float)).query(points, k=1)
+    return np.asarray(distance, dtype=float)
+
+
+def score_points(
+    model, grid: GridResult, settings: CandidateSettings, target: float, failure_model=None
+) -> ScoredPoints:
+    """Mean, uncertainty, failure probability, support and p of the kept grid points."""
+    start = time.perf_counter()
+    unit = grid.points()
+    mean, std = model.predict_with_std(unit)
+    failure = failure_model.probability(unit) if failure_model is not None else np.zeros(len(unit))
+    support = support_distance(unit, getattr(model, "support_unit", None))
+    p = probability_valid(
+        mean,
+        std,
+        target,
+        settings.validation_tolerance,
+        settings.seed_noise,
+        settings.replicates,
+        failure,
+    )
+    return ScoredPoints(
+        unit, grid.predicted, mean, std, failure, support, p, time.perf_counter() - start
+    )
 
 
 @dataclass(frozen=True)
 class Selection:
-    """K chosen candidates (unit coordinates, predictions) and how they were found."""
+    """Rows of the scored points chosen, and how."""
 
-    unit: np.ndarray
-    predicted: np.ndarray
-    tolerance: float
-    base_tolerance: float
+    rows: np.ndarray
+    rule: str
+    threshold: float  # tolerance rule: tolerance (deg); probability rule: min p of the pool
+    base_threshold: float
     widenings: int
-    eligible: int  # kept grid points within `tolerance` and away from excluded points
-    distinct: bool  # False only when K points at least min_distance apart did not exist
-
-    def frame(self, ranges: ParameterRanges, method: str) -> pd.DataFrame:
-        """The candidates CSV: candidate, the 4 parameters, predicted AoR, tolerance used."""
-        values = ranges.from_unit(self.unit)
-        frame = pd.DataFrame(values, columns=list(PARAMETERS))
-        frame.insert(0, "candidate", np.arange(len(frame)))
-        frame["predicted_aor"] = self.predicted
-        frame["tolerance_used"] = self.tolerance
-        frame["surrogate"] = method
-        return frame
+    pool: int  # points in the final pool
+    distinct: bool  # K points min_distance apart were found
+    fallback: str  # "none", "support dropped" or "filled"
+    eligible: int  # points passing the support and failure criteria
 
 
-def select_candidates(
-    grid: GridResult,
-    k: int,
-    tolerance: float,
-    *,
+def select(
+    points: ScoredPoints,
+    settings: CandidateSettings,
+    target: float,
     exclude_unit: np.ndarray | None = None,
-    min_distance: float = 0.05,
-    widen_factor: float = 2.0,
-    avoid: np.ndarray | None = None,
 ) -> Selection:
-    """Choose K distinct candidates within the (widened if needed) tolerance.
+    """K distinct candidates by the settings' rule (module docstring, step 4)."""
+    failing = points.failure > settings.max_failure_probability
+    unsupported = points.support > settings.max_support_distance
+    k, gap = settings.k, settings.min_distance
+    if settings.rule == "tolerance":
+        base = settings.tolerance_fraction * target
+        chosen = select_distinct(
+            points.unit,
+            np.abs(points.mean - target),
+            k,
+            base,
+            min_distance=gap,
+            exclude_unit=exclude_unit,
+            avoid=failing,
+            widen_factor=TOLERANCE_WIDEN,
+        )
+        fallback = "none" if chosen.distinct else "filled"
+        return Selection(
+            chosen.rows,
+            "tolerance",
+            chosen.tolerance,
+            base,
+            chosen.widenings,
+            chosen.eligible,
+            chosen.distinct,
+            fallback,
+            int((~failing).sum()),
+        )
+    allowance = 1.0 - settings.min_probability
+    shortfall = 1.0 - points.p_valid
 
-    `avoid` (bool per kept grid point, e.g. a likely DEM failure) marks points not eligible.
-    """
-    points, error = grid.points(), grid.error
-    eligible_mask = np.ones(len(points), dtype=bool) if avoid is None else ~np.asarray(avoid)
-    if exclude_unit is not None and len(exclude_unit):
-        distance, _ = cKDTree(np.asarray(exclude_unit, dtype=float)).query(points, k=1)
-        eligible_mask &= distance >= min_distance
-    tol, widenings = float(tolerance), 0
-    while True:
-        pool = np.flatnonzero(eligible_mask & (error <= tol))
-        chosen = farthest_point(points[pool], k, min_distance)
-        everything = tol >= float(error.max(initial=0.0))
-        if len(chosen) >= k or everything:
-            break
-        tol *= widen_factor
-        widenings += 1
-    distinct = len(chosen) >= k
-    if not distinct:
-        # the kept points cannot give K points min_distance apart: fill up by plain
-        # farthest-point order (if need be ignoring the exclusion) so the validation
-        # fan-out keeps its fixed size K * replicates
-        if len(pool) < k:
-            pool = np.arange(len(points))
-        chosen = farthest_point(points[pool], k, 0.0)
-    rows = pool[chosen]
+    def attempt(avoid: np.ndarray, fill: bool):
+        return select_distinct(
+            points.unit,
+            shortfall,
+            k,
+            allowance,
+            min_distance=gap,
+            exclude_unit=exclude_unit,
+            avoid=avoid,
+            widen_factor=PROBABILITY_WIDEN,
+            fill=fill,
+        )
+
+    fallback, chosen = "none", attempt(failing | unsupported, False)
+    if not chosen.distinct:
+        fallback, chosen = "support dropped", attempt(failing, False)
+    if not chosen.distinct:
+        fallback, chosen = "filled", attempt(failing, True)
     return Selection(
-        points[rows], grid.predicted[rows], tol, float(tolerance), widenings, len(pool), distinct
+        chosen.rows,
+        "probability",
+        max(0.0, 1.0 - chosen.tolerance),
+        settings.min_probability,
+        chosen.widenings,
+        chosen.eligible,
+        chosen.distinct,
+        fallback,
+        int((~(failing | unsupported)).sum()),
     )
 
 
-def validation_samples(
-    candidates: pd.DataFrame, replicates: int, packing_seed: int
+def candidates_frame(
+    points: ScoredPoints, selection: Selection, ranges: ParameterRanges, method: str
 ) -> pd.DataFrame:
-    """Sample file of the validation runs: candidate c, replicate r -> run c * R + r with packing
-    seed packing_seed + r (K * R rows, a count known before the grid is evaluated)."""
-    rows = []
-    for c, cand in candidates.iterrows():
-        for r in range(replicates):
-            rows.append(
-                {
-                    "run": int(c) * replicates + r,
-                    **{p: cand[p] for p in PARAMETERS},
-                    "seed": packing_seed + r,
-                }
-            )
-    return pd.DataFrame(rows, columns=["run", *PARAMETERS, "seed"])
+    """The candidates CSV: candidate, the 4 parameters, prediction, uncertainty, p, P_fail,
+    support distance, the rule and the threshold it used, the surrogate."""
+    rows = selection.rows
+    frame = pd.DataFrame(ranges.from_unit(points.unit[rows]), columns=list(PARAMETERS))
+    frame.insert(0, "candidate", np.arange(len(frame)))
+    frame["predicted_aor"] = points.mean[rows]
+    frame["predicted_std"] = points.std[rows]
+    frame["p_valid"] = points.p_valid[rows]
+    frame["failure_probability"] = points.failure[rows]
+    frame["support_distance"] = points.support[rows]
+    frame["rule"] = selection.rule
+    frame["threshold_used"] = selection.threshold
+    frame["surrogate"] = method
+    return frame
+
+
+@dataclass(frozen=True)
+class CandidateResult:
+    """What `demcal candidates` writes: candidates CSV, validation sample file, summary JSON."""
+
+    candidates: pd.DataFrame
+    samples: pd.DataFrame
+    summary: dict
+
+
+def _unit_rows(tables: list[pd.DataFrame], ranges: ParameterRanges) -> np.ndarray | None:
+    if not tables:
+        return None
+    return ranges.to_unit(pd.concat(tables)[list(PARAMETERS)].to_numpy(dtype=float))
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
+
+
+def find_candidates(
+    model,
+    ranges: ParameterRanges,
+    settings: CandidateSettings,
+    target: float,
+    *,
+    packing_seed: int,
+    exclude_tables: list[pd.DataFrame] = (),
+    failure_tables: list[pd.DataFrame] = (),
+    failure_seed: int = 0,
+) -> CandidateResult:
+    """The candidates stage: grid, scores, selection, validation samples and the summary.
+
+    `exclude_tables`: AoR tables of points validated before (kept min_distance away);
+    `failure_tables`: AoR tables (ok and failed rows) the failure classifier is fitted on.
+    """
+    from demcal.surrogate.failures import fit_failure_model
+
+    if not np.isfinite(target) or not 0.0 < target < 90.0:
+        raise ConfigError("<command line>", "--target", target, "an angle in (0, 90) degrees")
+    if settings.rule == "tolerance":
+        base = settings.tolerance_fraction * target
+        ladder = base * TOLERANCE_WIDEN ** np.arange(16)
+    else:
+        ladder = settings.validation_tolerance * np.array([0.25, 0.5, 1.0, 2.0])
+    grid = evaluate_grid(
+        model.screen,
+        settings.grid_points,
+        target,
+        tolerances=ladder,
+        keep=settings.keep,
+        chunk=settings.chunk,
+    )
+    failure_model, failure_info = None, None
+    if failure_tables:
+        failure_model = fit_failure_model(list(failure_tables), ranges, seed=failure_seed)
+    points = score_points(model, grid, settings, target, failure_model)
+    if failure_model is not None:
+        failure_info = {
+            "rows": failure_model.n_rows,
+            "failed": failure_model.n_failed,
+            "max_failure_probability": settings.max_failure_probability,
+            "kept_points_avoided": int((points.failure > settings.max_failure_probability).sum()),
+        }
+    exclude_unit = _unit_rows(list(exclude_tables), ranges)
+    selection = select(points, settings, target, exclude_unit)
+    kind = settings.kind
+    frame = candidates_frame(points, selection, ranges, kind)
+    samples = validation_samples(frame, settings.replicates, packing_seed)
+    within = np.abs(points.mean - target) <= settings.validation_tolerance
+    rows = selection.rows
+    summary = {
+        "method": kind,
+        "target": float(target),
+        "rule": selection.rule,
+        "grid_points_per_parameter": settings.grid_points,
+        "grid_size": grid.size,
+        "grid_time": grid.seconds,
+        "scoring_time": points.seconds,
+        "chunk": settings.chunk,
+        "kept": len(grid.index),
+        "screen": "best ensemble member" if kind == "nn" else "forest mean",
+        "prediction_range": [grid.pred_min, grid.pred_max],
+        # the kept set holds every grid point whose screen prediction is this close
+        "kept_complete_below": _finite(grid.complete_below),
+        "screen_counts": {
+            f"{t:g}": int(c) for t, c in zip(grid.tolerances, grid.counts, strict=True)
+        },
+        "kept_mean_within_validation_tolerance": int(within.sum()),
+        "kept_std_median": float(np.median(points.std)) if len(points.std) else None,
+        "kept_p_valid_max": float(points.p_valid.max(initial=0.0)),
+        "kept_supported": int((points.support <= settings.max_support_distance).sum()),
+        "eligible": selection.eligible,
+        "pool": selection.pool,
+        "base_threshold": selection.base_threshold,
+        "threshold_used": selection.threshold,
+        "widenings": selection.widenings,
+        "fallback": selection.fallback,
+        "distinct": selection.distinct,
+        "excluded_points": 0 if exclude_unit is None else len(exclude_unit),
+        "k": settings.k,
+        "selected": len(frame),
+        # the expected validation hit rate if the model's uncertainty is right
+        "predicted_hit_rate": float(points.p_valid[rows].mean()) if len(rows) else None,
+        "selected_std_mean": float(points.std[rows].mean()) if len(rows) else None,
+        "selected_support_max": _finite(points.support[rows].max()) if len(rows) else None,
+        "packing_seed": packing_seed,
+        "failure_model": failure_info,
+        "settings": settings.as_dict(),
+    }
+    return CandidateResult(frame, samples, summary)

@@ -1,9 +1,19 @@
-"""Training sets for the surrogates: AoR tables -> scaled inputs, AoR targets, seeded split.
+"""Training sets for the surrogates: AoR tables -> scaled inputs, AoR targets, seeded splits.
 
 Inputs are scaled to the unit box by the surrogate bounds, x_unit = (x - lower) / (upper - lower),
 so every surrogate, grid and distance in this package lives in [0, 1]^4.
 Rows whose status is not ``ok`` (or whose AoR is not finite) are excluded from regression;
 they are counted and listed with their parameters so the report can say where failures lie.
+
+Two kinds of tables are pooled:
+
+- *splittable* tables (the training design, GrainLearning runs): their ok rows are split with
+  one seeded permutation into train / validation / test parts (default 70 / 15 / 15 %). The
+  validation part picks the model (NN architectures, RF hyperparameters); the test part is
+  touched only for the reported error.
+- *train-only* tables (active-learning rows: earlier validation runs): always in the training
+  part, never held out, because they sit exactly where the previous model was wrong or right
+  about the target and are what the next model must learn from.
 """
 
 from __future__ import annotations
@@ -18,8 +28,11 @@ import pandas as pd
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
 
+#: The fewest usable rows of a training set, and the fewest in the training part.
+MIN_ROWS = 5
 
-def read_aor_table(path: str | Path, key: str = "tables") -> pd.DataFrame:
+
+def read_aor_table(path: str | Path, key: str = "--tables") -> pd.DataFrame:
     """Read one AoR table CSV (checked by `demcal.calibrate.tables.read_table`)."""
     from demcal.calibrate.tables import read_table
 
@@ -28,9 +41,14 @@ def read_aor_table(path: str | Path, key: str = "tables") -> pd.DataFrame:
     return read_table(path)
 
 
+def ok_mask(table: pd.DataFrame) -> np.ndarray:
+    """Rows usable for regression: status ok and a finite AoR."""
+    return ((table["status"] == "ok") & np.isfinite(table["aor"].to_numpy(dtype=float))).to_numpy()
+
+
 def split_ok(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Split a table into usable rows (status ok, finite AoR) and excluded rows."""
-    ok = (table["status"] == "ok") & np.isfinite(table["aor"].to_numpy(dtype=float))
+    ok = ok_mask(table)
     return table[ok].reset_index(drop=True), table[~ok].reset_index(drop=True)
 
 
@@ -52,65 +70,161 @@ def excluded_report(excluded: pd.DataFrame) -> dict:
 
 @dataclass(frozen=True)
 class Dataset:
-    """A seeded train / held-out split in unit-scaled inputs (n, 4) and AoR in degrees (n,)."""
+    """Unit-scaled inputs (n, 4) and AoR in degrees (n,) of the three parts of a training set.
+
+    `sources` says which table contributed how many rows to which part.
+    """
 
     x_train: np.ndarray
     y_train: np.ndarray
+    x_val: np.ndarray
+    y_val: np.ndarray
     x_test: np.ndarray
     y_test: np.ndarray
     ranges: ParameterRanges
     excluded: dict
-    sources: tuple[str, ...]
+    sources: tuple[dict, ...] = ()
 
     @property
     def n_used(self) -> int:
-        return len(self.y_train) + len(self.y_test)
+        return len(self.y_train) + len(self.y_val) + len(self.y_test)
+
+    def summary(self) -> dict:
+        """The row counts of the metrics JSON (`heldout_rows` is the test part)."""
+        return {
+            "training_rows": len(self.y_train),
+            "validation_rows": len(self.y_val),
+            "test_rows": len(self.y_test),
+            "heldout_rows": len(self.y_test),
+            "rows_used": self.n_used,
+            "excluded": self.excluded,
+            "sources": list(self.sources),
+            "tables": [s["table"] for s in self.sources],
+        }
 
 
-def split_arrays(x_unit: np.ndarray, y: np.ndarray, seed: int, test_fraction: float = 0.2):
-    """Seeded random split; the held-out part has round(test_fraction * n) rows (at least 1)."""
-    n = len(y)
-    n_test = min(max(1, round(test_fraction * n)), n - 1)
-    order = np.random.default_rng(seed).permutation(n)
-    test, train = order[:n_test], order[n_test:]
-    return x_unit[train], y[train], x_unit[test], y[test]
+def split_counts(n: int, validation_fraction: float, test_fraction: float) -> tuple[int, int]:
+    """(validation rows, test rows) of n splittable rows: round(fraction * n), at least 1 each
+    when the fraction is > 0 and n allows it."""
+    n_val = max(1, round(validation_fraction * n)) if validation_fraction > 0 and n >= 3 else 0
+    n_test = max(1, round(test_fraction * n)) if test_fraction > 0 and n >= 3 else 0
+    while n_val + n_test > n - 1 and (n_val or n_test):  # leave one row to train on
+        if n_test >= n_val:
+            n_test -= 1
+        else:
+            n_val -= 1
+    return n_val, n_test
+
+
+def split_arrays(
+    x_unit: np.ndarray,
+    y: np.ndarray,
+    seed: int,
+    validation_fraction: float = 0.15,
+    test_fraction: float = 0.15,
+) -> tuple[np.ndarray, ...]:
+    """Seeded random split into (x_train, y_train, x_val, y_val, x_test, y_test)."""
+    n_val, n_test = split_counts(len(y), validation_fraction, test_fraction)
+    order = np.random.default_rng(seed).permutation(len(y))
+    test, val, train = order[:n_test], order[n_test : n_test + n_val], order[n_test + n_val :]
+    return x_unit[train], y[train], x_unit[val], y[val], x_unit[test], y[test]
+
+
+def _pool(paths: Sequence[str | Path], key: str) -> list[pd.DataFrame]:
+    frames = []
+    for path in paths:
+        frame = read_aor_table(path, key)
+        frame["source"] = str(path)
+        frames.append(frame)
+    return frames
+
+
+def _source_counts(role: str, paths: Sequence[str | Path], ok: pd.DataFrame) -> list[dict]:
+    """Rows each table gave to each part (a table named twice is counted for each mention)."""
+    rows = []
+    for path, frame in zip(paths, [ok[ok["source"] == str(p)] for p in paths], strict=True):
+        counts = frame["part"].value_counts()
+        rows.append(
+            {
+                "table": str(path),
+                "role": role,
+                "ok": len(frame),
+                **{p: int(counts.get(p, 0)) for p in ("train", "validation", "test")},
+            }
+        )
+    return rows
 
 
 def load_dataset(
-    tables: Sequence[str | Path], ranges: ParameterRanges, seed: int, test_fraction: float = 0.2
+    tables: Sequence[str | Path],
+    ranges: ParameterRanges,
+    seed: int,
+    *,
+    train_only_tables: Sequence[str | Path] = (),
+    validation_fraction: float = 0.15,
+    test_fraction: float = 0.15,
 ) -> Dataset:
-    """Pool the AoR tables, drop failed rows, scale inputs and split 80/20 with `seed`."""
-    frames = []
-    for path in tables:
-        frame = read_aor_table(path)
-        frame["source"] = str(path)
-        frames.append(frame)
-    if not frames:
-        raise ConfigError("<command line>", "tables", [], "at least one AoR table")
-    pooled = pd.concat(frames, ignore_index=True)
-    ok, excluded = split_ok(pooled)
-    if len(ok) < 5:
+    """Pool the AoR tables, drop failed rows, scale inputs and split (see the module docstring).
+
+    The split depends only on the ok rows of `tables` (in order) and `seed`: adding train-only
+    tables never moves a row between validation and test.
+    """
+    if not tables:
+        raise ConfigError("<command line>", "--tables", [], "at least one AoR table")
+    split_frames = _pool(tables, "--tables")
+    only_frames = _pool(train_only_tables, "--train-only-tables")
+    splittable = pd.concat(split_frames, ignore_index=True)
+    only = pd.concat(only_frames, ignore_index=True) if only_frames else splittable.iloc[:0].copy()
+    ok_split, bad_split = split_ok(splittable)
+    ok_only, bad_only = split_ok(only)
+    n_val, n_test = split_counts(len(ok_split), validation_fraction, test_fraction)
+    if len(ok_split) + len(ok_only) - n_val - n_test < MIN_ROWS:
         raise ConfigError(
-            ", ".join(map(str, tables)),
-            "tables",
-            f"{len(ok)} ok rows",
-            "at least 5 rows with status ok and a finite aor",
+            ", ".join(map(str, [*tables, *train_only_tables])),
+            "--tables",
+            f"{len(ok_split) + len(ok_only)} ok rows",
+            f"at least {MIN_ROWS} rows with status ok and a finite aor in the training part",
         )
-    x_unit = ranges.to_unit(ok[list(PARAMETERS)].to_numpy(dtype=float))
-    y = ok["aor"].to_numpy(dtype=float)
-    x_train, y_train, x_test, y_test = split_arrays(x_unit, y, seed, test_fraction)
+    order = np.random.default_rng(seed).permutation(len(ok_split))
+    part = np.empty(len(ok_split), dtype=object)
+    part[order[:n_test]] = "test"
+    part[order[n_test : n_test + n_val]] = "validation"
+    part[order[n_test + n_val :]] = "train"
+    ok_split["part"] = part
+    ok_only["part"] = "train"
+
+    def arrays(frame: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+        return (
+            ranges.to_unit(frame[list(PARAMETERS)].to_numpy(dtype=float)).reshape(-1, 4),
+            frame["aor"].to_numpy(dtype=float),
+        )
+
+    # training part: splittable rows in permutation order, then the train-only rows
+    train = pd.concat([ok_split.iloc[order[n_test + n_val :]], ok_only], ignore_index=True)
+    x_train, y_train = arrays(train)
+    x_val, y_val = arrays(ok_split.iloc[order[n_test : n_test + n_val]])
+    x_test, y_test = arrays(ok_split.iloc[order[:n_test]])
+    sources = _source_counts("split", tables, ok_split)
+    sources += _source_counts("train_only", train_only_tables, ok_only)
+    for source, frame in zip(sources, [*split_frames, *only_frames], strict=True):
+        source["rows"] = len(frame)
+    excluded = pd.concat([bad_split, bad_only], ignore_index=True)
     return Dataset(
         x_train,
         y_train,
+        x_val,
+        y_val,
         x_test,
         y_test,
         ranges,
         excluded_report(excluded),
-        tuple(str(t) for t in tables),
+        tuple(sources),
     )
 
 
-def regression_metrics(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:
-    """MAE = mean |y - y_hat| and RMSE = sqrt(mean (y - y_hat)^2), in degrees."""
+def regression_metrics(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float | None]:
+    """MAE = mean |y - y_hat| and RMSE = sqrt(mean (y - y_hat)^2), in degrees (None if empty)."""
     err = np.asarray(y_pred, dtype=float) - np.asarray(y_true, dtype=float)
+    if len(err) == 0:
+        return {"mae": None, "rmse": None}
     return {"mae": float(np.mean(np.abs(err))), "rmse": float(np.sqrt(np.mean(err**2)))}

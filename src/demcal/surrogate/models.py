@@ -1,11 +1,13 @@
-"""Load either saved surrogate as one predict function over unit-scaled inputs."""
+"""Load either saved surrogate (NN ensemble or random forest) as one model object.
+
+Both offer `screen(x)` (the cheap prediction a dense grid is evaluated with: the NN's best
+member, the forest's mean), `predict_with_std(x)` (mean and uncertainty, evaluated on the kept
+grid points only) and `support_unit` (the unit-box inputs the model was fitted on).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
-
-import numpy as np
 
 from demcal.errors import ConfigError
 from demcal.parameters import ParameterRanges
@@ -13,10 +15,8 @@ from demcal.parameters import ParameterRanges
 KINDS = ("nn", "rf")
 
 
-def load_surrogate(
-    kind: str, path: str | Path, threads: int = 1
-) -> tuple[Callable[[np.ndarray], np.ndarray], ParameterRanges, dict]:
-    """(predict(unit (n, 4)) -> AoR (n,), the bounds it was scaled by, the saved metadata).
+def load_surrogate(kind: str, path: str | Path, threads: int = 1):
+    """(model, the bounds its inputs were scaled by, the saved metadata).
 
     `threads` parallelises the RF prediction; the NN always predicts on one thread.
     """
@@ -48,4 +48,4 @@ def load_surrogate(
             f"a model file written by train-{kind} ({type(exc).__name__}: {exc})",
         ) from exc
     ranges = ParameterRanges(tuple(saved["lower"]), tuple(saved["upper"]))
-    return model.predict, ranges, saved
+    return model, ranges, saved

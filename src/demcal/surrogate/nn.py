@@ -1,10 +1,16 @@
-"""Neural-network surrogate: a ReLU MLP from unit-scaled (e, mu_s, mu_r, Bo) to the AoR.
+"""Neural-network surrogate: an ensemble of ReLU MLPs from unit-scaled (e, mu_s, mu_r, Bo) to
+the AoR.
 
-The network predicts the standardised AoR, z = (AoR - mean) / std (mean and std of the training
+Each network predicts the standardised AoR, z = (AoR - mean) / std (mean and std of the training
 rows), and is trained with Adam on the L1 loss mean |z - z_hat| (the graded metric is the MAE).
 The architecture search trains one model per (hidden layers, neurons) pair drawn from
-layers 2..15 x neurons 5..15 and keeps the one with the lowest held-out MAE in degrees.
-Every model is seeded (init and batch order), so the same inputs give the same model.
+layers 2..15 x neurons 5..15 on the training part and ranks them by their MAE on the
+validation part; the best `ensemble_size` form the ensemble, except models whose validation
+MAE exceeds MEMBER_MAE_FACTOR x the best one's (a deep narrow net that did not train would
+spoil both the mean and the spread). Its prediction is the members'
+mean, its uncertainty their standard deviation (ddof 1): members agree where the data pin the
+AoR down and disagree where they extrapolate. The test part is used only for the reported
+error. Every model is seeded (init and batch order), so the same inputs give the same ensemble.
 """
 
 from __future__ import annotations
@@ -18,12 +24,16 @@ import numpy as np
 import torch
 from torch import nn
 
+from demcal.errors import ConfigError
 from demcal.io import write_bytes_atomic
 from demcal.surrogate.dataset import Dataset, regression_metrics
+from demcal.surrogate.settings import NNSettings
 
 LAYERS = range(2, 16)
 NEURONS = range(5, 16)
-FORMAT = "demcal-nn/1"
+FORMAT = "demcal-nn/2"
+#: Ensemble members have a validation MAE of at most this factor times the best model's.
+MEMBER_MAE_FACTOR = 2.0
 
 
 def build_mlp(n_inputs: int, layers: int, neurons: int) -> nn.Sequential:
@@ -53,18 +63,50 @@ class NNSurrogate:
             z = self.net(torch.as_tensor(np.asarray(x_unit, dtype=np.float32)))
         return z.numpy()[:, 0].astype(np.float64) * self.y_std + self.y_mean
 
+
+@dataclass
+class NNEnsemble:
+    """Members ranked by validation MAE (member 0 is the best) and the inputs they were fitted
+    on (`support_unit`, for the support criterion of candidate selection)."""
+
+    members: list[NNSurrogate]
+    validation_mae: list[float]
+    support_unit: np.ndarray
+
+    def predict(self, x_unit: np.ndarray) -> np.ndarray:
+        """Ensemble mean (deg)."""
+        return self.predict_with_std(x_unit)[0]
+
+    def screen(self, x_unit: np.ndarray) -> np.ndarray:
+        """The best member alone: the cheap prediction a dense grid is screened with."""
+        return self.members[0].predict(x_unit)
+
+    def predict_with_std(self, x_unit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Mean and standard deviation (ddof 1; 0 for one member) over the members."""
+        preds = np.stack([m.predict(x_unit) for m in self.members])
+        std = preds.std(axis=0, ddof=1) if len(preds) > 1 else np.zeros(preds.shape[1])
+        return preds.mean(axis=0), std
+
     def to_bytes(self, extra: dict | None = None) -> bytes:
-        """state_dict + architecture + scaling, loadable with `torch.load(weights_only=True)`."""
+        """Every member's state_dict, architecture and scaling, plus the support inputs;
+        loadable with `torch.load(weights_only=True)`."""
         buffer = io.BytesIO()
         torch.save(
             {
                 "format": FORMAT,
-                "state_dict": self.net.state_dict(),
-                "layers": self.layers,
-                "neurons": self.neurons,
-                "y_mean": self.y_mean,
-                "y_std": self.y_std,
-                "init_seed": self.init_seed,
+                "members": [
+                    {
+                        "state_dict": m.net.state_dict(),
+                        "layers": m.layers,
+                        "neurons": m.neurons,
+                        "y_mean": m.y_mean,
+                        "y_std": m.y_std,
+                        "init_seed": m.init_seed,
+                        "validation_mae": mae,
+                    }
+                    for m, mae in zip(self.members, self.validation_mae, strict=True)
+                ],
+                "support_unit": torch.as_tensor(np.asarray(self.support_unit, dtype=np.float64)),
                 **(extra or {}),
             },
             buffer,
@@ -75,18 +117,25 @@ class NNSurrogate:
         write_bytes_atomic(path, self.to_bytes(extra))
 
 
-def load_nn(path) -> tuple[NNSurrogate, dict]:
-    """Load a saved NN surrogate; returns the model and the saved dictionary (bounds etc.)."""
+def load_nn(path) -> tuple[NNEnsemble, dict]:
+    """Load a saved NN ensemble; returns it and the saved dictionary (bounds etc.)."""
     saved = torch.load(path, map_location="cpu", weights_only=True)
     if not isinstance(saved, dict) or saved.get("format") != FORMAT:
         raise ValueError(f"{path}: not a {FORMAT} model file")
-    net = build_mlp(4, saved["layers"], saved["neurons"])
-    net.load_state_dict(saved["state_dict"])
-    net.eval()
-    model = NNSurrogate(
-        net, saved["layers"], saved["neurons"], saved["y_mean"], saved["y_std"], saved["init_seed"]
+    members = []
+    for m in saved["members"]:
+        net = build_mlp(4, m["layers"], m["neurons"])
+        net.load_state_dict(m["state_dict"])
+        net.eval()
+        members.append(
+            NNSurrogate(net, m["layers"], m["neurons"], m["y_mean"], m["y_std"], m["init_seed"])
+        )
+    ensemble = NNEnsemble(
+        members,
+        [m["validation_mae"] for m in saved["members"]],
+        saved["support_unit"].numpy(),
     )
-    return model, saved
+    return ensemble, saved
 
 
 def train_mlp(
@@ -143,32 +192,40 @@ def _fit_and_score(data: Dataset, layers: int, neurons: int, init_seed: int, opt
     torch.use_deterministic_algorithms(True)
     t0 = time.perf_counter()
     model = train_mlp(data.x_train, data.y_train, layers, neurons, seed=init_seed, **options)
-    scores = regression_metrics(data.y_test, model.predict(data.x_test))
-    row = {"layers": layers, "neurons": neurons, "init_seed": init_seed, **scores}
+    scores = regression_metrics(data.y_val, model.predict(data.x_val))
+    row = {
+        "layers": layers,
+        "neurons": neurons,
+        "init_seed": init_seed,
+        "validation_mae": scores["mae"],
+        "validation_rmse": scores["rmse"],
+    }
     return model, row | {"train_time": time.perf_counter() - t0}
 
 
 def search_nn(
-    data: Dataset,
-    search_size: int,
-    *,
-    epochs: int = 50,
-    batch_size: int = 32,
-    seed: int = 0,
-    threads: int = 1,
-    learning_rate: float = 1e-3,
-) -> tuple[NNSurrogate, dict]:
-    """Architecture search; returns the best model and its metrics (held-out MAE, RMSE, table).
+    data: Dataset, settings: NNSettings, *, seed: int = 0, threads: int = 1
+) -> tuple[NNEnsemble, dict]:
+    """Architecture search and ensemble; returns it and its metrics (test MAE and RMSE of the
+    ensemble mean, the search table with each model's validation MAE).
 
     The models are independent, so `threads` worker processes train them side by side, each
     with one torch thread (tiny nets gain nothing from intra-op threads); the result does not
     depend on `threads`.
     """
+    if len(data.y_val) == 0:
+        raise ConfigError(
+            "<command line>", "--validation-fraction", 0, "a validation part of at least 1 row"
+        )
     start = time.perf_counter()
     torch.set_num_threads(1)  # also for the final predictions in this process
     torch.use_deterministic_algorithms(True)
-    options = {"epochs": epochs, "batch_size": batch_size, "learning_rate": learning_rate}
-    plan = search_plan(search_size, seed)
+    options = {
+        "epochs": settings.epochs,
+        "batch_size": settings.batch_size,
+        "learning_rate": settings.learning_rate,
+    }
+    plan = search_plan(settings.search_size, seed)
     if threads == 1:
         results = [_fit_and_score(data, a, b, s, options) for a, b, s in plan]
     else:
@@ -177,24 +234,49 @@ def search_nn(
             fit(data, a, b, s, options) for a, b, s in plan
         )
     table = [row for _, row in results]
-    # first minimum in plan order, so ties resolve the same way whatever `threads` is
-    best = results[int(np.argmin([row["mae"] for row in table]))][0]
-    pred = best.predict(data.x_test)
+    # stable sort: ties resolve in plan order, whatever `threads` is
+    ranking = sorted(range(len(table)), key=lambda i: table[i]["validation_mae"])
+    for rank, i in enumerate(ranking):
+        table[i]["rank"] = rank
+    limit = MEMBER_MAE_FACTOR * table[ranking[0]]["validation_mae"]
+    chosen = [i for i in ranking[: settings.ensemble_size] if table[i]["validation_mae"] <= limit]
+    ensemble = NNEnsemble(
+        [results[i][0] for i in chosen],
+        [table[i]["validation_mae"] for i in chosen],
+        np.asarray(data.x_train, dtype=np.float64),
+    )
+    mean, std = ensemble.predict_with_std(data.x_test)
+    test = regression_metrics(data.y_test, mean)
+    validation = regression_metrics(data.y_val, ensemble.predict(data.x_val))
+    best = ensemble.members[0]
     metrics = {
         "method": "nn",
-        **regression_metrics(data.y_test, pred),
+        "mae": test["mae"],
+        "rmse": test["rmse"],
+        "test_mae": test["mae"],
+        "test_rmse": test["rmse"],
+        "validation_mae": validation["mae"],
+        "validation_rmse": validation["rmse"],
+        "best_member_test_mae": regression_metrics(data.y_test, best.predict(data.x_test))["mae"],
+        "test_mean_std": float(np.mean(std)) if len(std) else None,
         "architecture": {
             "layers": best.layers,
             "neurons": best.neurons,
             "init_seed": best.init_seed,
         },
+        "ensemble": [
+            {
+                "layers": m.layers,
+                "neurons": m.neurons,
+                "init_seed": m.init_seed,
+                "validation_mae": v,
+            }
+            for m, v in zip(ensemble.members, ensemble.validation_mae, strict=True)
+        ],
         "search": table,
-        "parity": {"true": data.y_test.tolist(), "predicted": pred.tolist()},
+        "parity": {"true": data.y_test.tolist(), "predicted": mean.tolist(), "std": std.tolist()},
         "training_time": time.perf_counter() - start,
-        "epochs": epochs,
-        "batch_size": batch_size,
-        "learning_rate": learning_rate,
         "seed": seed,
-        "search_size": search_size,
+        **settings.as_dict(),
     }
-    return best, metrics
+    return ensemble, metrics

@@ -1,0 +1,134 @@
+"""The surrogate stages behind `demcal train-nn | train-rf | candidates`: one function each,
+from checked inputs to what the command writes (the CLI only parses and writes)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from demcal.errors import ConfigError
+from demcal.parameters import PARAMETERS
+from demcal.surrogate.candidates import CandidateResult, find_candidates
+from demcal.surrogate.dataset import load_dataset, read_aor_table
+from demcal.surrogate.settings import CandidateSettings, NNSettings, RFSettings
+
+
+@dataclass
+class Trained:
+    """A trained surrogate, its metrics and the metadata saved with it."""
+
+    model: object
+    metrics: dict
+    extra: dict
+    label: str
+
+    def save(self, path) -> None:
+        self.model.save(path, self.extra)
+
+
+def train(
+    kind: str,
+    material,
+    settings: NNSettings | RFSettings,
+    *,
+    tables: Sequence[str | Path],
+    train_only_tables: Sequence[str | Path] = (),
+    seed: int,
+    threads: int = 1,
+) -> Trained:
+    """Pool the tables, split them, train the NN ensemble or the RF, and measure it."""
+    ranges = material.surrogate_ranges
+    data = load_dataset(
+        tables,
+        ranges,
+        seed,
+        train_only_tables=train_only_tables,
+        validation_fraction=settings.validation_fraction,
+        test_fraction=settings.test_fraction,
+    )
+    if kind == "nn":
+        from demcal.surrogate.nn import search_nn
+
+        model, metrics = search_nn(data, settings, seed=seed, threads=threads)
+        best = model.members[0]
+        label = f"nn ensemble of {len(model.members)} (best {best.layers}x{best.neurons})"
+    elif kind == "rf":
+        from demcal.surrogate.rf import train_rf
+
+        model, metrics = train_rf(data, settings, seed=seed, threads=threads)
+        label = f"rf {settings.n_trees} trees"
+    else:
+        raise ConfigError("<command line>", "kind", kind, "nn or rf")
+    metrics |= {
+        "material": str(material.name),
+        "threads": threads,
+        "train_only_tables": [str(t) for t in train_only_tables],
+        **data.summary(),
+    }
+    extra = {
+        "lower": list(ranges.lower),
+        "upper": list(ranges.upper),
+        "parameters": list(PARAMETERS),
+        "material": str(material.name),
+        "tables": [str(t) for t in tables],
+        "train_only_tables": [str(t) for t in train_only_tables],
+    }
+    return Trained(model, metrics, extra, label)
+
+
+def candidates(
+    material,
+    model_path: str | Path,
+    settings: CandidateSettings,
+    *,
+    target: float | None = None,
+    packing_seed: int,
+    exclude_tables: Sequence[str | Path] = (),
+    failure_tables: Sequence[str | Path] = (),
+    threads: int = 1,
+) -> CandidateResult:
+    """Load the model, check it belongs to the material's box, and find the candidates.
+
+    `target` defaults to the material's measured AoR (the workflow passes a scale-shifted one).
+    """
+    from demcal.surrogate.models import load_surrogate
+
+    model, ranges, _ = load_surrogate(settings.kind, model_path, threads)
+    box = material.surrogate_ranges
+    if not (np.allclose(ranges.lower, box.lower) and np.allclose(ranges.upper, box.upper)):
+        raise ConfigError(
+            model_path,
+            "lower/upper",
+            ranges.as_dict(),
+            f"the surrogate_ranges of {material.name}: {box.as_dict()} (retrain the model)",
+        )
+    excluded = [read_aor_table(p, "--exclude-tables") for p in exclude_tables]
+    failures = [read_aor_table(p, "--failure-tables") for p in failure_tables]
+    target_source = "measured_aor" if target is None else "--target"
+    target = float(material.measured_aor if target is None else target)
+    result = find_candidates(
+        model,
+        ranges,
+        settings,
+        target,
+        packing_seed=packing_seed,
+        exclude_tables=excluded,
+        failure_tables=failures,
+        failure_seed=packing_seed,
+    )
+    result.summary.update(
+        {
+            "model": str(model_path),
+            "material": str(material.name),
+            "target_source": target_source,
+            "exclude_tables": [str(p) for p in exclude_tables],
+            "failure_tables": [str(p) for p in failure_tables],
+            "threads": threads,
+        }
+    )
+    if result.summary["failure_model"] is not None:
+        result.summary["failure_model"]["tables"] = [str(p) for p in failure_tables]
+    return result
