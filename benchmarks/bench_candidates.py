@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.stats import norm
 
 from demcal.calibrate.grainlearning import FilterSettings, run_iteration
 from demcal.calibrate.sampling import unit_samples
@@ -108,12 +109,29 @@ def failure_probability(params: np.ndarray) -> np.ndarray:
     return 0.01 + 0.99 / (1.0 + np.exp(-(e - 0.975) / 0.008))
 
 
-def simulate(params: np.ndarray, seeds: np.ndarray, rng: np.random.Generator) -> pd.DataFrame:
-    """An AoR table (the heap stage's columns) of synthetic DEM runs."""
+def simulate(params: np.ndarray, seeds: np.ndarray, rng) -> pd.DataFrame:
+    """An AoR table (the heap stage's columns) of synthetic DEM runs.
+
+    `rng` is a Generator, or an int (the world): then each run's outcome is a function of the
+    world, its parameters and its seed alone, so two arms that validate the same point with
+    the same seed see the same DEM result (common random numbers).
+    """
     params = np.atleast_2d(np.asarray(params, dtype=float))
     n = len(params)
-    failed = rng.random(n) < failure_probability(params)
-    aor = truth_aor(params) + rng.normal(0.0, 1.0, n) * noise_sd(params)
+    if isinstance(rng, int | np.integer):
+        draws = np.array(
+            [
+                np.random.default_rng(
+                    [int(rng), int(seed), *np.round(np.abs(row) * 1e9).astype(np.int64)]
+                ).random(2)
+                for row, seed in zip(params, seeds, strict=True)
+            ]
+        ).reshape(n, 2)
+        uniform, normal = draws[:, 0], norm.ppf(draws[:, 1])
+    else:
+        uniform, normal = rng.random(n), rng.normal(0.0, 1.0, n)
+    failed = uniform < failure_probability(params)
+    aor = truth_aor(params) + normal * noise_sd(params)
     frame = pd.DataFrame(params, columns=list(PARAMETERS))
     frame.insert(0, "run", np.arange(n))
     frame["seed"] = np.asarray(seeds, dtype=int)
@@ -153,89 +171,113 @@ def grainlearning_tables(target: float, seed: int, rng) -> list[pd.DataFrame]:
     return tables
 
 
-ARMS = ("today", "pooled-tolerance", "pooled-probability")
+#: arm -> (training, candidate options, training options). "today" trains on the LHS design
+#: plus this model's own validation runs with one 80/20 split and the single best NN;
+#: "pooled" on LHS + GrainLearning (split) and both models' validation runs (train only).
+ARMS = {
+    "today": ("today", {"rule": "tolerance", "keep": 20_000}, {}),
+    "pooled-tolerance": ("pooled", {"rule": "tolerance"}, {}),
+    "pooled-probability": ("pooled", {}, {}),
+}
 
 
-def _train(kind: str, arm: str, material, tables, train_only, seed: int, epochs: int):
-    if arm == "today":
-        # one 80/20 split of every table (validation runs included); the best single NN
+def _parse_variant(text: str) -> tuple[str, tuple]:
+    """NAME:key=value,... (candidate options; nn./rf. prefixes: training options)."""
+    name, _, spec = text.partition(":")
+    cand, train = {}, {}
+    for item in filter(None, spec.split(",")):
+        key, _, value = item.partition("=")
+        value = json.loads(value) if value[:1].isdigit() or value in ("true", "false") else value
+        if key.startswith(("nn.", "rf.")):
+            train[key] = value
+        else:
+            cand[key] = value
+    return name, ("pooled", cand, train)
+
+
+def _train(kind, training, material, tables, train_only, seed, epochs, options, cache: Path):
+    """Train (or load from `cache`, keyed by the inputs) one model; returns its file and fit."""
+    import hashlib
+
+    values = {k.split(".", 1)[1]: v for k, v in options.items() if k.startswith(kind + ".")}
+    if training == "today":  # the single best NN; a plain forest
+        values = {"ensemble_size": 1} if kind == "nn" else {"trend": "none"}
+    if kind == "nn":
+        settings = NNSettings.from_values({"epochs": epochs, **values})
+    else:
+        settings = RFSettings.from_values(values)
+    text = json.dumps([kind, training, seed, settings.as_dict()])
+    text += "".join(Path(t).read_text() for t in [*tables, "|", *train_only] if t != "|")
+    key = hashlib.sha1(text.encode()).hexdigest()[:16]
+    path = cache / f"{key}.{'pt' if kind == 'nn' else 'joblib'}"
+    info = cache / f"{key}.json"
+    if path.exists() and info.exists():
+        return path, json.loads(info.read_text())
+    ranges = material.surrogate_ranges
+    if training == "today":
+        # one 80/20 split of every table (validation runs included)
+        data = load_dataset(
+            tables + train_only, ranges, seed, validation_fraction=0.2, test_fraction=0.0
+        )
         if kind == "nn":
             from demcal.surrogate.nn import search_nn
 
-            data = load_dataset(
-                tables + train_only,
-                material.surrogate_ranges,
-                seed,
-                validation_fraction=0.2,
-                test_fraction=0.0,
-            )
-            settings = NNSettings.from_values({"ensemble_size": 1, "epochs": epochs})
             model, metrics = search_nn(data, settings, seed=seed)
         else:
             from demcal.surrogate.rf import train_rf
 
-            data = load_dataset(
-                tables + train_only,
-                material.surrogate_ranges,
-                seed,
-                validation_fraction=0.2,
-                test_fraction=0.0,
-            )
-            model, metrics = train_rf(data, RFSettings.from_values({}), seed=seed)
-        return model, {"validation_mae": metrics["validation_mae"], "test_mae": None}
-    settings = (
-        NNSettings.from_values({"epochs": epochs}) if kind == "nn" else RFSettings.from_values({})
-    )
-    trained = train_stage(
-        kind, material, settings, tables=tables, train_only_tables=train_only, seed=seed
-    )
-    return trained.model, {
-        "validation_mae": trained.metrics["validation_mae"],
-        "test_mae": trained.metrics["test_mae"],
-    }
+            model, metrics = train_rf(data, settings, seed=seed)
+    else:
+        trained = train_stage(
+            kind, material, settings, tables=tables, train_only_tables=train_only, seed=seed
+        )
+        model, metrics = trained.model, trained.metrics
+    model.save(path, {"lower": list(ranges.lower), "upper": list(ranges.upper)})
+    fit = {"validation_mae": metrics["validation_mae"], "test_mae": metrics.get("test_mae")}
+    info.write_text(json.dumps(fit))
+    return path, fit
 
 
-def run_world(world: int, target: float, arms, epochs: int, out: Path, done: set) -> None:
+def run_world(world: int, target: float, arms: dict, epochs: int, out: Path, done: set) -> None:
     material = load_material(MATERIAL)
     ranges = material.surrogate_ranges
     rng = np.random.default_rng(world)
     lhs = simulate(ranges.from_unit(unit_samples("lhs", 80, 4, seed=world)), np.arange(80), rng)
     gl = grainlearning_tables(target, 1000 + world, rng)
+    cache = out.parent / "cache"
+    cache.mkdir(exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         write_table(tmp / "train.csv", lhs)
         for k, table in enumerate(gl):
             write_table(tmp / f"gl_{k}.csv", table)
         gl_paths = [str(tmp / f"gl_{k}.csv") for k in range(len(gl))]
-        for arm in arms:
+        for arm, (training, cand_options, train_options) in arms.items():
             validations: dict[str, list[str]] = {"nn": [], "rf": []}
             for r in range(2):
                 for kind in ("nn", "rf"):
                     key = (world, target, arm, kind, r)
-                    if key in done:
-                        continue
                     t0 = time.perf_counter()
-                    if arm == "today":
+                    if training == "today":
                         tables, train_only = [str(tmp / "train.csv")], validations[kind]
-                        failure = tables + train_only
                         exclude = validations[kind]
                     else:
                         tables = [str(tmp / "train.csv"), *gl_paths]
                         train_only = validations["nn"] + validations["rf"]
-                        failure = tables + train_only
                         exclude = train_only
-                    model, fit = _train(kind, arm, material, tables, train_only, world, epochs)
-                    suffix = "pt" if kind == "nn" else "joblib"
-                    model_path = tmp / f"{arm}_{kind}_{r}.{suffix}"
-                    model.save(
-                        model_path, {"lower": list(ranges.lower), "upper": list(ranges.upper)}
+                    failure = tables + train_only
+                    model_path, fit = _train(
+                        kind,
+                        training,
+                        material,
+                        tables,
+                        train_only,
+                        world,
+                        epochs,
+                        train_options,
+                        cache,
                     )
-                    values = {"k": 8}
-                    if arm != "pooled-probability":
-                        values["rule"] = "tolerance"
-                    if arm == "today":
-                        values["keep"] = 20_000
-                    settings = CandidateSettings.from_values(values, kind=kind)
+                    settings = CandidateSettings.from_values({"k": 8, **cand_options}, kind=kind)
                     result = candidates_stage(
                         material,
                         model_path,
@@ -247,11 +289,13 @@ def run_world(world: int, target: float, arms, epochs: int, out: Path, done: set
                     )
                     samples = result.samples
                     runs = simulate(
-                        samples[list(PARAMETERS)].to_numpy(), samples["seed"].to_numpy(), rng
+                        samples[list(PARAMETERS)].to_numpy(), samples["seed"].to_numpy(), world
                     )
                     path = tmp / f"{arm}_{kind}_val{r}.csv"
                     write_table(path, runs)
                     validations[kind].append(str(path))
+                    if key in done:
+                        continue
                     frame, summary = validation_table(
                         result.candidates, runs, target, 1.0, method=kind
                     )
@@ -282,6 +326,27 @@ def run_world(world: int, target: float, arms, epochs: int, out: Path, done: set
                                 )
                             )
                         ),
+                        "candidates": [
+                            {
+                                "unit": [round(float(u), 4) for u in unit],
+                                "predicted": round(float(c["predicted_aor"]), 3),
+                                "std": round(float(c["predicted_std"]), 3),
+                                "p_valid": round(float(c["p_valid"]), 3),
+                                "p_fail": round(float(c["failure_probability"]), 3),
+                                "support": round(float(c["support_distance"]), 3),
+                                "truth": round(float(t), 3),
+                                "dem_mean": None if np.isnan(m) else round(float(m), 3),
+                                "valid": bool(v),
+                            }
+                            for unit, (_, c), t, m, v in zip(
+                                ranges.to_unit(cand[list(PARAMETERS)].to_numpy()),
+                                cand.iterrows(),
+                                truth,
+                                frame["dem_aor_mean"],
+                                frame["valid"],
+                                strict=True,
+                            )
+                        ],
                         "validation_mae": fit["validation_mae"],
                         "test_mae": fit["test_mae"],
                         "seconds": time.perf_counter() - t0,
@@ -349,7 +414,13 @@ def main() -> None:
     parser.add_argument("--worlds", type=int, default=10)
     parser.add_argument("--first-world", type=int, default=0)
     parser.add_argument("--targets", type=float, nargs="+", default=[33.0])
-    parser.add_argument("--arms", nargs="+", default=list(ARMS), choices=ARMS)
+    parser.add_argument("--arms", nargs="*", default=list(ARMS), choices=list(ARMS))
+    parser.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        help="extra arm NAME:key=value,... (candidate options; nn.key / rf.key: training)",
+    )
     parser.add_argument("--epochs", type=int, default=400, help="NN epochs (default config)")
     parser.add_argument("--out", default="results/bench_candidates/runs.jsonl")
     parser.add_argument("--summary", nargs="*", help="summarise JSONL files and exit")
@@ -381,9 +452,10 @@ def main() -> None:
             }
         )
     )
+    arms = {a: ARMS[a] for a in args.arms} | dict(map(_parse_variant, args.variant))
     for target in args.targets:
         for world in range(args.first_world, args.first_world + args.worlds):
-            run_world(world, target, args.arms, args.epochs, out, done)
+            run_world(world, target, arms, args.epochs, out, done)
 
 
 if __name__ == "__main__":

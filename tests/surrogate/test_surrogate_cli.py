@@ -224,7 +224,7 @@ def test_bad_training_input_writes_nothing(trained, tmp_path, capsys, bad):
         (["--model", "NN"], "--model"),  # an NN file given as the RF model
         (["--k", "0"], "--k"),
         (["--keep", "2"], "--keep"),
-        (["--min-probability", "0"], "--min-probability"),
+        (["--pool-probability", "0"], "--pool-probability"),
         (["--max-support-distance", "3"], "--max-support-distance"),
         (["--target", "-4"], "--target"),
         (["--failure-tables", "missing.csv"], "missing.csv"),

@@ -129,8 +129,11 @@ def test_nn_save_load_roundtrip(data, tmp_path):
 def test_rf_reaches_threshold_importances_and_roundtrip(data, tmp_path):
     settings = RFSettings.from_values({"n_trees": 50})
     model, metrics = train_rf(data, settings, seed=0)
-    assert metrics["mae"] == metrics["test_mae"] < 1.5
-    imp = metrics["feature_importances"]
+    # the quadratic trend holds the linear map exactly: the forest models zero residuals
+    assert metrics["mae"] == metrics["test_mae"] < 0.05
+    plain, plain_metrics = train_rf(data, RFSettings.from_values({"n_trees": 50, "trend": "none"}))
+    assert 0.05 < plain_metrics["test_mae"] < 1.5
+    imp = metrics["feature_importances"]  # permutation importances of the whole model
     # coefficient x range: mu_r 15 > mu_s 10 > Bo 5 > e 1
     assert (
         imp["rolling_friction"] > imp["sliding_friction"] > imp["bond_number"] > imp["restitution"]
@@ -148,7 +151,9 @@ def test_rf_spread_is_the_trees_spread_and_threads_do_not_change_it(data):
     x = np.random.default_rng(9).random((5000, 4))
     mean, std = model.predict_with_std(x)
     trees = np.stack([t.predict(x.astype(np.float32)) for t in model.forest.estimators_])
-    assert np.allclose(mean, trees.mean(axis=0)) and np.allclose(std, trees.std(axis=0, ddof=1))
+    trend = model.trend_value(x)
+    assert np.allclose(mean, trees.mean(axis=0) + trend)
+    assert np.allclose(std, trees.std(axis=0, ddof=1))
     assert np.allclose(mean, model.predict(x))
     parallel = model.predict(x)
     model.set_threads(1)
@@ -167,6 +172,25 @@ def test_rf_noise_free_data_give_a_small_spread_near_the_data():
     far[:, 1], step[:, 1] = 0.1, 0.5
     assert np.median(model.predict_with_std(far)[1]) < 0.5
     assert np.median(model.predict_with_std(step)[1]) > 2.0
+
+
+def test_the_trend_removes_the_forest_bias_on_a_steep_response():
+    # AoR rising steeply with mu_s near 0 (as the heap test's does): a piecewise constant
+    # forest averages across the slope there
+    rng = np.random.default_rng(4)
+    x = rng.random((200, 4))
+
+    def steep(u):
+        return 20.0 + 30.0 * (1.0 - np.exp(-u[:, 1] / 0.15)) + 5.0 * u[:, 2]
+
+    data = _dataset(x, steep(x))
+    probe = rng.random((2000, 4))
+    probe[:, 1] *= 0.2  # the steep part
+    errors = {}
+    for trend in ("none", "quadratic"):
+        model, _ = train_rf(data, RFSettings.from_values({"n_trees": 50, "trend": trend}))
+        errors[trend] = np.mean(np.abs(model.predict(probe) - steep(probe)))
+    assert errors["quadratic"] < 0.8 * errors["none"]  # measured 1.15 vs 1.65 deg
 
 
 def test_nn_search_in_worker_processes_equals_serial(data):

@@ -254,6 +254,14 @@ properties:
         minimum: 1
         maximum: 100000
         default: 1
+      rf_trend:
+        description: >
+          Polynomial trend fitted by least squares before the forest, which then models the
+          residuals: 'quadratic' (15 terms), 'linear' or 'none' (a plain forest). A forest alone
+          is piecewise constant and biased where the AoR is steep.
+        type: string
+        enum: [none, linear, quadratic]
+        default: quadratic
       rf_search:
         description: >
           Choose max depth and leaf size among (unlimited, 12, 8) x (1, 2, 4) by the
@@ -309,14 +317,16 @@ properties:
         type: string
         enum: [probability, tolerance]
         default: probability
-      min_probability:
+      pool_probability:
         description: >
-          'probability' rule: the pool holds points with at least this predicted probability
-          of a valid validation; lowered stepwise (x 0.8) until K distinct points exist.
+          'probability' rule: the pool first holds the points with at least this predicted
+          probability of a valid validation; the bar is lowered stepwise (the allowed shortfall
+          1 - p grows x 1.25 per step) until K distinct points exist, so with a high start the
+          candidates come from the best pool that holds K distinct points.
         type: number
         exclusiveMinimum: 0
         maximum: 1
-        default: 0.5
+        default: 0.95
       seed_noise:
         description: >
           Standard deviation (deg) of one heap run's AoR over packing seeds (measured 0.7-0.8

@@ -3,7 +3,7 @@
 1. **Grid** (`demcal.surrogate.grid`): the model's cheap prediction (`screen`) on the n^4 grid;
    the `keep` points nearest the target survive.
 2. **Scores** of the kept points (`score_points`): mean m and uncertainty s of the model (NN:
-   ensemble mean and spread; RF: mean and spread of the trees), the failure probability
+   ensemble mean and spread; RF: trend + forest mean, spread of the trees), the failure probability
    P_fail of the classifier (`demcal.surrogate.failures`), and the support distance d, the
    distance in the unit box to the nearest successful run the model was fitted on.
 3. **Probability of a valid validation** (`probability_valid`): the validation takes R
@@ -15,16 +15,17 @@
        sigma^2 = s^2 + seed_noise^2 / R.
 
 4. **Selection** (`select`), rule `probability`: eligible are points with d <= the maximum
-   support distance and P_fail <= its maximum; the pool holds those with p >= min_probability;
-   K distinct points are chosen from it by greedy farthest-point selection
-   (`demcal.validation.select_distinct`, the same distinctness rule as every method's
+   support distance and P_fail <= its maximum; the pool first holds the eligible points with
+   p >= pool_probability; K distinct points are chosen from it by greedy farthest-point
+   selection (`demcal.validation.select_distinct`, the same distinctness rule as every method's
    validation), starting from the point with the highest p, at least `min_distance` from each
-   other and from points validated before. If fewer than K exist, the allowance 1 - p is
-   widened (x 1.25 per step, so the threshold goes 0.5, 0.375, 0.22, 0.02, 0); if that is not
-   enough, the support criterion is dropped, and last the pool is filled in plain
-   farthest-point order so the validation fan-out keeps its fixed size K x R. Rule `tolerance`
-   (the rule before uncertainty): the pool is |m - T| <= tolerance_fraction * T, doubled until
-   K distinct points exist, failure filter only.
+   other and from points validated before. While fewer than K can be chosen, the bar is
+   lowered (the allowed shortfall 1 - p grows x 1.25 per step), so the candidates come from the
+   best pool that holds K distinct points; if even all eligible points do not, the support
+   criterion is dropped, and last the pool is filled in plain farthest-point order so the
+   validation fan-out keeps its fixed size K x R. Rule `tolerance` (the rule before
+   uncertainty): the pool is |m - T| <= tolerance_fraction * T, doubled until K distinct points
+   exist, failure filter only.
 """
 
 from __future__ import annotations
@@ -168,7 +169,7 @@ def select(
             fallback,
             int((~failing).sum()),
         )
-    allowance = 1.0 - settings.min_probability
+    allowance = 1.0 - settings.pool_probability
     shortfall = 1.0 - points.p_valid
 
     def attempt(avoid: np.ndarray, fill: bool):
@@ -193,7 +194,7 @@ def select(
         chosen.rows,
         "probability",
         max(0.0, 1.0 - chosen.tolerance),
-        settings.min_probability,
+        settings.pool_probability,
         chosen.widenings,
         chosen.eligible,
         chosen.distinct,

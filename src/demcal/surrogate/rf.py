@@ -1,11 +1,18 @@
 """Random-forest surrogate: sklearn RandomForestRegressor on unit-scaled inputs, seeded.
 
-The forest averages `n_trees` regression trees, AoR_hat(x) = (1/T) sum_t tree_t(x); the spread
-of the trees' predictions (standard deviation over trees) is the RF's uncertainty: the trees
-are fitted on different bootstrap samples, so they agree where many runs pin the AoR down and
-disagree where few do. The impurity feature importances say which parameter moves the AoR
-most. Optionally max depth and leaf size are chosen by the MAE on the validation part; the
-test part is used only for the reported error.
+AoR_hat(x) = trend(x) + (1/T) sum_t tree_t(x): a least-squares polynomial trend (`rf_trend`:
+none, linear, or quadratic = all 15 monomials of degree <= 2 of the 4 unit inputs) and a forest
+of T regression trees fitted to the residuals y - trend(x). A forest alone is piecewise
+constant: where the AoR is steep (sliding friction near 0) it averages runs across the slope and
+is biased by several degrees exactly where the target ridge runs; the trend carries the slope,
+the forest the rest (a design deviation, see docs/benchmarks.md). The spread of the trees'
+predictions (standard deviation over trees) is the RF's uncertainty: the trees are fitted on
+different bootstrap samples, so they agree where many runs pin the AoR down and disagree where
+few do. `feature_importances` are permutation importances of the whole model on the test part
+(mean increase of the MAE when one parameter's column is shuffled, 5 seeded shuffles), so they
+say which parameter moves the AoR even when the trend carries most of it. Optionally max depth
+and leaf size are chosen by the MAE on the validation part; the test part is used only for the
+reported error.
 """
 
 from __future__ import annotations
@@ -30,6 +37,27 @@ FORMAT = "demcal-rf/2"
 SEARCH_GRID = {"max_depth": [0, 12, 8], "min_samples_leaf": [1, 2, 4]}
 #: Points per block of the per-tree predictions (bounds their memory: trees x block floats).
 TREE_BLOCK = 8192
+TRENDS = ("none", "linear", "quadratic")
+
+
+def trend_features(x_unit: np.ndarray, trend: str) -> np.ndarray:
+    """Design matrix of the trend: 1, x_i (linear), and x_i x_j for i <= j (quadratic)."""
+    x = np.asarray(x_unit, dtype=np.float64).reshape(-1, 4)
+    columns = [np.ones(len(x))]
+    if trend in ("linear", "quadratic"):
+        columns += [x[:, i] for i in range(4)]
+    if trend == "quadratic":
+        columns += [x[:, i] * x[:, j] for i in range(4) for j in range(i, 4)]
+    return np.stack(columns, axis=1)
+
+
+def fit_trend(x_unit: np.ndarray, y: np.ndarray, trend: str) -> np.ndarray:
+    """Least-squares coefficients of the trend (a tiny ridge keeps them defined when the
+    training part is smaller than the number of terms)."""
+    design = trend_features(x_unit, trend)
+    ridge = 1e-6 * len(y) * np.eye(design.shape[1])
+    ridge[0, 0] = 0.0  # the intercept is not shrunk
+    return np.linalg.solve(design.T @ design + ridge, design.T @ np.asarray(y, dtype=float))
 
 
 @dataclass
@@ -39,6 +67,11 @@ class RFSurrogate:
     forest: RandomForestRegressor
     threads: int = 1
     support_unit: np.ndarray = field(default_factory=lambda: np.empty((0, 4)))
+    trend: str = "none"
+    trend_coef: np.ndarray = field(default_factory=lambda: np.zeros(1))
+
+    def trend_value(self, x: np.ndarray) -> np.ndarray:
+        return trend_features(x, self.trend) @ self.trend_coef
 
     def _split(self, function, x: np.ndarray):
         """Apply `function` to point blocks, on `threads` threads (tree traversal releases the
@@ -55,9 +88,9 @@ class RFSurrogate:
         sklearn's own n_jobs > 1 adds the trees' outputs in thread-arrival order, which changes
         the last bits from run to run; splitting the points over threads keeps results exact.
         """
-        x = np.asarray(x_unit, dtype=np.float64)
+        x = np.asarray(x_unit, dtype=np.float64).reshape(-1, 4)
         parts = self._split(self.forest.predict, x)
-        return np.concatenate(parts).astype(np.float64)
+        return np.concatenate(parts).astype(np.float64) + self.trend_value(x)
 
     screen = predict
 
@@ -77,7 +110,7 @@ class RFSurrogate:
         """Mean and standard deviation (ddof 1) of the trees' predictions."""
         x = np.asarray(x_unit, dtype=np.float64).reshape(-1, 4)
         moments = np.concatenate(self._split(self._tree_moments, x))
-        return moments[:, 0], moments[:, 1]
+        return moments[:, 0] + self.trend_value(x), moments[:, 1]
 
     def set_threads(self, threads: int) -> None:
         self.threads = threads
@@ -89,6 +122,8 @@ class RFSurrogate:
                 "format": FORMAT,
                 "forest": self.forest,
                 "support_unit": np.asarray(self.support_unit, dtype=np.float64),
+                "trend": self.trend,
+                "trend_coef": np.asarray(self.trend_coef, dtype=np.float64),
                 **(extra or {}),
             },
             buffer,
@@ -101,7 +136,27 @@ def load_rf(path) -> tuple[RFSurrogate, dict]:
     saved = joblib.load(path)
     if not isinstance(saved, dict) or saved.get("format") != FORMAT:
         raise ValueError(f"{path}: not a {FORMAT} model file")
-    return RFSurrogate(saved["forest"], 1, saved["support_unit"]), saved
+    model = RFSurrogate(
+        saved["forest"], 1, saved["support_unit"], saved["trend"], saved["trend_coef"]
+    )
+    return model, saved
+
+
+def permutation_importances(model, x: np.ndarray, y: np.ndarray, seed: int, repeats: int = 5):
+    """Mean increase of the MAE (deg) when one parameter's column of x is shuffled."""
+    if len(y) < 2:
+        return dict.fromkeys(PARAMETERS, None)
+    rng = np.random.default_rng(seed)
+    base = np.mean(np.abs(model.predict(x) - y))
+    out = {}
+    for i, name in enumerate(PARAMETERS):
+        increase = []
+        for _ in range(repeats):
+            shuffled = np.array(x, dtype=np.float64, copy=True)
+            shuffled[:, i] = rng.permutation(shuffled[:, i])
+            increase.append(np.mean(np.abs(model.predict(shuffled) - y)) - base)
+        out[name] = float(np.mean(increase))
+    return out
 
 
 def _forest(n_trees: int, max_depth: int, min_samples_leaf: int, seed: int, threads: int):
@@ -124,14 +179,21 @@ def train_rf(
     """
     start = time.perf_counter()
     max_depth, leaf = settings.max_depth, settings.min_samples_leaf
+    coef = fit_trend(data.x_train, data.y_train, settings.trend)
+    residual = data.y_train - trend_features(data.x_train, settings.trend) @ coef
+
+    def model_of(forest: RandomForestRegressor) -> RFSurrogate:
+        support = np.asarray(data.x_train, dtype=np.float64)
+        return RFSurrogate(forest, threads, support, settings.trend, coef)
+
     search_table = None
     forest = None
     if settings.search and len(data.y_val):
         search_table, fitted = [], []
         for depth, min_leaf in itertools.product(*SEARCH_GRID.values()):
             candidate = _forest(settings.n_trees, depth, min_leaf, seed, threads)
-            candidate.fit(data.x_train, data.y_train)
-            model = RFSurrogate(candidate, threads)
+            candidate.fit(data.x_train, residual)
+            model = model_of(candidate)
             score = regression_metrics(data.y_val, model.predict(data.x_val))
             search_table.append(
                 {
@@ -147,8 +209,8 @@ def train_rf(
         max_depth, leaf = search_table[best]["max_depth"], search_table[best]["min_samples_leaf"]
     else:
         forest = _forest(settings.n_trees, max_depth, leaf, seed, threads)
-        forest.fit(data.x_train, data.y_train)
-    model = RFSurrogate(forest, threads, np.asarray(data.x_train, dtype=np.float64))
+        forest.fit(data.x_train, residual)
+    model = model_of(forest)
     mean, std = model.predict_with_std(data.x_test)
     test = regression_metrics(data.y_test, mean)
     validation = regression_metrics(data.y_val, model.predict(data.x_val))
@@ -163,9 +225,11 @@ def train_rf(
         "test_mean_std": float(np.mean(std)) if len(std) else None,
         "max_depth_used": max_depth,
         "min_samples_leaf_used": leaf,
-        "feature_importances": dict(
+        "feature_importances": permutation_importances(model, data.x_test, data.y_test, seed),
+        "forest_feature_importances": dict(
             zip(PARAMETERS, map(float, forest.feature_importances_), strict=True)
         ),
+        "trend_coefficients": coef.tolist(),
         "parity": {"true": data.y_test.tolist(), "predicted": mean.tolist(), "std": std.tolist()},
         "training_time": time.perf_counter() - start,
         "seed": seed,

@@ -109,6 +109,7 @@ class RFSettings(_Settings):
     n_trees: int
     max_depth: int
     min_samples_leaf: int
+    trend: str
     search: bool
     validation_fraction: float
     test_fraction: float
@@ -117,6 +118,7 @@ class RFSettings(_Settings):
         "n_trees": "rf_trees",
         "max_depth": "rf_max_depth",
         "min_samples_leaf": "rf_min_samples_leaf",
+        "trend": "rf_trend",
         "search": "rf_search",
         "validation_fraction": "validation_fraction",
         "test_fraction": "test_fraction",
@@ -140,7 +142,7 @@ class CandidateSettings(_Settings):
     grid_points: int
     k: int
     rule: str
-    min_probability: float
+    pool_probability: float
     seed_noise: float
     validation_tolerance: float
     max_support_distance: float
@@ -154,7 +156,7 @@ class CandidateSettings(_Settings):
     KEYS: ClassVar[dict[str, str]] = {
         "k": "candidates",
         "rule": "candidate_rule",
-        "min_probability": "min_probability",
+        "pool_probability": "pool_probability",
         "seed_noise": "seed_noise",
         "validation_tolerance": "validation_tolerance",
         "max_support_distance": "max_support_distance",
