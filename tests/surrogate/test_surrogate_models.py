@@ -15,7 +15,7 @@ import pytest
 import torch
 
 from demcal.surrogate.dataset import Dataset, split_arrays
-from demcal.surrogate.nn import load_nn, search_nn, search_plan, train_mlp
+from demcal.surrogate.nn import choose_members, load_nn, search_nn, search_plan, train_mlp
 from demcal.surrogate.rf import load_rf, train_rf
 from demcal.surrogate.settings import NNSettings, RFSettings
 from tests.surrogate.surrogate_helpers import RANGES, analytic_unit
@@ -60,29 +60,43 @@ def test_nn_search_picks_on_validation_and_reports_test_error(data):
 
 
 def test_nn_ensemble_is_unsure_where_it_has_no_data():
-    # train on the half box e_unit < 0.5 only: the members disagree on the other half
+    # a curved response, trained on the half box e_unit < 0.5 only: the members extrapolate the
+    # curve differently on the other half (a linear map they would all extrapolate alike)
+    def curved(u):
+        return analytic_unit(u) + 6.0 * np.sin(5.0 * u[:, 0]) + 4.0 * u[:, 1] * u[:, 2]
+
     rng = np.random.default_rng(3)
     x = rng.random((300, 4))
     x[:, 0] *= 0.5
-    model, metrics = search_nn(_dataset(x, analytic_unit(x)), _nn(search_size=8, ensemble_size=4))
+    model, metrics = search_nn(_dataset(x, curved(x)), _nn(search_size=8, ensemble_size=4))
     assert len(model.members) == 4
     inside, outside = rng.random((500, 4)), rng.random((500, 4))
     inside[:, 0] *= 0.5
     outside[:, 0] = 1.0
     _, std_in = model.predict_with_std(inside)
     _, std_out = model.predict_with_std(outside)
-    assert np.median(std_out) > 2 * np.median(std_in)
+    assert np.median(std_out) > 2 * np.median(std_in)  # measured 1.6 vs 0.54 deg
 
 
-def test_members_far_worse_than_the_best_are_left_out(data):
-    # after 20 epochs one net has learned the map (MAE 1.9 deg), the others are near the mean
-    # predictor (4.1-4.7 deg)
-    model, metrics = search_nn(data, _nn(search_size=12, ensemble_size=12, epochs=20), seed=1)
-    best = metrics["ensemble"][0]["validation_mae"]
-    kept = [m["validation_mae"] for m in metrics["ensemble"]]
-    assert kept == sorted(kept) and max(kept) <= 2.0 * best
-    left_out = [r for r in metrics["search"] if r["validation_mae"] > 2.0 * best]
-    assert left_out and len(model.members) == 12 - len(left_out)
+def test_members_far_worse_than_the_best_are_left_out():
+    mae = [3.0, 1.0, 2.5, 1.9, 9.0, 1.0]
+    assert choose_members(mae, 4) == [1, 5, 3]  # 2.5 > 2 x 1.0; ties in plan order
+    assert choose_members(mae, 2) == [1, 5]
+    assert choose_members([4.0], 5) == [0]
+    # a very good best net: members within 0.5 deg of it are kept
+    assert choose_members([0.1, 0.55, 0.62], 3) == [0, 1]
+
+
+def test_a_lone_member_is_joined_by_new_seeds_of_its_architecture(data):
+    model, metrics = search_nn(data, _nn(search_size=1, ensemble_size=5), seed=2)
+    best = metrics["search"][0]
+    assert len(metrics["refill"]) == 3  # 3 wanted - 1 found + 1 spare
+    assert all(
+        (r["layers"], r["neurons"]) == (best["layers"], best["neurons"]) for r in metrics["refill"]
+    )
+    assert len({r["init_seed"] for r in metrics["refill"]} | {best["init_seed"]}) == 4
+    assert len(model.members) == 3
+    assert model.predict_with_std(data.x_test)[1].max() > 0
 
 
 def test_nn_same_seed_same_ensemble(data):

@@ -231,11 +231,13 @@ properties:
         maximum: 100000
         default: 32
       nn_learning_rate:
-        description: Adam step size.
+        description: >
+          Adam step size (0.01: on ~100 rows of a steep AoR response 0.001 left most nets
+          under-fitted after 400 epochs, docs/benchmarks.md).
         type: number
         exclusiveMinimum: 0
         maximum: 10
-        default: 0.001
+        default: 0.01
       rf_trees:
         description: Trees of the random forest (their spread is the RF's uncertainty).
         type: integer

@@ -6,11 +6,14 @@ rows), and is trained with Adam on the L1 loss mean |z - z_hat| (the graded metr
 The architecture search trains one model per (hidden layers, neurons) pair drawn from
 layers 2..15 x neurons 5..15 on the training part and ranks them by their MAE on the
 validation part; the best `ensemble_size` form the ensemble, except models whose validation
-MAE exceeds MEMBER_MAE_FACTOR x the best one's (a deep narrow net that did not train would
-spoil both the mean and the spread). Its prediction is the members'
-mean, its uncertainty their standard deviation (ddof 1): members agree where the data pin the
-AoR down and disagree where they extrapolate. The test part is used only for the reported
-error. Every model is seeded (init and batch order), so the same inputs give the same ensemble.
+MAE exceeds both MEMBER_MAE_FACTOR x the best one's and the best one's + MEMBER_MAE_SLACK deg (a
+deep narrow net that did not train would spoil both the mean and the spread). If fewer than
+min(3, ensemble_size) are left, the best architecture is trained again with new init seeds to
+fill the ensemble up (same filter), so the spread never rests on a single net. The ensemble's
+prediction is the members' mean, its uncertainty their standard deviation (ddof 1): members
+agree where the data pin the AoR down and disagree where they extrapolate. The test part is
+used only for the reported error. Every model is seeded (init and batch order), so the same
+inputs give the same ensemble.
 """
 
 from __future__ import annotations
@@ -32,8 +35,14 @@ from demcal.surrogate.settings import NNSettings
 LAYERS = range(2, 16)
 NEURONS = range(5, 16)
 FORMAT = "demcal-nn/2"
-#: Ensemble members have a validation MAE of at most this factor times the best model's.
+#: Ensemble members have a validation MAE of at most this factor times the best model's, or at
+#: most the best one's + this slack (deg), whichever is larger.
 MEMBER_MAE_FACTOR = 2.0
+MEMBER_MAE_SLACK = 0.5
+#: Fewest members (when ensemble_size allows); missing ones are new seeds of the best net.
+MIN_MEMBERS = 3
+#: Init seeds of refill models: seed + REFILL_SEED + i (never a search model's seed).
+REFILL_SEED = 100_000
 
 
 def build_mlp(n_inputs: int, layers: int, neurons: int) -> nn.Sequential:
@@ -203,6 +212,19 @@ def _fit_and_score(data: Dataset, layers: int, neurons: int, init_seed: int, opt
     return model, row | {"train_time": time.perf_counter() - t0}
 
 
+def member_limit(best_mae: float) -> float:
+    """The largest validation MAE an ensemble member may have."""
+    return max(MEMBER_MAE_FACTOR * best_mae, best_mae + MEMBER_MAE_SLACK)
+
+
+def choose_members(validation_mae: list[float], ensemble_size: int) -> list[int]:
+    """Indices of the ensemble: the `ensemble_size` lowest validation MAEs (ties in plan order),
+    without those above member_limit(the lowest)."""
+    ranking = sorted(range(len(validation_mae)), key=lambda i: validation_mae[i])
+    limit = member_limit(validation_mae[ranking[0]])
+    return [i for i in ranking[:ensemble_size] if validation_mae[i] <= limit]
+
+
 def search_nn(
     data: Dataset, settings: NNSettings, *, seed: int = 0, threads: int = 1
 ) -> tuple[NNEnsemble, dict]:
@@ -238,13 +260,24 @@ def search_nn(
     ranking = sorted(range(len(table)), key=lambda i: table[i]["validation_mae"])
     for rank, i in enumerate(ranking):
         table[i]["rank"] = rank
-    limit = MEMBER_MAE_FACTOR * table[ranking[0]]["validation_mae"]
-    chosen = [i for i in ranking[: settings.ensemble_size] if table[i]["validation_mae"] <= limit]
-    ensemble = NNEnsemble(
-        [results[i][0] for i in chosen],
-        [table[i]["validation_mae"] for i in chosen],
-        np.asarray(data.x_train, dtype=np.float64),
-    )
+    chosen = choose_members([row["validation_mae"] for row in table], settings.ensemble_size)
+    members = [results[i][0] for i in chosen]
+    member_mae = [table[i]["validation_mae"] for i in chosen]
+    limit = member_limit(member_mae[0])
+    wanted = min(MIN_MEMBERS, settings.ensemble_size)
+    refill = []
+    if len(members) < wanted:
+        best = table[chosen[0]]
+        plan = [
+            (best["layers"], best["neurons"], seed + REFILL_SEED + i)
+            for i in range(wanted - len(members) + 1)
+        ]
+        for model, row in (_fit_and_score(data, a, b, s, options) for a, b, s in plan):
+            refill.append(row)
+            if row["validation_mae"] <= limit and len(members) < wanted:
+                members.append(model)
+                member_mae.append(row["validation_mae"])
+    ensemble = NNEnsemble(members, member_mae, np.asarray(data.x_train, dtype=np.float64))
     mean, std = ensemble.predict_with_std(data.x_test)
     test = regression_metrics(data.y_test, mean)
     validation = regression_metrics(data.y_val, ensemble.predict(data.x_val))
@@ -274,6 +307,7 @@ def search_nn(
             for m, v in zip(ensemble.members, ensemble.validation_mae, strict=True)
         ],
         "search": table,
+        "refill": refill,
         "parity": {"true": data.y_test.tolist(), "predicted": mean.tolist(), "std": std.tolist()},
         "training_time": time.perf_counter() - start,
         "seed": seed,
