@@ -16,10 +16,12 @@ and judge them with `demcal.validation.validation_table` (every replicate ok and
 mean within 1 deg of the target). Arms:
 
 - ``today``: the rule before this benchmark: LHS + this model's earlier validation runs,
-  one 80/20 split, the single best NN, |prediction - target| tolerance ladder from 0.1 % of the
-  target, failure classifier at P_fail > 0.5, min distance 0.05.
+  one 80/20 split, the single best NN (Adam step 0.001), a plain forest, |prediction - target|
+  tolerance ladder from 0.1 % of the target, failure classifier at P_fail > 0.5, min distance
+  0.05, 20,000 kept grid points.
 - ``pooled-tolerance``: the new training (LHS and GrainLearning runs split 70/15/15, both
-  models' validation runs always train, NN ensemble of 5) with the old tolerance rule.
+  models' validation runs always train, NN ensemble of 5 at step 0.01, RF on a quadratic
+  trend) with the old tolerance rule.
 - ``pooled-probability``: the new training with the default candidate rule (probability of a
   valid validation from mean, uncertainty, seed noise and failure classifier; support
   criterion).
@@ -58,8 +60,26 @@ REPO = Path(__file__).resolve().parents[1]
 MATERIAL = REPO / "config" / "materials" / "limestone.yaml"
 GL_RANGES = ParameterRanges((0.5, 0.0, 0.0, 0.0), (1.0, 1.0, 1.0, 1.0))  # attempt "default"
 
-#: Parameters of the synthetic AoR response (deg), fitted with --fit to real f = 8 runs.
-TRUTH = {
+#: Parameters of the synthetic AoR response (deg): "fitted" by --fit (least squares) to the 93
+#: ok f = 8 runs of 2026-12-15 (80-run LHS of the surrogate box, results/real/tables/train.csv,
+#: and the 15 scale-study runs of sets A-E), RMSE 2.6 deg; "hand" set by eye to the first ~30 of
+#: them (RMSE 5.7 deg against all 93), the world the candidate rule was tuned in.
+TRUTHS = {
+    "fitted": {
+        "base": 4.1737,
+        "friction": 42.1134,
+        "k_sliding": 0.0893,
+        "rolling_share": 0.2911,
+        "k_rolling": 0.1125,
+        "cohesion": 39.739,
+        "k_bond": 0.4946,
+        "bond_power": 1.3852,
+        "cohesion_rolling": 0.5147,
+        "restitution": -7.3675,
+        "cap": 75.1256,
+    },
+}
+TRUTHS["hand"] = {
     "base": 18.0,
     "friction": 36.0,
     "k_sliding": 0.25,
@@ -72,10 +92,13 @@ TRUTH = {
     "restitution": -3.0,
     "cap": 76.0,
 }
+TRUTH = dict(TRUTHS["fitted"])
+TRUTH_NAME = ["fitted"]
 
 
-def truth_aor(params: np.ndarray, t: dict = TRUTH) -> np.ndarray:
+def truth_aor(params: np.ndarray, t: dict | None = None) -> np.ndarray:
     """Mean AoR of the synthetic DEM at physical parameters (n, 4)."""
+    t = TRUTH if t is None else t
     p = np.atleast_2d(np.asarray(params, dtype=float))
     e, mu_s, mu_r, bo = p.T
     rolling = 1.0 - np.exp(-mu_r / t["k_rolling"])
@@ -200,8 +223,8 @@ def _train(kind, training, material, tables, train_only, seed, epochs, options, 
     import hashlib
 
     values = {k.split(".", 1)[1]: v for k, v in options.items() if k.startswith(kind + ".")}
-    if training == "today":  # the single best NN; a plain forest
-        values = {"ensemble_size": 1} if kind == "nn" else {"trend": "none"}
+    if training == "today":  # the single best NN at the old step size; a plain forest
+        values = {"ensemble_size": 1, "learning_rate": 0.001} if kind == "nn" else {"trend": "none"}
     if kind == "nn":
         settings = NNSettings.from_values({"epochs": epochs, **values})
     else:
@@ -303,6 +326,7 @@ def run_world(world: int, target: float, arms: dict, epochs: int, out: Path, don
                     truth = truth_aor(cand[list(PARAMETERS)].to_numpy())
                     row = {
                         "world": world,
+                        "truth": TRUTH_NAME[0],
                         "target": target,
                         "arm": arm,
                         "model": kind,
@@ -359,12 +383,15 @@ def run_world(world: int, target: float, arms: dict, epochs: int, out: Path, don
 
 def summary(paths: list[str]) -> str:
     runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
+    runs["truth"] = runs["truth"].fillna("hand") if "truth" in runs else "hand"
     rows = []
-    for (target, arm, model), g in runs.groupby(["target", "arm", "model"], sort=False):
+    groups = runs.groupby(["truth", "target", "arm", "model"], sort=False)
+    for (truth, target, arm, model), g in groups:
         per_world = g.groupby("world").agg(valid=("n_valid", "sum"), tried=("n_candidates", "sum"))
         rate = per_world["valid"] / per_world["tried"]
         rows.append(
             {
+                "truth": truth,
                 "target": target,
                 "arm": arm,
                 "model": model,
@@ -422,6 +449,7 @@ def main() -> None:
         help="extra arm NAME:key=value,... (candidate options; nn.key / rf.key: training)",
     )
     parser.add_argument("--epochs", type=int, default=400, help="NN epochs (default config)")
+    parser.add_argument("--truth", choices=sorted(TRUTHS), default="fitted")
     parser.add_argument("--out", default="results/bench_candidates/runs.jsonl")
     parser.add_argument("--summary", nargs="*", help="summarise JSONL files and exit")
     parser.add_argument("--fit", nargs="*", help="fit TRUTH to real AoR tables and exit")
@@ -435,6 +463,9 @@ def main() -> None:
     import torch
 
     torch.set_num_threads(1)
+    TRUTH.clear()
+    TRUTH.update(TRUTHS[args.truth])
+    TRUTH_NAME[0] = args.truth
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     done = set()
