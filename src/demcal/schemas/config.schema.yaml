@@ -344,7 +344,7 @@ properties:
         type: number
         exclusiveMinimum: 0
         maximum: 2
-        default: 0.2
+        default: 0.15
       max_failure_probability:
         description: >
           Grid points whose failure probability (classifier on the failed and ok runs) exceeds
