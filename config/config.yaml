@@ -1,19 +1,30 @@
-# demcal workflow configuration: what to calibrate, at which heap scale, with which budgets.
-# A reduced budget that finishes on a 2-core laptop (see README); config/paper.yaml has the
-# reference study's. Every key and its default is in workflow/schemas/config.schema.yaml; see config/README.md.
+# demcal workflow configuration: what to calibrate, at which heap scales, with which budgets.
+# A reduced budget that finishes within 30 min on a 2-core machine (see README); config/paper.yaml
+# has the reference study's. Every key and its default is in workflow/schemas/config.schema.yaml;
+# see config/README.md.
 materials: [limestone]
 heap:
-  size_factor: 8   # docs/heap_test.md: smallest f with a seed spread of the AoR <= 1 deg
+  size_factor: 8        # cheap scale of most runs (docs/heap_test.md: seed spread <= 1 deg)
+  reference_scale: 15   # the answer is for the reference study's heap (docs/scale_transfer.md)
 grainlearning:
   attempts: [default]
   samples_per_iteration: 12
   iterations: 4
+  validation_candidates: 4
+  validation_replicates: 2
 surrogate:
-  training_samples: 80
+  # The surrogates also train on every GrainLearning run (56 more rows), so the Latin
+  # hypercube set is smaller than it would be alone.
+  training_samples: 64
   nn_search_size: 12
-  # 64 training rows give 2 batches per epoch: 400 epochs give the ~800 Adam steps that
-  # 50 epochs give on the paper's 600 rows (50 epochs here left the MLP near a constant).
+  # ~85 training rows give 3 batches per epoch: 400 epochs give ~1,200 Adam steps
+  # (50 epochs left the MLP near a constant on so few rows).
   nn_epochs: 400
-  candidates: 8
+  candidates: 6
   replicates: 2
   active_learning_rounds: 1
+reference:
+  combinations: 4       # reference-scale reruns per round, 3 seeds each
+  replicates: 3
+  required: 3
+  rounds: 2

@@ -25,7 +25,10 @@ rule surrogate_training_samples:
 
 rule train_nn:
     input:
-        tables=sur_split_tables,
+        # two inputs: the LHS table is planned even while the GrainLearning checkpoint is
+        # incomplete (a dry run after a density edit shows the training runs)
+        lhs="results/{material}/surrogate/tables/train.csv",
+        gl=lambda w: gl_all_tables(w.material),
         train_only=sur_train_only_tables,
     output:
         model="results/{material}/surrogate/models/{model}_round{r}.pt",
@@ -51,14 +54,17 @@ rule train_nn:
             f" --batch-size {SUR['nn_batch_size']}"
         ),
     shell:
-        "demcal train-nn --material {params.material} --tables {input.tables}"
+        "demcal train-nn --material {params.material} --tables {input.lhs} {input.gl}"
         " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
         " --out-model {output.model} --out-metrics {output.metrics} > {log} 2>&1"
 
 
 rule train_rf:
     input:
-        tables=sur_split_tables,
+        # two inputs: the LHS table is planned even while the GrainLearning checkpoint is
+        # incomplete (a dry run after a density edit shows the training runs)
+        lhs="results/{material}/surrogate/tables/train.csv",
+        gl=lambda w: gl_all_tables(w.material),
         train_only=sur_train_only_tables,
     output:
         model="results/{material}/surrogate/models/{model}_round{r}.joblib",
@@ -81,7 +87,7 @@ rule train_rf:
         seed=lambda w: stable_seed("rf", w.material, w.r),
         options=f"--n-trees {SUR['rf_trees']} --max-depth {SUR['rf_max_depth']}",
     shell:
-        "demcal train-rf --material {params.material} --tables {input.tables}"
+        "demcal train-rf --material {params.material} --tables {input.lhs} {input.gl}"
         " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
         " --out-model {output.model} --out-metrics {output.metrics} > {log} 2>&1"
 
