@@ -259,3 +259,50 @@ def test_bad_candidates_input_writes_nothing(trained, tmp_path, capsys, bad, nam
     assert main(args) == 2
     assert named in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_workflow_options_carry_every_surrogate_key_to_the_cli() -> None:
+    """command_line renders each settings field from a config section; the real parser reads
+    them back as the same settings, and together the commands cover every surrogate key
+    except the workflow's own (enabled, budgets, threads)."""
+    import shlex
+
+    from demcal.cli import build_parser
+    from demcal.schemas import defaults
+    from demcal.surrogate.settings import CandidateSettings, NNSettings, RFSettings
+
+    config = defaults("surrogate")
+    # a non-default value for every key a command reads
+    config.update(
+        nn_search_size=7, nn_ensemble=3, nn_epochs=9, nn_batch_size=16, nn_learning_rate=0.02,
+        nn_trend="linear", rf_trees=50, rf_max_depth=6, rf_min_samples_leaf=2, rf_trend="none",
+        rf_search=True, validation_fraction=0.2, test_fraction=0.1, rf_grid_points=12,
+        candidates=4, candidate_rule="tolerance", pool_probability=0.9, seed_noise=0.5,
+        validation_tolerance=0.7, max_support_distance=0.3, max_failure_probability=0.4,
+        tolerance_fraction=0.01, min_distance=0.1, replicates=3, grid_keep=1000, grid_chunk=512,
+    )  # fmt: skip
+    parser = build_parser(("surrogate",))
+    common = "--material m.yaml --tables t.csv --seed 1 --out-model a --out-metrics b"
+    covered = set()
+    for command, cls, context in (
+        ("train-nn", NNSettings, {}),
+        ("train-rf", RFSettings, {}),
+        ("candidates", CandidateSettings, {"kind": "rf"}),
+    ):
+        base = (
+            "candidates --material m.yaml --kind rf --model x --packing-seed 1 "
+            "--out-candidates a --out-samples b --out-json c"
+            if command == "candidates"
+            else f"{command} {common}"
+        )
+        args = parser.parse_args(shlex.split(f"{base} {cls.command_line(config, **context)}"))
+        keys = cls.schema_keys(**context)
+        values = {field: getattr(args, field) for field in keys}
+        assert cls.from_values(values, **context) == cls.from_values(
+            {field: config[key] for field, key in keys.items()}, **context
+        )
+        assert all(values[field] == config[key] for field, key in keys.items())
+        covered |= set(keys.values())
+    workflow_only = {"enabled", "training_samples", "sampler", "train_threads",
+                     "active_learning_rounds", "nn_grid_points"}  # fmt: skip
+    assert set(config) - covered == workflow_only

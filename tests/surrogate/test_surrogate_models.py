@@ -61,14 +61,18 @@ def test_nn_search_picks_on_validation_and_reports_test_error(data):
 
 def test_nn_ensemble_is_unsure_where_it_has_no_data():
     # a curved response, trained on the half box e_unit < 0.5 only: the members extrapolate the
-    # curve differently on the other half (a linear map they would all extrapolate alike)
+    # curve differently on the other half (a linear map they would all extrapolate alike).
+    # Without the trend: a fitted trend is shared by every member, so the spread sees only the
+    # nets' part (candidates are kept near the data by max_support_distance instead).
     def curved(u):
         return analytic_unit(u) + 6.0 * np.sin(5.0 * u[:, 0]) + 4.0 * u[:, 1] * u[:, 2]
 
     rng = np.random.default_rng(3)
     x = rng.random((300, 4))
     x[:, 0] *= 0.5
-    model, metrics = search_nn(_dataset(x, curved(x)), _nn(search_size=8, ensemble_size=4))
+    model, metrics = search_nn(
+        _dataset(x, curved(x)), _nn(search_size=8, ensemble_size=4, trend="none")
+    )
     assert len(model.members) == 4
     inside, outside = rng.random((500, 4)), rng.random((500, 4))
     inside[:, 0] *= 0.5
@@ -107,6 +111,30 @@ def test_nn_same_seed_same_ensemble(data):
     for x in (data.x_test,):
         assert np.array_equal(a.predict_with_std(x)[1], b.predict_with_std(x)[1])
         assert not np.array_equal(a.predict(x), c.predict(x))
+
+
+def test_the_quadratic_trend_lowers_the_mlp_error_on_a_curved_response():
+    """The nets model the residual of a least-squares quadratic: on a response the quadratic
+    nearly captures, every seed fits far better than the same net on the AoR itself
+    (measured: MAE 0.04-0.08 with the trend, 0.31-0.95 deg without)."""
+    from tests.surrogate.surrogate_helpers import analytic_unit as base
+
+    rng = np.random.default_rng(3)
+    x = rng.random((300, 4))
+    y = base(x) + 6.0 * np.sin(2.0 * x[:, 0]) + 4.0 * x[:, 1] * x[:, 2]
+    for seed in range(3):
+        errors = {
+            trend: np.mean(
+                np.abs(
+                    train_mlp(
+                        x, y, 4, 10, epochs=50, seed=seed, learning_rate=0.01, trend=trend
+                    ).predict(x)
+                    - y
+                )
+            )
+            for trend in ("none", "quadratic")
+        }
+        assert errors["quadratic"] < 0.5 * errors["none"], errors
 
 
 def test_train_mlp_is_seeded(data):

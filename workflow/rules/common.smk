@@ -17,6 +17,7 @@ from demcal.errors import ConfigError
 from demcal.fingerprint import engine_hash
 from demcal.materials import load_material
 from demcal.scale import prior_calibration_target
+from demcal.surrogate.settings import CandidateSettings, NNSettings, RFSettings
 
 
 def fail(message):

@@ -49,10 +49,7 @@ rule train_nn:
             else ""
         ),
         seed=lambda w: stable_seed("nn", w.material, w.r),
-        options=(
-            f"--search-size {SUR['nn_search_size']} --epochs {SUR['nn_epochs']}"
-            f" --batch-size {SUR['nn_batch_size']}"
-        ),
+        options=NNSettings.command_line(SUR),
     shell:
         "demcal train-nn --material {params.material} --tables {input.lhs} {input.gl}"
         " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
@@ -85,7 +82,7 @@ rule train_rf:
             else ""
         ),
         seed=lambda w: stable_seed("rf", w.material, w.r),
-        options=f"--n-trees {SUR['rf_trees']} --max-depth {SUR['rf_max_depth']}",
+        options=RFSettings.command_line(SUR),
     shell:
         "demcal train-rf --material {params.material} --tables {input.lhs} {input.gl}"
         " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
@@ -111,21 +108,17 @@ rule candidates:
         material=material_file,
         depends=material_part("surrogate_ranges", "target"),
         target=calibration_target,
-        grid_points=lambda w: SUR[f"{w.model}_grid_points"],
         exclude=lambda w, input: (
             f"--exclude-tables {' '.join(input.exclude)}" if input.exclude else ""
         ),
         packing_seed=lambda w: stable_seed(
             "validation-packing", w.material, w.model, w.r
         ),
-        options=(
-            f"--k {SUR['candidates']} --tolerance-fraction {SUR['tolerance_fraction']}"
-            f" --min-distance {SUR['min_distance']} --replicates {SUR['replicates']}"
-        ),
+        options=lambda w: CandidateSettings.command_line(SUR, kind=w.model),
     shell:
         "demcal candidates --material {params.material} --kind {wildcards.model}"
         " --model {input.model} --target {params.target}"
-        " --grid-points {params.grid_points} {params.options}"
+        " {params.options}"
         " {params.exclude} --failure-tables {input.failures}"
         " --packing-seed {params.packing_seed} --threads {threads}"
         " --out-candidates {output.candidates} --out-samples {output.samples}"

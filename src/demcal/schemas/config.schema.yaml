@@ -256,6 +256,14 @@ properties:
         exclusiveMinimum: 0
         maximum: 10
         default: 0.01
+      nn_trend:
+        description: >
+          Polynomial trend fitted by least squares before the MLPs, which then model the
+          residuals: 'quadratic' (15 terms, the forest's), 'linear' or 'none' (the default: the
+          MLPs model the AoR itself; a quadratic trend did not validate more candidates).
+        type: string
+        enum: [none, linear, quadratic]
+        default: none
       rf_trees:
         description: Trees of the random forest (their spread is the RF's uncertainty).
         type: integer

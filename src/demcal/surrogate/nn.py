@@ -1,8 +1,12 @@
 """Neural-network surrogate: an ensemble of ReLU MLPs from unit-scaled (e, mu_s, mu_r, Bo) to
 the AoR.
 
-Each network predicts the standardised AoR, z = (AoR - mean) / std (mean and std of the training
-rows), and is trained with Adam on the L1 loss mean |z - z_hat| (the graded metric is the MAE).
+Each network predicts the standardised AoR, or with `nn_trend` the standardised residual of a
+least-squares polynomial trend (`demcal.surrogate.trend`, the forest's), z = (AoR - trend -
+mean) / std (mean and std over the training rows), and is trained with Adam on the L1 loss
+mean |z - z_hat| (the graded metric is the MAE). The default is no trend: on the tables of a
+default run a quadratic trend validated 2 of 6 NN candidates against 4 of 6 without
+(docs/benchmarks.md, "NN candidates").
 The architecture search trains one model per (hidden layers, neurons) pair drawn from
 layers 2..15 x neurons 5..15 on the training part and ranks them by their MAE on the
 validation part; the best `ensemble_size` form the ensemble, except models whose validation
@@ -31,10 +35,11 @@ from demcal.errors import ConfigError
 from demcal.io import write_bytes_atomic
 from demcal.surrogate.dataset import Dataset, regression_metrics
 from demcal.surrogate.settings import NNSettings
+from demcal.surrogate.trend import fit_trend, trend_value
 
 LAYERS = range(2, 16)
 NEURONS = range(5, 16)
-FORMAT = "demcal-nn/2"
+FORMAT = "demcal-nn/3"
 #: Ensemble members have a validation MAE of at most this factor times the best model's, or at
 #: most the best one's + this slack (deg), whichever is larger.
 MEMBER_MAE_FACTOR = 2.0
@@ -58,7 +63,8 @@ def build_mlp(n_inputs: int, layers: int, neurons: int) -> nn.Sequential:
 
 @dataclass
 class NNSurrogate:
-    """A trained MLP with its output scaling; `predict` takes unit-scaled inputs (n, 4)."""
+    """A trained MLP with its output scaling and trend; `predict` takes unit-scaled inputs
+    (n, 4)."""
 
     net: nn.Sequential
     layers: int
@@ -66,11 +72,14 @@ class NNSurrogate:
     y_mean: float
     y_std: float
     init_seed: int
+    trend: str = "none"
+    trend_coef: tuple[float, ...] = (0.0,)
 
     def predict(self, x_unit: np.ndarray) -> np.ndarray:
         with torch.no_grad():
             z = self.net(torch.as_tensor(np.asarray(x_unit, dtype=np.float32)))
-        return z.numpy()[:, 0].astype(np.float64) * self.y_std + self.y_mean
+        residual = z.numpy()[:, 0].astype(np.float64) * self.y_std + self.y_mean
+        return residual + trend_value(x_unit, self.trend, np.asarray(self.trend_coef))
 
 
 @dataclass
@@ -111,6 +120,8 @@ class NNEnsemble:
                         "y_mean": m.y_mean,
                         "y_std": m.y_std,
                         "init_seed": m.init_seed,
+                        "trend": m.trend,
+                        "trend_coef": list(m.trend_coef),
                         "validation_mae": mae,
                     }
                     for m, mae in zip(self.members, self.validation_mae, strict=True)
@@ -137,7 +148,16 @@ def load_nn(path) -> tuple[NNEnsemble, dict]:
         net.load_state_dict(m["state_dict"])
         net.eval()
         members.append(
-            NNSurrogate(net, m["layers"], m["neurons"], m["y_mean"], m["y_std"], m["init_seed"])
+            NNSurrogate(
+                net,
+                m["layers"],
+                m["neurons"],
+                m["y_mean"],
+                m["y_std"],
+                m["init_seed"],
+                m["trend"],
+                tuple(m["trend_coef"]),
+            )
         )
     ensemble = NNEnsemble(
         members,
@@ -157,13 +177,17 @@ def train_mlp(
     batch_size: int = 32,
     seed: int = 0,
     learning_rate: float = 1e-3,
+    trend: str = "none",
 ) -> NNSurrogate:
-    """Train one MLP with Adam on the L1 loss of the standardised AoR; seeded init and batches."""
+    """Train one MLP with Adam on the L1 loss of the standardised residual of the `trend`
+    (fitted here by least squares on the same rows); seeded init and batches."""
     torch.manual_seed(seed)
-    y_mean = float(np.mean(y_train))
-    y_std = float(np.std(y_train)) or 1.0
+    coef = fit_trend(x_train, y_train, trend)
+    residual = np.asarray(y_train, dtype=np.float64) - trend_value(x_train, trend, coef)
+    y_mean = float(np.mean(residual))
+    y_std = float(np.std(residual)) or 1.0
     x = torch.as_tensor(np.asarray(x_train, dtype=np.float32))
-    z = torch.as_tensor(((np.asarray(y_train) - y_mean) / y_std).astype(np.float32))[:, None]
+    z = torch.as_tensor(((residual - y_mean) / y_std).astype(np.float32))[:, None]
     net = build_mlp(x.shape[1], layers, neurons)
     # fused: one update kernel for all tensors; ~3x faster than the per-tensor loop on these
     # tiny CPU nets, where the step is pure overhead
@@ -180,7 +204,9 @@ def train_mlp(
             loss.backward()
             optimiser.step()
     net.eval()
-    return NNSurrogate(net, layers, neurons, y_mean, y_std, seed)
+    return NNSurrogate(
+        net, layers, neurons, y_mean, y_std, seed, trend, tuple(float(c) for c in coef)
+    )
 
 
 def search_plan(search_size: int, seed: int) -> list[tuple[int, int, int]]:
@@ -246,6 +272,7 @@ def search_nn(
         "epochs": settings.epochs,
         "batch_size": settings.batch_size,
         "learning_rate": settings.learning_rate,
+        "trend": settings.trend,
     }
     plan = search_plan(settings.search_size, seed)
     if threads == 1:

@@ -31,33 +31,13 @@ from demcal.io import write_bytes_atomic
 from demcal.parameters import PARAMETERS
 from demcal.surrogate.dataset import Dataset, regression_metrics
 from demcal.surrogate.settings import RFSettings
+from demcal.surrogate.trend import fit_trend, trend_features
 
 FORMAT = "demcal-rf/2"
 #: Hyperparameters tried by the optional search on the validation part (0 = unlimited depth).
 SEARCH_GRID = {"max_depth": [0, 12, 8], "min_samples_leaf": [1, 2, 4]}
 #: Points per block of the per-tree predictions (bounds their memory: trees x block floats).
 TREE_BLOCK = 8192
-TRENDS = ("none", "linear", "quadratic")
-
-
-def trend_features(x_unit: np.ndarray, trend: str) -> np.ndarray:
-    """Design matrix of the trend: 1, x_i (linear), and x_i x_j for i <= j (quadratic)."""
-    x = np.asarray(x_unit, dtype=np.float64).reshape(-1, 4)
-    columns = [np.ones(len(x))]
-    if trend in ("linear", "quadratic"):
-        columns += [x[:, i] for i in range(4)]
-    if trend == "quadratic":
-        columns += [x[:, i] * x[:, j] for i in range(4) for j in range(i, 4)]
-    return np.stack(columns, axis=1)
-
-
-def fit_trend(x_unit: np.ndarray, y: np.ndarray, trend: str) -> np.ndarray:
-    """Least-squares coefficients of the trend (a tiny ridge keeps them defined when the
-    training part is smaller than the number of terms)."""
-    design = trend_features(x_unit, trend)
-    ridge = 1e-6 * len(y) * np.eye(design.shape[1])
-    ridge[0, 0] = 0.0  # the intercept is not shrunk
-    return np.linalg.solve(design.T @ design + ridge, design.T @ np.asarray(y, dtype=float))
 
 
 @dataclass

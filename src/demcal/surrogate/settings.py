@@ -59,6 +59,19 @@ class _Settings:
         settings.check(source, name)
         return settings
 
+    @classmethod
+    def command_line(cls, section_values: Mapping[str, object], **context) -> str:
+        """Every field as a command-line option with its value from `section_values` (the
+        workflow's `surrogate:` config), so that no config key is left out of a job."""
+        parts = []
+        for field, key in cls.schema_keys(**context).items():
+            value = section_values[key]
+            if isinstance(value, bool):
+                parts.append(option_name(field) if value else "--no-" + option_name(field)[2:])
+            else:
+                parts.append(f"{option_name(field)} {value}")
+        return " ".join(parts)
+
     def check(self, source: object, name: Callable[[str], str]) -> None:
         """Checks involving more than one field (ConfigError)."""
 
@@ -85,6 +98,7 @@ class NNSettings(_Settings):
     epochs: int
     batch_size: int
     learning_rate: float
+    trend: str
     validation_fraction: float
     test_fraction: float
 
@@ -94,6 +108,7 @@ class NNSettings(_Settings):
         "epochs": "nn_epochs",
         "batch_size": "nn_batch_size",
         "learning_rate": "nn_learning_rate",
+        "trend": "nn_trend",
         "validation_fraction": "validation_fraction",
         "test_fraction": "test_fraction",
     }
