@@ -182,7 +182,8 @@ def train_mlp(
     """Train one MLP with Adam on the L1 loss of the standardised residual of the `trend`
     (fitted here by least squares on the same rows); seeded init and batches."""
     torch.manual_seed(seed)
-    coef = fit_trend(x_train, y_train, trend)
+    # no trend: a zero intercept, so the nets see the AoR itself, bit for bit
+    coef = np.zeros(1) if trend == "none" else fit_trend(x_train, y_train, trend)
     residual = np.asarray(y_train, dtype=np.float64) - trend_value(x_train, trend, coef)
     y_mean = float(np.mean(residual))
     y_std = float(np.std(residual)) or 1.0
