@@ -61,13 +61,14 @@ try:
     from demcal.dem import contact, integrate, neighbours, pairs  # noqa: E402, F401
     from demcal.dem.model import ContactModel  # noqa: E402
     from demcal.dem.simulation import Energies, Simulation, StepOutcome, warm_up  # noqa: E402
-    from demcal.dem.walls import Casing, Pedestal, Plane, Walls  # noqa: E402
+    from demcal.dem.walls import Casing, Drum, Pedestal, Plane, Walls  # noqa: E402
 finally:
     numba.config.CACHE_DIR = _previous
 
 __all__ = [
     "Casing",
     "ContactModel",
+    "Drum",
     "Energies",
     "Pedestal",
     "Plane",

@@ -27,7 +27,7 @@ from numba import njit
 
 from demcal.dem.model import GAMMA, GAMMA_R, GAMMA_T, K_R, K_T, K
 from demcal.dem.pairs import pair_rows
-from demcal.dem.walls import CASING, PLANE
+from demcal.dem.walls import CASING, DRUM, PLANE
 
 ZERO3 = (0.0, 0.0, 0.0)
 
@@ -79,9 +79,14 @@ def spring(h, n, u, p, kk, gg, cap, dt):
 def wall_contact(px, py, pz, kind, g0, g1, g2, g3, g4, g5):
     """Distance from the centre (px, py, pz) to the nearest point of a wall, and the unit
     normal n from that point to the centre. Plane: point (g0, g1, g2), normal (g3, g4, g5);
-    pedestal / casing: radius g0."""
+    pedestal / casing: radius g0; drum: radius g0, axis parallel to y through (x, z) = (g1, g2)."""
     if kind == PLANE:
         return (px - g0) * g3 + (py - g1) * g4 + (pz - g2) * g5, (g3, g4, g5)
+    if kind == DRUM:
+        sx, sz = px - g1, pz - g2
+        rho = math.sqrt(sx * sx + sz * sz)
+        ex, ez = (sx / rho, sz / rho) if rho > 0.0 else (1.0, 0.0)
+        return g0 - rho, (-ex, 0.0, -ez)
     rho = math.sqrt(px * px + py * py)
     ex, ey = (px / rho, py / rho) if rho > 0.0 else (1.0, 0.0)
     if kind == CASING:

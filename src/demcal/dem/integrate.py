@@ -29,21 +29,26 @@ from numba import njit, prange
 from demcal.dem.contact import consts, wall_contact, wall_law
 from demcal.dem.model import K_R, K_T, K
 from demcal.dem.pairs import NoAliasCompiler, pair_rows
-from demcal.dem.walls import CASING, PEDESTAL
+from demcal.dem.walls import CASING, DRUM, PEDESTAL
 
 DONE, REBUILD, OVERLAP, NONFINITE = 0, 1, 2, 3
 U1, U2, U3 = np.uint64(1), np.uint64(2), np.uint64(3)  # unsigned index arithmetic
 
 
 @njit(cache=True, inline="always")
-def _surely_apart(px, py, pz, ri, kind, radius):
-    """Cheap test that a particle cannot touch a pedestal (centre at least r above the top face)
-    or the casing (centre at least r inside), before the square roots of wall_contact."""
+def _surely_apart(px, py, pz, ri, kind, g0, g1, g2):
+    """Cheap test that a particle cannot touch a pedestal (centre at least r above the top face),
+    the casing or the drum (centre at least r inside), before the square roots of wall_contact.
+    g0, g1, g2: the first three numbers of the wall's geometry (radius, drum centre x, z)."""
     if kind == PEDESTAL:
         return pz >= ri
     if kind == CASING:
-        inner = radius - ri
+        inner = g0 - ri
         return inner > 0.0 and px * px + py * py <= inner * inner
+    if kind == DRUM:
+        inner = g0 - ri
+        sx, sz = px - g1, pz - g2
+        return inner > 0.0 and sx * sx + sz * sz <= inner * inner
     return False
 
 
@@ -59,7 +64,7 @@ def _walls_of(i, px, py, pz, ri, vi, wi, pi, qi, kind, geo, mu, wxt, wxr, c, dt)
         b = (i * n_walls + np.uint64(wall)) * U3
         touching = False
         dist, n = 0.0, (0.0, 0.0, 1.0)
-        if not _surely_apart(px, py, pz, ri, kind[wall], geo[wall, 0]):
+        if not _surely_apart(px, py, pz, ri, kind[wall], geo[wall, 0], geo[wall, 1], geo[wall, 2]):
             dist, n = wall_contact(
                 px,
                 py,
@@ -81,14 +86,26 @@ def _walls_of(i, px, py, pz, ri, vi, wi, pi, qi, kind, geo, mu, wxt, wxr, c, dt)
                 if wxr[q] != 0.0:
                     wxr[q] = 0.0
             continue
+        vr, wr, pr, qr = vi, wi, pi, qi
+        if kind[wall] == DRUM and geo[wall, 3] != 0.0:
+            # The contact law in the drum's frame: subtract the wall's rigid motion at the
+            # centre, Omega x (x_i - axis) with Omega = (0, omega, 0), and Omega itself. Its
+            # velocity field is linear, so the contact point sees v_rel = v_i + w_i x (-a n)
+            # - Omega x (contact - axis), and the rolling velocity w_i - Omega (walls.Drum).
+            om = geo[wall, 3]
+            ux, uz = om * (pz - geo[wall, 2]), -om * (px - geo[wall, 1])
+            vr = (vi[0] - ux, vi[1], vi[2] - uz)
+            pr = (pi[0] - ux, pi[1], pi[2] - uz)
+            wr = (wi[0], wi[1] - om, wi[2])
+            qr = (qi[0], qi[1] - om, qi[2])
         _, force, ti, ht, hr, ratio = wall_law(
             dist,
             n,
             ri,
-            vi,
-            wi,
-            pi,
-            qi,
+            vr,
+            wr,
+            pr,
+            qr,
             (wxt[b], wxt[b + U1], wxt[b + U2]),
             (wxr[b], wxr[b + U1], wxr[b + U2]),
             c,
@@ -163,7 +180,9 @@ def wall_pass(
         moved |= np.int64(ex * ex + ey * ey + ez * ez > half_skin2)
         near = False
         for wall in range(n_walls):
-            if not _surely_apart(px, py, pz, ri, kind[wall], geo[wall, 0]):
+            if not _surely_apart(
+                px, py, pz, ri, kind[wall], geo[wall, 0], geo[wall, 1], geo[wall, 2]
+            ):
                 near = True
         if not near:
             if wlive[i] != 0:

@@ -11,6 +11,7 @@ True
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -21,7 +22,7 @@ import numpy as np
 
 from demcal.dem import integrate, neighbours
 from demcal.dem.model import ContactModel
-from demcal.dem.walls import Casing, Pedestal, Walls, pack_walls
+from demcal.dem.walls import Casing, Drum, Pedestal, Walls, pack_walls
 from demcal.errors import ConfigError
 
 _MAX_CELLS_PER_PARTICLE = 4
@@ -228,6 +229,17 @@ class Simulation:
         self._kind, self._geo, self._mu = pack_walls(self._walls)
         self._wxt = np.ascontiguousarray(self._wxt[:, keep])
         self._wxr = np.ascontiguousarray(self._wxr[:, keep])
+        self._forces_stale = True
+
+    def set_drum_speed(self, angular_velocity: float) -> None:
+        """Set the drum's angular velocity omega (rad/s about +y, see `walls.Drum`); the contact
+        history is kept, so a bed at rest starts turning with the drum."""
+        index = [k for k, wall in enumerate(self._walls) if isinstance(wall, Drum)]
+        if not index:
+            raise ConfigError("<Simulation>", "drum", None, "a Drum wall (Walls(drum=...))")
+        for k in index:
+            self._walls[k] = dataclasses.replace(self._walls[k], angular_velocity=angular_velocity)
+        self._kind, self._geo, self._mu = pack_walls(self._walls)
         self._forces_stale = True
 
     def set_deletion_plane(self, z: float | None) -> None:

@@ -1,4 +1,5 @@
-"""Analytic walls: planes, the solid pedestal cylinder and the casing (inside of a cylinder)."""
+"""Analytic walls: planes, the solid pedestal cylinder, the casing (inside of a cylinder) and the
+rotating drum (inside of a cylinder with a horizontal axis, turning about it)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 
 from demcal.errors import ConfigError
 
-PLANE, PEDESTAL, CASING = 0, 1, 2
+PLANE, PEDESTAL, CASING, DRUM = 0, 1, 2, 3
 
 
 def _nonneg(owner: str, key: str, value: float) -> None:
@@ -70,26 +71,63 @@ class Casing:
 
 
 @dataclass(frozen=True)
+class Drum:
+    """Inside of a cylinder of `radius` whose axis is parallel to y through (x, z) = `centre`,
+    infinitely long, turning about +y at `angular_velocity` omega (rad/s; omega > 0 turns x
+    towards -z, i.e. the bottom of the drum moves towards -x).
+
+    The wall is a rigid body: its velocity at a point s is Omega x (s - axis), Omega = (0,
+    omega, 0), and its angular velocity Omega enters the rolling velocity. The contact law sees
+    the particle's velocities relative to that motion (v - Omega x (x_i - axis), w - Omega),
+    which gives exactly the relative velocity at the contact point (physics.md) for sliding,
+    rolling and the dashpots. With omega = 0 it is a plain static wall.
+    """
+
+    radius: float
+    angular_velocity: float = 0.0
+    centre: tuple[float, float] = (0.0, 0.0)
+    sliding_friction: float = 0.0
+    rolling_friction: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.radius, int | float) and self.radius > 0):
+            raise ConfigError("<Drum>", "radius", self.radius, "a number > 0")
+        w = self.angular_velocity
+        if not (isinstance(w, int | float) and math.isfinite(w)):
+            raise ConfigError("<Drum>", "angular_velocity", w, "a finite number (rad/s)")
+        c = np.asarray(self.centre, dtype=float)
+        if c.shape != (2,) or not np.isfinite(c).all():
+            raise ConfigError("<Drum>", "centre", self.centre, "a finite (x, z) pair")
+        _nonneg("Drum", "sliding_friction", self.sliding_friction)
+        _nonneg("Drum", "rolling_friction", self.rolling_friction)
+
+
+@dataclass(frozen=True)
 class Walls:
     """All walls of a simulation. Each wall has its own friction and contact history."""
 
     planes: tuple[Plane, ...] = ()
     pedestal: Pedestal | None = None
     casing: Casing | None = None
+    drum: Drum | None = None
 
-    def all(self) -> list[Plane | Pedestal | Casing]:
-        """Walls in kernel order: planes, then the pedestal, then the casing."""
+    def all(self) -> list[Plane | Pedestal | Casing | Drum]:
+        """Walls in kernel order: planes, then the pedestal, the casing and the drum."""
         return [
             *self.planes,
             *([self.pedestal] if self.pedestal else []),
             *([self.casing] if self.casing else []),
+            *([self.drum] if self.drum else []),
         ]
 
 
-def pack_walls(walls: list[Plane | Pedestal | Casing]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def pack_walls(
+    walls: list[Plane | Pedestal | Casing | Drum],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Kernel arrays: kind (int64[W]), geometry (float64[W, 6]), friction (float64[W, 2]).
 
-    Geometry: plane = (point, unit normal); pedestal and casing = (radius, 0, ...).
+    Geometry: plane = (point, unit normal); pedestal and casing = (radius, 0, ...); drum =
+    (radius, centre x, centre z, omega, 0, 0).
     """
     kind = np.zeros(len(walls), dtype=np.int64)
     geo = np.zeros((len(walls), 6), dtype=np.float64)
@@ -99,6 +137,9 @@ def pack_walls(walls: list[Plane | Pedestal | Casing]) -> tuple[np.ndarray, np.n
         if isinstance(wall, Plane):
             n = np.asarray(wall.normal, dtype=float)
             kind[w], geo[w, :3], geo[w, 3:] = PLANE, wall.point, n / np.linalg.norm(n)
+        elif isinstance(wall, Drum):
+            kind[w] = DRUM
+            geo[w, :4] = wall.radius, wall.centre[0], wall.centre[1], wall.angular_velocity
         else:
             kind[w], geo[w, 0] = (PEDESTAL if isinstance(wall, Pedestal) else CASING), wall.radius
     return kind, geo, mu
