@@ -35,6 +35,15 @@ def source_hash(*packages: str) -> str:
     return digest.hexdigest()[:16]
 
 
+#: The drum test: the heap's packages (engine, phase runner, insertion) and its own.
+DRUM_PACKAGES = (*ENGINE_PACKAGES, "drum")
+
+
 def engine_hash() -> str:
     """Fingerprint of everything that determines a heap run's numbers."""
     return source_hash(*ENGINE_PACKAGES)
+
+
+def drum_engine_hash() -> str:
+    """Fingerprint of everything that determines a drum run's numbers."""
+    return source_hash(*DRUM_PACKAGES)

@@ -30,16 +30,28 @@ from demcal.io import write_json_atomic
 from demcal.materials import Material
 
 
-def run_key(material: Material, parameters: dict, seed: int, config: HeapConfig) -> str:
+def run_key(
+    material: Material,
+    parameters: dict,
+    seed: int,
+    config: HeapConfig,
+    *,
+    protocol: str = "heap",
+    engine: str | None = None,
+) -> str:
     """sha256 (hex) of the material's physics, the parameters, the seed, the heap settings
     that decide the numbers (all but max_wall_time and snapshot) and the engine hash: two runs
-    with the same key give the same result."""
+    with the same key give the same result.
+
+    Another protocol (the drum) passes its name, its config (anything with `physics_dict()`)
+    and the hash of its code (`engine`, default `fingerprint.engine_hash()`); the name enters
+    the key, so its keys never meet the heap's."""
     payload = {
         "material": material.physics(),
         "parameters": {k: float(v) for k, v in sorted(parameters.items())},
         "seed": int(seed),
-        "heap_config": config.physics_dict(),
-        "engine": fingerprint.engine_hash(),
+        f"{protocol}_config": config.physics_dict(),
+        "engine": engine or fingerprint.engine_hash(),
     }
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
@@ -53,14 +65,14 @@ def reusable(result: dict) -> bool:
     return status != "timeout" or result.get("limit") == "max_sim_time"
 
 
-def lookup(cache_dir: str | Path, key: str) -> dict | None:
+def lookup(cache_dir: str | Path, key: str, reader=read_result) -> dict | None:
     """The stored result for `key`, or None (also for an unreadable or non-reusable entry,
-    which is redone)."""
+    which is redone). `reader(path)` reads and validates an entry (the heap's by default)."""
     path = Path(cache_dir) / f"{key}.json"
     if not path.is_file():
         return None
     try:
-        result = read_result(path)
+        result = reader(path)
     except ResultFileError:
         return None
     return result if reusable(result) else None

@@ -119,8 +119,14 @@ class HeapConfig:
         >>> m / HeapConfig(adhesion_mass="d50_particle").adhesion_reference_mass(1.0, 1.0)
         8.0
         """
-        radius = d50 if self.adhesion_mass == "mercurydpm" else 0.5 * d50
-        return density * 4.0 / 3.0 * np.pi * radius**3
+        return adhesion_reference_mass(self.adhesion_mass, density, d50)
+
+
+def adhesion_reference_mass(adhesion_mass: str, density: float, d50: float) -> float:
+    """m_a of F_max = Bo g m_a (kg): rho 4/3 pi d50^3 for "mercurydpm" (MercuryDPM passes the
+    d50 diameter as a radius), rho pi d50^3 / 6 for "d50_particle"."""
+    radius = d50 if adhesion_mass == "mercurydpm" else 0.5 * d50
+    return density * 4.0 / 3.0 * np.pi * radius**3
 
 
 def defaults() -> dict:

@@ -29,17 +29,21 @@ GRAVITY = 9.81
 logger = logging.getLogger("demcal.heap")
 
 
-class _Stop(Exception):
-    """Ends a run early with a status (timeout or unstable); caught in run_heap_test. `limit`
-    names the limit of a timeout (max_sim_time or max_wall_time)."""
+class Stop(Exception):
+    """Ends a run early with a status (timeout or unstable); caught by the protocol (the heap's
+    run_heap_test, the drum's run_drum_test). `limit` names the limit of a timeout
+    (max_sim_time or max_wall_time)."""
 
     def __init__(self, status: str, reason: str, limit: str | None = None):
         super().__init__(reason)
         self.status, self.reason, self.limit = status, reason, limit
 
 
-class _Run:
-    """Drives one Simulation through the phases, checking energies every check_interval steps."""
+class PhaseRunner:
+    """Drives one Simulation through the phases, checking energies every check_interval steps.
+
+    `config` needs check_interval, rest_ratio, rest_criterion, max_sim_time and max_wall_time
+    (HeapConfig, and the drum's DrumConfig)."""
 
     def __init__(
         self,
@@ -56,14 +60,14 @@ class _Run:
         self.phase, self.phase_start = "fill", 0.0
 
     def advance(self) -> bool:
-        """Integrate one check interval; return whether the bed is at rest. Raises _Stop."""
+        """Integrate one check interval; return whether the bed is at rest. Raises Stop."""
         sim, cfg = self.sim, self.config
         n, t0 = sim.n_particles, time.perf_counter()
         outcome = sim.run(cfg.check_interval)
         self.engine_seconds += time.perf_counter() - t0
         self.particle_steps += n * outcome.steps_done
         if not outcome.ok:
-            raise _Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: {outcome.reason}")
+            raise Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: {outcome.reason}")
         e = sim.energies()
         reference = e.elastic if cfg.rest_criterion == "elastic" else e.potential
         ratio = e.kinetic / reference if reference > 0 else np.inf
@@ -72,9 +76,9 @@ class _Run:
             f"E_kin/E_{cfg.rest_criterion}={ratio:.3e}"
         )
         if not all(np.isfinite([e.kinetic, e.elastic, e.potential])):
-            raise _Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: non-finite energy")
+            raise Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: non-finite energy")
         if sim.time > cfg.max_sim_time:
-            raise _Stop(
+            raise Stop(
                 "timeout",
                 f"{self.phase}: simulated time {sim.time:.4g} s exceeds "
                 f"max_sim_time {cfg.max_sim_time} s",
@@ -82,7 +86,7 @@ class _Run:
             )
         wall = time.perf_counter() - self.wall_start
         if wall > cfg.max_wall_time:
-            raise _Stop(
+            raise Stop(
                 "timeout",
                 f"{self.phase}: wall time {wall:.1f} s exceeds max_wall_time {cfg.max_wall_time} s",
                 "max_wall_time",
@@ -96,6 +100,12 @@ class _Run:
             at_rest = self.advance()
             if at_rest and self.sim.time - self.phase_start >= self.rest_time:
                 return self.sim.time - self.phase_start
+
+
+def error_reason(exc: BaseException) -> str:
+    """The `reason` of an `error` result: type, message and the source line that raised."""
+    where = traceback.extract_tb(exc.__traceback__)[-1]
+    return f"{type(exc).__name__}: {exc} ({Path(where.filename).name}:{where.lineno})"
 
 
 def contact_model(material: Material, parameters: dict, config: HeapConfig):
@@ -226,7 +236,9 @@ def run_heap_test(
         )
         # Rest also needs the free-fall time of the fill height, so a bed that has not yet
         # started to move (E_kin ~ 0 right after insertion or release) is not taken as settled.
-        run = _Run(sim, config, float(np.sqrt(2.0 * packing.height / GRAVITY)), log, wall_start)
+        run = PhaseRunner(
+            sim, config, float(np.sqrt(2.0 * packing.height / GRAVITY)), log, wall_start
+        )
         result["phase"] = "fill"
         result["sim_time"]["fill"] = run.until_rest("fill")
 
@@ -249,15 +261,11 @@ def run_heap_test(
         )
         if config.snapshot and snapshot_dir is not None:
             result["snapshot"] = _write_snapshot(sim, geometry.radius, result, snapshot_dir)
-    except _Stop as stop:
+    except Stop as stop:
         result.update(status=stop.status, reason=stop.reason, limit=stop.limit)
         result["sim_time"][run.phase] = run.sim.time - run.phase_start
     except Exception as exc:  # a failed run is data: record it, do not crash
-        where = traceback.extract_tb(exc.__traceback__)[-1]
-        result.update(
-            status="error",
-            reason=f"{type(exc).__name__}: {exc} ({Path(where.filename).name}:{where.lineno})",
-        )
+        result.update(status="error", reason=error_reason(exc))
     if result["status"] != "ok":
         result.update(aor=None, aor_first=None, aor_profile=None)
     if run is not None:

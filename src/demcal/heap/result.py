@@ -48,34 +48,46 @@ def _number_or_null(value) -> bool:
     )
 
 
-def validate_result(data: object, source: object = "<result>") -> dict:
-    """Check the structure of a result mapping; raise ResultFileError naming `source`."""
+def validate_result(
+    data: object,
+    source: object = "<result>",
+    *,
+    format: str = FORMAT,
+    required: tuple[str, ...] = REQUIRED,
+    phases: tuple[str, ...] = PHASES,
+    aor_fields: tuple[str, ...] = AOR_FIELDS,
+    config_key: str = "heap_config",
+) -> dict:
+    """Check the structure of a result mapping; raise ResultFileError naming `source`.
+
+    The keywords describe another protocol's result with the same conventions (status, reason,
+    limit, AoR fields null unless ok; the drum's `demcal-drum-result/1`)."""
 
     def fail(what: str):
-        raise ResultFileError(f"{source}: not a valid {FORMAT} file: {what}")
+        raise ResultFileError(f"{source}: not a valid {format} file: {what}")
 
     if not isinstance(data, dict):
         fail("top level is not a JSON object")
-    if data.get("format") != FORMAT:
-        fail(f"format is {data.get('format')!r}, expected {FORMAT!r}")
-    missing = [k for k in REQUIRED if k not in data]
+    if data.get("format") != format:
+        fail(f"format is {data.get('format')!r}, expected {format!r}")
+    missing = [k for k in required if k not in data]
     if missing:
         fail(f"missing fields {', '.join(missing)}")
     if data["status"] not in STATUSES:
         fail(f"status {data['status']!r} is not one of {', '.join(STATUSES)}")
-    if data["phase"] not in PHASES:
-        fail(f"phase {data['phase']!r} is not one of {', '.join(PHASES)}")
+    if data["phase"] not in phases:
+        fail(f"phase {data['phase']!r} is not one of {', '.join(phases)}")
     params = data["parameters"]
     if not isinstance(params, dict) or any(
         not _number_or_null(params.get(p, "x")) or params.get(p) is None for p in PARAMETERS
     ):
         fail(f"parameters must hold numbers for {', '.join(PARAMETERS)}")
-    for key in AOR_FIELDS:
+    for key in aor_fields:
         if not _number_or_null(data[key]):
             fail(f"{key} must be a number or null")
     if data["status"] == "ok" and data["aor"] is None:
         fail("status ok without an aor")
-    if data["status"] != "ok" and any(data[k] is not None for k in AOR_FIELDS):
+    if data["status"] != "ok" and any(data[k] is not None for k in aor_fields):
         fail(f"status {data['status']} with an AoR value")
     for key in ("particles_inserted", "particles_kept"):
         if not isinstance(data[key], int) or isinstance(data[key], bool) or data[key] < 0:
@@ -87,13 +99,14 @@ def validate_result(data: object, source: object = "<result>") -> dict:
         fail("startup_time must be a number")
     if not isinstance(data["sim_time"], dict) or "total" not in data["sim_time"]:
         fail("sim_time must be a mapping with a 'total'")
-    if not isinstance(data["heap_config"], dict) or not isinstance(data["material"], dict):
-        fail("heap_config and material must be mappings")
+    if not isinstance(data[config_key], dict) or not isinstance(data["material"], dict):
+        fail(f"{config_key} and material must be mappings")
     return data
 
 
-def read_result(path: str | Path) -> dict:
-    """Read and validate one run result; ResultFileError names the file on any defect."""
+def read_result(path: str | Path, validate=validate_result) -> dict:
+    """Read and validate one run result (`validate(data, path)`, the heap's by default);
+    ResultFileError names the file on any defect."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -103,4 +116,4 @@ def read_result(path: str | Path) -> dict:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ResultFileError(f"{path}: truncated or garbled JSON ({exc})") from None
-    return validate_result(data, path)
+    return validate(data, path)

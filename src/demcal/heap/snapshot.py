@@ -77,29 +77,7 @@ def write_side_view(
     title: str = "",
 ) -> None:
     """PNG side view (x-z projection, circles to scale) with the AoR cone and the surface fit."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.collections import EllipseCollection
-
-    fig, ax = plt.subplots(figsize=(7, 3.6), dpi=130)
-    scale = 1e3  # millimetres on the axes
-    order = np.argsort(positions[:, 1])  # draw back to front
-    d = 2.0 * radii[order] * scale
-    ax.add_collection(
-        EllipseCollection(
-            d,
-            d,
-            np.zeros_like(d),
-            units="xy",
-            offsets=positions[order][:, [0, 2]] * scale,
-            offset_transform=ax.transData,
-            facecolors="#c9a66b",
-            edgecolors="#6b4f2a",
-            linewidths=0.2,
-        )
-    )
+    fig, ax, scale = side_view_axes(positions, radii, figsize=(7, 3.6))
     x = np.linspace(-radius, radius, 201)
     if aor is not None:
         # The cone of base radius R whose centre of mass matches: height R tan(aor).
@@ -137,6 +115,42 @@ def write_side_view(
     ax.set_ylabel("z (mm)")
     ax.set_title(title, fontsize=9)
     ax.legend(loc="upper right", fontsize=7)
+    save_png(fig, path)
+
+
+def side_view_axes(positions: np.ndarray, radii: np.ndarray, figsize: tuple[float, float]):
+    """A matplotlib figure with the spheres drawn to scale in the x-z plane (millimetres, back
+    to front along y): (figure, axes, scale from metres to the axes' units)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import EllipseCollection
+
+    fig, ax = plt.subplots(figsize=figsize, dpi=130)
+    scale = 1e3  # millimetres on the axes
+    order = np.argsort(positions[:, 1])  # draw back to front
+    d = 2.0 * radii[order] * scale
+    ax.add_collection(
+        EllipseCollection(
+            d,
+            d,
+            np.zeros_like(d),
+            units="xy",
+            offsets=positions[order][:, [0, 2]] * scale,
+            offset_transform=ax.transData,
+            facecolors="#c9a66b",
+            edgecolors="#6b4f2a",
+            linewidths=0.2,
+        )
+    )
+    return fig, ax, scale
+
+
+def save_png(fig, path: str | Path) -> None:
+    """Write a figure as PNG atomically and close it."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")

@@ -49,6 +49,7 @@ def prepare(
     run: object = None,
     source: object = "command line",
     key_name: Callable[[str], str] = str,
+    make_config: Callable | None = None,
 ) -> HeapJob:
     """Validate a heap job's inputs; the first problem raises one ConfigError.
 
@@ -56,10 +57,14 @@ def prepare(
     sample file `samples` (never both). `settings` are heap settings (any keys of the config
     schema's `heap:` section, plus `snapshot`; missing ones take the defaults). Errors about the
     settings, parameters and seed name `source` and `key_name(key)` (e.g. a CLI option); errors
-    in a sample file name that file and `run <i>: <column>`.
+    in a sample file name that file and `run <i>: <column>`. `make_config(settings, source,
+    key_name)` builds another protocol's config instead of a HeapConfig (the drum's).
     """
     job_material = load_material(material)
-    config = HeapConfig(**check_settings(settings, source, key_name))
+    if make_config is None:
+        config = HeapConfig(**check_settings(settings, source, key_name))
+    else:
+        config = make_config(settings, source, key_name)
     given = {} if parameters is None else {k: v for k, v in parameters.items() if v is not None}
     if samples is not None:
         extra = [*given, *(["seed"] if seed is not None else [])]
