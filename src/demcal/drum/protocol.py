@@ -1,0 +1,249 @@
+"""The rotating-drum test (dynamic angle of repose), after MercuryDPM's CalibrationDrum: insert,
+settle at rest, rotate until the signal is steady, measure.
+
+>>> from demcal.materials import load_material
+>>> material = load_material("config/materials/limestone.yaml")
+>>> params = dict(restitution=0.5, sliding_friction=0.5, rolling_friction=0.1, bond_number=0)
+>>> result = run_drum_test(material, params, seed=1, config=DrumConfig(size_factor=6))
+>>> result["status"], result["aor"] > 0  # doctest: +SKIP
+('ok', True)
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from demcal import __version__, fingerprint
+from demcal.drum.config import DrumConfig
+from demcal.drum.measure import aor_center_of_mass, aor_surface, steady_start, window_means
+from demcal.drum.result import FORMAT
+from demcal.heap.config import validate_parameters
+from demcal.heap.geometry import HeapGeometry, insert_particles
+from demcal.heap.protocol import (
+    GRAVITY,
+    PhaseRunner,
+    Stop,
+    contact_model,
+    error_reason,
+    warm_up_engine,
+)
+from demcal.materials import Material
+from demcal.materials.psd import PSD
+
+logger = logging.getLogger("demcal.drum")
+
+
+@dataclass(frozen=True)
+class DrumGeometry:
+    """Drum radius max(f d50, 4 r_max) and depth max(0.3 f d50, 2.4 r_max) (metres), i.e.
+    MercuryDPM's relDrumRadius = f and relDrumWidth = 0.3 f (15 and 4.5 at f = 15)."""
+
+    radius: float
+    depth: float
+
+    @classmethod
+    def from_psd(cls, psd: PSD, size_factor: float) -> DrumGeometry:
+        r_max = 0.5 * psd.d_max
+        return cls(
+            radius=max(size_factor * psd.d50, 4.0 * r_max),
+            depth=max(0.3 * size_factor * psd.d50, 2.4 * r_max),
+        )
+
+    def angular_velocity(self, froude: float) -> float:
+        """omega = Fr sqrt(g / R) (rad/s, about +y)."""
+        return froude * math.sqrt(GRAVITY / self.radius)
+
+
+def insert_in_drum(psd: PSD, geometry: DrumGeometry, fill_fraction: float, seed: int):
+    """Random sequential insertion (the heap's `insert_particles`) of a solid volume
+    fill_fraction * pi R^2 depth into the drum: the heap's casing of radius R and height depth,
+    turned so that its axis is the drum's (heap (x, y, z) -> drum (x, z - depth / 2, y)).
+    Returns (positions, radii, depth reached: raised by 5 % steps if insertion stalled)."""
+    packing = insert_particles(
+        psd, HeapGeometry(radius=geometry.radius, height=geometry.depth), fill_fraction, seed
+    )
+    p = packing.positions
+    positions = np.column_stack([p[:, 0], p[:, 2] - 0.5 * packing.height, p[:, 1]])
+    return positions, packing.radii, packing.height
+
+
+def _walls(geometry: DrumGeometry, depth: float, mu_s: float, mu_r: float):
+    from demcal.dem import Drum, Plane, Walls
+
+    half = 0.5 * depth
+    return Walls(
+        planes=(
+            Plane(point=(0.0, -half, 0.0), normal=(0.0, 1.0, 0.0)),  # frictionless end walls
+            Plane(point=(0.0, half, 0.0), normal=(0.0, -1.0, 0.0)),
+        ),
+        drum=Drum(
+            radius=geometry.radius,
+            angular_velocity=0.0,
+            sliding_friction=max(1.0, mu_s),
+            rolling_friction=max(1.0, mu_r),
+        ),
+    )
+
+
+def run_drum_test(
+    material: Material,
+    parameters: dict,
+    seed: int,
+    config: DrumConfig | None = None,
+    log: Callable[[str], None] | None = None,
+    snapshot_dir: str | Path | None = None,
+) -> dict:
+    """Run one drum test and return its result mapping (format demcal-drum-result/1).
+
+    Contact model: the heap test's (`heap.protocol.contact_model`); drum wall friction
+    max(1, mu_s), max(1, mu_r) (the pedestal's rule), end walls frictionless. Phases: settle
+    (drum at rest, until E_kin < rest_ratio E_ref and at least the free-fall time of the drum
+    diameter), rotate (omega = Fr sqrt(g / R); the AoR sampled every check_interval steps in
+    windows of steady_window revolutions, until two successive window means differ by less
+    than steady_tolerance), measure (until measure_windows windows from the first of that
+    pair are complete; `aor` is their mean). Timeouts, blow-ups and exceptions become statuses
+    `timeout`, `unstable`, `error`; only invalid parameters raise ConfigError.
+    """
+    config = config or DrumConfig()
+    params = validate_parameters(parameters)
+    log = log or logger.info
+    psd = material.psd
+    geometry = DrumGeometry.from_psd(psd, config.size_factor)
+    omega = geometry.angular_velocity(config.froude)
+    dt = material.collision_time * config.dt_fraction
+    wall_start = time.perf_counter()
+    result = {
+        "format": FORMAT,
+        "status": "ok",
+        "reason": "",
+        "limit": None,
+        "phase": "insert",
+        "parameters": params,
+        "seed": int(seed),
+        "aor": None,
+        "aor_std": None,
+        "aor_profile": None,
+        "aor_windows": [],
+        "steady_time": None,
+        "particles_inserted": 0,
+        "particles_kept": 0,
+        "sim_time": {"settle": 0.0, "rotate": 0.0, "measure": 0.0, "total": 0.0},
+        "revolutions": 0.0,
+        "wall_time": 0.0,
+        "particle_timesteps_per_second": 0.0,
+        "startup_time": 0.0,
+        "steps": 0,
+        "time_step": dt,
+        "geometry": {
+            "drum_radius": geometry.radius,
+            "drum_depth": geometry.depth,
+            "angular_velocity": omega,
+            "d50": psd.d50,
+            "d_num50": psd.d_num50,
+            "d_min": psd.d_min,
+            "d_max": psd.d_max,
+        },
+        "material": {"name": material.name, "path": material.path},
+        "drum_config": config.as_dict(),
+        "demcal_version": __version__,
+        "engine_hash": fingerprint.drum_engine_hash(),
+    }
+    run = None
+    try:
+        from demcal.dem import Simulation
+
+        result["startup_time"] = warm_up_engine()
+        positions, radii, depth = insert_in_drum(psd, geometry, config.fill_fraction, int(seed))
+        result["particles_inserted"] = len(radii)
+        result["geometry"]["drum_depth"] = depth
+        mu_s, mu_r = params["sliding_friction"], params["rolling_friction"]
+        sim = Simulation(
+            positions,
+            radii,
+            material.density,
+            contact_model(material, params, config),
+            _walls(geometry, depth, mu_s, mu_r),
+            dt,
+            gravity=(0.0, 0.0, -GRAVITY),
+            threads=config.threads,
+            max_overlap_fraction=config.max_overlap_fraction,
+        )
+        fall = math.sqrt(2.0 * 2.0 * geometry.radius / GRAVITY)
+        run = PhaseRunner(sim, config, fall, log, wall_start)
+        result["phase"] = "settle"
+        result["sim_time"]["settle"] = run.until_rest("settle")
+
+        result["phase"] = run.phase = "rotate"
+        sim.set_drum_speed(omega)
+        start = run.phase_start = sim.time
+        period = 2.0 * math.pi / omega
+        size = max(2, math.ceil(config.steady_window * period / (config.check_interval * dt)))
+        aor, profile, steady = [], [], None
+        while steady is None or len(aor) < (steady + config.measure_windows) * size:
+            run.advance()
+            aor.append(aor_center_of_mass(np.asarray(sim.positions), np.asarray(sim.masses)))
+            profile.append(
+                aor_surface(np.asarray(sim.positions), np.asarray(sim.radii), geometry.radius)
+            )
+            if steady is None and len(aor) % size == 0:
+                steady = steady_start(window_means(np.array(aor), size), config.steady_tolerance)
+                if steady is not None:
+                    result["steady_time"] = steady * size * config.check_interval * dt
+                    result["sim_time"]["rotate"] = sim.time - start
+                    result["phase"] = run.phase = "measure"
+                    run.phase_start = sim.time
+        result["sim_time"]["measure"] = sim.time - run.phase_start
+        used = slice(steady * size, (steady + config.measure_windows) * size)
+        means = window_means(np.array(aor[used]), size)
+        surface = [a for a in profile[used] if a is not None]
+        result.update(
+            phase="done",
+            aor=float(np.mean(aor[used])),
+            aor_std=float(np.std(means)),
+            aor_windows=[float(m) for m in window_means(np.array(aor), size)],
+            aor_profile=float(np.mean(surface)) if surface else None,
+        )
+        if config.snapshot and snapshot_dir is not None:
+            result["snapshot"] = _write_snapshot(sim, geometry.radius, result, snapshot_dir)
+    except Stop as stop:
+        result.update(status=stop.status, reason=stop.reason, limit=stop.limit)
+        result["sim_time"][run.phase] = run.sim.time - run.phase_start
+    except Exception as exc:  # a failed run is data: record it, do not crash
+        result.update(status="error", reason=error_reason(exc))
+    if result["status"] != "ok":
+        result.update(aor=None, aor_std=None, aor_profile=None)
+    if run is not None:
+        result["particles_kept"] = int(run.sim.n_particles)
+        result["steps"] = int(run.sim.step_count)
+        result["sim_time"]["total"] = float(run.sim.time)
+        rotating = result["sim_time"]["rotate"] + result["sim_time"]["measure"]
+        result["revolutions"] = rotating * omega / (2.0 * math.pi)
+        if run.engine_seconds > 0:
+            result["particle_timesteps_per_second"] = run.particle_steps / run.engine_seconds
+    result["wall_time"] = time.perf_counter() - wall_start
+    return result
+
+
+def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> dict:
+    from demcal.drum.snapshot import write_drum_view
+    from demcal.heap.snapshot import write_vtp
+
+    directory = Path(directory)
+    positions, radii = np.asarray(sim.positions), np.asarray(sim.radii)
+    write_vtp(directory / "drum.vtp", positions, radii, np.asarray(sim.velocities))
+    p = result["parameters"]
+    title = (
+        f"{result['material']['name']}: e={p['restitution']:g}, "
+        f"mu_s={p['sliding_friction']:g}, mu_r={p['rolling_friction']:g}, "
+        f"Bo={p['bond_number']:g}, seed {result['seed']}, "
+        f"f={result['drum_config']['size_factor']:g}, {len(radii)} particles"
+    )
+    write_drum_view(directory / "drum.png", positions, radii, np.asarray(sim.masses), radius, title)
+    return {"vtk": str(directory / "drum.vtp"), "png": str(directory / "drum.png")}

@@ -1,0 +1,58 @@
+"""PNG view of the drum along its axis (the heap's side view drawing, `heap.snapshot`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from demcal.drum.measure import aor_center_of_mass, surface_fit
+from demcal.heap.snapshot import save_png, side_view_axes
+
+
+def write_drum_view(
+    path: str | Path,
+    positions: np.ndarray,
+    radii: np.ndarray,
+    masses: np.ndarray,
+    drum_radius: float,
+    title: str = "",
+) -> None:
+    """x-z view (looking along the axis) with the drum, the line from the axis through the
+    centre of mass (the primary AoR is its angle from the vertical) and the surface fit."""
+    fig, ax, scale = side_view_axes(positions, radii, figsize=(5.2, 5.2))
+    phi = np.linspace(0.0, 2.0 * np.pi, 361)
+    ax.plot(drum_radius * np.cos(phi) * scale, drum_radius * np.sin(phi) * scale, "k-", lw=1.0)
+    if len(radii):
+        aor = aor_center_of_mass(positions, masses)
+        a = np.radians(aor)
+        ax.plot(
+            [0.0, -np.sin(a) * drum_radius * scale],
+            [0.0, -np.cos(a) * drum_radius * scale],
+            "-",
+            color="#1f4e9c",
+            lw=1.2,
+            label=f"axis to centre of mass: {aor:.1f} deg",
+        )
+    fit = surface_fit(positions, radii, drum_radius)
+    if fit is not None:
+        b0, b1 = fit
+        x = np.linspace(-drum_radius, drum_radius, 201)
+        inside = np.hypot(x, b0 + b1 * x) <= drum_radius
+        ax.plot(
+            x[inside] * scale,
+            (b0 + b1 * x[inside]) * scale,
+            "-",
+            color="#b0302a",
+            lw=1.4,
+            label=f"surface fit: {np.degrees(np.arctan(-b1)):.1f} deg",
+        )
+    lim = 1.08 * drum_radius * scale
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("z (mm)")
+    ax.set_title(title, fontsize=8)
+    ax.legend(loc="upper right", fontsize=7)
+    save_png(fig, path)
