@@ -14,12 +14,13 @@ from demcal import __version__
 from demcal.errors import DemcalError
 
 #: Stage modules contributing subcommands, in the order they appear in `demcal --help`.
-STAGE_MODULES = ("heap", "calibrate", "surrogate", "validation", "scale", "report")
+STAGE_MODULES = ("heap", "drum", "calibrate", "surrogate", "validation", "scale", "report")
 
 #: Which stage module defines each subcommand: a run imports only that module, so a heap job
 #: does not pay for importing torch or scikit-learn (hundreds of jobs start this command).
 COMMAND_MODULES = {
     "heap": "heap",
+    "drum": "drum",
     **dict.fromkeys(
         ("sample", "aggregate", "gl-update", "gl-summary", "gl-candidates"), "calibrate"
     ),

@@ -1,0 +1,108 @@
+"""`demcal drum`: run one rotating-drum test (dynamic angle of repose) and write its result.
+
+Parses the options, calls the drum stage (`demcal.drum.stage.run_or_reuse`: validation, run
+cache, run) and writes the result. Option defaults and ranges are `demcal.drum.config`'s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from demcal.cli.heap import PARAMETER_HELP, _integer, _number
+from demcal.drum.config import SPEC, allowed, defaults
+from demcal.errors import ConfigError
+from demcal.parameters import PARAMETERS
+
+#: DrumConfig field -> CLI option (the help text and range come from drum.config.SPEC).
+SETTING_OPTIONS = {name: "--" + name.replace("_", "-") for name in SPEC}
+OPTIONS = {
+    **SETTING_OPTIONS,
+    **{name: spec[0] for name, spec in PARAMETER_HELP.items()},
+    "seed": "--seed",
+    "samples": "--samples",
+    "run": "--run",
+    "snapshot": "--snapshot",
+}
+_TYPES = {float: _number, int: _integer, str: str}
+
+
+def _option(name: str) -> str:
+    return OPTIONS.get(name, name)
+
+
+def register(subparsers) -> None:
+    default = defaults()
+    p = subparsers.add_parser(
+        "drum",
+        help="run one rotating-drum test (dynamic angle of repose) and write its result JSON",
+        description="Run the drum test of docs/drum_test.md for one parameter combination and "
+        "write the result file (status ok, timeout, unstable or error; exit code 0 for all of "
+        "them). Input errors exit with code 2 and write nothing. Progress lines go to stderr.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--material", required=True, type=Path, metavar="FILE", help="material YAML")
+    p.add_argument("--out", required=True, type=Path, metavar="FILE", help="result JSON to write")
+    g = p.add_argument_group("parameters (give all four and --seed, or --samples and --run)")
+    for name, (option, metavar, text) in PARAMETER_HELP.items():
+        g.add_argument(option, dest=name, type=_number, metavar=metavar, help=text)
+    g.add_argument("--seed", type=_integer, metavar="N", help="packing seed (integer >= 0)")
+    g.add_argument("--samples", type=Path, metavar="FILE.csv", help="sample file")
+    g.add_argument("--run", type=_integer, metavar="I", help="row index `run` in --samples")
+    h = p.add_argument_group("drum test settings")
+    for name, option in SETTING_OPTIONS.items():
+        kind, *_, text = SPEC[name]
+        h.add_argument(
+            option,
+            dest=name,
+            type=_TYPES[kind],
+            default=default[name],
+            metavar=name.split("_")[-1].upper(),
+            help=f"{text} ({allowed(name)})",
+        )
+    p.add_argument(
+        "--snapshot",
+        type=Path,
+        metavar="DIR",
+        help="also write DIR/drum.vtp (VTK PolyData) and DIR/drum.png (view along the axis)",
+    )
+    p.add_argument(
+        "--cache-dir",
+        type=Path,
+        metavar="DIR",
+        help="store of finished results (the heap's run cache, drum keys); ignored with --snapshot",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from demcal.drum.stage import run_or_reuse
+    from demcal.io import write_json_atomic
+
+    if args.out.is_dir():
+        raise ConfigError("command line", "--out", str(args.out), "a file path, not a directory")
+    log = logging.getLogger("demcal.drum")
+    if not args.quiet and not log.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(asctime)s demcal drum: %(message)s"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+    result = run_or_reuse(
+        args.material,
+        {name: getattr(args, name) for name in SETTING_OPTIONS},
+        parameters={name: getattr(args, name) for name in PARAMETERS},
+        seed=args.seed,
+        samples=args.samples,
+        run=args.run,
+        cache_dir=args.cache_dir,
+        snapshot_dir=args.snapshot,
+        log=log.info,
+        source="command line",
+        key_name=_option,
+    )
+    write_json_atomic(args.out, result)
+    log.info(f"{result['status']} aor={result['aor']} reason={result['reason']!r} -> {args.out}")
+    return 0
