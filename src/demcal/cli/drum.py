@@ -7,14 +7,10 @@ cache, run) and writes the result. Option defaults and ranges are `demcal.drum.c
 from __future__ import annotations
 
 import argparse
-import logging
-import sys
 from pathlib import Path
 
-from demcal.cli.heap import PARAMETER_HELP, _integer, _number
+from demcal.cli.heap import PARAMETER_HELP, _integer, _number, run_stage
 from demcal.drum.config import SPEC, allowed, defaults
-from demcal.errors import ConfigError
-from demcal.parameters import PARAMETERS
 
 #: DrumConfig field -> CLI option (the help text and range come from drum.config.SPEC).
 SETTING_OPTIONS = {name: "--" + name.replace("_", "-") for name in SPEC}
@@ -80,29 +76,5 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from demcal.drum.stage import run_or_reuse
-    from demcal.io import write_json_atomic
 
-    if args.out.is_dir():
-        raise ConfigError("command line", "--out", str(args.out), "a file path, not a directory")
-    log = logging.getLogger("demcal.drum")
-    if not args.quiet and not log.handlers:
-        handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter("%(asctime)s demcal drum: %(message)s"))
-        log.addHandler(handler)
-        log.setLevel(logging.INFO)
-    result = run_or_reuse(
-        args.material,
-        {name: getattr(args, name) for name in SETTING_OPTIONS},
-        parameters={name: getattr(args, name) for name in PARAMETERS},
-        seed=args.seed,
-        samples=args.samples,
-        run=args.run,
-        cache_dir=args.cache_dir,
-        snapshot_dir=args.snapshot,
-        log=log.info,
-        source="command line",
-        key_name=_option,
-    )
-    write_json_atomic(args.out, result)
-    log.info(f"{result['status']} aor={result['aor']} reason={result['reason']!r} -> {args.out}")
-    return 0
+    return run_stage(args, run_or_reuse, "drum", SETTING_OPTIONS, _option)

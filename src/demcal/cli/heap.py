@@ -201,20 +201,29 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from demcal.heap.stage import run_or_reuse
+
+    return run_stage(args, run_or_reuse, "heap", SETTING_OPTIONS, _option)
+
+
+def run_stage(args, run_or_reuse, command: str, settings, key_name) -> int:
+    """Shared body of `demcal heap` and `demcal drum`: check --out, log progress to stderr
+    (logger `demcal.<command>`), call the stage's `run_or_reuse` with the parsed options (the
+    settings named in `settings`; errors name options through `key_name`) and write the result
+    atomically. Every input is validated before the (long) run; a ConfigError exits 2 with
+    nothing written."""
     from demcal.io import write_json_atomic
 
-    # Every input is validated before the (long) run; a ConfigError exits 2 with nothing written.
     if args.out.is_dir():
         raise ConfigError("command line", "--out", str(args.out), "a file path, not a directory")
-    log = logging.getLogger("demcal.heap")
+    log = logging.getLogger(f"demcal.{command}")
     if not args.quiet and not log.handlers:
         handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter("%(asctime)s demcal heap: %(message)s"))
+        handler.setFormatter(logging.Formatter(f"%(asctime)s demcal {command}: %(message)s"))
         log.addHandler(handler)
         log.setLevel(logging.INFO)
     result = run_or_reuse(
         args.material,
-        {name: getattr(args, name) for name in SETTING_OPTIONS},
+        {name: getattr(args, name) for name in settings},
         parameters={name: getattr(args, name) for name in PARAMETERS},
         seed=args.seed,
         samples=args.samples,
@@ -223,7 +232,7 @@ def run(args) -> int:
         snapshot_dir=args.snapshot,
         log=log.info,
         source="command line",
-        key_name=_option,
+        key_name=key_name,
     )
     write_json_atomic(args.out, result)
     log.info(f"{result['status']} aor={result['aor']} reason={result['reason']!r} -> {args.out}")

@@ -23,7 +23,7 @@ import numpy as np
 from demcal import __version__, fingerprint
 from demcal.drum.config import DrumConfig
 from demcal.drum.measure import aor_center_of_mass, aor_surface, steady_start, window_means
-from demcal.drum.result import FORMAT
+from demcal.drum.result import AOR_FIELDS, FORMAT
 from demcal.heap.config import validate_parameters
 from demcal.heap.geometry import HeapGeometry, insert_particles
 from demcal.heap.protocol import (
@@ -32,6 +32,8 @@ from demcal.heap.protocol import (
     Stop,
     contact_model,
     error_reason,
+    finish,
+    snapshot_title,
     warm_up_engine,
 )
 from demcal.materials import Material
@@ -217,18 +219,10 @@ def run_drum_test(
         result["sim_time"][run.phase] = run.sim.time - run.phase_start
     except Exception as exc:  # a failed run is data: record it, do not crash
         result.update(status="error", reason=error_reason(exc))
-    if result["status"] != "ok":
-        result.update(aor=None, aor_std=None, aor_profile=None)
     if run is not None:
-        result["particles_kept"] = int(run.sim.n_particles)
-        result["steps"] = int(run.sim.step_count)
-        result["sim_time"]["total"] = float(run.sim.time)
         rotating = result["sim_time"]["rotate"] + result["sim_time"]["measure"]
         result["revolutions"] = rotating * omega / (2.0 * math.pi)
-        if run.engine_seconds > 0:
-            result["particle_timesteps_per_second"] = run.particle_steps / run.engine_seconds
-    result["wall_time"] = time.perf_counter() - wall_start
-    return result
+    return finish(result, run, wall_start, AOR_FIELDS)
 
 
 def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> dict:
@@ -238,12 +232,6 @@ def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> 
     directory = Path(directory)
     positions, radii = np.asarray(sim.positions), np.asarray(sim.radii)
     write_vtp(directory / "drum.vtp", positions, radii, np.asarray(sim.velocities))
-    p = result["parameters"]
-    title = (
-        f"{result['material']['name']}: e={p['restitution']:g}, "
-        f"mu_s={p['sliding_friction']:g}, mu_r={p['rolling_friction']:g}, "
-        f"Bo={p['bond_number']:g}, seed {result['seed']}, "
-        f"f={result['drum_config']['size_factor']:g}, {len(radii)} particles"
-    )
+    title = snapshot_title(result, "drum_config", len(radii))
     write_drum_view(directory / "drum.png", positions, radii, np.asarray(sim.masses), radius, title)
     return {"vtk": str(directory / "drum.vtp"), "png": str(directory / "drum.png")}

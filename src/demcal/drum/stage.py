@@ -11,7 +11,7 @@ from pathlib import Path
 from demcal import fingerprint
 from demcal.drum.config import DrumConfig
 from demcal.heap import cache
-from demcal.heap.stage import prepare
+from demcal.heap.stage import prepare, run_cached
 
 logger = logging.getLogger("demcal.drum")
 
@@ -59,17 +59,6 @@ def run_or_reuse(
         key_name=key_name,
         make_config=DrumConfig.from_settings,
     )
-    log = log or logger.info
-    key = run_key(job)
-    cached = cache_dir is not None and snapshot_dir is None
-    if cached:
-        result = cache.lookup(cache_dir, key, reader=read_result)
-        if result is not None:
-            log(f"finished earlier: result {key} taken from {cache_dir}")
-            return {**result, "material": {"name": job.material.name, "path": job.material.path}}
-    result = run_drum_test(
-        job.material, job.parameters, job.seed, job.config, log=log, snapshot_dir=snapshot_dir
+    return run_cached(
+        job, run_key(job), run_drum_test, cache_dir, snapshot_dir, log or logger.info, read_result
     )
-    if cached:
-        cache.store(cache_dir, key, result)
-    return result

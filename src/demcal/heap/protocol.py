@@ -266,8 +266,14 @@ def run_heap_test(
         result["sim_time"][run.phase] = run.sim.time - run.phase_start
     except Exception as exc:  # a failed run is data: record it, do not crash
         result.update(status="error", reason=error_reason(exc))
+    return finish(result, run, wall_start, ("aor", "aor_first", "aor_profile"))
+
+
+def finish(result: dict, run: PhaseRunner | None, wall_start: float, aor_fields) -> dict:
+    """Close a result: AoR fields null unless ok; particles kept, steps, total simulated time
+    and engine speed from the runner (if the run got that far); wall time since wall_start."""
     if result["status"] != "ok":
-        result.update(aor=None, aor_first=None, aor_profile=None)
+        result.update(dict.fromkeys(aor_fields))
     if run is not None:
         result["particles_kept"] = int(run.sim.n_particles)
         result["steps"] = int(run.sim.step_count)
@@ -278,6 +284,17 @@ def run_heap_test(
     return result
 
 
+def snapshot_title(result: dict, config_key: str, particles: int) -> str:
+    """Title of a snapshot picture: material, parameters, seed, size factor, particles."""
+    p = result["parameters"]
+    return (
+        f"{result['material']['name']}: e={p['restitution']:g}, "
+        f"mu_s={p['sliding_friction']:g}, mu_r={p['rolling_friction']:g}, "
+        f"Bo={p['bond_number']:g}, seed {result['seed']}, "
+        f"f={result[config_key]['size_factor']:g}, {particles} particles"
+    )
+
+
 def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> dict:
     from demcal.heap.snapshot import write_side_view, write_vtp
 
@@ -285,13 +302,7 @@ def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> 
     positions = np.asarray(sim.positions)
     radii = np.asarray(sim.radii)
     write_vtp(directory / "heap.vtp", positions, radii, np.asarray(sim.velocities))
-    p = result["parameters"]
-    title = (
-        f"{result['material']['name']}: e={p['restitution']:g}, "
-        f"mu_s={p['sliding_friction']:g}, mu_r={p['rolling_friction']:g}, "
-        f"Bo={p['bond_number']:g}, seed {result['seed']}, "
-        f"f={result['heap_config']['size_factor']:g}, {len(radii)} particles"
-    )
+    title = snapshot_title(result, "heap_config", len(radii))
     write_side_view(
         directory / "heap.png",
         positions,

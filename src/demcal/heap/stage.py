@@ -132,17 +132,34 @@ def run_or_reuse(
         source=source,
         key_name=key_name,
     )
-    log = log or logger.info
     key = cache.run_key(job.material, job.parameters, job.seed, job.config)
-    if cache_dir is not None and snapshot_dir is None:
-        result = cache.lookup(cache_dir, key)
+    return run_cached(job, key, run_heap_test, cache_dir, snapshot_dir, log or logger.info)
+
+
+def run_cached(
+    job: HeapJob,
+    key: str,
+    runner: Callable,
+    cache_dir: str | Path | None,
+    snapshot_dir: str | Path | None,
+    log: Callable[[str], None],
+    reader: Callable | None = None,
+) -> dict:
+    """The result of a prepared job: from the run cache when it holds `key` (read with
+    `reader`, default the heap's), else `runner(material, parameters, seed, config, log=,
+    snapshot_dir=)` and stored when reusable. With `snapshot_dir`: always run, never stored."""
+    from demcal.heap import cache
+
+    cached = cache_dir is not None and snapshot_dir is None
+    if cached:
+        result = cache.lookup(cache_dir, key, **({"reader": reader} if reader else {}))
         if result is not None:
             log(f"finished earlier: result {key} taken from {cache_dir}")
             # What the material file calls itself may have changed; its physics has not.
             return {**result, "material": {"name": job.material.name, "path": job.material.path}}
-    result = run_heap_test(
+    result = runner(
         job.material, job.parameters, job.seed, job.config, log=log, snapshot_dir=snapshot_dir
     )
-    if cache_dir is not None and snapshot_dir is None:
+    if cached:
         cache.store(cache_dir, key, result)
     return result
