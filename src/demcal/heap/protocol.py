@@ -29,17 +29,21 @@ GRAVITY = 9.81
 logger = logging.getLogger("demcal.heap")
 
 
-class _Stop(Exception):
-    """Ends a run early with a status (timeout or unstable); caught in run_heap_test. `limit`
-    names the limit of a timeout (max_sim_time or max_wall_time)."""
+class Stop(Exception):
+    """Ends a run early with a status (timeout or unstable); caught by the protocol (the heap's
+    run_heap_test, the drum's run_drum_test). `limit` names the limit of a timeout
+    (max_sim_time or max_wall_time)."""
 
     def __init__(self, status: str, reason: str, limit: str | None = None):
         super().__init__(reason)
         self.status, self.reason, self.limit = status, reason, limit
 
 
-class _Run:
-    """Drives one Simulation through the phases, checking energies every check_interval steps."""
+class PhaseRunner:
+    """Drives one Simulation through the phases, checking energies every check_interval steps.
+
+    `config` needs check_interval, rest_ratio, rest_criterion, max_sim_time and max_wall_time
+    (HeapConfig, and the drum's DrumConfig)."""
 
     def __init__(
         self,
@@ -56,14 +60,14 @@ class _Run:
         self.phase, self.phase_start = "fill", 0.0
 
     def advance(self) -> bool:
-        """Integrate one check interval; return whether the bed is at rest. Raises _Stop."""
+        """Integrate one check interval; return whether the bed is at rest. Raises Stop."""
         sim, cfg = self.sim, self.config
         n, t0 = sim.n_particles, time.perf_counter()
         outcome = sim.run(cfg.check_interval)
         self.engine_seconds += time.perf_counter() - t0
         self.particle_steps += n * outcome.steps_done
         if not outcome.ok:
-            raise _Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: {outcome.reason}")
+            raise Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: {outcome.reason}")
         e = sim.energies()
         reference = e.elastic if cfg.rest_criterion == "elastic" else e.potential
         ratio = e.kinetic / reference if reference > 0 else np.inf
@@ -72,9 +76,9 @@ class _Run:
             f"E_kin/E_{cfg.rest_criterion}={ratio:.3e}"
         )
         if not all(np.isfinite([e.kinetic, e.elastic, e.potential])):
-            raise _Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: non-finite energy")
+            raise Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: non-finite energy")
         if sim.time > cfg.max_sim_time:
-            raise _Stop(
+            raise Stop(
                 "timeout",
                 f"{self.phase}: simulated time {sim.time:.4g} s exceeds "
                 f"max_sim_time {cfg.max_sim_time} s",
@@ -82,7 +86,7 @@ class _Run:
             )
         wall = time.perf_counter() - self.wall_start
         if wall > cfg.max_wall_time:
-            raise _Stop(
+            raise Stop(
                 "timeout",
                 f"{self.phase}: wall time {wall:.1f} s exceeds max_wall_time {cfg.max_wall_time} s",
                 "max_wall_time",
@@ -96,6 +100,12 @@ class _Run:
             at_rest = self.advance()
             if at_rest and self.sim.time - self.phase_start >= self.rest_time:
                 return self.sim.time - self.phase_start
+
+
+def error_reason(exc: BaseException) -> str:
+    """The `reason` of an `error` result: type, message and the source line that raised."""
+    where = traceback.extract_tb(exc.__traceback__)[-1]
+    return f"{type(exc).__name__}: {exc} ({Path(where.filename).name}:{where.lineno})"
 
 
 def contact_model(material: Material, parameters: dict, config: HeapConfig):
@@ -226,7 +236,9 @@ def run_heap_test(
         )
         # Rest also needs the free-fall time of the fill height, so a bed that has not yet
         # started to move (E_kin ~ 0 right after insertion or release) is not taken as settled.
-        run = _Run(sim, config, float(np.sqrt(2.0 * packing.height / GRAVITY)), log, wall_start)
+        run = PhaseRunner(
+            sim, config, float(np.sqrt(2.0 * packing.height / GRAVITY)), log, wall_start
+        )
         result["phase"] = "fill"
         result["sim_time"]["fill"] = run.until_rest("fill")
 
@@ -249,17 +261,19 @@ def run_heap_test(
         )
         if config.snapshot and snapshot_dir is not None:
             result["snapshot"] = _write_snapshot(sim, geometry.radius, result, snapshot_dir)
-    except _Stop as stop:
+    except Stop as stop:
         result.update(status=stop.status, reason=stop.reason, limit=stop.limit)
         result["sim_time"][run.phase] = run.sim.time - run.phase_start
     except Exception as exc:  # a failed run is data: record it, do not crash
-        where = traceback.extract_tb(exc.__traceback__)[-1]
-        result.update(
-            status="error",
-            reason=f"{type(exc).__name__}: {exc} ({Path(where.filename).name}:{where.lineno})",
-        )
+        result.update(status="error", reason=error_reason(exc))
+    return finish(result, run, wall_start, ("aor", "aor_first", "aor_profile"))
+
+
+def finish(result: dict, run: PhaseRunner | None, wall_start: float, aor_fields) -> dict:
+    """Close a result: AoR fields null unless ok; particles kept, steps, total simulated time
+    and engine speed from the runner (if the run got that far); wall time since wall_start."""
     if result["status"] != "ok":
-        result.update(aor=None, aor_first=None, aor_profile=None)
+        result.update(dict.fromkeys(aor_fields))
     if run is not None:
         result["particles_kept"] = int(run.sim.n_particles)
         result["steps"] = int(run.sim.step_count)
@@ -270,6 +284,17 @@ def run_heap_test(
     return result
 
 
+def snapshot_title(result: dict, config_key: str, particles: int) -> str:
+    """Title of a snapshot picture: material, parameters, seed, size factor, particles."""
+    p = result["parameters"]
+    return (
+        f"{result['material']['name']}: e={p['restitution']:g}, "
+        f"mu_s={p['sliding_friction']:g}, mu_r={p['rolling_friction']:g}, "
+        f"Bo={p['bond_number']:g}, seed {result['seed']}, "
+        f"f={result[config_key]['size_factor']:g}, {particles} particles"
+    )
+
+
 def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> dict:
     from demcal.heap.snapshot import write_side_view, write_vtp
 
@@ -277,13 +302,7 @@ def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> 
     positions = np.asarray(sim.positions)
     radii = np.asarray(sim.radii)
     write_vtp(directory / "heap.vtp", positions, radii, np.asarray(sim.velocities))
-    p = result["parameters"]
-    title = (
-        f"{result['material']['name']}: e={p['restitution']:g}, "
-        f"mu_s={p['sliding_friction']:g}, mu_r={p['rolling_friction']:g}, "
-        f"Bo={p['bond_number']:g}, seed {result['seed']}, "
-        f"f={result['heap_config']['size_factor']:g}, {len(radii)} particles"
-    )
+    title = snapshot_title(result, "heap_config", len(radii))
     write_side_view(
         directory / "heap.png",
         positions,

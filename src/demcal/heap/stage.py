@@ -49,6 +49,7 @@ def prepare(
     run: object = None,
     source: object = "command line",
     key_name: Callable[[str], str] = str,
+    make_config: Callable | None = None,
 ) -> HeapJob:
     """Validate a heap job's inputs; the first problem raises one ConfigError.
 
@@ -56,10 +57,14 @@ def prepare(
     sample file `samples` (never both). `settings` are heap settings (any keys of the config
     schema's `heap:` section, plus `snapshot`; missing ones take the defaults). Errors about the
     settings, parameters and seed name `source` and `key_name(key)` (e.g. a CLI option); errors
-    in a sample file name that file and `run <i>: <column>`.
+    in a sample file name that file and `run <i>: <column>`. `make_config(settings, source,
+    key_name)` builds another protocol's config instead of a HeapConfig (the drum's).
     """
     job_material = load_material(material)
-    config = HeapConfig(**check_settings(settings, source, key_name))
+    if make_config is None:
+        config = HeapConfig(**check_settings(settings, source, key_name))
+    else:
+        config = make_config(settings, source, key_name)
     given = {} if parameters is None else {k: v for k, v in parameters.items() if v is not None}
     if samples is not None:
         extra = [*given, *(["seed"] if seed is not None else [])]
@@ -127,17 +132,34 @@ def run_or_reuse(
         source=source,
         key_name=key_name,
     )
-    log = log or logger.info
     key = cache.run_key(job.material, job.parameters, job.seed, job.config)
-    if cache_dir is not None and snapshot_dir is None:
-        result = cache.lookup(cache_dir, key)
+    return run_cached(job, key, run_heap_test, cache_dir, snapshot_dir, log or logger.info)
+
+
+def run_cached(
+    job: HeapJob,
+    key: str,
+    runner: Callable,
+    cache_dir: str | Path | None,
+    snapshot_dir: str | Path | None,
+    log: Callable[[str], None],
+    reader: Callable | None = None,
+) -> dict:
+    """The result of a prepared job: from the run cache when it holds `key` (read with
+    `reader`, default the heap's), else `runner(material, parameters, seed, config, log=,
+    snapshot_dir=)` and stored when reusable. With `snapshot_dir`: always run, never stored."""
+    from demcal.heap import cache
+
+    cached = cache_dir is not None and snapshot_dir is None
+    if cached:
+        result = cache.lookup(cache_dir, key, **({"reader": reader} if reader else {}))
         if result is not None:
             log(f"finished earlier: result {key} taken from {cache_dir}")
             # What the material file calls itself may have changed; its physics has not.
             return {**result, "material": {"name": job.material.name, "path": job.material.path}}
-    result = run_heap_test(
+    result = runner(
         job.material, job.parameters, job.seed, job.config, log=log, snapshot_dir=snapshot_dir
     )
-    if cache_dir is not None and snapshot_dir is None:
+    if cached:
         cache.store(cache_dir, key, result)
     return result
