@@ -3,7 +3,7 @@ name: limestone
 description: Eskal 150 limestone powder
 density: 2761              # kg/m^3
 collision_time: 6.8e-5     # s (well below the gravitational time sqrt(d/g))
-measured_aor: 32.0         # degrees, static angle of repose from the heap test
+measured_aor: 33.0         # degrees, static angle of repose from the heap test
 psd:
   kind: table              # cumulative volume distribution, extended linearly to 0 and 100 %
   diameters_um: [97, 138, 194]
