@@ -426,7 +426,8 @@ properties:
           Prior slope b of tan(AoR) = a + b / f (scale study, docs/heap_test.md): the first
           cheap-scale target is atan(tan(measured) + b (1/size_factor - 1/reference_scale)).
           1.6 lies between the slopes measured for the parameter sets nearest 33 deg at f = 15
-          (1.34 for low sliding / high rolling friction, 1.80-2.16 for the frictional ones).
+          (1.47 for low sliding / high rolling friction, 1.89-2.22 for the frictional ones;
+          4.4-4.7 for the adhesive sets).
         type: number
         default: 1.6
       combinations:
