@@ -5,13 +5,14 @@ the run cache (the heap's `cache`, keys of protocol "drum" and the drum's engine
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 
 from demcal import fingerprint
 from demcal.drum.config import DrumConfig
 from demcal.heap import cache
-from demcal.heap.stage import prepare, run_cached
+from demcal.heap import stage as heap_stage
+from demcal.heap.stage import BulkTest
 
 logger = logging.getLogger("demcal.drum")
 
@@ -28,37 +29,14 @@ def run_key(job) -> str:
     )
 
 
-def run_or_reuse(
-    material: str | Path,
-    settings: Mapping,
-    *,
-    parameters: Mapping | None = None,
-    seed: object = None,
-    samples: str | Path | None = None,
-    run: object = None,
-    cache_dir: str | Path | None = None,
-    snapshot_dir: str | Path | None = None,
-    log: Callable[[str], None] | None = None,
-    source: object = "command line",
-    key_name: Callable[[str], str] = str,
-) -> dict:
-    """As `demcal.heap.stage.run_or_reuse`, for the drum test: invalid input raises ConfigError
-    before anything runs; with `snapshot_dir` the run is always computed (drum.vtp, drum.png)
-    and not stored."""
+def run_or_reuse(material: str | Path, settings: Mapping, **inputs) -> dict:
+    """`demcal.heap.stage.run_or_reuse` (the same keyword inputs) for the drum test: invalid
+    input raises ConfigError before anything runs; with `snapshot_dir` the run is always
+    computed (drum.vtp, drum.png) and not stored."""
     from demcal.drum.protocol import run_drum_test
     from demcal.drum.result import read_result
 
-    job = prepare(
-        material,
-        {**settings, "snapshot": snapshot_dir is not None},
-        parameters=parameters,
-        seed=seed,
-        samples=samples,
-        run=run,
-        source=source,
-        key_name=key_name,
-        make_config=DrumConfig.from_settings,
-    )
-    return run_cached(
-        job, run_key(job), run_drum_test, cache_dir, snapshot_dir, log or logger.info, read_result
+    drum = BulkTest(run_drum_test, run_key, DrumConfig.from_settings, read_result)
+    return heap_stage.run_or_reuse(
+        material, settings, log=inputs.pop("log", None) or logger.info, bulk_test=drum, **inputs
     )

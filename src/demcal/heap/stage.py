@@ -97,6 +97,28 @@ def prepare(
     return HeapJob(job_material, params, _seed(seed, source, key_name("seed")), config)
 
 
+@dataclass(frozen=True)
+class BulkTest:
+    """What differs between the bulk tests that share this stage (heap, drum): the protocol
+    `runner(material, parameters, seed, config, log=, snapshot_dir=)`, the run-cache key of a
+    prepared job, the settings -> config builder of `prepare` (None: HeapConfig) and the
+    result-file reader of the cache (None: the heap's)."""
+
+    runner: Callable
+    key: Callable[[HeapJob], str]
+    make_config: Callable | None = None
+    reader: Callable | None = None
+
+
+def _heap_test() -> BulkTest:
+    from demcal.heap import cache
+    from demcal.heap.protocol import run_heap_test
+
+    return BulkTest(
+        run_heap_test, lambda job: cache.run_key(job.material, job.parameters, job.seed, job.config)
+    )
+
+
 def run_or_reuse(
     material: str | Path,
     settings: Mapping,
@@ -110,30 +132,29 @@ def run_or_reuse(
     log: Callable[[str], None] | None = None,
     source: object = "command line",
     key_name: Callable[[str], str] = str,
+    bulk_test: BulkTest | None = None,
 ) -> dict:
     """Validate the inputs (see `prepare`), then return the run's result mapping: from the run
     cache `cache_dir` when it holds this run (docs/heap_test.md, "Run cache"), else computed by
-    `run_heap_test` and stored there when it may be reused (`cache.reusable`). With
-    `snapshot_dir` the run is always computed, writes heap.vtp and heap.png there and is not
-    stored. Invalid input raises ConfigError
-    before anything runs or is written; outcomes of the run (timeout, unstable, error) are
-    returned, never raised."""
-    from demcal.heap import cache
-    from demcal.heap.protocol import run_heap_test
-
-    settings = {**settings, "snapshot": snapshot_dir is not None}
+    the protocol (`run_heap_test`, or `bulk_test`'s) and stored there when it may be reused
+    (`cache.reusable`). With `snapshot_dir` the run is always computed, writes its snapshot
+    there and is not stored. Invalid input raises ConfigError before anything runs or is
+    written; outcomes of the run (timeout, unstable, error) are returned, never raised."""
+    test = bulk_test or _heap_test()
     job = prepare(
         material,
-        settings,
+        {**settings, "snapshot": snapshot_dir is not None},
         parameters=parameters,
         seed=seed,
         samples=samples,
         run=run,
         source=source,
         key_name=key_name,
+        make_config=test.make_config,
     )
-    key = cache.run_key(job.material, job.parameters, job.seed, job.config)
-    return run_cached(job, key, run_heap_test, cache_dir, snapshot_dir, log or logger.info)
+    return run_cached(
+        job, test.key(job), test.runner, cache_dir, snapshot_dir, log or logger.info, test.reader
+    )
 
 
 def run_cached(
