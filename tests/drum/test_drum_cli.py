@@ -20,8 +20,8 @@ PARAMS = [
 @pytest.mark.parametrize(
     "option, value, allowed",
     [
-        ("--froude", "0", "a number > 0 and <= 1"),
-        ("--fill-fraction", "0.5", "a number > 0 and <= 0.3"),
+        ("--froude", "0", "a number in (0.0, 1.0]"),
+        ("--fill-fraction", "0.5", "a number in (0.0, 0.3]"),
         ("--size-factor", "-3", "a number > 0"),
         ("--measure-windows", "1", "an integer >= 2"),
         ("--check-interval", "2.5", "an integer >= 1"),

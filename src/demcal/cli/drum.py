@@ -10,9 +10,9 @@ import argparse
 from pathlib import Path
 
 from demcal.cli.heap import PARAMETER_HELP, _integer, _number, run_stage
-from demcal.drum.config import SPEC, allowed, defaults
+from demcal.drum.config import SPEC, allowed, defaults, python_type
 
-#: DrumConfig field -> CLI option (the help text and range come from drum.config.SPEC).
+#: DrumConfig field -> CLI option (help text and range from src/demcal/schemas/drum.schema.yaml).
 SETTING_OPTIONS = {name: "--" + name.replace("_", "-") for name in SPEC}
 OPTIONS = {
     **SETTING_OPTIONS,
@@ -49,11 +49,11 @@ def register(subparsers) -> None:
     g.add_argument("--run", type=_integer, metavar="I", help="row index `run` in --samples")
     h = p.add_argument_group("drum test settings")
     for name, option in SETTING_OPTIONS.items():
-        kind, *_, text = SPEC[name]
+        text = " ".join(SPEC[name]["description"].split())
         h.add_argument(
             option,
             dest=name,
-            type=_TYPES[kind],
+            type=_TYPES[python_type(name)],
             default=default[name],
             metavar=name.split("_")[-1].upper(),
             help=f"{text} ({allowed(name)})",

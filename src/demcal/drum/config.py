@@ -1,98 +1,44 @@
 """Drum-test settings (`DrumConfig`): defaults, allowed ranges, validation.
 
-The drum is not (yet) part of the workflow config schema, so this module is the single source
-of its defaults and ranges (`SPEC`); the CLI takes its option defaults from here.
+The drum is not (yet) part of the workflow config schema: its own schema,
+`src/demcal/schemas/drum.schema.yaml`, is the single source of its defaults and ranges, checked
+by the same `demcal.schemas` code as the heap's; the CLI takes its options from it.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
+from demcal import schemas
 from demcal.errors import ConfigError
-from demcal.heap.config import ADHESION_MASSES, REST_CRITERIA, adhesion_reference_mass
+from demcal.heap.config import adhesion_reference_mass
 
-#: Setting -> (type, lower bound, upper bound, lower bound inclusive, help). Strings: the
-#: choices instead of bounds.
-SPEC: dict[str, tuple] = {
-    "size_factor": (
-        float,
-        0.0,
-        math.inf,
-        False,
-        "f: drum radius max(f d50, 4 r_max), depth max(0.3 f d50, 2.4 r_max) "
-        "(MercuryDPM's CalibrationDrum at f = 15)",
-    ),
-    "fill_fraction": (float, 0.0, 0.3, False, "solid volume of the particles / drum volume"),
-    "froude": (float, 0.0, 1.0, False, "Froude number Fr: omega = Fr sqrt(g / R_drum)"),
-    "dt_fraction": (float, 0.0, 0.2, False, "time step as a fraction of the collision time"),
-    "check_interval": (int, 1, math.inf, True, "time steps between samples of the signal"),
-    "rest_ratio": (float, 0.0, 1.0, False, "settled when E_kin < X * E_ref"),
-    "rest_criterion": (str, REST_CRITERIA, None, None, "E_ref of the settling test"),
-    "steady_window": (
-        float,
-        0.0,
-        math.inf,
-        False,
-        "length of the windows of the steadiness test, in drum revolutions",
-    ),
-    "steady_tolerance": (
-        float,
-        0.0,
-        math.inf,
-        False,
-        "steady when the mean AoR of two successive windows differs by less (degrees)",
-    ),
-    "measure_windows": (
-        int,
-        2,
-        math.inf,
-        True,
-        "windows averaged into the AoR, the two that passed the steadiness test included",
-    ),
-    "max_sim_time": (float, 0.0, math.inf, False, "limit on simulated time (s) -> timeout"),
-    "max_wall_time": (float, 0.0, math.inf, False, "limit on wall time (s) -> timeout"),
-    "max_overlap_fraction": (
-        float,
-        0.0,
-        math.inf,
-        False,
-        "overlap / smaller radius beyond which the run is unstable",
-    ),
-    "adhesion_mass": (str, ADHESION_MASSES, None, None, "m_a of F_max = Bo g m_a (as the heap)"),
-    "threads": (int, 1, math.inf, True, "numba threads of the DEM engine"),
-}
+#: Setting -> its JSON-schema property (type, range, default, description).
+SPEC: dict[str, dict] = schemas.load("drum")["properties"]
+_TYPES = {"number": float, "integer": int, "string": str}
 #: Fields that limit how a run is carried out but not what it computes (not in the cache key).
 NOT_PHYSICS = ("max_wall_time", "snapshot")
 
 
 def allowed(name: str) -> str:
     """What a setting accepts, in words."""
-    kind, lo, hi, closed, _ = SPEC[name]
-    if kind is str:
-        return f"one of {', '.join(lo)}"
-    what = "an integer" if kind is int else "a number"
-    low = f"{what} >= {lo:g}" if closed else f"{what} > {lo:g}"
-    return low if math.isinf(hi) else f"{low} and <= {hi:g}"
+    return schemas.allowed(SPEC[name])
 
 
-def _checked(name: str, value, file: object, key_name: Callable[[str], str]):
-    kind, lo, hi, closed, _ = SPEC[name]
-    if kind is str:
-        ok = isinstance(value, str) and value in lo
-    elif isinstance(value, bool) or not isinstance(value, int | float):
-        ok = False
-    else:
-        ok = (
-            math.isfinite(value)
-            and (value >= lo if closed else value > lo)
-            and value <= hi
-            and (kind is float or float(value).is_integer())
-        )
-    if not ok:
-        raise ConfigError(file, key_name(name), value, allowed(name))
-    return kind(value)
+def python_type(name: str) -> type:
+    """The Python type of a setting (float, int or str)."""
+    return _TYPES[SPEC[name]["type"]]
+
+
+def _checked(values: Mapping, file: object, key_name: Callable[[str], str]) -> dict:
+    """Schema-checked settings (snapshot aside), completed with the defaults, as field types."""
+    values = dict(values)
+    snapshot = values.pop("snapshot", False)
+    if not isinstance(snapshot, bool):
+        raise ConfigError(file, key_name("snapshot"), snapshot, "true or false")
+    checked = schemas.check_properties(SPEC, values, file, key_name)
+    return {**{k: python_type(k)(v) for k, v in checked.items()}, "snapshot": snapshot}
 
 
 @dataclass(frozen=True)
@@ -103,29 +49,27 @@ class DrumConfig:
     (0.06, 6.0)
     """
 
-    size_factor: float = 15.0
-    fill_fraction: float = 0.25
-    froude: float = 0.06
-    dt_fraction: float = 0.05
-    check_interval: int = 1000
-    rest_ratio: float = 0.01
-    rest_criterion: str = "elastic"
-    steady_window: float = 0.1
-    steady_tolerance: float = 0.5
-    measure_windows: int = 5
-    max_sim_time: float = 10.0
-    max_wall_time: float = 3600.0
-    max_overlap_fraction: float = 0.5
-    adhesion_mass: str = "mercurydpm"
-    threads: int = 1
+    size_factor: float = SPEC["size_factor"]["default"]
+    fill_fraction: float = SPEC["fill_fraction"]["default"]
+    froude: float = SPEC["froude"]["default"]
+    dt_fraction: float = SPEC["dt_fraction"]["default"]
+    check_interval: int = SPEC["check_interval"]["default"]
+    rest_ratio: float = SPEC["rest_ratio"]["default"]
+    rest_criterion: str = SPEC["rest_criterion"]["default"]
+    steady_window: float = SPEC["steady_window"]["default"]
+    steady_tolerance: float = SPEC["steady_tolerance"]["default"]
+    measure_windows: int = SPEC["measure_windows"]["default"]
+    max_sim_time: float = SPEC["max_sim_time"]["default"]
+    max_wall_time: float = SPEC["max_wall_time"]["default"]
+    max_overlap_fraction: float = SPEC["max_overlap_fraction"]["default"]
+    adhesion_mass: str = SPEC["adhesion_mass"]["default"]
+    threads: int = SPEC["threads"]["default"]
     snapshot: bool = False
 
     def __post_init__(self) -> None:
-        for name in SPEC:
-            value = _checked(name, getattr(self, name), "<drum config>", str)
+        checked = _checked(asdict(self), "<drum config>", str)
+        for name, value in checked.items():
             object.__setattr__(self, name, value)
-        if not isinstance(self.snapshot, bool):
-            raise ConfigError("<drum config>", "snapshot", self.snapshot, "true or false")
 
     @classmethod
     def from_settings(
@@ -136,18 +80,7 @@ class DrumConfig:
     ) -> DrumConfig:
         """Validate settings (any fields; missing ones take the defaults); the first problem
         raises one ConfigError naming file, key_name(key), the value and what is allowed."""
-        known = [f.name for f in fields(cls)]
-        out = {}
-        for name, value in values.items():
-            if name not in known:
-                raise ConfigError(file, key_name(name), value, f"one of {', '.join(known)}")
-            if name == "snapshot":
-                if not isinstance(value, bool):
-                    raise ConfigError(file, key_name(name), value, "true or false")
-                out[name] = value
-            else:
-                out[name] = _checked(name, value, file, key_name)
-        return cls(**out)
+        return cls(**_checked(values, file, key_name))
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -28,7 +28,7 @@ SCHEMA_DIR = Path(__file__).resolve().parent
 
 @functools.cache
 def load(name: str) -> dict:
-    """The parsed schema `<name>.schema.yaml` ("config" or "material")."""
+    """The parsed schema `<name>.schema.yaml` ("config", "material" or "drum")."""
     return yaml.safe_load((SCHEMA_DIR / f"{name}.schema.yaml").read_text(encoding="utf-8"))
 
 
@@ -143,6 +143,20 @@ def check(
         raise ConfigError(source, key_name(key) if key_name else key, value, what)
 
 
+def check_properties(
+    properties: Mapping,
+    values: Mapping,
+    source: object,
+    key_name: Callable[[str], str] | None = None,
+) -> dict:
+    """Validate `values` (some of the keys `properties` describes, no others) and return them
+    with the defaults of the rest filled in."""
+    subset = {"type": "object", "additionalProperties": False, "properties": dict(properties)}
+    check(dict(values), subset, source, key_name)
+    defaults = {key: spec["default"] for key, spec in properties.items() if "default" in spec}
+    return {**defaults, **values}
+
+
 def check_section(
     name: str,
     values: Mapping,
@@ -151,11 +165,4 @@ def check_section(
 ) -> dict:
     """Validate `values` (some keys of config section `name`) and return them with the
     section's defaults filled in."""
-    spec = section(name)
-    subset = {
-        "type": "object",
-        "additionalProperties": False,
-        "properties": spec["properties"],
-    }
-    check(dict(values), subset, source, key_name)
-    return {**defaults(name), **values}
+    return check_properties(section(name)["properties"], values, source, key_name)

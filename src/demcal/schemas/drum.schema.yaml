@@ -1,0 +1,90 @@
+$schema: https://json-schema.org/draft/2020-12/schema
+description: 'Settings of one drum test (demcal drum, demcal.drum.DrumConfig): the single source of
+  their defaults and ranges. Not part of the workflow config yet (docs/drum_test.md).'
+type: object
+additionalProperties: false
+properties:
+  size_factor:
+    description: 'f: drum radius max(f d50, 4 r_max), depth max(0.3 f d50, 2.4 r_max) (MercuryDPM''s
+      CalibrationDrum at f = 15)'
+    type: number
+    exclusiveMinimum: 0.0
+    default: 15.0
+  fill_fraction:
+    description: solid volume of the particles / drum volume
+    type: number
+    exclusiveMinimum: 0.0
+    maximum: 0.3
+    default: 0.25
+  froude:
+    description: 'Froude number Fr: omega = Fr sqrt(g / R_drum)'
+    type: number
+    exclusiveMinimum: 0.0
+    maximum: 1.0
+    default: 0.06
+  dt_fraction:
+    description: time step as a fraction of the collision time
+    type: number
+    exclusiveMinimum: 0.0
+    maximum: 0.2
+    default: 0.05
+  check_interval:
+    description: time steps between samples of the signal
+    type: integer
+    minimum: 1
+    default: 1000
+  rest_ratio:
+    description: settled when E_kin < X * E_ref
+    type: number
+    exclusiveMinimum: 0.0
+    maximum: 1.0
+    default: 0.01
+  rest_criterion:
+    description: E_ref of the settling test
+    type: string
+    enum:
+    - elastic
+    - potential
+    default: elastic
+  steady_window:
+    description: length of the windows of the steadiness test, in drum revolutions
+    type: number
+    exclusiveMinimum: 0.0
+    default: 0.1
+  steady_tolerance:
+    description: steady when the mean AoR of two successive windows differs by less (degrees)
+    type: number
+    exclusiveMinimum: 0.0
+    default: 0.5
+  measure_windows:
+    description: windows averaged into the AoR, the two that passed the steadiness test included
+    type: integer
+    minimum: 2
+    default: 5
+  max_sim_time:
+    description: limit on simulated time (s) -> timeout
+    type: number
+    exclusiveMinimum: 0.0
+    default: 10.0
+  max_wall_time:
+    description: limit on wall time (s) -> timeout
+    type: number
+    exclusiveMinimum: 0.0
+    default: 3600.0
+  max_overlap_fraction:
+    description: overlap / smaller radius beyond which the run is unstable
+    type: number
+    exclusiveMinimum: 0.0
+    default: 0.5
+  adhesion_mass:
+    description: m_a of F_max = Bo g m_a (as the heap)
+    type: string
+    enum:
+    - mercurydpm
+    - d50_particle
+    default: mercurydpm
+  threads:
+    description: numba threads of the DEM engine
+    type: integer
+    minimum: 1
+    default: 1
