@@ -6,10 +6,10 @@ additionalProperties: false
 properties:
   size_factor:
     description: 'f: drum radius max(f d50, 4 r_max), depth max(0.3 f d50, 2.4 r_max) (MercuryDPM''s
-      CalibrationDrum at f = 15)'
+      CalibrationDrum at f = 15; default 10 from the seed-noise table of docs/drum_test.md)'
     type: number
     exclusiveMinimum: 0.0
-    default: 15.0
+    default: 10.0
   fill_fraction:
     description: solid volume of the particles / drum volume
     type: number
@@ -52,10 +52,11 @@ properties:
     exclusiveMinimum: 0.0
     default: 0.1
   steady_tolerance:
-    description: steady when the mean AoR of two successive windows differs by less (degrees)
+    description: steady when the mean AoR of two successive windows differs by less (degrees; the
+      lift at the start differs by 16 deg or more, docs/drum_test.md)
     type: number
     exclusiveMinimum: 0.0
-    default: 0.5
+    default: 2.0
   measure_windows:
     description: windows averaged into the AoR, the two that passed the steadiness test included
     type: integer
