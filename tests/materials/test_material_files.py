@@ -246,9 +246,11 @@ def test_config_readme_documents_every_material_key_and_its_examples_load(tmp_pa
     for branch in schema["properties"]["psd"]["allOf"]:
         keys += [f"psd.{k}" for k in branch["then"]["properties"] if k != "kind"]
     keys += list(schema["$defs"]["ranges"]["properties"])
+    keys += list(schema["properties"]["measurements"]["properties"])
+    keys += [f"measurements.<name>.{k}" for k in schema["$defs"]["measurement"]["properties"]]
     for key in keys:
         assert f"`{key}`" in section, key
-    table, lognormal = re.findall(r"```yaml\n(.*?)```", section, re.S)
+    table, lognormal, several = re.findall(r"```yaml\n(.*?)```", section, re.S)
     full = yaml.safe_load(table)
     assert (
         load_material(_write(tmp_path, full)).physics()
@@ -256,3 +258,6 @@ def test_config_readme_documents_every_material_key_and_its_examples_load(tmp_pa
     )
     full["psd"] = yaml.safe_load(lognormal)["psd"]
     assert isinstance(load_material(_write(tmp_path, full, "ln.yaml")).psd, LogNormalPSD)
+    # The "Several measurements" example, merged into the complete file.
+    both = load_material(_write(tmp_path, {**full, **yaml.safe_load(several)}, "two.yaml"))
+    assert [m.name for m in both.measurements] == ["heap_aor", "drum_aor"]

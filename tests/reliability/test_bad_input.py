@@ -95,6 +95,27 @@ WORKFLOW_CASES = [
         "bond_number",
     ),
     ("material-psd-kind", LIMESTONE, "psd.kind", "weibull", "psd.kind"),
+    (
+        "measurement-weight-zero",
+        LIMESTONE,
+        "measurements",
+        {"heap_aor": {"value": 33.0}, "drum_aor": {"value": 38.5, "weight": 0}},
+        "measurements.drum_aor.weight",
+    ),
+    (
+        "measurement-unknown-observable",
+        LIMESTONE,
+        "measurements",
+        {"bulk_density": {"value": 1.2}},
+        "measurements.bulk_density",
+    ),
+    (
+        "measurement-heap-disagrees",
+        LIMESTONE,
+        "measurements",
+        {"heap_aor": {"value": 35.0}},
+        "measurements.heap_aor.value",
+    ),
 ]
 
 

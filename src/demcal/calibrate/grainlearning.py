@@ -1,7 +1,9 @@
 """One iteration of the GrainLearning-style sequential Monte Carlo filter.
 
-For N samples theta_i with simulated observables x_i (m of them; here m = 1, the AoR) and the
-measured y, with a relative variance sigma and normalised observation weights W (det W = 1):
+For N samples theta_i with simulated observables x_i (m of them, in demcal.materials.OBSERVABLES
+order: heap AoR, drum AoR) and the measured y, with a relative variance sigma and normalised
+observation weights W (det W = 1; the `observation_weights` argument is GrainLearning's
+inv_obs_weight, 1 / a material file's weight: `Material.observables().inverse_weights`):
 
     Sigma = sigma W diag(y^2)
     L_i   = exp(-1/2 (y - x_i)^T Sigma^-1 (y - x_i)) = exp(-r_i / (2 sigma)),

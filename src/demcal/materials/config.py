@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,6 +12,13 @@ import yaml
 
 from demcal import schemas
 from demcal.errors import ConfigError
+from demcal.materials.measurements import (
+    PRIMARY,
+    Measurement,
+    Observables,
+    observables,
+    parse_measurements,
+)
 from demcal.materials.psd import PSD, LogNormalPSD, TablePSD
 from demcal.parameters import ParameterRanges
 
@@ -19,8 +27,9 @@ from demcal.parameters import ParameterRanges
 class Material:
     """A reference material: bulk data, PSD and the parameter ranges to calibrate in.
 
-    density in kg/m^3, collision_time in s, measured_aor in degrees; `attempts` maps an attempt
-    name (e.g. ``default``) to its ranges.
+    density in kg/m^3, collision_time in s, measured_aor in degrees (the heap_aor measurement);
+    `measurements` are every measured observable in OBSERVABLES order; `attempts` maps an
+    attempt name (e.g. ``default``) to its ranges.
     """
 
     name: str
@@ -33,15 +42,21 @@ class Material:
     path: str
     description: str = ""
     psd_spec: dict | None = None  # the file's `psd:` mapping, numbers as floats
+    measurements: tuple[Measurement, ...] = ()
 
     def physics(self) -> dict:
         """What a heap run's numbers depend on from this file (not the name, description,
-        target or ranges): density, collision time and the PSD as given."""
+        targets, measurements or ranges): density, collision time and the PSD as given. It is
+        the material's part of the run-cache key, so editing a measured value reruns no DEM."""
         return {
             "density": self.density,
             "collision_time": self.collision_time,
             "psd": self.psd_spec,
         }
+
+    def observables(self, names: Sequence[str] | None = None) -> Observables:
+        """Names, values and weights of `names` (default: all measured), in OBSERVABLES order."""
+        return observables(self.measurements, names, self.path)
 
     def particle_mass(self, diameter: float) -> float:
         """m = rho pi d^3 / 6 (kg)."""
@@ -105,7 +120,8 @@ def load_material(path: str | Path) -> Material:
     file, the key, the value and what is allowed.
 
     First the material schema (`src/demcal/schemas/material.schema.yaml`: every key, type and
-    range), then what a schema cannot express (finite numbers, PSD order, min <= max).
+    range), then what a schema cannot express (finite numbers, PSD order, min <= max, a heap
+    AoR from measured_aor or measurements, equal when both are given).
 
     >>> load_material("config/materials/limestone.yaml").psd.d50  # doctest: +SKIP
     0.000138
@@ -134,17 +150,19 @@ def load_material(path: str | Path) -> Material:
     surrogate_ranges = ParameterRanges.from_mapping(
         data["surrogate_ranges"], path, "surrogate_ranges"
     )
+    measurements = parse_measurements(data, path)
     return Material(
         name=data["name"],
         density=float(data["density"]),
         collision_time=float(data["collision_time"]),
-        measured_aor=float(data["measured_aor"]),
+        measured_aor=next(m.value for m in measurements if m.name == PRIMARY),
         psd=psd,
         attempts=attempts,
         surrogate_ranges=surrogate_ranges,
         path=str(path),
         description=data.get("description", ""),
         psd_spec=_canonical(data["psd"]),
+        measurements=measurements,
     )
 
 

@@ -1,13 +1,14 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >
   A demcal material file (config/materials/<name>.yaml): bulk data, particle size distribution,
-  measured angle of repose and the parameter ranges to calibrate in. Checked by
+  measured angle(s) of repose and the parameter ranges to calibrate in. Checked by
   demcal.materials.load_material, which adds what a schema cannot express (strictly increasing
-  PSD diameters, non-decreasing percentages, min <= max in every range, finite numbers).
+  PSD diameters, non-decreasing percentages, min <= max in every range, finite numbers,
+  measured_aor or measurements.heap_aor given and equal when both are).
   config/README.md documents every key with an example.
 type: object
 additionalProperties: false
-required: [name, density, collision_time, measured_aor, psd, calibration_attempts, surrogate_ranges]
+required: [name, density, collision_time, psd, calibration_attempts, surrogate_ranges]
 properties:
   name:
     description: Name of the material (used in titles and result files).
@@ -27,10 +28,27 @@ properties:
     type: number
     exclusiveMinimum: 0
   measured_aor:
-    description: Measured static angle of repose (degrees), the calibration target.
+    description: >
+      Measured static angle of repose (degrees), the calibration target; required unless
+      measurements.heap_aor gives it (both given: they must be equal).
     type: number
     exclusiveMinimum: 0
     exclusiveMaximum: 90
+  measurements:
+    description: >
+      Optional: the measured observables, each with a value and its weight in the filter's
+      likelihood. Its keys are the one list of observable names (demcal.materials.OBSERVABLES, in this
+      order); measured_aor alone means {heap_aor: {value: measured_aor, weight: 1}}.
+    type: object
+    additionalProperties: false
+    minProperties: 1
+    properties:
+      heap_aor:
+        description: Static angle of repose from the heap test (degrees).
+        $ref: "#/$defs/measurement"
+      drum_aor:
+        description: Dynamic angle of repose from the rotating drum (degrees).
+        $ref: "#/$defs/measurement"
   psd:
     description: >
       Particle size distribution: kind 'table' (measured cumulative volume percentages) or
@@ -98,6 +116,24 @@ properties:
     description: The box of the surrogate training set and grids (also scales their inputs).
     $ref: "#/$defs/ranges"
 $defs:
+  measurement:
+    description: One measured observable.
+    type: object
+    additionalProperties: false
+    required: [value]
+    properties:
+      value:
+        description: The measured angle (degrees).
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 90
+      weight:
+        description: >
+          Relative importance in the likelihood (> 0; only ratios matter): the observable's
+          variance is divided by it (GrainLearning's inv_obs_weight is 1 / weight).
+        type: number
+        exclusiveMinimum: 0
+        default: 1
   ranges:
     description: "[min, max] of each of the four contact parameters (min <= max)."
     type: object
