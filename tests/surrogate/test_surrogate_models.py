@@ -15,7 +15,15 @@ import pytest
 import torch
 
 from demcal.surrogate.dataset import Dataset, split_arrays
-from demcal.surrogate.nn import choose_members, load_nn, search_nn, search_plan, train_mlp
+from demcal.surrogate.nn import (
+    LOG_OFFSET,
+    choose_members,
+    input_features,
+    load_nn,
+    search_nn,
+    search_plan,
+    train_mlp,
+)
 from demcal.surrogate.rf import load_rf, train_rf
 from demcal.surrogate.settings import NNSettings, RFSettings
 from tests.surrogate.surrogate_helpers import RANGES, analytic_unit
@@ -71,8 +79,10 @@ def test_nn_ensemble_is_unsure_where_it_has_no_data():
     x = rng.random((300, 4))
     x[:, 0] *= 0.5
     model, metrics = search_nn(
-        _dataset(x, curved(x)), _nn(search_size=8, ensemble_size=4, trend="none")
+        _dataset(x, curved(x)),
+        _nn(search_size=8, ensemble_size=4, trend="none", uncertainty="ensemble", inputs="linear"),
     )
+    assert model.residual_gp is None
     assert len(model.members) == 4
     inside, outside = rng.random((500, 4)), rng.random((500, 4))
     inside[:, 0] *= 0.5
@@ -80,6 +90,55 @@ def test_nn_ensemble_is_unsure_where_it_has_no_data():
     _, std_in = model.predict_with_std(inside)
     _, std_out = model.predict_with_std(outside)
     assert np.median(std_out) > 2 * np.median(std_in)  # measured 1.6 vs 0.54 deg
+
+
+def test_with_the_residual_gp_the_nn_is_its_members_plus_the_gp():
+    # a curved response on the half box e_unit < 0.5
+    def curved(u):
+        return analytic_unit(u) + 6.0 * np.sin(5.0 * u[:, 0]) + 4.0 * u[:, 1] * u[:, 2]
+
+    rng = np.random.default_rng(3)
+    x = rng.random((120, 4))
+    x[:, 0] *= 0.5
+    model, metrics = search_nn(
+        _dataset(x, curved(x)), _nn(search_size=4, ensemble_size=3, uncertainty="residual_gp")
+    )
+    gp = model.residual_gp
+    assert metrics["residual_gp"]["amplitude"] == gp.amplitude > 0
+    assert gp.noise == pytest.approx(0.8**2)  # the configured seed noise
+    points = rng.random((200, 4))
+    members_mean, spread = model.members_mean_std(points)
+    correction, gp_std = gp.predict(points)
+    mean, std = model.predict_with_std(points)
+    assert np.allclose(mean, members_mean + correction)
+    assert np.allclose(std**2, spread**2 + gp_std**2)
+    assert np.array_equal(model.predict(points), mean)
+
+
+def test_log_inputs_map_the_three_friction_inputs_onto_the_unit_interval():
+    x = np.array([[0.3, 0.0, 1.0, 0.1], [0.7, 1.0, 0.0, 0.5]])
+    f = input_features(x, "log")
+    assert f.dtype == np.float32
+    assert np.array_equal(f[:, 0], x[:, 0].astype(np.float32))  # e as it is
+    assert f[0, 1] == f[1, 2] == 0.0 and f[0, 2] == f[1, 1] == 1.0
+    c = LOG_OFFSET
+    assert f[0, 3] == pytest.approx(np.log((0.1 + c) / c) / np.log((1 + c) / c), rel=1e-6)
+    assert np.array_equal(input_features(x, "linear"), x.astype(np.float32))
+
+
+def test_log_inputs_fit_a_response_that_is_steep_near_zero_better():
+    # the AoR's shape: steep in mu_s near 0, flat above (as the DEM tables show)
+    def steep(u):
+        return 30.0 + 4.0 * np.log(u[:, 1] + 0.01) + 3.0 * u[:, 0]
+
+    x = np.random.default_rng(5).random((80, 4))
+    data = _dataset(x, steep(x))
+    settings = {"search_size": 3, "ensemble_size": 2, "epochs": 200}
+    mae = {
+        inputs: search_nn(data, _nn(**settings, inputs=inputs), seed=1)[1]["test_mae"]
+        for inputs in ("linear", "log")
+    }
+    assert mae["log"] < 0.75 * mae["linear"]  # measured 0.11 against 0.20 deg
 
 
 def test_members_far_worse_than_the_best_are_left_out():
@@ -166,6 +225,7 @@ def test_nn_save_load_roundtrip(data, tmp_path):
         assert np.array_equal(got, want)
     assert np.array_equal(loaded.support_unit, data.x_train)
     assert loaded.validation_mae == model.validation_mae
+    assert loaded.residual_gp.as_dict() == model.residual_gp.as_dict()
 
 
 def test_rf_reaches_threshold_importances_and_roundtrip(data, tmp_path):

@@ -264,6 +264,25 @@ properties:
         type: string
         enum: [none, linear, quadratic]
         default: none
+      nn_inputs:
+        description: >
+          What the MLPs see of (e, mu_s, mu_r, Bo) in the unit box: 'log' (the default) maps
+          mu_s, mu_r and Bo by log(u + 0.01), scaled to [0, 1], so the steep low-friction end
+          gets the resolution it needs; 'linear': the unit values.
+        type: string
+        enum: [log, linear]
+        default: log
+      nn_uncertainty:
+        description: >
+          The NN's mean and uncertainty at a point: 'residual_gp' (the default) corrects the
+          ensemble mean by a Gaussian process fitted to its residuals on the training rows and
+          adds the GP's spread to the members' (small only where several rows agree);
+          'ensemble': the members' mean and spread alone (members trained on the same rows can
+          agree and be wrong: round-1 candidates missed by 1-3 deg where the spread read
+          0.2-0.4 deg).
+        type: string
+        enum: [residual_gp, ensemble]
+        default: residual_gp
       rf_trees:
         description: Trees of the random forest (their spread is the RF's uncertainty).
         type: integer

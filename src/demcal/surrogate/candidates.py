@@ -35,12 +35,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import cKDTree
 from scipy.stats import norm
 
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
 from demcal.surrogate.grid import GridResult, evaluate_grid
+from demcal.surrogate.models import support_distance
 from demcal.surrogate.settings import CandidateSettings
 from demcal.validation import select_distinct, validation_samples
 
@@ -87,14 +87,6 @@ class ScoredPoints:
     support: np.ndarray  # distance to the nearest successful fitting run (inf: none known)
     p_valid: np.ndarray
     seconds: float
-
-
-def support_distance(points: np.ndarray, support_unit: np.ndarray) -> np.ndarray:
-    """Distance of each point to the nearest of `support_unit` (inf when there is none)."""
-    if support_unit is None or len(support_unit) == 0:
-        return np.full(len(points), np.inf)
-    distance, _ = cKDTree(np.asarray(support_unit, dtype=float)).query(points, k=1)
-    return np.asarray(distance, dtype=float)
 
 
 def score_points(

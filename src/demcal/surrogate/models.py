@@ -9,10 +9,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+from scipy.spatial import cKDTree
+
 from demcal.errors import ConfigError
 from demcal.parameters import ParameterRanges
 
 KINDS = ("nn", "rf")
+
+
+def support_distance(points: np.ndarray, support_unit: np.ndarray | None) -> np.ndarray:
+    """Distance in the unit box of each point to the nearest of `support_unit` (inf when there
+    is none)."""
+    if support_unit is None or len(support_unit) == 0:
+        return np.full(len(points), np.inf)
+    distance, _ = cKDTree(np.asarray(support_unit, dtype=float)).query(points, k=1)
+    return np.asarray(distance, dtype=float)
 
 
 def load_surrogate(kind: str, path: str | Path, threads: int = 1):

@@ -1,6 +1,12 @@
 """Neural-network surrogate: an ensemble of ReLU MLPs from unit-scaled (e, mu_s, mu_r, Bo) to
 the AoR.
 
+The AoR rises steeply with mu_s, mu_r and Bo near 0 (29.6 to 45 deg between mu_s 0.04 and 0.26
+on the default run's tables) and flattens above; with `nn_inputs` 'log' (the default) the nets
+see those three through log(u + 0.01) (`input_features`), which on a default run's tables cut
+the NN's test MAE from 3.8 to 2.4 deg (docs/benchmarks.md, "NN candidates"). A forest does not
+care: its splits are invariant under monotone maps.
+
 Each network predicts the standardised AoR, or with `nn_trend` the standardised residual of a
 least-squares polynomial trend (`demcal.surrogate.trend`, the forest's), z = (AoR - trend -
 mean) / std (mean and std over the training rows), and is trained with Adam on the L1 loss
@@ -15,9 +21,13 @@ deep narrow net that did not train would spoil both the mean and the spread). If
 min(3, ensemble_size) are left, the best architecture is trained again with new init seeds to
 fill the ensemble up (same filter), so the spread never rests on a single net. The ensemble's
 prediction is the members' mean, its uncertainty their standard deviation (ddof 1): members
-agree where the data pin the AoR down and disagree where they extrapolate. The test part is
-used only for the reported error. Every model is seeded (init and batch order), so the same
-inputs give the same ensemble.
+agree where the data pin the AoR down and disagree where they extrapolate. They are trained on
+the same rows, though, and between and beyond them can agree and be wrong: with `nn_uncertainty`
+'residual_gp' (the default) a Gaussian process fitted to the ensemble mean's residuals on the
+training rows (`demcal.surrogate.residual_gp`) corrects the mean, m = m_ens + m_GP, and adds its
+latent spread, s = sqrt(s_ens^2 + s_GP^2), which is small only where several rows agree (GP
+hyperparameters from the validation part). The test part is used only for the reported error.
+Every model is seeded (init and batch order), so the same inputs give the same ensemble.
 """
 
 from __future__ import annotations
@@ -34,12 +44,13 @@ from torch import nn
 from demcal.errors import ConfigError
 from demcal.io import write_bytes_atomic
 from demcal.surrogate.dataset import Dataset, regression_metrics
+from demcal.surrogate.residual_gp import ResidualGP
 from demcal.surrogate.settings import NNSettings
 from demcal.surrogate.trend import fit_trend, trend_value
 
 LAYERS = range(2, 16)
 NEURONS = range(5, 16)
-FORMAT = "demcal-nn/3"
+FORMAT = "demcal-nn/4"
 #: Ensemble members have a validation MAE of at most this factor times the best model's, or at
 #: most the best one's + this slack (deg), whichever is larger.
 MEMBER_MAE_FACTOR = 2.0
@@ -48,6 +59,21 @@ MEMBER_MAE_SLACK = 0.5
 MIN_MEMBERS = 3
 #: Init seeds of refill models: seed + REFILL_SEED + i (never a search model's seed).
 REFILL_SEED = 100_000
+#: Offset c of the 'log' inputs (unit box): the map is nearly log u above 0.1, linear below 0.01.
+LOG_OFFSET = 0.01
+
+
+def input_features(x_unit: np.ndarray, inputs: str) -> np.ndarray:
+    """What the nets see of unit-box inputs (n, 4): 'linear' the unit values; 'log' keeps e
+    and maps mu_s, mu_r and Bo by (log(u + c) - log c) / (log(1 + c) - log c), c = LOG_OFFSET,
+    onto [0, 1]."""
+    x = np.asarray(x_unit, dtype=np.float64)
+    if inputs == "log":
+        x = x.copy()
+        x[:, 1:] = (np.log(np.clip(x[:, 1:], 0.0, None) + LOG_OFFSET) - np.log(LOG_OFFSET)) / (
+            np.log(1.0 + LOG_OFFSET) - np.log(LOG_OFFSET)
+        )
+    return x.astype(np.float32)
 
 
 def build_mlp(n_inputs: int, layers: int, neurons: int) -> nn.Sequential:
@@ -74,22 +100,25 @@ class NNSurrogate:
     init_seed: int
     trend: str = "none"
     trend_coef: tuple[float, ...] = (0.0,)
+    inputs: str = "linear"
 
     def predict(self, x_unit: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            z = self.net(torch.as_tensor(np.asarray(x_unit, dtype=np.float32)))
+            z = self.net(torch.as_tensor(input_features(x_unit, self.inputs)))
         residual = z.numpy()[:, 0].astype(np.float64) * self.y_std + self.y_mean
         return residual + trend_value(x_unit, self.trend, np.asarray(self.trend_coef))
 
 
 @dataclass
 class NNEnsemble:
-    """Members ranked by validation MAE (member 0 is the best) and the inputs they were fitted
-    on (`support_unit`, for the support criterion of candidate selection)."""
+    """Members ranked by validation MAE (member 0 is the best), the inputs they were fitted on
+    (`support_unit`, for the support criterion of candidate selection) and the residual GP
+    (None with `nn_uncertainty` 'ensemble')."""
 
     members: list[NNSurrogate]
     validation_mae: list[float]
     support_unit: np.ndarray
+    residual_gp: ResidualGP | None = None
 
     def predict(self, x_unit: np.ndarray) -> np.ndarray:
         """Ensemble mean (deg)."""
@@ -99,11 +128,19 @@ class NNEnsemble:
         """The best member alone: the cheap prediction a dense grid is screened with."""
         return self.members[0].predict(x_unit)
 
-    def predict_with_std(self, x_unit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def members_mean_std(self, x_unit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mean and standard deviation (ddof 1; 0 for one member) over the members."""
         preds = np.stack([m.predict(x_unit) for m in self.members])
         std = preds.std(axis=0, ddof=1) if len(preds) > 1 else np.zeros(preds.shape[1])
         return preds.mean(axis=0), std
+
+    def predict_with_std(self, x_unit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Mean and uncertainty: the members' with the residual GP's correction and spread."""
+        mean, std = self.members_mean_std(x_unit)
+        if self.residual_gp is None:
+            return mean, std
+        correction, gp_std = self.residual_gp.predict(x_unit)
+        return mean + correction, np.hypot(std, gp_std)
 
     def to_bytes(self, extra: dict | None = None) -> bytes:
         """Every member's state_dict, architecture and scaling, plus the support inputs;
@@ -122,11 +159,13 @@ class NNEnsemble:
                         "init_seed": m.init_seed,
                         "trend": m.trend,
                         "trend_coef": list(m.trend_coef),
+                        "inputs": m.inputs,
                         "validation_mae": mae,
                     }
                     for m, mae in zip(self.members, self.validation_mae, strict=True)
                 ],
                 "support_unit": torch.as_tensor(np.asarray(self.support_unit, dtype=np.float64)),
+                "residual_gp": None if self.residual_gp is None else self.residual_gp.as_dict(),
                 **(extra or {}),
             },
             buffer,
@@ -157,12 +196,14 @@ def load_nn(path) -> tuple[NNEnsemble, dict]:
                 m["init_seed"],
                 m["trend"],
                 tuple(m["trend_coef"]),
+                m["inputs"],
             )
         )
     ensemble = NNEnsemble(
         members,
         [m["validation_mae"] for m in saved["members"]],
         saved["support_unit"].numpy(),
+        None if saved["residual_gp"] is None else ResidualGP.from_dict(saved["residual_gp"]),
     )
     return ensemble, saved
 
@@ -178,6 +219,7 @@ def train_mlp(
     seed: int = 0,
     learning_rate: float = 1e-3,
     trend: str = "none",
+    inputs: str = "linear",
 ) -> NNSurrogate:
     """Train one MLP with Adam on the L1 loss of the standardised residual of the `trend`
     (fitted here by least squares on the same rows); seeded init and batches."""
@@ -187,7 +229,7 @@ def train_mlp(
     residual = np.asarray(y_train, dtype=np.float64) - trend_value(x_train, trend, coef)
     y_mean = float(np.mean(residual))
     y_std = float(np.std(residual)) or 1.0
-    x = torch.as_tensor(np.asarray(x_train, dtype=np.float32))
+    x = torch.as_tensor(input_features(x_train, inputs))
     z = torch.as_tensor(((residual - y_mean) / y_std).astype(np.float32))[:, None]
     net = build_mlp(x.shape[1], layers, neurons)
     # fused: one update kernel for all tensors; ~3x faster than the per-tensor loop on these
@@ -206,7 +248,7 @@ def train_mlp(
             optimiser.step()
     net.eval()
     return NNSurrogate(
-        net, layers, neurons, y_mean, y_std, seed, trend, tuple(float(c) for c in coef)
+        net, layers, neurons, y_mean, y_std, seed, trend, tuple(float(c) for c in coef), inputs
     )
 
 
@@ -274,6 +316,7 @@ def search_nn(
         "batch_size": settings.batch_size,
         "learning_rate": settings.learning_rate,
         "trend": settings.trend,
+        "inputs": settings.inputs,
     }
     plan = search_plan(settings.search_size, seed)
     if threads == 1:
@@ -306,6 +349,14 @@ def search_nn(
                 members.append(model)
                 member_mae.append(row["validation_mae"])
     ensemble = NNEnsemble(members, member_mae, np.asarray(data.x_train, dtype=np.float64))
+    if settings.uncertainty == "residual_gp":
+        ensemble.residual_gp = ResidualGP.fit(
+            data.x_train,
+            data.y_train - ensemble.members_mean_std(data.x_train)[0],
+            data.x_val,
+            data.y_val - ensemble.members_mean_std(data.x_val)[0],
+            settings.seed_noise,
+        )
     mean, std = ensemble.predict_with_std(data.x_test)
     test = regression_metrics(data.y_test, mean)
     validation = regression_metrics(data.y_val, ensemble.predict(data.x_val))
@@ -320,6 +371,7 @@ def search_nn(
         "validation_rmse": validation["rmse"],
         "best_member_test_mae": regression_metrics(data.y_test, best.predict(data.x_test))["mae"],
         "test_mean_std": float(np.mean(std)) if len(std) else None,
+        "residual_gp": None if ensemble.residual_gp is None else ensemble.residual_gp.summary(),
         "architecture": {
             "layers": best.layers,
             "neurons": best.neurons,

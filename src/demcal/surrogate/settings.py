@@ -99,6 +99,9 @@ class NNSettings(_Settings):
     batch_size: int
     learning_rate: float
     trend: str
+    inputs: str
+    uncertainty: str
+    seed_noise: float
     validation_fraction: float
     test_fraction: float
 
@@ -109,6 +112,9 @@ class NNSettings(_Settings):
         "batch_size": "nn_batch_size",
         "learning_rate": "nn_learning_rate",
         "trend": "nn_trend",
+        "inputs": "nn_inputs",
+        "uncertainty": "nn_uncertainty",
+        "seed_noise": "seed_noise",
         "validation_fraction": "validation_fraction",
         "test_fraction": "test_fraction",
     }
