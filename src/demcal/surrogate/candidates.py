@@ -4,8 +4,9 @@
    the `keep` points nearest the target survive.
 2. **Scores** of the kept points (`score_points`): mean m and uncertainty s of the model (NN:
    ensemble mean and spread with the residual GP's correction and spread; RF: trend + forest
-   mean, spread of the trees), the failure probability P_fail of the classifier (`demcal.surrogate.failures`), and the support distance d, the
-   distance in the unit box to the nearest successful run the model was fitted on.
+   mean, spread of the trees), the failure probability P_fail of the classifier
+   (`demcal.surrogate.failures`), and the support distance d, the distance in the unit box to
+   the nearest successful run the model was fitted on.
 3. **Probability of a valid validation** (`probability_valid`): the validation takes R
    replicates at one point and is valid when every replicate finishes ok and their mean lies
    within the validation tolerance tol of the target T. With the true AoR at the point taken as
