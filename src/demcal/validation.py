@@ -9,7 +9,9 @@
 2. **Replicate runs** (`validation_samples`): candidate c, replicate r -> run c * R + r with
    packing seed packing_seed + r.
 3. **Verdict** (`validation_table`): a candidate is valid when EVERY replicate finished `ok`
-   and the replicate mean is within the tolerance of the target. The summary's keys mean the
+   and the replicate mean is within the tolerance of the target. With a drum target (a heap +
+   drum study) every replicate's heap AND drum run must be ok and both replicate means within
+   the tolerance of their targets. The summary's keys mean the
    same for every method, so the comparison report can put them side by side.
 """
 
@@ -155,11 +157,21 @@ def validation_table(
     tolerance: float,
     method: str,
     table_file: object = "<table>",
+    drum_target: float | None = None,
 ) -> tuple[pd.DataFrame, dict]:
     """Per candidate: DEM AoR per replicate, mean, std, |mean - target|, valid; and a summary.
 
-    `table` is the AoR table of `validation_samples(candidates, R, ...)` (K * R rows).
+    `table` is the AoR table of `validation_samples(candidates, R, ...)` (K * R rows). With
+    `drum_target` the table must hold the drum runs too: the drum columns (drum_aor_mean,
+    drum_abs_error, ...) are added and `valid` needs both tests (the module docstring).
     """
+    if drum_target is not None and "drum_status" not in table.columns:
+        raise ConfigError(
+            table_file,
+            "columns",
+            "no drum_status column",
+            "the table of heap and drum runs when a drum target is given",
+        )
     k = len(candidates)
     if len(table) == 0 or len(table) % k:
         raise ConfigError(
@@ -200,11 +212,33 @@ def validation_table(
             "dem_aor_std": float(aor[ok].std(ddof=1)) if ok.sum() >= 2 else np.nan,
             "abs_error": abs(mean - target) if ok.any() else np.nan,
         }
-        row["valid"] = bool(ok.all() and row["abs_error"] <= tolerance)
+        valid = bool(ok.all() and row["abs_error"] <= tolerance)
+        if drum_target is not None:
+            drum = runs["drum_aor"].to_numpy(dtype=float)
+            drum_ok = (runs["drum_status"] == "ok").to_numpy() & np.isfinite(drum)
+            drum_mean = float(drum[drum_ok].mean()) if drum_ok.any() else np.nan
+            row.update(
+                {
+                    "drum_aor_replicates": ";".join(
+                        "" if not o else f"{a:.4f}" for a, o in zip(drum, drum_ok, strict=True)
+                    ),
+                    "drum_statuses": ";".join(str(s) for s in runs["drum_status"]),
+                    "drum_n_failed": int((~drum_ok).sum()),
+                    "drum_aor_mean": drum_mean,
+                    "drum_aor_std": (
+                        float(drum[drum_ok].std(ddof=1)) if drum_ok.sum() >= 2 else np.nan
+                    ),
+                    "drum_abs_error": abs(drum_mean - drum_target) if drum_ok.any() else np.nan,
+                }
+            )
+            valid = valid and bool(drum_ok.all() and row["drum_abs_error"] <= tolerance)
+        row["valid"] = valid
         rows.append(row)
     frame = pd.DataFrame(rows)
     wall = pd.to_numeric(table.get("wall_time", pd.Series(dtype=float)), errors="coerce")
     complete = frame[frame["n_failed"] == 0]
+    if drum_target is not None:
+        complete = complete[complete["drum_n_failed"] == 0]
     errors = complete["abs_error"].dropna()
     spread = complete["dem_aor_std"].dropna()
     summary = {
@@ -221,6 +255,18 @@ def validation_table(
         "seed_spread": float(spread.mean()) if len(spread) else None,
         "dem_runs": len(table),
         "failed_runs": int(frame["n_failed"].sum()),
+        **(
+            {}
+            if drum_target is None
+            else {
+                "observables": ["heap_aor", "drum_aor"],
+                "drum_target": float(drum_target),
+                "drum_failed_runs": int(frame["drum_n_failed"].sum()),
+                "best_drum_abs_error": (
+                    float(complete["drum_abs_error"].min()) if len(complete) else None
+                ),
+            }
+        ),
         "wall_time_dem": float(wall.sum(skipna=True)),
         "rows": [{key: _finite_or_none(v) for key, v in r.items()} for r in rows],
     }

@@ -14,7 +14,7 @@ from snakemake.utils import validate
 
 from demcal import schemas
 from demcal.errors import ConfigError
-from demcal.fingerprint import engine_hash
+from demcal.fingerprint import drum_engine_hash, engine_hash
 from demcal.materials import load_material
 from demcal.scale import prior_calibration_target
 from demcal.surrogate.settings import CandidateSettings, NNSettings, RFSettings
@@ -82,6 +82,51 @@ HEAP = config["heap"]
 GL = config["grainlearning"]
 SUR = config["surrogate"]
 REF = config["reference"]
+# What the GrainLearning studies calibrate on: the heap AoR, and the drum AoR when listed
+# (one drum run per sample beside its heap run; config/heap_and_drum.yaml).
+OBS = config["observables"]
+DRUM_ON = "drum_aor" in OBS
+
+
+def _drum_settings():
+    """The drum section checked against src/demcal/schemas/drum.schema.yaml (its defaults
+    filled in), or a one-line stop naming the key."""
+    from demcal.drum.config import DrumConfig
+
+    _coerce_strings(config["drum"], schemas.load("drum"))
+    try:
+        settings = DrumConfig.from_settings(
+            config["drum"], _config_source(["drum"]), lambda key: f"drum.{key}"
+        )
+    except ConfigError as exc:
+        fail(exc)
+    return {k: v for k, v in settings.as_dict().items() if k != "snapshot"}
+
+
+DRUM = _drum_settings()
+if "heap_aor" not in OBS:
+    fail(
+        ConfigError(
+            _config_source(["observables"]),
+            "observables",
+            OBS,
+            "a list that includes heap_aor (the heap is the primary test; e.g. "
+            "[heap_aor, drum_aor])",
+        )
+    )
+if DRUM_ON:
+    for _section, _name in ((SUR, "surrogate"), (REF, "reference")):
+        if _section["enabled"]:
+            fail(
+                ConfigError(
+                    _config_source([_name, "enabled"]),
+                    f"{_name}.enabled",
+                    True,
+                    "false while observables lists drum_aor (the surrogates and the "
+                    "reference-scale stage calibrate on the heap alone so far; "
+                    "see config/heap_and_drum.yaml)",
+                )
+            )
 
 
 def material_file(wildcards):
@@ -117,6 +162,10 @@ def _load_materials():
                         f"an attempt of {path}: {', '.join(sorted(material.attempts))}",
                     )
                 )
+        try:
+            material.observables(OBS)  # every calibrated observable is measured
+        except ConfigError as exc:
+            fail(exc)
         materials[name] = material
     return materials
 
@@ -153,7 +202,8 @@ def material_part(*parts):
         material = MATERIALS[wildcards.material]
         values = {
             "physics": material.physics(),
-            "target": [material.measured_aor, calibration_target(wildcards)],
+            "target": [material.measured_aor, calibration_target(wildcards)]
+            + observable_targets(material),
             "surrogate_ranges": material.surrogate_ranges.as_dict(),
             "name": material.name,
         }
@@ -162,6 +212,36 @@ def material_part(*parts):
         return json.dumps({part: values[part] for part in parts}, sort_keys=True)
 
     return param
+
+
+def observable_targets(material):
+    """[name, value, weight] of every calibrated observable when there are several (nothing for
+    the heap alone, so a heap-only workflow's parameters stay as they were)."""
+    if not DRUM_ON:
+        return []
+    obs = material.observables(OBS)
+    return [
+        [name, float(value), float(weight)]
+        for name, value, weight in zip(obs.names, obs.values, obs.weights)
+    ]
+
+
+def study_observables(wildcards):
+    """The observables of a study's runs: the configured ones for GrainLearning, the heap AoR
+    for the surrogates and the reference scale."""
+    return OBS if wildcards.study.startswith("gl_") else ["heap_aor"]
+
+
+#: Extra options of gl-update and gl-candidates (none for the heap alone).
+OBSERVABLE_OPTIONS = f" --observables {' '.join(OBS)}" if DRUM_ON else ""
+
+
+def drum_target_option(wildcards):
+    """validation-table's --drum-target of a heap + drum study (the measured drum AoR)."""
+    if "drum_aor" not in study_observables(wildcards):
+        return ""
+    obs = MATERIALS[wildcards.material].observables(["drum_aor"])
+    return f" --drum-target {float(obs.values[0])}"
 
 
 def calibration_target(wildcards):
@@ -205,11 +285,23 @@ def set_size(wildcards):
     return SUR["candidates"] * SUR["replicates"]
 
 
+def drum_run_results(wildcards):
+    """The drum runs of a sample file (heap + drum studies only), in run order."""
+    if "drum_aor" not in study_observables(wildcards):
+        return []
+    return [
+        f"{study_dir(wildcards)}/drum_runs/{wildcards.set}/run_{i}.json"
+        for i in range(set_size(wildcards))
+    ]
+
+
 def run_results(wildcards):
+    """The heap runs of a sample file in run order, then its drum runs (if any): the order
+    `demcal aggregate` expects."""
     return [
         f"{study_dir(wildcards)}/runs/{wildcards.set}/run_{i}.json"
         for i in range(set_size(wildcards))
-    ]
+    ] + drum_run_results(wildcards)
 
 
 def run_scale(wildcards):
@@ -241,6 +333,30 @@ def heap_physics(wildcards):
             "material": json.loads(material_part("physics")(wildcards)),
             "heap": heap_options(wildcards),
             "engine": engine_hash(),
+        },
+        sort_keys=True,
+    )
+
+
+def drum_options(wildcards):
+    """Every drum setting of the config (drum section + drum schema defaults) as `demcal drum`
+    options (the threads come from the rule)."""
+    from demcal.cli.drum import SETTING_OPTIONS
+
+    return " ".join(
+        f"{SETTING_OPTIONS[key]} {value}"
+        for key, value in DRUM.items()
+        if key in SETTING_OPTIONS and key != "threads"
+    )
+
+
+def drum_physics(wildcards):
+    """Everything a drum run's numbers depend on besides its sample row (rerun trigger)."""
+    return json.dumps(
+        {
+            "material": json.loads(material_part("physics")(wildcards)),
+            "drum": drum_options(wildcards),
+            "engine": drum_engine_hash(),
         },
         sort_keys=True,
     )

@@ -51,7 +51,8 @@ checkpoint gl_update:
             f" --max-components {GL['max_components']}"
             f" --proposal-correction {GL['proposal_correction']}"
             f" --n-next {GL['samples_per_iteration']}"
-        ),
+        )
+        + OBSERVABLE_OPTIONS,
     shell:
         "demcal gl-update --material {params.material} --attempt {wildcards.attempt}"
         " --iteration {wildcards.k} --tables {input.tables} {params.previous}"
@@ -111,7 +112,8 @@ rule gl_candidates:
             f"--k {GL['validation_candidates']} --tolerance {GL['tolerance']}"
             f" --min-distance {SUR['min_distance']}"
             f" --replicates {GL['validation_replicates']}"
-        ),
+        )
+        + OBSERVABLE_OPTIONS,
     shell:
         "demcal gl-candidates --material {params.material} --attempt {wildcards.attempt}"
         " --tables {input.tables} --target {params.target} {params.options}"

@@ -1,4 +1,5 @@
-# One heap-test job per sample row, and one AoR table per sample file.
+# One heap-test job per sample row (and, in a heap + drum study, one drum-test job per row with
+# the same parameters and seed), and one AoR table per sample file.
 
 
 rule heap_run:
@@ -22,6 +23,32 @@ rule heap_run:
     shell:
         "demcal heap --material {params.material} --samples {input.samples} --run {wildcards.run}"
         " {params.heap} --threads {threads} --cache-dir {params.cache} --out {output}"
+        " > {log} 2>&1"
+
+
+rule drum_run:
+    input:
+        samples=sample_file,
+    output:
+        "results/{material}/{study}/drum_runs/{set}/run_{run}.json",
+    log:
+        "results/{material}/{study}/logs/drum_runs/{set}/run_{run}.log",
+    wildcard_constraints:
+        study=r"gl_[A-Za-z0-9_-]+",
+    conda:
+        "../envs/demcal.yaml"
+    threads: DRUM["threads"]
+    resources:
+        runtime=lambda wildcards, attempt: int(DRUM["max_wall_time"] / 60 * attempt) + 5,
+    params:
+        material=material_file,
+        # a rerun trigger: the run's physics, drum settings and engine source
+        physics=drum_physics,
+        drum=drum_options,
+        cache=lambda w: f"results/{w.material}/run_cache",
+    shell:
+        "demcal drum --material {params.material} --samples {input.samples} --run {wildcards.run}"
+        " {params.drum} --threads {threads} --cache-dir {params.cache} --out {output}"
         " > {log} 2>&1"
 
 
@@ -58,7 +85,11 @@ rule validation_table:
         method=lambda w: (
             "grainlearning" if w.study.startswith("gl_") else w.set.split("_")[0]
         ),
-        round=lambda w: f"--round {w.set.split('round')[1]}" if "round" in w.set else "",
+        # the round of a surrogate set; a heap + drum study's drum target
+        round=lambda w: (
+            f"--round {w.set.split('round')[1]}" if "round" in w.set else ""
+        )
+        + drum_target_option(w),
         scale=HEAP["size_factor"],
         tolerance=GL["tolerance"],
     shell:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from demcal.calibrate.tables import all_ok
 from demcal.errors import ConfigError, DemcalError
 from demcal.parameters import PARAMETERS, ParameterRanges
 from demcal.validation import select_distinct, validation_samples
@@ -45,10 +46,21 @@ def study_runs(tables: Sequence[pd.DataFrame], study: str) -> pd.DataFrame:
     return runs
 
 
-def ranked_ok_runs(runs: pd.DataFrame, target: float) -> pd.DataFrame:
-    """The ok runs with `abs_error` = |AoR - target|, best first (ties: iteration, run)."""
-    ok = runs[runs["status"] == "ok"].copy()
-    ok["abs_error"] = (ok["aor"] - target).abs()
+def ranked_ok_runs(
+    runs: pd.DataFrame, target: float, drum_target: float | None = None
+) -> pd.DataFrame:
+    """The ok runs with `abs_error` = |AoR - target|, best first (ties: iteration, run).
+
+    With `drum_target` (a heap + drum study) a run is ok only when both of its tests are, and
+    `abs_error` is the larger of |AoR - target| and |drum AoR - drum_target| (so "within the
+    tolerance" means every observable is); `drum_abs_error` is the drum's alone."""
+    if drum_target is None:
+        ok = runs[runs["status"] == "ok"].copy()
+        ok["abs_error"] = (ok["aor"] - target).abs()
+    else:
+        ok = runs[all_ok(runs)].copy()
+        ok["drum_abs_error"] = (ok["drum_aor"] - drum_target).abs()
+        ok["abs_error"] = np.maximum((ok["aor"] - target).abs(), ok["drum_abs_error"])
     return ok.sort_values(["abs_error", "iteration", "run"], kind="stable").reset_index(drop=True)
 
 
@@ -93,14 +105,16 @@ def select_candidates(
     packing_seed: int,
     source: object = "<arguments>",
     seed_key: str = "packing_seed",
+    drum_target: float | None = None,
 ) -> CandidateSelection:
     """K distinct validation candidates from a study's runs (`study_runs`), see the module doc.
 
     `box` is the material's surrogate_ranges. Raises DemcalError when the study has fewer than
     K ok runs with different parameters, and ConfigError(source, seed_key) when a new seed
-    P..P+R-1 equals the seed of a selecting run.
+    P..P+R-1 equals the seed of a selecting run. With `drum_target` (heap + drum) the error is
+    the larger of the two (`ranked_ok_runs`) and the candidates carry `predicted_drum_aor`.
     """
-    ranked = ranked_ok_runs(runs, target)
+    ranked = ranked_ok_runs(runs, target, drum_target)
     unit = box.to_unit(ranked[list(PARAMETERS)].to_numpy(dtype=float))
     selection = select_distinct(
         unit, ranked["abs_error"].to_numpy(), k, tolerance, min_distance=min_distance, fill=True
@@ -127,6 +141,11 @@ def select_candidates(
             "candidate": np.arange(len(chosen)),
             **{p: chosen[p].to_numpy(dtype=float) for p in PARAMETERS},
             "predicted_aor": chosen["aor"].to_numpy(dtype=float),
+            **(
+                {}
+                if drum_target is None
+                else {"predicted_drum_aor": chosen["drum_aor"].to_numpy(dtype=float)}
+            ),
             "tolerance_used": selection.tolerance,
             "source": chosen["source"].to_numpy(),
             "method": METHOD,
@@ -137,6 +156,7 @@ def select_candidates(
         "format": CANDIDATES_FORMAT,
         "method": METHOD,
         "target": float(target),
+        **({} if drum_target is None else {"drum_target": float(drum_target)}),
         "k": int(k),
         "selected": len(candidates),
         "replicates": int(replicates),
@@ -157,6 +177,7 @@ def select_candidates(
                 "source": str(row["source"]),
                 "seed": int(row["seed"]),
                 "predicted_aor": float(row["aor"]),
+                **({} if drum_target is None else {"predicted_drum_aor": float(row["drum_aor"])}),
                 "abs_error": float(row["abs_error"]),
             }
             for c, row in chosen.iterrows()

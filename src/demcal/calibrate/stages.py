@@ -22,9 +22,10 @@ from demcal.calibrate.grainlearning import FilterSettings, run_iteration
 from demcal.calibrate.sampling import METHODS, draw_samples
 from demcal.calibrate.state import build_state, read_state, state_mixture
 from demcal.calibrate.summary import summarize, summary_markdown
-from demcal.calibrate.tables import aggregate, read_table
+from demcal.calibrate.tables import aggregate, observable_matrix, read_table
 from demcal.errors import ConfigError, ResultFileError
 from demcal.materials import Material, load_material
+from demcal.materials.measurements import OBSERVABLES, PRIMARY
 from demcal.parameters import PARAMETERS, ParameterRanges
 
 #: Largest AoR a target may be (degrees).
@@ -137,6 +138,52 @@ def resolve_target(
 
 
 @dataclass(frozen=True)
+class ObservableTargets:
+    """What the filter calibrates on: names (OBSERVABLES order, the heap first), targets y (the
+    heap's is the resolved calibration target, the others the measured values) and the
+    material's weights; `observation_weights` is the filter's W = 1 / weight (None for the heap
+    alone, which needs no weights)."""
+
+    names: tuple[str, ...]
+    targets: np.ndarray
+    weights: np.ndarray
+
+    @property
+    def observation_weights(self) -> np.ndarray | None:
+        return None if len(self.names) == 1 else 1.0 / self.weights
+
+    def target(self, name: str) -> float | None:
+        return float(self.targets[self.names.index(name)]) if name in self.names else None
+
+    def as_dict(self) -> dict:
+        from demcal.calibrate.grainlearning import normalised_observation_weights
+
+        w = np.ones(1) if self.observation_weights is None else self.observation_weights
+        return {
+            "names": list(self.names),
+            "targets": self.targets.tolist(),
+            "weights": self.weights.tolist(),
+            "observation_weights": w.tolist(),
+            "normalised_observation_weights": normalised_observation_weights(w).tolist(),
+        }
+
+
+def resolve_observables(
+    material: Material, names: Sequence[str] | None, goal: Target, checks: Checks
+) -> ObservableTargets:
+    """The observables `names` (default: the heap AoR alone) of the material, each measured
+    (else a ConfigError naming the material file); the heap must be one of them."""
+    names = tuple(names or (PRIMARY,))
+    for name in names:
+        checks.require(name in OBSERVABLES, "observables", name, f"one of {', '.join(OBSERVABLES)}")
+    checks.require(PRIMARY in names, "observables", list(names), f"a list that includes {PRIMARY}")
+    obs = material.observables(names)
+    targets = obs.values.astype(float).copy()
+    targets[obs.names.index(PRIMARY)] = goal.aor
+    return ObservableTargets(obs.names, targets, obs.weights.astype(float))
+
+
+@dataclass(frozen=True)
 class Study:
     """One GrainLearning study read back: its material, box, states and tables (in order)."""
 
@@ -242,12 +289,15 @@ def gl_update(
     target: float | None = None,
     scale_correction: float | None = None,
     checks: Checks = Checks(),  # noqa: B008
+    observables: Sequence[str] | None = None,
 ) -> UpdateOutputs:
     """One filter iteration on table K = `iteration` (tables of iterations 0..K given).
 
     The previous state is required exactly when K > 0 and must be iteration K-1 of the same
     attempt and ranges; table K must lie inside the attempt's box; the ESS target must exceed
-    1/N. Nothing is written here.
+    1/N. `observables` (default: heap_aor alone) are the table columns the filter compares with
+    the material's measurements, weighted by the material's weights (W = 1 / weight); a
+    sample with any failed test has zero weight. Nothing is written here.
     """
     material = load_material(material_path)
     ranges = attempt_ranges(material, attempt)
@@ -269,6 +319,7 @@ def gl_update(
         "the state of iteration K-1 exactly when K > 0",
     )
     goal = resolve_target(material, target, scale_correction, checks)
+    obs = resolve_observables(material, observables, goal, checks)
     previous = None
     if previous_state is not None:
         previous = read_state(previous_state)
@@ -293,16 +344,18 @@ def gl_update(
         settings.ess_target,
         f"> 1/N = {1.0 / len(table):.3g} for the N = {len(table)} runs of {tables[k]}",
     )
+    multi = len(obs.names) > 1
     result = run_iteration(
         table[list(PARAMETERS)].to_numpy(dtype=float),
-        table["aor"].to_numpy(dtype=float),
-        np.array([goal.aor]),
+        observable_matrix(table, obs.names, tables[k]) if multi else table["aor"].to_numpy(float),
+        obs.targets if multi else np.array([goal.aor]),
         ranges,
         settings,
         n_next,
         seed,
         sigma_previous=None if previous is None else float(previous["sigma"]),
         proposal=None if previous is None else state_mixture(previous),
+        observation_weights=obs.observation_weights,
     )
     state = build_state(
         material=material.name,
@@ -318,6 +371,7 @@ def gl_update(
         seed=seed,
         packing_seed=packing_seed,
         next_samples_path=next_samples_path,
+        observables=obs.as_dict(),
     )
     return UpdateOutputs(state, result.next_samples, table.assign(weight=result.weights))
 
@@ -364,8 +418,12 @@ def gl_candidates(
     target: float | None = None,
     scale_correction: float | None = None,
     checks: Checks = Checks(),  # noqa: B008
+    observables: Sequence[str] | None = None,
 ) -> CandidateSelection:
-    """The K best distinct combinations of a study's ok runs and their validation samples."""
+    """The K best distinct combinations of a study's ok runs and their validation samples.
+
+    With the drum among `observables`, a run is ok only when both tests are and its error is
+    the larger of |AoR - target| and |drum AoR - measured drum AoR|."""
     checks.schema(
         "grainlearning",
         {"validation_candidates": k, "validation_replicates": replicates, "tolerance": tolerance},
@@ -376,9 +434,11 @@ def gl_candidates(
     material = load_material(material_path)
     ranges = attempt_ranges(material, attempt)
     goal = resolve_target(material, target, scale_correction, checks)
+    obs = resolve_observables(material, observables, goal, checks)
     frames = [read_table(p) for p in tables]
     for frame, path in zip(frames, tables, strict=True):
         check_within(frame, ranges, path)
+        observable_matrix(frame, obs.names, path)  # every observable's runs are there
     study = f"gl_{attempt}"
     selection = select_candidates(
         study_runs(frames, study),
@@ -391,6 +451,7 @@ def gl_candidates(
         packing_seed,
         source=checks.source,
         seed_key=checks.key_name("packing_seed"),
+        drum_target=obs.target("drum_aor"),
     )
     info = {
         **selection.info,
@@ -399,6 +460,7 @@ def gl_candidates(
         "study": study,
         "measured_aor": goal.measured_aor,
         "scale_correction": goal.scale_correction,
+        "observables": obs.as_dict(),
         "tables": [str(p) for p in tables],
     }
     return CandidateSelection(selection.candidates, selection.samples, info)

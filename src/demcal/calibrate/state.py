@@ -17,6 +17,7 @@ import pandas as pd
 
 from demcal.calibrate.grainlearning import FilterSettings, IterationResult, posterior_moments
 from demcal.calibrate.mixture import Mixture, draw_inside
+from demcal.calibrate.tables import all_ok, observable_matrix
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
 
@@ -30,15 +31,39 @@ _BRACKET_NOTES = {
 }
 
 
-def _sample_record(table: pd.DataFrame, i: int, target: float, weight: float) -> dict:
+def _sample_record(
+    table: pd.DataFrame, i: int, target: float, weight: float, error: float | None = None
+) -> dict:
+    """One run of the state: `abs_error` is |AoR - target| (heap only), else `error` (the
+    largest |observable - its target| of a two-test study)."""
     row = table.iloc[i]
-    return {
+    record = {
         "run": int(row["run"]),
         "parameters": {p: float(row[p]) for p in PARAMETERS},
         "aor": float(row["aor"]),
-        "abs_error": float(abs(row["aor"] - target)),
+        "abs_error": float(abs(row["aor"] - target)) if error is None else float(error),
         "weight": float(weight),
     }
+    if "drum_aor" in table.columns:
+        record["drum_aor"] = float(row["drum_aor"])
+    return record
+
+
+def _failed_runs(table: pd.DataFrame, ok: np.ndarray) -> list[dict]:
+    """run, status, reason of every failed sample; a failed drum run of a two-test table shows
+    as status 'drum <status>' (heap ok) or in the reason (both failed)."""
+    failed = []
+    for i in np.flatnonzero(~ok):
+        row = table.iloc[i]
+        status, reason = str(row["status"]), str(row["reason"])
+        if "drum_status" in table.columns and row["drum_status"] != "ok":
+            drum = f"drum {row['drum_status']}"
+            if status == "ok":
+                status, reason = drum, str(row["drum_reason"])
+            else:
+                reason = f"{reason}; {drum}: {row['drum_reason']}"
+        failed.append({"run": int(row["run"]), "status": status, "reason": reason})
+    return failed
 
 
 def build_state(
@@ -56,19 +81,27 @@ def build_state(
     packing_seed: int,
     next_samples_path: str | os.PathLike,
     measured_aor: float | None = None,
+    observables: dict | None = None,
 ) -> dict:
     """The JSON-ready state of iteration `iteration` (see docs/calibration.md for every key).
 
     `target` is the AoR the filter used; `measured_aor` the material's (default: the target),
-    so `target.scale_correction` = target - measured_aor.
+    so `target.scale_correction` = target - measured_aor. `observables` (names, targets y,
+    weights, observation_weights W as given to the filter) is recorded as is; with more than
+    the heap, a run's error is the largest |observable - target| and a run with any failed
+    test counts as failed.
     """
     measured = float(target if measured_aor is None else measured_aor)
     theta = table[list(PARAMETERS)].to_numpy(dtype=float)
-    ok = (table["status"] == "ok").to_numpy()
+    ok = all_ok(table)
     w = result.weights
     mean, cov = posterior_moments(theta, w)
-    error = np.where(ok, np.abs(table["aor"].to_numpy(dtype=float) - target), np.inf)
-    failed = table.loc[~ok, ["run", "status", "reason"]]
+    names = tuple(observables["names"]) if observables else ("heap_aor",)
+    y = np.asarray(observables["targets"] if observables else [target], dtype=float)
+    x = observable_matrix(table, names)
+    error = np.where(ok, np.max(np.abs(x - y), axis=1), np.inf)
+    multi = len(names) > 1
+    failed = _failed_runs(table, ok)
     s = result.sigma
     return {
         "format": STATE_FORMAT,
@@ -81,6 +114,16 @@ def build_state(
             "measured_aor": measured,
             "scale_correction": float(target) - measured,
         },
+        "observables": (
+            observables
+            if observables
+            else {
+                "names": ["heap_aor"],
+                "targets": [float(target)],
+                "weights": [1.0],
+                "observation_weights": [1.0],
+            }
+        ),
         "ranges": ranges.as_dict(),
         "settings": {
             "ess_target": settings.ess_target,
@@ -115,13 +158,22 @@ def build_state(
         },
         "mixture": result.mixture.to_dict(ranges),
         "posterior": {"mean": mean, "cov": cov},
-        "most_probable": _sample_record(table, int(np.argmax(w)), target, w[np.argmax(w)]),
-        "best": _sample_record(table, int(np.argmin(error)), target, w[np.argmin(error)]),
+        "most_probable": _sample_record(
+            table,
+            int(np.argmax(w)),
+            target,
+            w[np.argmax(w)],
+            error[np.argmax(w)] if multi else None,
+        ),
+        "best": _sample_record(
+            table,
+            int(np.argmin(error)),
+            target,
+            w[np.argmin(error)],
+            error[np.argmin(error)] if multi else None,
+        ),
         "counts": {"runs": len(table), "failed": int((~ok).sum())},
-        "failed": [
-            {"run": int(r), "status": st, "reason": re}
-            for r, st, re in failed.itertuples(index=False)
-        ],
+        "failed": failed,
         "converged": bool(result.converged),
         "converged_by": result.converged_by,
         "next_samples": {"path": str(next_samples_path), "n": len(result.next_samples)},

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from demcal.calibrate.candidates import METHOD, distinct_rows, ranked_ok_runs, study_runs
+from demcal.calibrate.tables import all_ok
 from demcal.parameters import PARAMETERS, SYMBOLS, ParameterRanges
 
 
@@ -19,8 +20,37 @@ def _combination(row: pd.Series) -> dict:
         "source": str(row["source"]),
         "parameters": {p: float(row[p]) for p in PARAMETERS},
         "aor": float(row["aor"]),
+        **({"drum_aor": float(row["drum_aor"])} if "drum_aor" in row.index else {}),
         "abs_error": float(row["abs_error"]),
     }
+
+
+def _drum_target(state: dict) -> float | None:
+    """The drum target the filter used (a heap + drum study's state records it), else None."""
+    obs = state.get("observables") or {}
+    names = list(obs.get("names", []))
+    return float(obs["targets"][names.index("drum_aor")]) if "drum_aor" in names else None
+
+
+def _failed_labels(failed: pd.DataFrame) -> tuple[list[str], list[str]]:
+    """Status and reason of each failed sample; a failed drum run beside an ok heap run shows as
+    'drum <status>' (one that failed both tests names both)."""
+    if "drum_status" not in failed.columns:
+        return list(failed["status"]), list(failed["reason"])
+    statuses, reasons = [], []
+    for st, re, dst, dre in failed[["status", "reason", "drum_status", "drum_reason"]].itertuples(
+        index=False
+    ):
+        if dst == "ok":
+            statuses.append(st)
+            reasons.append(re)
+        elif st == "ok":
+            statuses.append(f"drum {dst}")
+            reasons.append(dre)
+        else:
+            statuses.append(f"{st}, drum {dst}")
+            reasons.append("; ".join(part for part in (re, dre) if part))
+    return statuses, reasons
 
 
 def summarize(
@@ -40,12 +70,15 @@ def summarize(
     `within_tolerance` lists every successful run with |AoR - target| <= tolerance over all
     iterations (single-seed hits), sorted by that error; `distinct_hits` are those hits that
     the distinctness rule keeps (`candidates.distinct_rows`, unit box of `distinct_box`, the
-    material's surrogate_ranges); `best` is the run of smallest error (also if outside).
+    material's surrogate_ranges); `best` is the run of smallest error (also if outside). In a
+    heap + drum study (the states record the drum target) a run is ok only when both tests
+    are, and its error is the larger of the two (`candidates.ranked_ok_runs`).
     """
     study = f"gl_{attempt}"
     measured = float(target if measured_aor is None else measured_aor)
     runs = study_runs(tables, study)
-    ok = ranked_ok_runs(runs, target)
+    drum_target = _drum_target(states[-1])
+    ok = ranked_ok_runs(runs, target, drum_target)
     inside = ok[ok["abs_error"] <= tolerance]
     hits = [_combination(r) for _, r in inside.iterrows()]
     if distinct_box is None:
@@ -53,10 +86,9 @@ def summarize(
     kept = distinct_rows(inside, inside["abs_error"], distinct_box, tolerance, min_distance)
     distinct = [hits[i] for i in kept]
     best = _combination(ok.iloc[0]) if len(ok) else None
-    failed = runs[runs["status"] != "ok"]
-    reasons = Counter(
-        f"{s}: {r}" if r else s for s, r in zip(failed["status"], failed["reason"], strict=True)
-    )
+    failed = runs[~all_ok(runs)]
+    statuses, why = _failed_labels(failed)
+    reasons = Counter(f"{s}: {r}" if r else s for s, r in zip(statuses, why, strict=True))
     last = states[-1]
     return {
         "method": METHOD,
@@ -68,6 +100,11 @@ def summarize(
         "measured_aor": measured,
         "scale_correction": float(target) - measured,
         "tolerance": tolerance,
+        **(
+            {}
+            if drum_target is None
+            else {"observables": ["heap_aor", "drum_aor"], "drum_target": drum_target}
+        ),
         "iterations": len(states),
         "converged": bool(last["converged"]),
         "converged_by": last.get("converged_by"),
@@ -77,7 +114,7 @@ def summarize(
         "dem_runs": len(runs),
         "runs_by_purpose": {"calibration": len(runs)},
         "failed_runs": len(failed),
-        "failed_by_status": dict(Counter(failed["status"])),
+        "failed_by_status": dict(Counter(statuses)),
         "failed_by_reason": dict(reasons),
         "best_abs_error": None if best is None else best["abs_error"],
         "best": best,
@@ -91,7 +128,10 @@ def summarize(
             "box": distinct_box.as_dict(),
         },
         "posterior": last["posterior"],
-        "wall_time_dem": float(np.nansum(runs["wall_time"].to_numpy(dtype=float))),
+        "wall_time_dem": float(
+            np.nansum(runs["wall_time"].to_numpy(dtype=float))
+            + (np.nansum(runs["drum_wall_time"].to_numpy(float)) if drum_target else 0.0)
+        ),
         "per_iteration": [
             {
                 "iteration": s["iteration"],
@@ -134,12 +174,19 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
         f"{summary['n_distinct_hits']} (at least {summary['distinct_rule']['min_distance']:g} "
         "apart in the unit box of the surrogate ranges)",
     ]
+    if "drum_target" in summary:
+        lines.insert(
+            3,
+            f"- drum AoR target: {summary['drum_target']:g} deg (heap + drum: a run's error is "
+            "the larger of its two errors; a sample with a failed test counts as failed)",
+        )
     lines += [f"  - {reason}: {n}" for reason, n in summary["failed_by_reason"].items()]
     best = summary["best"]
     if best is not None:
+        drum = f", drum AoR {best['drum_aor']:.2f} deg" if "drum_aor" in best else ""
         lines.append(
             f"- best run: iteration {best['iteration']}, run {best['run']}, "
-            f"AoR {best['aor']:.2f} deg (|error| {best['abs_error']:.2f} deg)"
+            f"AoR {best['aor']:.2f} deg{drum} (|error| {best['abs_error']:.2f} deg)"
         )
     lines += [
         "",

@@ -16,6 +16,7 @@ from demcal.calibrate.grainlearning import PROPOSAL_CORRECTIONS, FilterSettings
 from demcal.calibrate.sampling import METHODS, write_sample_file
 from demcal.calibrate.tables import write_table
 from demcal.io import write_json_atomic, write_text_atomic
+from demcal.materials.measurements import OBSERVABLES, PRIMARY
 
 GL = schemas.defaults("grainlearning")
 SURROGATE = schemas.defaults("surrogate")
@@ -65,6 +66,7 @@ def cmd_gl_update(args) -> int:
         target=args.target,
         scale_correction=args.scale_correction,
         checks=CHECKS,
+        observables=args.observables,
     )
     write_sample_file(args.out_samples, out.next_samples, args.packing_seed)
     write_json_atomic(args.out_state, out.state)
@@ -103,6 +105,7 @@ def cmd_gl_candidates(args) -> int:
         target=args.target,
         scale_correction=args.scale_correction,
         checks=CHECKS,
+        observables=args.observables,
     )
     write_text_atomic(args.out_candidates, selection.candidates.to_csv(index=False))
     write_text_atomic(args.out_samples, selection.samples.to_csv(index=False))
@@ -126,6 +129,18 @@ def _target_options(p: argparse.ArgumentParser) -> None:
         metavar="DEG",
         help="target = measured_aor + DEG (e.g. the heap-scale shift); recorded as "
         "scale_correction = target - measured_aor either way",
+    )
+
+
+def _observables_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--observables",
+        nargs="+",
+        default=None,
+        metavar="NAME",
+        help=f"table columns to calibrate on, each measured in the material file "
+        f"(of {', '.join(OBSERVABLES)}; default: {PRIMARY} alone); weighted by the material's "
+        "weights, a sample with any failed test gets no weight",
     )
 
 
@@ -165,6 +180,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--tables", nargs="+", required=True, help="tables of iterations 0..K")
     p.add_argument("--previous-state", default=None, help="state of iteration K-1 (K > 0)")
     _target_options(p)
+    _observables_option(p)
     _defaulted(p, "--ess-target", float, GL["ess_target"], "target effective sample size")
     _defaulted(p, "--sigma-max", float, GL["sigma_max"], "upper bound of sigma (iteration 0)")
     _defaulted(p, "--sigma-min", float, GL["sigma_min"], "lower bound of the sigma search")
@@ -219,6 +235,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--attempt", required=True)
     p.add_argument("--tables", nargs="+", required=True, help="tables of iterations 0..K")
     _target_options(p)
+    _observables_option(p)
     _defaulted(p, "--k", int, GL["validation_candidates"], "number of candidates")
     _defaulted(p, "--tolerance", float, GL["tolerance"], "candidate pool: |AoR - target| <= DEG")
     _defaulted(

@@ -14,7 +14,13 @@ def cmd_validation_table(args) -> int:
     candidates = read_candidates(args.candidates)
     table = read_table(args.table)
     frame, summary = validation_table(
-        candidates, table, args.target, args.tolerance, args.method, args.table
+        candidates,
+        table,
+        args.target,
+        args.tolerance,
+        args.method,
+        args.table,
+        drum_target=args.drum_target,
     )
     summary = {
         **{k: v for k, v in summary.items() if k != "rows"},
@@ -44,6 +50,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--table", required=True, help="AoR table of the replicate runs")
     p.add_argument("--target", type=float, required=True, help="target AoR at this scale (deg)")
     p.add_argument("--tolerance", type=float, required=True, help="degrees")
+    p.add_argument(
+        "--drum-target",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="also validate the drum runs of the table (heap + drum study): valid only when "
+        "both tests of every replicate are ok and both means are within the tolerance",
+    )
     p.add_argument("--method", required=True, help="grainlearning, nn, rf or reference")
     p.add_argument("--study", default=None, help="e.g. gl_default or surrogate")
     p.add_argument("--round", type=int, default=None, help="active-learning round")

@@ -20,6 +20,17 @@ properties:
     type: integer
     minimum: 0
     default: 2026
+  observables:
+    description: >
+      Measured observables the GrainLearning studies calibrate on, each taken from the
+      material file's measurements: [heap_aor] (the heap test alone) or [heap_aor, drum_aor]
+      (one heap and one drum run per sample, weighted by the material's weights; needs
+      surrogate.enabled and reference.enabled false for now, see config/heap_and_drum.yaml).
+    type: array
+    items: {type: string, enum: [heap_aor, drum_aor]}
+    minItems: 1
+    uniqueItems: true
+    default: [heap_aor]
   heap:
     description: Heap-test settings shared by every DEM run of the workflow.
     type: object
@@ -101,6 +112,14 @@ properties:
         type: integer
         minimum: 1
         default: 1
+  drum:
+    description: >
+      Settings of the drum runs (only used when observables lists drum_aor): any keys of
+      src/demcal/schemas/drum.schema.yaml, i.e. the options of demcal drum (size_factor,
+      steady_tolerance, measure_windows, max_sim_time, ...); a key left out takes that schema's
+      default. Checked before any job like the other sections.
+    type: object
+    default: {}
   grainlearning:
     description: Iterative Bayesian (GrainLearning-style) calibration.
     type: object

@@ -1,6 +1,6 @@
 $schema: https://json-schema.org/draft/2020-12/schema
 description: 'Settings of one drum test (demcal drum, demcal.drum.DrumConfig): the single source of
-  their defaults and ranges. Not part of the workflow config yet (docs/drum_test.md).'
+  their defaults and ranges, also of the workflow config''s drum: section (docs/drum_test.md).'
 type: object
 additionalProperties: false
 properties:

@@ -1,0 +1,29 @@
+# GrainLearning calibration on two measurements at once: the heap's static AoR and the rotating
+# drum's dynamic AoR (issue 14). Every sample of every iteration (and every validation replicate)
+# is run in both tests with the same parameters and packing seed; the filter weighs the two
+# observables by the material file's `measurements` weights. Run with
+#   snakemake --cores 2 --configfile config/heap_and_drum.yaml
+# (this file replaces config/config.yaml's keys; unset keys take the schema defaults).
+# Not yet: surrogates per observable and the reference-scale reruns, both switched off here (the
+# workflow stops with a message if either is enabled together with drum_aor). The answer
+# (calibrated.yaml) is then at the calibration scale heap.size_factor, not at reference_scale.
+# See docs/drum_test.md, "Two tests in the workflow", and config/README.md.
+materials: [limestone_drum]    # lists measurements.heap_aor and measurements.drum_aor
+observables: [heap_aor, drum_aor]
+heap:
+  size_factor: 8
+drum:
+  size_factor: 8               # ~310 limestone particles, ~13 s CPU per run (docs/drum_test.md)
+  steady_tolerance: 1.0        # deg between two window means (0.5 waits up to 4 revolutions)
+  measure_windows: 5
+  max_sim_time: 10.0
+grainlearning:
+  attempts: [default]
+  samples_per_iteration: 12
+  iterations: 4
+  validation_candidates: 4
+  validation_replicates: 2
+surrogate:
+  enabled: false
+reference:
+  enabled: false
