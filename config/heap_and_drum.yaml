@@ -3,7 +3,8 @@
 # is run in both tests with the same parameters and packing seed; the filter weighs the two
 # observables by the material file's `measurements` weights. Run with
 #   snakemake --cores 2 --configfile config/heap_and_drum.yaml
-# (this file replaces config/config.yaml's keys; unset keys take the schema defaults).
+# (the keys set here override those of config/config.yaml, which the Snakefile loads first;
+# keys set in neither take the schema defaults).
 # Not yet: surrogates per observable and the reference-scale reruns, both switched off here (the
 # workflow stops with a message if either is enabled together with drum_aor). The answer
 # (calibrated.yaml) is then at the calibration scale heap.size_factor, not at reference_scale.

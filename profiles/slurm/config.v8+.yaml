@@ -37,6 +37,8 @@ set-threads:
 set-resources:
   heap_run:
     mem_mb: 1000
+  drum_run:
+    mem_mb: 1000
   train_nn:
     mem_mb: 4000
     runtime: 60 * attempt
@@ -52,7 +54,10 @@ set-resources:
 # file's wildcards: a bundle mixing sample files (e.g. GrainLearning iterations 0 and 1) would
 # depend on itself and Snakemake refuses it. A bundle asks for min(8, cores) CPUs and runs
 # its heap runs in layers of that width; its runtime is the sum of the layers' runtimes.
+# The drum runs of a heap + drum study (config/heap_and_drum.yaml) are bundled the same way.
 groups:
   heap_run: heaps_{material}_{study}_{set}
+  drum_run: drums_{material}_{study}_{set}
 group-components:
   heaps_{material}_{study}_{set}: 8
+  drums_{material}_{study}_{set}: 8
