@@ -34,5 +34,5 @@ walk(s)
 p = README
 t = open(p).read()
 a = t.index("| key | default | meaning |")
-b = t.index("## Material file keys")
-open(p, "w").write(t[:a] + "\n".join(rows) + "\n\n" + t[b:])
+b = t.index("\n\n", a)  # the table ends at the first blank line
+open(p, "w").write(t[:a] + "\n".join(rows) + t[b:])
