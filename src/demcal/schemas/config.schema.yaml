@@ -20,6 +20,17 @@ properties:
     type: integer
     minimum: 0
     default: 2026
+  observables:
+    description: >
+      Measured observables the GrainLearning studies calibrate on, each taken from the
+      material file's measurements: [heap_aor] (the heap test alone) or [heap_aor, drum_aor]
+      (one heap and one drum run per sample, weighted by the material's weights; needs
+      surrogate.enabled and reference.enabled false for now, see config/heap_and_drum.yaml).
+    type: array
+    items: {type: string, enum: [heap_aor, drum_aor]}
+    minItems: 1
+    uniqueItems: true
+    default: [heap_aor]
   heap:
     description: Heap-test settings shared by every DEM run of the workflow.
     type: object
@@ -101,6 +112,14 @@ properties:
         type: integer
         minimum: 1
         default: 1
+  drum:
+    description: >
+      Settings of the drum runs (only used when observables lists drum_aor): any keys of
+      src/demcal/schemas/drum.schema.yaml, i.e. the options of demcal drum (size_factor,
+      steady_tolerance, measure_windows, max_sim_time, ...); a key left out takes that schema's
+      default. Checked before any job like the other sections.
+    type: object
+    default: {}
   grainlearning:
     description: Iterative Bayesian (GrainLearning-style) calibration.
     type: object
@@ -264,6 +283,25 @@ properties:
         type: string
         enum: [none, linear, quadratic]
         default: none
+      nn_inputs:
+        description: >
+          What the MLPs see of (e, mu_s, mu_r, Bo) in the unit box: 'log' (the default) maps
+          mu_s, mu_r and Bo by log(u + 0.01), scaled to [0, 1], so the steep low-friction end
+          gets the resolution it needs; 'linear': the unit values.
+        type: string
+        enum: [log, linear]
+        default: log
+      nn_uncertainty:
+        description: >
+          The NN's mean and uncertainty at a point: 'residual_gp' (the default) corrects the
+          ensemble mean by a Gaussian process fitted to its residuals on the training rows and
+          adds the GP's spread to the members' (small only where several rows agree);
+          'ensemble': the members' mean and spread alone (members trained on the same rows can
+          agree and be wrong: round-1 candidates missed by 1-3 deg where the spread read
+          0.2-0.4 deg).
+        type: string
+        enum: [residual_gp, ensemble]
+        default: residual_gp
       rf_trees:
         description: Trees of the random forest (their spread is the RF's uncertainty).
         type: integer

@@ -3,9 +3,10 @@
 1. **Grid** (`demcal.surrogate.grid`): the model's cheap prediction (`screen`) on the n^4 grid;
    the `keep` points nearest the target survive.
 2. **Scores** of the kept points (`score_points`): mean m and uncertainty s of the model (NN:
-   ensemble mean and spread; RF: trend + forest mean, spread of the trees), the failure probability
-   P_fail of the classifier (`demcal.surrogate.failures`), and the support distance d, the
-   distance in the unit box to the nearest successful run the model was fitted on.
+   ensemble mean and spread with the residual GP's correction and spread; RF: trend + forest
+   mean, spread of the trees), the failure probability P_fail of the classifier
+   (`demcal.surrogate.failures`), and the support distance d, the distance in the unit box to
+   the nearest successful run the model was fitted on.
 3. **Probability of a valid validation** (`probability_valid`): the validation takes R
    replicates at one point and is valid when every replicate finishes ok and their mean lies
    within the validation tolerance tol of the target T. With the true AoR at the point taken as
@@ -35,12 +36,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import cKDTree
 from scipy.stats import norm
 
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
 from demcal.surrogate.grid import GridResult, evaluate_grid
+from demcal.surrogate.models import support_distance
 from demcal.surrogate.settings import CandidateSettings
 from demcal.validation import select_distinct, validation_samples
 
@@ -87,14 +88,6 @@ class ScoredPoints:
     support: np.ndarray  # distance to the nearest successful fitting run (inf: none known)
     p_valid: np.ndarray
     seconds: float
-
-
-def support_distance(points: np.ndarray, support_unit: np.ndarray) -> np.ndarray:
-    """Distance of each point to the nearest of `support_unit` (inf when there is none)."""
-    if support_unit is None or len(support_unit) == 0:
-        return np.full(len(points), np.inf)
-    distance, _ = cKDTree(np.asarray(support_unit, dtype=float)).query(points, k=1)
-    return np.asarray(distance, dtype=float)
 
 
 def score_points(
