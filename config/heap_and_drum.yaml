@@ -13,9 +13,9 @@ materials: [limestone_drum]    # lists measurements.heap_aor and measurements.dr
 observables: [heap_aor, drum_aor]
 heap:
   size_factor: 8
-drum:
-  size_factor: 8               # ~310 limestone particles, ~13 s CPU per run (docs/drum_test.md)
-  steady_tolerance: 1.0        # deg between two window means (0.5 waits up to 4 revolutions)
+drum:                          # the drum schema's defaults, chosen from the seed-noise table
+  size_factor: 10              # ~595 limestone particles, 13.5 s CPU per run, seed std 0.49 deg
+  steady_tolerance: 2.0        # deg between two window means (docs/drum_test.md, Measurements)
   measure_windows: 5
   max_sim_time: 10.0
 grainlearning:
