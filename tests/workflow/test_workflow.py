@@ -97,8 +97,12 @@ def test_final_combinations_are_rerun_at_the_reference_scale(tiny_run: Path) -> 
     assert len(runs) == 4  # 2 combinations x 2 seeds
     for path in runs:
         assert json.loads(path.read_text())["heap_config"]["size_factor"] == 4
-    for combination in first["combinations"]:
-        assert combination["calibration_replicates"] >= 2
+    # replicate-validated candidates first; a single ok run fills up only when too few of them
+    # lie within the tolerance (scale.transfer.choose_combinations)
+    replicated = [c["calibration_replicates"] >= 2 for c in first["combinations"]]
+    assert any(replicated)
+    for combination, from_candidate in zip(first["combinations"], replicated, strict=True):
+        assert from_candidate or "/run_" in combination["source"]
         assert combination["reference_statuses"].count(";") == 1  # 2 seeds
     assert first["dem_runs"]["reference_scale"] == 4
     # the answer shows both scales
