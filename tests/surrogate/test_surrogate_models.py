@@ -45,6 +45,14 @@ def _nn(**values) -> NNSettings:
     return NNSettings.from_values({"epochs": 50, **values})
 
 
+def _half_box_curve(rng: np.random.Generator, n: int) -> Dataset:
+    """A curved response sampled on the half box e_unit < 0.5 only."""
+    x = rng.random((n, 4))
+    x[:, 0] *= 0.5
+    y = analytic_unit(x) + 6.0 * np.sin(5.0 * x[:, 0]) + 4.0 * x[:, 1] * x[:, 2]
+    return _dataset(x, y)
+
+
 def test_nn_search_picks_on_validation_and_reports_test_error(data):
     model, metrics = search_nn(data, _nn(search_size=4, ensemble_size=2), seed=0)
     assert metrics["mae"] == metrics["test_mae"] < 0.5
@@ -72,14 +80,9 @@ def test_nn_ensemble_is_unsure_where_it_has_no_data():
     # curve differently on the other half (a linear map they would all extrapolate alike).
     # Without the trend: a fitted trend is shared by every member, so the spread sees only the
     # nets' part (candidates are kept near the data by max_support_distance instead).
-    def curved(u):
-        return analytic_unit(u) + 6.0 * np.sin(5.0 * u[:, 0]) + 4.0 * u[:, 1] * u[:, 2]
-
     rng = np.random.default_rng(3)
-    x = rng.random((300, 4))
-    x[:, 0] *= 0.5
     model, metrics = search_nn(
-        _dataset(x, curved(x)),
+        _half_box_curve(rng, 300),
         _nn(search_size=8, ensemble_size=4, trend="none", uncertainty="ensemble", inputs="linear"),
     )
     assert model.residual_gp is None
@@ -93,15 +96,9 @@ def test_nn_ensemble_is_unsure_where_it_has_no_data():
 
 
 def test_with_the_residual_gp_the_nn_is_its_members_plus_the_gp():
-    # a curved response on the half box e_unit < 0.5
-    def curved(u):
-        return analytic_unit(u) + 6.0 * np.sin(5.0 * u[:, 0]) + 4.0 * u[:, 1] * u[:, 2]
-
     rng = np.random.default_rng(3)
-    x = rng.random((120, 4))
-    x[:, 0] *= 0.5
     model, metrics = search_nn(
-        _dataset(x, curved(x)), _nn(search_size=4, ensemble_size=3, uncertainty="residual_gp")
+        _half_box_curve(rng, 120), _nn(search_size=4, ensemble_size=3, uncertainty="residual_gp")
     )
     gp = model.residual_gp
     assert metrics["residual_gp"]["amplitude"] == gp.amplitude > 0
