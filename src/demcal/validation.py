@@ -150,6 +150,23 @@ def _finite_or_none(value):
     return None if isinstance(value, float) and not np.isfinite(value) else value
 
 
+def _replicates(values: pd.Series, statuses: pd.Series, target: float) -> dict:
+    """One test's replicates of a candidate: the values (4 decimals, empty where not ok), the
+    statuses, ok and failed counts, mean, std (ddof 1, NaN below 2) and |mean - target|."""
+    aor = values.to_numpy(dtype=float)
+    ok = (statuses == "ok").to_numpy() & np.isfinite(aor)
+    mean = float(aor[ok].mean()) if ok.any() else np.nan
+    return {
+        "replicates": ";".join("" if not o else f"{a:.4f}" for a, o in zip(aor, ok, strict=True)),
+        "statuses": ";".join(str(s) for s in statuses),
+        "n_ok": int(ok.sum()),
+        "n_failed": int((~ok).sum()),
+        "mean": mean,
+        "std": float(aor[ok].std(ddof=1)) if ok.sum() >= 2 else np.nan,
+        "abs_error": abs(mean - target) if ok.any() else np.nan,
+    }
+
+
 def validation_table(
     candidates: pd.DataFrame,
     table: pd.DataFrame,
@@ -194,45 +211,36 @@ def validation_table(
     rows = []
     for c, (_, cand) in enumerate(candidates.iterrows()):
         runs = table[owner == c]
-        aor = runs["aor"].to_numpy(dtype=float)
-        ok = (runs["status"] == "ok").to_numpy() & np.isfinite(aor)
-        mean = float(aor[ok].mean()) if ok.any() else np.nan
+        heap = _replicates(runs["aor"], runs["status"], target)
         row = {
             "candidate": int(cand["candidate"]),
             **{p: float(cand[p]) for p in PARAMETERS},
             **{col: cand[col].item() if hasattr(cand[col], "item") else cand[col] for col in extra},
             "seeds": ";".join(str(int(s)) for s in runs["seed"]),
-            "aor_replicates": ";".join(
-                "" if not o else f"{a:.4f}" for a, o in zip(aor, ok, strict=True)
-            ),
-            "statuses": ";".join(str(s) for s in runs["status"]),
-            "n_ok": int(ok.sum()),
-            "n_failed": int((~ok).sum()),
-            "dem_aor_mean": mean,
-            "dem_aor_std": float(aor[ok].std(ddof=1)) if ok.sum() >= 2 else np.nan,
-            "abs_error": abs(mean - target) if ok.any() else np.nan,
+            "aor_replicates": heap["replicates"],
+            "statuses": heap["statuses"],
+            "n_ok": heap["n_ok"],
+            "n_failed": heap["n_failed"],
+            "dem_aor_mean": heap["mean"],
+            "dem_aor_std": heap["std"],
+            "abs_error": heap["abs_error"],
         }
-        valid = bool(ok.all() and row["abs_error"] <= tolerance)
+        valid = heap["n_failed"] == 0 and heap["abs_error"] <= tolerance
         if drum_target is not None:
-            drum = runs["drum_aor"].to_numpy(dtype=float)
-            drum_ok = (runs["drum_status"] == "ok").to_numpy() & np.isfinite(drum)
-            drum_mean = float(drum[drum_ok].mean()) if drum_ok.any() else np.nan
-            row.update(
-                {
-                    "drum_aor_replicates": ";".join(
-                        "" if not o else f"{a:.4f}" for a, o in zip(drum, drum_ok, strict=True)
-                    ),
-                    "drum_statuses": ";".join(str(s) for s in runs["drum_status"]),
-                    "drum_n_failed": int((~drum_ok).sum()),
-                    "drum_aor_mean": drum_mean,
-                    "drum_aor_std": (
-                        float(drum[drum_ok].std(ddof=1)) if drum_ok.sum() >= 2 else np.nan
-                    ),
-                    "drum_abs_error": abs(drum_mean - drum_target) if drum_ok.any() else np.nan,
-                }
-            )
-            valid = valid and bool(drum_ok.all() and row["drum_abs_error"] <= tolerance)
-        row["valid"] = valid
+            drum = _replicates(runs["drum_aor"], runs["drum_status"], drum_target)
+            row |= {
+                f"drum_{key}": drum[name]
+                for key, name in (
+                    ("aor_replicates", "replicates"),
+                    ("statuses", "statuses"),
+                    ("n_failed", "n_failed"),
+                    ("aor_mean", "mean"),
+                    ("aor_std", "std"),
+                    ("abs_error", "abs_error"),
+                )
+            }
+            valid = valid and drum["n_failed"] == 0 and drum["abs_error"] <= tolerance
+        row["valid"] = bool(valid)
         rows.append(row)
     frame = pd.DataFrame(rows)
     wall = pd.to_numeric(table.get("wall_time", pd.Series(dtype=float)), errors="coerce")

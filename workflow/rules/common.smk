@@ -351,11 +351,11 @@ def drum_options(wildcards):
 
 
 def drum_physics(wildcards):
-    """Everything a drum run's numbers depend on besides its sample row (rerun trigger)."""
+    """What a drum run's numbers depend on besides its sample row and its options (the rule's
+    `drum` parameter): the material's physics and the drum engine (rerun trigger)."""
     return json.dumps(
         {
             "material": json.loads(material_part("physics")(wildcards)),
-            "drum": drum_options(wildcards),
             "engine": drum_engine_hash(),
         },
         sort_keys=True,

@@ -17,7 +17,7 @@ import pandas as pd
 
 from demcal.calibrate.grainlearning import FilterSettings, IterationResult, posterior_moments
 from demcal.calibrate.mixture import Mixture, draw_inside
-from demcal.calibrate.tables import all_ok, observable_matrix
+from demcal.calibrate.tables import all_ok, failure_labels, observable_matrix
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
 
@@ -50,20 +50,13 @@ def _sample_record(
 
 
 def _failed_runs(table: pd.DataFrame, ok: np.ndarray) -> list[dict]:
-    """run, status, reason of every failed sample; a failed drum run of a two-test table shows
-    as status 'drum <status>' (heap ok) or in the reason (both failed)."""
-    failed = []
-    for i in np.flatnonzero(~ok):
-        row = table.iloc[i]
-        status, reason = str(row["status"]), str(row["reason"])
-        if "drum_status" in table.columns and row["drum_status"] != "ok":
-            drum = f"drum {row['drum_status']}"
-            if status == "ok":
-                status, reason = drum, str(row["drum_reason"])
-            else:
-                reason = f"{reason}; {drum}: {row['drum_reason']}"
-        failed.append({"run": int(row["run"]), "status": status, "reason": reason})
-    return failed
+    """run, status, reason of every failed sample (`tables.failure_labels`)."""
+    failed = table[~ok]
+    statuses, reasons = failure_labels(failed)
+    return [
+        {"run": int(run), "status": status, "reason": reason}
+        for run, status, reason in zip(failed["run"], statuses, reasons, strict=True)
+    ]
 
 
 def build_state(
@@ -102,6 +95,10 @@ def build_state(
     error = np.where(ok, np.max(np.abs(x - y), axis=1), np.inf)
     multi = len(names) > 1
     failed = _failed_runs(table, ok)
+
+    def record(i: int) -> dict:
+        return _sample_record(table, i, target, w[i], error[i] if multi else None)
+
     s = result.sigma
     return {
         "format": STATE_FORMAT,
@@ -158,20 +155,8 @@ def build_state(
         },
         "mixture": result.mixture.to_dict(ranges),
         "posterior": {"mean": mean, "cov": cov},
-        "most_probable": _sample_record(
-            table,
-            int(np.argmax(w)),
-            target,
-            w[np.argmax(w)],
-            error[np.argmax(w)] if multi else None,
-        ),
-        "best": _sample_record(
-            table,
-            int(np.argmin(error)),
-            target,
-            w[np.argmin(error)],
-            error[np.argmin(error)] if multi else None,
-        ),
+        "most_probable": record(int(np.argmax(w))),
+        "best": record(int(np.argmin(error))),
         "counts": {"runs": len(table), "failed": int((~ok).sum())},
         "failed": failed,
         "converged": bool(result.converged),

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from demcal.calibrate.candidates import METHOD, distinct_rows, ranked_ok_runs, study_runs
-from demcal.calibrate.tables import all_ok
+from demcal.calibrate.tables import all_ok, failure_labels
 from demcal.parameters import PARAMETERS, SYMBOLS, ParameterRanges
 
 
@@ -30,27 +30,6 @@ def _drum_target(state: dict) -> float | None:
     obs = state.get("observables") or {}
     names = list(obs.get("names", []))
     return float(obs["targets"][names.index("drum_aor")]) if "drum_aor" in names else None
-
-
-def _failed_labels(failed: pd.DataFrame) -> tuple[list[str], list[str]]:
-    """Status and reason of each failed sample; a failed drum run beside an ok heap run shows as
-    'drum <status>' (one that failed both tests names both)."""
-    if "drum_status" not in failed.columns:
-        return list(failed["status"]), list(failed["reason"])
-    statuses, reasons = [], []
-    for st, re, dst, dre in failed[["status", "reason", "drum_status", "drum_reason"]].itertuples(
-        index=False
-    ):
-        if dst == "ok":
-            statuses.append(st)
-            reasons.append(re)
-        elif st == "ok":
-            statuses.append(f"drum {dst}")
-            reasons.append(dre)
-        else:
-            statuses.append(f"{st}, drum {dst}")
-            reasons.append("; ".join(part for part in (re, dre) if part))
-    return statuses, reasons
 
 
 def summarize(
@@ -87,7 +66,7 @@ def summarize(
     distinct = [hits[i] for i in kept]
     best = _combination(ok.iloc[0]) if len(ok) else None
     failed = runs[~all_ok(runs)]
-    statuses, why = _failed_labels(failed)
+    statuses, why = failure_labels(failed)
     reasons = Counter(f"{s}: {r}" if r else s for s, r in zip(statuses, why, strict=True))
     last = states[-1]
     return {

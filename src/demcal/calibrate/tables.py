@@ -169,8 +169,10 @@ def aggregate(
             f"exactly one result per sample row ({n}) of the heap, optionally followed by one drum "
             f"result per row ({2 * n} in all)",
         )
+    from demcal.drum.result import FORMAT as DRUM_FORMAT
+
     data = [load_result(path) for path in result_paths]
-    drum = [_is_drum_result(path) for path in result_paths]
+    drum = [d.get("format") == DRUM_FORMAT for d in data]
     expected_drum = [False] * n + [True] * (len(result_paths) - n)
     for path, is_drum, want in zip(result_paths, drum, expected_drum, strict=True):
         if is_drum != want:
@@ -231,6 +233,28 @@ def observable_matrix(
     return np.column_stack(columns)
 
 
+def failure_labels(rows: pd.DataFrame) -> tuple[list[str], list[str]]:
+    """Status and reason of each row (meant for failed samples); in a two-test table a failed
+    drum run beside an ok heap run shows as 'drum <status>', one that failed both tests names
+    both."""
+    if "drum_status" not in rows.columns:
+        return [str(s) for s in rows["status"]], [str(r) for r in rows["reason"]]
+    statuses, reasons = [], []
+    for st, re, dst, dre in rows[["status", "reason", "drum_status", "drum_reason"]].itertuples(
+        index=False
+    ):
+        if dst == "ok":
+            statuses.append(str(st))
+            reasons.append(str(re))
+        elif st == "ok":
+            statuses.append(f"drum {dst}")
+            reasons.append(str(dre))
+        else:
+            statuses.append(f"{st}, drum {dst}")
+            reasons.append("; ".join(str(part) for part in (re, dre) if part))
+    return statuses, reasons
+
+
 def write_table(path: str | os.PathLike, table: pd.DataFrame) -> None:
     """Write an AoR table atomically (missing values as empty cells)."""
     columns = [*TABLE_COLUMNS, *(DRUM_COLUMNS if "drum_status" in table.columns else ())]
@@ -279,9 +303,7 @@ def read_table(path: str | os.PathLike) -> pd.DataFrame:
             )
         reason = table["drum_reason"]
         table["drum_reason"] = reason.astype(object).where(reason.notna(), "").astype(str)
-        for column in ("drum_aor", "drum_aor_std", "drum_aor_profile"):
-            table[column] = pd.to_numeric(table[column], errors="coerce").astype(float)
-        for column in ("drum_sim_time", "drum_wall_time"):
+        for column in DRUM_COLUMNS[2:]:  # the numbers: AoR fields and times
             table[column] = pd.to_numeric(table[column], errors="coerce").astype(float)
         drum_ok = (table["drum_status"] == "ok").to_numpy()
         if not np.all(np.isfinite(table["drum_aor"].to_numpy()[drum_ok])):
