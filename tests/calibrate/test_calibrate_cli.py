@@ -283,7 +283,7 @@ def test_cli_defaults_are_the_schema_defaults(material_file):
         " --packing-seed 2 --out-state s --out-samples x".split()
     )
     for key in ("ess_target", "sigma_max", "sigma_min", "sigma_tol", "max_components",
-                "proposal_correction", "aor_noise"):  # fmt: skip
+                "proposal_correction", "aor_noise", "drum_noise"):  # fmt: skip
         assert getattr(update_args, key) == gl[key], key
     cand = parser.parse_args(
         "gl-candidates --material m --attempt a --tables t --packing-seed 1"

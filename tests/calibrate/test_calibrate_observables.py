@@ -61,9 +61,11 @@ def test_two_observable_weights_match_the_hand_computation(sigma):
     assert w[3] == 0.0 and math.isinf(r[3])
 
 
-@pytest.mark.parametrize("aor_noise", [0.0, 0.8])
-def test_run_iteration_takes_two_observables(aor_noise):
-    settings = FilterSettings(ess_target=0.5, aor_noise=aor_noise)
+@pytest.mark.parametrize(
+    ("aor_noise", "drum_noise"), [(0.0, 0.0), (0.8, 0.0), (0.8, 0.49), (0.8, 2.0), (0.0, 2.0)]
+)
+def test_run_iteration_takes_two_observables(aor_noise, drum_noise):
+    settings = FilterSettings(ess_target=0.5, aor_noise=aor_noise, drum_noise=drum_noise)
     result = run_iteration(
         THETA,
         np.array(X),
@@ -76,11 +78,15 @@ def test_run_iteration_takes_two_observables(aor_noise):
     )
     expected = hand_weights(X, (33.0, 38.5), W_HAND, result.sigma_used)
     np.testing.assert_allclose(result.weights, expected, rtol=1e-12)
-    # The seed-noise floor is the heap's: aor_noise^2 / (W_1 y_1^2) with the normalised W_1.
-    floor = aor_noise**2 / (W_HAND[0] * 33.0**2)
+    # The seed-noise floor is the larger of the two: noise_j^2 / (W_j y_j^2) with the
+    # normalised W (the drum's wins only for drum_noise 2.0: 1.91e-3 against the heap's 8.3e-4).
+    heap_floor = aor_noise**2 / (W_HAND[0] * 33.0**2)
+    drum_floor = drum_noise**2 / (W_HAND[1] * 38.5**2)
+    floor = max(heap_floor, drum_floor)
     assert result.sigma_floor == pytest.approx(floor, rel=1e-12)
+    assert (floor == drum_floor) == (drum_noise == 2.0 or aor_noise == 0.0)
     assert result.sigma.bracket == "inside"
-    if aor_noise == 0.0:  # the solved sigma: the hand weights there have ESS = target
+    if floor == 0.0:  # the solved sigma: the hand weights there have ESS = target
         assert result.sigma_used == result.sigma.sigma
         ess = 1.0 / (len(X) * sum(w * w for w in expected))
         assert ess == pytest.approx(0.5, abs=1e-6)

@@ -52,7 +52,8 @@ checkpoint gl_update:
             f" --proposal-correction {GL['proposal_correction']}"
             f" --n-next {GL['samples_per_iteration']}"
         )
-        + OBSERVABLE_OPTIONS,
+        + OBSERVABLE_OPTIONS
+        + (f" --drum-noise {GL['drum_noise']}" if DRUM_ON else ""),
     shell:
         "demcal gl-update --material {params.material} --attempt {wildcards.attempt}"
         " --iteration {wildcards.k} --tables {input.tables} {params.previous}"

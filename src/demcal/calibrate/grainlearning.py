@@ -16,9 +16,12 @@ sigma_upper is the previous iteration's solved sigma (sigma_max at iteration 0).
 formed in log space (logsumexp), so a tiny sigma never produces 0/0.
 
 Noise floor: the posterior (weights, mixture, next samples) uses
-sigma_used = max(sigma_solved, sigma_floor) with sigma_floor = aor_noise^2 / (W_1 y_1^2), the
-relative variance of the seed-to-seed AoR spread (aor_noise in degrees, 0 = no floor). The
-solved sigma stays the bracket of the next iteration and the convergence measure.
+sigma_used = max(sigma_solved, sigma_floor) with sigma_floor = max_j noise_j^2 / (W_j y_j^2),
+the relative variance of the seed-to-seed spread of each observable (noise_j in degrees:
+aor_noise for the heap, drum_noise for the drum; 0 = no floor for that observable). One sigma
+scales every observable, so the floor is the larger one: no observable is then resolved more
+finely than its seed noise. The solved sigma stays the bracket of the next iteration and the
+convergence measure.
 
 >>> r = relative_misfit(np.array([[30.0], [33.0], [36.0], [np.nan]]), np.array([33.0]))
 >>> w = posterior_weights(r, sigma=0.01)
@@ -59,6 +62,8 @@ class FilterSettings:
     True
     >>> FilterSettings(aor_noise=0.66).sigma_floor(33.0)  # (0.66 / 33)^2
     0.0004
+    >>> FilterSettings(aor_noise=0.66, drum_noise=0.8).sigma_floor([33.0, 40.0])  # the drum's
+    0.0004
     """
 
     ess_target: float = _DEFAULTS["ess_target"]
@@ -68,6 +73,7 @@ class FilterSettings:
     max_components: int = _DEFAULTS["max_components"]
     proposal_correction: str = _DEFAULTS["proposal_correction"]
     aor_noise: float = _DEFAULTS["aor_noise"]
+    drum_noise: float = _DEFAULTS["drum_noise"]
     sigma_rtol: float = 1e-6
     copies_factor: int = 10
     max_draw_rounds: int = 100
@@ -81,6 +87,7 @@ class FilterSettings:
         "max_components",
         "proposal_correction",
         "aor_noise",
+        "drum_noise",
     )
 
     def __post_init__(self) -> None:
@@ -127,9 +134,13 @@ class FilterSettings:
                 "0 < sigma_min < sigma_max < inf",
             )
 
-    def sigma_floor(self, target: float, observation_weight: float = 1.0) -> float:
-        """(aor_noise / target)^2 / W_1: the seed spread as a relative variance (0 = no floor)."""
-        return float((self.aor_noise / target) ** 2 / observation_weight)
+    def sigma_floor(self, targets, observation_weights=None) -> float:
+        """max_j (noise_j / y_j)^2 / W_j over the observables (heap, then drum): the seed
+        spread as a relative variance (0 = no floor). W are the normalised weights."""
+        targets = np.atleast_1d(np.asarray(targets, dtype=float))
+        noise = np.array((self.aor_noise, self.drum_noise)[: len(targets)])
+        weights = np.ones(len(targets)) if observation_weights is None else observation_weights
+        return float(np.max((noise / targets) ** 2 / np.atleast_1d(weights)))
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -286,7 +297,7 @@ def run_iteration(
     w_obs = normalised_observation_weights(
         np.ones(len(y)) if observation_weights is None else observation_weights
     )
-    floor = settings.sigma_floor(float(y[0]), float(w_obs[0]))
+    floor = settings.sigma_floor(y, w_obs)
     sigma_used = max(solution.sigma, floor)
     weights = posterior_weights(r, sigma_used, log_q)
     mixture = fit_mixture(unit, weights, settings.max_components, seed, settings.copies_factor)

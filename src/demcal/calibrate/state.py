@@ -130,6 +130,7 @@ def build_state(
             "max_components": settings.max_components,
             "proposal_correction": settings.proposal_correction,
             "aor_noise": settings.aor_noise,
+            "drum_noise": settings.drum_noise,
             "seed": seed,
             "packing_seed": packing_seed,
         },

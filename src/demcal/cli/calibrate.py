@@ -192,6 +192,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         GL["aor_noise"],
         "seed std of the AoR in degrees: the posterior uses sigma >= (DEG / target)^2; 0 = off",
     )
+    _defaulted(
+        p,
+        "--drum-noise",
+        float,
+        GL["drum_noise"],
+        "seed std of the drum AoR in degrees (its floor, with --observables ... drum_aor); 0 = off",
+    )
     _defaulted(p, "--max-components", int, GL["max_components"], "0 = round(N/10)")
     p.add_argument(
         "--proposal-correction",

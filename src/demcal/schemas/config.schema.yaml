@@ -198,6 +198,16 @@ properties:
         minimum: 0
         maximum: 90
         default: 0.8
+      drum_noise:
+        description: >
+          Seed-to-seed std of the simulated drum AoR (degrees; 0.49 = measured at the drum's
+          default size_factor 10, docs/drum_test.md). With observables [heap_aor, drum_aor]
+          the posterior never uses a sigma below the larger of the two observables' floors,
+          (noise / target)^2 / W; 0 = no drum floor.
+        type: number
+        minimum: 0
+        maximum: 90
+        default: 0.49
       validation_candidates:
         description: Distinct GrainLearning combinations rerun with replicate seeds (K).
         type: integer
