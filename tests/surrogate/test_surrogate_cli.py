@@ -228,10 +228,14 @@ def test_bad_training_input_writes_nothing(trained, tmp_path, capsys, bad):
         (["--max-support-distance", "3"], "--max-support-distance"),
         (["--target", "-4"], "--target"),
         (["--failure-tables", "missing.csv"], "missing.csv"),
+        (["--drum-target", "30"], "--drum-target"),  # without --drum-model
+        (["--drum-model", "RF", "--drum-seed-noise", "-1"], "--drum-seed-noise"),
+        (["--drum-model", "RF"], "--drum-model"),  # a heap model given as the drum's
     ],
 )
 def test_bad_candidates_input_writes_nothing(trained, tmp_path, capsys, bad, named):
-    bad = [str(trained / "nn.pt") if b == "NN" else b for b in bad]
+    named_files = {"NN": str(trained / "nn.pt"), "RF": str(trained / "rf.joblib")}
+    bad = [named_files.get(b, b) for b in bad]
     args = [
         "candidates",
         "--material",

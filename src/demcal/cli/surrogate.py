@@ -13,6 +13,7 @@ from pathlib import Path
 
 from demcal.errors import ConfigError
 from demcal.io import write_json_atomic, write_text_atomic
+from demcal.materials.measurements import OBSERVABLES
 from demcal.schemas import check, load, section
 from demcal.surrogate.settings import (
     CLI,
@@ -96,6 +97,7 @@ def _train(kind: str, cls, args) -> int:
         train_only_tables=args.train_only_tables,
         seed=args.seed,
         threads=args.threads,
+        observable=args.observable,
     )
     trained.save(args.out_model)
     write_json_atomic(args.out_metrics, trained.metrics)
@@ -123,6 +125,15 @@ def cmd_candidates(args) -> int:
     _check_seed(args.packing_seed, "--packing-seed")
     _check_threads(args.threads)
     _distinct_outputs(args, ["--out-candidates", "--out-samples", "--out-json"])
+    for option, value in (
+        ("--drum-target", args.drum_target),
+        ("--drum-seed-noise", args.drum_seed_noise),
+    ):
+        if value is not None and args.drum_model is None:
+            raise ConfigError(CLI, option, value, "given only with --drum-model")
+    if args.drum_seed_noise is not None:
+        spec = section("grainlearning")["properties"]["drum_noise"]
+        check(args.drum_seed_noise, spec, CLI, lambda _key: "--drum-seed-noise")
     result = candidates(
         _material(args.material),
         args.model,
@@ -132,6 +143,9 @@ def cmd_candidates(args) -> int:
         exclude_tables=args.exclude_tables,
         failure_tables=args.failure_tables,
         threads=args.threads,
+        drum_model_path=args.drum_model,
+        drum_target=args.drum_target,
+        drum_seed_noise=args.drum_seed_noise,
     )
     write_text_atomic(args.out_candidates, result.candidates.to_csv(index=False))
     write_text_atomic(args.out_samples, result.samples.to_csv(index=False))
@@ -169,6 +183,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         )
         p.add_argument("--seed", type=int, required=True, help="split and model seed")
         p.add_argument(
+            "--observable",
+            choices=OBSERVABLES,
+            default=OBSERVABLES[0],
+            help="the AoR the model learns: the heap's, or the drum's in a two-test study "
+            "(tables with drum columns; default %(default)s)",
+        )
+        p.add_argument(
             "--threads",
             type=int,
             default=threads_default,
@@ -205,6 +226,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     for field, key in CandidateSettings.KEYS.items():
         _add_setting(p, field, key)
+    p.add_argument(
+        "--drum-model",
+        default=None,
+        help="two-test calibration: a model trained with --observable drum_aor; every "
+        "candidate must then meet the drum target too",
+    )
+    p.add_argument(
+        "--drum-target",
+        type=float,
+        default=None,
+        help="drum AoR target in degrees (default: the material's measurements.drum_aor)",
+    )
+    p.add_argument(
+        "--drum-seed-noise",
+        type=float,
+        default=None,
+        help="seed std of the drum AoR in degrees (default grainlearning.drum_noise = "
+        f"{section('grainlearning')['properties']['drum_noise']['default']})",
+    )
     p.add_argument(
         "--exclude-tables",
         nargs="*",

@@ -27,6 +27,14 @@
    validation fan-out keeps its fixed size K x R. Rule `tolerance` (the rule before
    uncertainty): the pool is |m - T| <= tolerance_fraction * T, doubled until K distinct points
    exist, failure filter only.
+
+Two observables (heap + drum, `DrumModel`): a second model predicts the drum AoR with its own
+target T_d and seed noise. The grid keeps the points of smallest max(|m - T|, |m_d - T_d|)
+(`demcal.surrogate.grid.deviation`); a validation is valid only when both replicate means are
+within the tolerance, so, taking the two models' errors as independent,
+p = (1 - P_fail)^R * inside(heap) * inside(drum), P_fail from the runs where either test
+failed; the support distance is the larger of the two models' (a point must lie near runs of
+both); the tolerance rule ranks by the larger deviation.
 """
 
 from __future__ import annotations
@@ -49,6 +57,15 @@ from demcal.validation import select_distinct, validation_samples
 PROBABILITY_WIDEN = 1.25
 #: Widening of the tolerance per step of the tolerance rule.
 TOLERANCE_WIDEN = 2.0
+
+
+@dataclass(frozen=True)
+class DrumModel:
+    """The drum AoR's surrogate in a two-test calibration, its target and its seed noise."""
+
+    model: object
+    target: float
+    seed_noise: float
 
 
 def probability_valid(
@@ -88,10 +105,23 @@ class ScoredPoints:
     support: np.ndarray  # distance to the nearest successful fitting run (inf: none known)
     p_valid: np.ndarray
     seconds: float
+    drum_mean: np.ndarray | None = None  # the drum model's (two-test calibrations)
+    drum_std: np.ndarray | None = None
+
+    def deviation(self, target: float, drum_target: float | None = None) -> np.ndarray:
+        """|m - T|, or max(|m - T|, |m_d - T_d|) with a drum."""
+        if self.drum_mean is None:
+            return np.abs(self.mean - target)
+        return np.maximum(np.abs(self.mean - target), np.abs(self.drum_mean - drum_target))
 
 
 def score_points(
-    model, grid: GridResult, settings: CandidateSettings, target: float, failure_model=None
+    model,
+    grid: GridResult,
+    settings: CandidateSettings,
+    target: float,
+    failure_model=None,
+    drum: DrumModel | None = None,
 ) -> ScoredPoints:
     """Mean, uncertainty, failure probability, support and p of the kept grid points."""
     start = time.perf_counter()
@@ -99,17 +129,28 @@ def score_points(
     mean, std = model.predict_with_std(unit)
     failure = failure_model.probability(unit) if failure_model is not None else np.zeros(len(unit))
     support = support_distance(unit, getattr(model, "support_unit", None))
-    p = probability_valid(
+    tolerance, replicates = settings.validation_tolerance, settings.replicates
+    p = probability_valid(mean, std, target, tolerance, settings.seed_noise, replicates, failure)
+    drum_mean = drum_std = None
+    if drum is not None:
+        drum_mean, drum_std = drum.model.predict_with_std(unit)
+        p = p * probability_valid(
+            drum_mean, drum_std, drum.target, tolerance, drum.seed_noise, replicates
+        )
+        support = np.maximum(
+            support, support_distance(unit, getattr(drum.model, "support_unit", None))
+        )
+    return ScoredPoints(
+        unit,
+        grid.predicted,
         mean,
         std,
-        target,
-        settings.validation_tolerance,
-        settings.seed_noise,
-        settings.replicates,
         failure,
-    )
-    return ScoredPoints(
-        unit, grid.predicted, mean, std, failure, support, p, time.perf_counter() - start
+        support,
+        p,
+        time.perf_counter() - start,
+        drum_mean,
+        drum_std,
     )
 
 
@@ -133,6 +174,7 @@ def select(
     settings: CandidateSettings,
     target: float,
     exclude_unit: np.ndarray | None = None,
+    drum_target: float | None = None,
 ) -> Selection:
     """K distinct candidates by the settings' rule (module docstring, step 4)."""
     failing = points.failure > settings.max_failure_probability
@@ -142,7 +184,7 @@ def select(
         base = settings.tolerance_fraction * target
         chosen = select_distinct(
             points.unit,
-            np.abs(points.mean - target),
+            points.deviation(target, drum_target),
             k,
             base,
             min_distance=gap,
@@ -206,6 +248,9 @@ def candidates_frame(
     frame.insert(0, "candidate", np.arange(len(frame)))
     frame["predicted_aor"] = points.mean[rows]
     frame["predicted_std"] = points.std[rows]
+    if points.drum_mean is not None:
+        frame["predicted_drum_aor"] = points.drum_mean[rows]
+        frame["predicted_drum_std"] = points.drum_std[rows]
     frame["p_valid"] = points.p_valid[rows]
     frame["failure_probability"] = points.failure[rows]
     frame["support_distance"] = points.support[rows]
@@ -244,25 +289,38 @@ def find_candidates(
     exclude_tables: list[pd.DataFrame] = (),
     failure_tables: list[pd.DataFrame] = (),
     failure_seed: int = 0,
+    drum: DrumModel | None = None,
 ) -> CandidateResult:
     """The candidates stage: grid, scores, selection, validation samples and the summary.
 
     `exclude_tables`: AoR tables of points validated before (kept min_distance away);
-    `failure_tables`: AoR tables (ok and failed rows) the failure classifier is fitted on.
+    `failure_tables`: AoR tables (ok and failed rows) the failure classifier is fitted on;
+    `drum`: the drum model and target of a two-test calibration (module docstring).
     """
     from demcal.surrogate.failures import fit_failure_model
 
     if not np.isfinite(target) or not 0.0 < target < 90.0:
         raise ConfigError("<command line>", "--target", target, "an angle in (0, 90) degrees")
+    if drum is not None and not (np.isfinite(drum.target) and 0.0 < drum.target < 90.0):
+        raise ConfigError(
+            "<command line>", "--drum-target", drum.target, "an angle in (0, 90) degrees"
+        )
     if settings.rule == "tolerance":
         base = settings.tolerance_fraction * target
         ladder = base * TOLERANCE_WIDEN ** np.arange(16)
     else:
         ladder = settings.validation_tolerance * np.array([0.25, 0.5, 1.0, 2.0])
+    screen, targets = model.screen, target
+    if drum is not None:
+
+        def screen(x):
+            return np.column_stack([model.screen(x), drum.model.screen(x)])
+
+        targets = [target, drum.target]
     grid = evaluate_grid(
-        model.screen,
+        screen,
         settings.grid_points,
-        target,
+        targets,
         tolerances=ladder,
         keep=settings.keep,
         chunk=settings.chunk,
@@ -270,7 +328,7 @@ def find_candidates(
     failure_model, failure_info = None, None
     if failure_tables:
         failure_model = fit_failure_model(list(failure_tables), ranges, seed=failure_seed)
-    points = score_points(model, grid, settings, target, failure_model)
+    points = score_points(model, grid, settings, target, failure_model, drum)
     if failure_model is not None:
         failure_info = {
             "rows": failure_model.n_rows,
@@ -279,11 +337,12 @@ def find_candidates(
             "kept_points_avoided": int((points.failure > settings.max_failure_probability).sum()),
         }
     exclude_unit = _unit_rows(list(exclude_tables), ranges)
-    selection = select(points, settings, target, exclude_unit)
+    drum_target = None if drum is None else drum.target
+    selection = select(points, settings, target, exclude_unit, drum_target)
     kind = settings.kind
     frame = candidates_frame(points, selection, ranges, kind)
     samples = validation_samples(frame, settings.replicates, packing_seed)
-    within = np.abs(points.mean - target) <= settings.validation_tolerance
+    within = points.deviation(target, drum_target) <= settings.validation_tolerance
     rows = selection.rows
     summary = {
         "method": kind,
@@ -296,7 +355,7 @@ def find_candidates(
         "chunk": settings.chunk,
         "kept": len(grid.index),
         "screen": "best ensemble member" if kind == "nn" else "forest mean",
-        "prediction_range": [grid.pred_min, grid.pred_max],
+        "prediction_range": [_number_or_list(grid.pred_min), _number_or_list(grid.pred_max)],
         # the kept set holds every grid point whose screen prediction is this close
         "kept_complete_below": _finite(grid.complete_below),
         "screen_counts": {
@@ -324,4 +383,16 @@ def find_candidates(
         "failure_model": failure_info,
         "settings": settings.as_dict(),
     }
+    if drum is not None:
+        summary |= {
+            "observables": ["heap_aor", "drum_aor"],
+            "drum_target": float(drum.target),
+            "drum_seed_noise": float(drum.seed_noise),
+            "screen": f"{summary['screen']}s of the heap and drum models, max deviation",
+        }
     return CandidateResult(frame, samples, summary)
+
+
+def _number_or_list(value):
+    """A grid's prediction bound: one number, or one per observable."""
+    return float(value) if np.ndim(value) == 0 else [float(v) for v in value]

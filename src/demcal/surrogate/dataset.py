@@ -4,6 +4,9 @@ Inputs are scaled to the unit box by the surrogate bounds, x_unit = (x - lower) 
 so every surrogate, grid and distance in this package lives in [0, 1]^4.
 Rows whose status is not ``ok`` (or whose AoR is not finite) are excluded from regression;
 they are counted and listed with their parameters so the report can say where failures lie.
+One model learns one observable (`observable`: heap_aor, the default, or drum_aor in a two-test
+study): its value and status columns are `demcal.calibrate.tables.OBSERVABLE_COLUMNS`, so a
+drum model trains on the rows whose drum run finished ok, whatever their heap run did.
 
 Two kinds of tables are pooled:
 
@@ -25,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from demcal.calibrate.tables import OBSERVABLE_COLUMNS, observable_matrix
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
 
@@ -41,30 +45,34 @@ def read_aor_table(path: str | Path, key: str = "--tables") -> pd.DataFrame:
     return read_table(path)
 
 
-def ok_mask(table: pd.DataFrame) -> np.ndarray:
-    """Rows usable for regression: status ok and a finite AoR."""
-    return ((table["status"] == "ok") & np.isfinite(table["aor"].to_numpy(dtype=float))).to_numpy()
+def ok_mask(table: pd.DataFrame, observable: str = "heap_aor") -> np.ndarray:
+    """Rows usable for regression of `observable`: its test's status ok and a finite value."""
+    return np.isfinite(observable_matrix(table, [observable])[:, 0])
 
 
-def split_ok(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Split a table into usable rows (status ok, finite AoR) and excluded rows."""
-    ok = ok_mask(table)
+def split_ok(
+    table: pd.DataFrame, observable: str = "heap_aor"
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Split a table into usable rows (status ok, finite value) and excluded rows."""
+    ok = ok_mask(table, observable)
     return table[ok].reset_index(drop=True), table[~ok].reset_index(drop=True)
 
 
-def excluded_report(excluded: pd.DataFrame) -> dict:
+def excluded_report(excluded: pd.DataFrame, observable: str = "heap_aor") -> dict:
     """Count of excluded rows, by status, and each row's parameters (where failures lie)."""
+    status = OBSERVABLE_COLUMNS[observable][1]
+    reason = status.replace("status", "reason")
     rows = [
         {
             "source": str(r["source"]),
             "run": int(r["run"]),
             **{p: float(r[p]) for p in PARAMETERS},
-            "status": str(r["status"]),
-            "reason": str(r["reason"]),
+            "status": str(r[status]),
+            "reason": str(r[reason]),
         }
         for _, r in excluded.iterrows()
     ]
-    by_status = {str(k): int(v) for k, v in excluded["status"].value_counts().items()}
+    by_status = {str(k): int(v) for k, v in excluded[status].value_counts().items()}
     return {"count": len(rows), "by_status": by_status, "rows": rows}
 
 
@@ -72,7 +80,8 @@ def excluded_report(excluded: pd.DataFrame) -> dict:
 class Dataset:
     """Unit-scaled inputs (n, 4) and AoR in degrees (n,) of the three parts of a training set.
 
-    `sources` says which table contributed how many rows to which part.
+    `sources` says which table contributed how many rows to which part; `observable` is the
+    AoR the y arrays hold.
     """
 
     x_train: np.ndarray
@@ -84,6 +93,7 @@ class Dataset:
     ranges: ParameterRanges
     excluded: dict
     sources: tuple[dict, ...] = ()
+    observable: str = "heap_aor"
 
     @property
     def n_used(self) -> int:
@@ -92,6 +102,7 @@ class Dataset:
     def summary(self) -> dict:
         """The row counts of the metrics JSON (`heldout_rows` is the test part)."""
         return {
+            "observable": self.observable,
             "training_rows": len(self.y_train),
             "validation_rows": len(self.y_val),
             "test_rows": len(self.y_test),
@@ -130,10 +141,11 @@ def split_arrays(
     return x_unit[train], y[train], x_unit[val], y[val], x_unit[test], y[test]
 
 
-def _pool(paths: Sequence[str | Path], key: str) -> list[pd.DataFrame]:
+def _pool(paths: Sequence[str | Path], key: str, observable: str) -> list[pd.DataFrame]:
     frames = []
     for path in paths:
         frame = read_aor_table(path, key)
+        observable_matrix(frame, [observable], path)  # the table holds that test's runs
         frame["source"] = str(path)
         frames.append(frame)
     return frames
@@ -163,6 +175,7 @@ def load_dataset(
     train_only_tables: Sequence[str | Path] = (),
     validation_fraction: float = 0.15,
     test_fraction: float = 0.15,
+    observable: str = "heap_aor",
 ) -> Dataset:
     """Pool the AoR tables, drop failed rows, scale inputs and split (see the module docstring).
 
@@ -171,19 +184,19 @@ def load_dataset(
     """
     if not tables:
         raise ConfigError("<command line>", "--tables", [], "at least one AoR table")
-    split_frames = _pool(tables, "--tables")
-    only_frames = _pool(train_only_tables, "--train-only-tables")
+    split_frames = _pool(tables, "--tables", observable)
+    only_frames = _pool(train_only_tables, "--train-only-tables", observable)
     splittable = pd.concat(split_frames, ignore_index=True)
     only = pd.concat(only_frames, ignore_index=True) if only_frames else splittable.iloc[:0].copy()
-    ok_split, bad_split = split_ok(splittable)
-    ok_only, bad_only = split_ok(only)
+    ok_split, bad_split = split_ok(splittable, observable)
+    ok_only, bad_only = split_ok(only, observable)
     n_val, n_test = split_counts(len(ok_split), validation_fraction, test_fraction)
     if len(ok_split) + len(ok_only) - n_val - n_test < MIN_ROWS:
         raise ConfigError(
             ", ".join(map(str, [*tables, *train_only_tables])),
             "--tables",
             f"{len(ok_split) + len(ok_only)} ok rows",
-            f"at least {MIN_ROWS} rows with status ok and a finite aor in the training part",
+            f"at least {MIN_ROWS} rows with {observable} ok and finite in the training part",
         )
     order = np.random.default_rng(seed).permutation(len(ok_split))
     part = np.empty(len(ok_split), dtype=object)
@@ -196,7 +209,7 @@ def load_dataset(
     def arrays(frame: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
         return (
             ranges.to_unit(frame[list(PARAMETERS)].to_numpy(dtype=float)).reshape(-1, 4),
-            frame["aor"].to_numpy(dtype=float),
+            frame[OBSERVABLE_COLUMNS[observable][0]].to_numpy(dtype=float),
         )
 
     # training part: splittable rows in permutation order, then the train-only rows
@@ -217,8 +230,9 @@ def load_dataset(
         x_test,
         y_test,
         ranges,
-        excluded_report(excluded),
+        excluded_report(excluded, observable),
         tuple(sources),
+        observable,
     )
 
 

@@ -1,4 +1,5 @@
 """Failure classifier: where in the parameter box do heap runs fail (timeout, unstable, error)?
+In a two-test study a sample counts as failed when either its heap or its drum run failed.
 
 A seeded random-forest classifier on unit-scaled inputs estimates P(fail | x) as the fraction of
 trees voting "failed"; candidate selection skips grid points with P(fail) above a threshold, so
@@ -13,6 +14,7 @@ import numpy as np
 import pandas as pd
 from sklearn.ensemble import RandomForestClassifier
 
+from demcal.calibrate.tables import observable_matrix, table_observables
 from demcal.parameters import PARAMETERS, ParameterRanges
 
 
@@ -34,10 +36,11 @@ class FailureModel:
 def fit_failure_model(
     tables: list[pd.DataFrame], ranges: ParameterRanges, seed: int = 0, n_trees: int = 100
 ) -> FailureModel:
-    """Fit on every row of the AoR tables: label 1 for a non-ok status or a missing AoR."""
+    """Fit on every row of the AoR tables: label 1 for a non-ok status or a missing AoR, of
+    the heap or (in a two-test table) of the drum."""
     rows = pd.concat(tables, ignore_index=True)
     x = ranges.to_unit(rows[list(PARAMETERS)].to_numpy(dtype=float))
-    failed = ((rows["status"] != "ok") | ~np.isfinite(rows["aor"].to_numpy(dtype=float))).to_numpy()
+    failed = ~np.all(np.isfinite(observable_matrix(rows, table_observables(rows))), axis=1)
     labels = failed.astype(np.int64)
     if labels.min() == labels.max():
         return FailureModel(None, len(labels), int(labels.sum()))

@@ -6,6 +6,10 @@ index arithmetic per chunk; the full grid is never materialised. Of the predicti
 candidate selection needs is kept: the `keep` points with the smallest |AoR_hat - target|
 (ties broken by flat index, so the result does not depend on the chunk size), exact counts
 within a ladder of tolerances, and the range of the predictions.
+
+With several observables (a heap and a drum model) `predict` returns one column per observable
+and `target` one value each; a point's error is then its largest deviation,
+max_j |AoR_hat_j - target_j|, so the kept points are those nearest to meeting every target.
 """
 
 from __future__ import annotations
@@ -33,17 +37,17 @@ class GridResult:
     n: int
     size: int
     index: np.ndarray  # flat indices of kept points, sorted by (|error|, index)
-    predicted: np.ndarray  # their predicted AoR
-    target: float
+    predicted: np.ndarray  # their predicted AoR ((keep,), or (keep, m) for m observables)
+    target: float | np.ndarray
     tolerances: np.ndarray  # tolerance ladder (degrees) ...
     counts: np.ndarray  # ... and the exact number of grid points within each
-    pred_min: float
-    pred_max: float
+    pred_min: float | np.ndarray  # per observable when there are several
+    pred_max: float | np.ndarray
     seconds: float
 
     @property
     def error(self) -> np.ndarray:
-        return np.abs(self.predicted - self.target)
+        return deviation(self.predicted, self.target)
 
     @property
     def complete_below(self) -> float:
@@ -63,23 +67,28 @@ class GridResult:
         return int(np.count_nonzero(self.error <= tolerance))
 
 
-def _merge(index: np.ndarray, pred: np.ndarray, target: float, keep: int):
-    order = np.lexsort((index, np.abs(pred - target)))[:keep]
+def deviation(predicted: np.ndarray, target) -> np.ndarray:
+    """|AoR_hat - target| per point; the largest over the observables when there are several."""
+    error = np.abs(np.asarray(predicted, dtype=np.float64) - np.asarray(target, dtype=np.float64))
+    return error if error.ndim == 1 else error.max(axis=1)
+
+
+def _merge(index: np.ndarray, pred: np.ndarray, target, keep: int):
+    order = np.lexsort((index, deviation(pred, target)))[:keep]
     return index[order], pred[order]
 
 
 def evaluate_grid(
     predict: Callable[[np.ndarray], np.ndarray],
     n: int,
-    target: float,
+    target: float | Sequence[float],
     *,
     tolerances: Sequence[float] = (),
     keep: int = 20_000,
     chunk: int = 65_536,
 ) -> GridResult:
-    """Evaluate `predict` (unit inputs (m, 4) -> AoR (m,)) on the n^4 grid, chunk by chunk.
-
-    Memory is O(chunk + keep) whatever n is.
+    """Evaluate `predict` (unit inputs (p, 4) -> AoR (p,), or (p, m) against m targets) on the
+    n^4 grid, chunk by chunk. Memory is O(chunk + keep) whatever n is.
     """
     if n < 2:
         raise ValueError("a grid needs at least 2 values per parameter")
@@ -87,18 +96,21 @@ def evaluate_grid(
     size = n**N_PARAMETERS
     ladder = np.asarray(sorted(tolerances), dtype=np.float64)
     counts = np.zeros(len(ladder), dtype=np.int64)
+    observables = np.ndim(target)  # 0: one AoR per point, 1: one column per target
+    shape = (0,) if observables == 0 else (0, len(target))
     kept_index = np.empty(0, dtype=np.int64)
-    kept_pred = np.empty(0, dtype=np.float64)
-    pred_min, pred_max = np.inf, -np.inf
+    kept_pred = np.empty(shape, dtype=np.float64)
+    pred_min, pred_max = np.full(shape[1:], np.inf), np.full(shape[1:], -np.inf)
     for start in range(0, size, chunk):
         stop = min(start + chunk, size)
         pred = np.asarray(predict(grid_points(n, start, stop)), dtype=np.float64)
-        err = np.abs(pred - target)
+        err = deviation(pred, target)
         counts += (err[:, None] <= ladder[None, :]).sum(axis=0)
-        pred_min, pred_max = min(pred_min, float(pred.min())), max(pred_max, float(pred.max()))
+        pred_min = np.minimum(pred_min, pred.min(axis=0))
+        pred_max = np.maximum(pred_max, pred.max(axis=0))
         # only points that can enter the kept set are merged
         if len(kept_index) == keep:
-            mask = err <= np.abs(kept_pred[-1] - target)
+            mask = err <= deviation(kept_pred[-1:], target)[0]
         else:
             mask = np.ones(len(err), dtype=bool)
         index = np.arange(start, stop, dtype=np.int64)[mask]
@@ -108,15 +120,16 @@ def evaluate_grid(
             target,
             keep,
         )
+    single = observables == 0
     return GridResult(
         n,
         size,
         kept_index,
         kept_pred,
-        float(target),
+        float(target) if single else np.asarray(target, dtype=np.float64),
         ladder,
         counts,
-        pred_min,
-        pred_max,
+        float(pred_min) if single else pred_min,
+        float(pred_max) if single else pred_max,
         time.perf_counter() - start_time,
     )
