@@ -150,3 +150,94 @@ def test_single_runs_fill_up_only_when_replicated_ones_are_too_few():
     assert sorted(more["source"]) == ["a", "b", "d", "e"]
     tried = choose_combinations(pool, 3.0, 33.0, 2, 0.5, ranges, 0.05, exclude=pool.iloc[:1])
     assert "a" not in set(tried["source"])
+
+
+# ---- two tests: heap + drum ---------------------------------------------------------------
+
+DRUM_MATERIAL = load_material("config/materials/limestone_drum.yaml")  # heap 33, drum 38.5
+TWO = ["heap_aor", "drum_aor"]
+
+
+def drum_aor(theta: np.ndarray) -> np.ndarray:
+    """The drum's AoR (one scale: the same in every stage), against the heap's gradient in mu_r."""
+    return 25.0 + 20.0 * theta[:, 1] - 10.0 * theta[:, 2]
+
+
+def _with_drum(table: pd.DataFrame, rng, failed=()) -> pd.DataFrame:
+    x = table[list(PARAMETERS)].to_numpy()
+    bad = np.isin(np.arange(len(table)), failed)
+    table["drum_status"] = np.where(bad, "timeout", "ok")
+    table["drum_reason"] = ""
+    table["drum_aor"] = np.where(bad, np.nan, drum_aor(x) + rng.normal(0, NOISE, len(x)))
+    for column in ("drum_aor_std", "drum_aor_profile"):
+        table[column] = np.nan
+    table["drum_sim_time"] = 3.0
+    table["drum_wall_time"] = 5.0
+    return table
+
+
+def test_two_test_rounds_hold_on_both_tests(tmp_path):
+    """The pool, the choice and the verdict of a heap + drum study: drum-failed evidence is not
+    used, the chosen combinations meet the drum target at their (only) scale, and a combination
+    holds only when its drum reruns meet it too."""
+    rng = np.random.default_rng(12)
+    theta = DRUM_MATERIAL.surrogate_ranges.from_unit(rng.uniform(0, 1, (1500, 4)))
+    candidates = pd.DataFrame(theta, columns=list(PARAMETERS))
+    candidates.insert(0, "candidate", np.arange(len(candidates)))
+    samples = validation_samples(candidates, 2, packing_seed=1)
+    x = samples[list(PARAMETERS)].to_numpy()
+    table = _with_drum(_table(samples, cheap_aor(x) + rng.normal(0, NOISE, len(x))), rng, (0,))
+    write_table(tmp_path / "cheap.csv", table)
+    _, summary = validation_table(candidates, table, 36.0, 1.0, method="nn", drum_target=38.5)
+    (tmp_path / "pool.json").write_text(json.dumps(summary | {"study": "surrogate", "round": 0}))
+    pool = [tmp_path / "pool.json"]
+    settings = SETTINGS | {"combinations": 3, "required": 2}
+    rounds = []
+    for j in range(2):
+        previous = [tmp_path / f"round_{i}.json" for i in range(j)]
+        chosen, samples = plan_round(
+            DRUM_MATERIAL, pool, [], previous, j, settings, packing_seed=50, observables=TWO
+        )
+        assert "candidate_0" not in " ".join(chosen["source"])  # its drum run failed
+        drum_error = np.abs(chosen["calibration_drum_mean"] - 38.5)
+        assert np.all(drum_error <= chosen["selection_tolerance"] + 1e-12)
+        chosen.to_csv(tmp_path / f"candidates_{j}.csv", index=False)
+        x = samples[list(PARAMETERS)].to_numpy()
+        ref = _table(samples, reference_aor(x) + rng.normal(0, NOISE, len(x)))
+        write_table(tmp_path / f"ref_{j}.csv", _with_drum(ref, rng))
+        verdict = judge_round(
+            DRUM_MATERIAL,
+            tmp_path / f"candidates_{j}.csv",
+            tmp_path / f"ref_{j}.csv",
+            previous,
+            [tmp_path / "cheap.csv"],
+            j,
+            settings,
+            observables=TWO,
+        )
+        (tmp_path / f"round_{j}.json").write_text(json.dumps(verdict))
+        rounds.append(verdict)
+        if verdict["converged"]:
+            break
+    assert rounds[0]["drum_target"] == 38.5
+    combinations = [c for r in rounds for c in r["combinations"]]
+    for c in combinations:
+        heap_ok = abs(c["reference_aor_mean"] - 33.0) <= 1.0
+        assert c["valid"] == (heap_ok and abs(c["drum_aor_mean"] - 38.5) <= 1.0)
+        assert len(c["drum_aor_seeds"].split(";")) == 3
+    assert rounds[-1]["converged"]
+    # the heap-only stage on the same pool ignores the drum: its choice misses the drum target
+    heap_only, _ = plan_round(DRUM_MATERIAL, pool, [], [], 0, settings, packing_seed=50)
+    assert np.abs(heap_only["calibration_drum_mean"] - 38.5).max() > 1.0
+
+
+def test_the_observables_of_a_reference_round_are_checked():
+    from demcal.errors import ConfigError
+    from demcal.scale.stages import drum_target
+
+    assert drum_target(DRUM_MATERIAL, TWO) == 38.5
+    assert drum_target(DRUM_MATERIAL, None) is None
+    with pytest.raises(ConfigError, match="measurements.drum_aor"):
+        drum_target(MATERIAL, TWO)  # limestone.yaml measures no drum AoR
+    with pytest.raises(ConfigError, match="--observables"):
+        drum_target(DRUM_MATERIAL, ["drum_aor"])

@@ -132,7 +132,7 @@ def _target_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _observables_option(p: argparse.ArgumentParser) -> None:
+def observables_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--observables",
         nargs="+",
@@ -180,7 +180,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--tables", nargs="+", required=True, help="tables of iterations 0..K")
     p.add_argument("--previous-state", default=None, help="state of iteration K-1 (K > 0)")
     _target_options(p)
-    _observables_option(p)
+    observables_option(p)
     _defaulted(p, "--ess-target", float, GL["ess_target"], "target effective sample size")
     _defaulted(p, "--sigma-max", float, GL["sigma_max"], "upper bound of sigma (iteration 0)")
     _defaulted(p, "--sigma-min", float, GL["sigma_min"], "lower bound of the sigma search")
@@ -242,7 +242,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--attempt", required=True)
     p.add_argument("--tables", nargs="+", required=True, help="tables of iterations 0..K")
     _target_options(p)
-    _observables_option(p)
+    observables_option(p)
     _defaulted(p, "--k", int, GL["validation_candidates"], "number of candidates")
     _defaulted(p, "--tolerance", float, GL["tolerance"], "candidate pool: |AoR - target| <= DEG")
     _defaulted(

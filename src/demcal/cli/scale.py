@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from demcal import schemas
+from demcal.cli.calibrate import observables_option
 from demcal.io import write_json_atomic, write_text_atomic
 
 #: CLI option of each setting (also the key named in a ConfigError).
@@ -46,6 +47,7 @@ def cmd_candidates(args) -> int:
         args.round,
         settings,
         args.packing_seed,
+        args.observables,
     )
     write_text_atomic(args.out_candidates, candidates.to_csv(index=False))
     write_text_atomic(args.out_samples, samples.to_csv(index=False))
@@ -66,6 +68,7 @@ def cmd_verdict(args) -> int:
         args.calibration_tables,
         args.round,
         settings,
+        args.observables,
     )
     write_json_atomic(args.out, verdict)
     valid = verdict["validation"]["n_valid"]
@@ -90,6 +93,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         for name in names:
             kind = type(ref[name])
             p.add_argument(OPTIONS[name], type=kind, default=ref[name], dest=name)
+        observables_option(p)
 
     p = subparsers.add_parser(
         "reference-candidates",

@@ -16,6 +16,7 @@ import pandas as pd
 from demcal.calibrate.tables import read_table
 from demcal.errors import ConfigError
 from demcal.materials import Material
+from demcal.materials.measurements import OBSERVABLES, PRIMARY
 from demcal.parameters import PARAMETERS
 from demcal.scale.transfer import (
     FORMAT,
@@ -92,6 +93,18 @@ def expected_offsets(
     }
 
 
+def drum_target(material: Material, observables: Sequence[str] | None) -> float | None:
+    """The measured drum AoR when `observables` lists drum_aor (a two-test study), else None;
+    every name must be an observable the material measures (ConfigError)."""
+    names = list(observables or [PRIMARY])
+    if PRIMARY not in names or not set(names) <= set(OBSERVABLES):
+        raise ConfigError(
+            "command line", "--observables", names, f"{PRIMARY}, optionally with drum_aor"
+        )
+    obs = material.observables(names)
+    return float(obs.values[obs.names.index("drum_aor")]) if "drum_aor" in obs.names else None
+
+
 def plan_round(
     material: Material,
     validations: Sequence[str | Path],
@@ -100,9 +113,12 @@ def plan_round(
     round_index: int,
     settings: dict,
     packing_seed: int,
+    observables: Sequence[str] | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(candidates, reference-scale sample file) of round `round_index`; `tables` are the
-    cheap-scale AoR tables whose single runs may fill up the pool.
+    cheap-scale AoR tables whose single runs may fill up the pool. With drum_aor among the
+    `observables` the combinations must also meet the measured drum AoR (their calibration
+    runs' drum value; the drum has one scale) and the round reruns the drum as well.
 
     settings: calibration_scale, reference_scale and the `reference` config section
     (scale_slope, combinations, replicates, selection_tolerance, min_distance).
@@ -132,6 +148,7 @@ def plan_round(
         material.surrogate_ranges,
         settings["min_distance"],
         exclude=tried,
+        drum_target=drum_target(material, observables),
     )
     candidates["correction_method"] = correction["method"]
     samples = validation_samples(candidates, settings["replicates"], packing_seed)
@@ -146,9 +163,12 @@ def judge_round(
     calibration_tables: Sequence[str | Path],
     round_index: int,
     settings: dict,
+    observables: Sequence[str] | None = None,
 ) -> dict:
     """The round file of `round_index` (format demcal-reference/1). `dem_runs` and
-    `wall_time_dem` count what this round spent (round 0 also the cheap-scale runs before it)."""
+    `wall_time_dem` count what this round spent (round 0 also the cheap-scale runs before it).
+    With drum_aor among the `observables` a combination holds only when its drum reruns meet
+    the drum target too."""
     previous = _previous_rounds(previous_paths, round_index)
     candidates = read_candidates(candidates_path)
     table = read_table(table_path)
@@ -172,6 +192,7 @@ def judge_round(
         reference_scale=settings["reference_scale"],
         correction=correction,
         previous=previous,
+        drum_target=drum_target(material, observables),
     )
     # runs spent in this round: the cheap-scale runs all precede round 0
     cheap = pd.concat([read_table(p) for p in dict.fromkeys(map(str, calibration_tables))])

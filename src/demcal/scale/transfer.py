@@ -29,6 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from demcal.calibrate.tables import observable_matrix, table_observables
 from demcal.errors import DemcalError
 from demcal.parameters import PARAMETERS, ParameterRanges
 from demcal.validation import select_distinct, validation_table
@@ -52,6 +53,7 @@ POOL_COLUMNS = [
     "calibration_aor_std",
     "calibration_replicates",
     "source",
+    "calibration_drum_mean",
 ]
 
 
@@ -61,7 +63,9 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
     One row per validated candidate whose replicates all finished `ok` (from the validation
     summaries) and one per `ok` run of the AoR `tables` ((name, table) pairs): the four
     parameters, `calibration_aor_mean`, `calibration_aor_std`, `calibration_replicates` (1 for
-    a single run), `source`.
+    a single run), `source`, and `calibration_drum_mean`: the drum AoR (replicate mean or
+    single run) where the evidence holds drum runs, else NaN. In a two-test study a row counts
+    only when its drum runs finished ok too.
     """
     rows = []
     for summary in validations:
@@ -71,6 +75,8 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
         for row in summary["rows"]:
             if row["n_failed"] or row["dem_aor_mean"] is None:
                 continue
+            if row.get("drum_n_failed") or row.get("drum_aor_mean", 0.0) is None:
+                continue
             rows.append(
                 {
                     **{p: float(row[p]) for p in PARAMETERS},
@@ -78,10 +84,12 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
                     "calibration_aor_std": row["dem_aor_std"],
                     "calibration_replicates": int(row["n_ok"]),
                     "source": f"{source}/candidate_{row['candidate']}",
+                    "calibration_drum_mean": row.get("drum_aor_mean", np.nan),
                 }
             )
     for name, table in tables:
-        ok = table[(table["status"] == "ok") & np.isfinite(table["aor"].to_numpy(dtype=float))]
+        observables = table_observables(table)
+        ok = table[np.all(np.isfinite(observable_matrix(table, observables, name)), axis=1)]
         for _, row in ok.iterrows():
             rows.append(
                 {
@@ -90,6 +98,7 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
                     "calibration_aor_std": None,
                     "calibration_replicates": 1,
                     "source": f"{name}/run_{int(row['run'])}",
+                    "calibration_drum_mean": float(row.get("drum_aor", np.nan)),
                 }
             )
     return pd.DataFrame(rows, columns=POOL_COLUMNS)
@@ -118,9 +127,13 @@ def choose_combinations(
     ranges: ParameterRanges,
     min_distance: float,
     exclude: pd.DataFrame | None = None,
+    drum_target: float | None = None,
 ) -> pd.DataFrame:
     """K distinct pool rows expected to hit `measured_aor` at the reference scale: those whose
-    calibration mean minus `expected_offset` (one per row) is nearest it.
+    calibration mean minus `expected_offset` (one per row) is nearest it. With `drum_target`
+    (a two-test study) a row's error is the larger of that and |drum mean - drum_target|: the
+    drum has one scale, so its calibration-scale value is its expected value; rows without a
+    drum value are not taken.
 
     Replicated rows (validated candidates) come first; single runs fill up only when too few
     replicated ones lie within the (widened) tolerance, which happens after the target moved
@@ -132,6 +145,9 @@ def choose_combinations(
     expected_offset = np.broadcast_to(np.asarray(expected_offset, dtype=float), (len(pool),))
     predicted = pool["calibration_aor_mean"].to_numpy(dtype=float) - expected_offset
     error = np.abs(predicted - measured_aor)
+    if drum_target is not None:
+        drum_error = np.abs(pool["calibration_drum_mean"].to_numpy(dtype=float) - drum_target)
+        error = np.where(np.isfinite(drum_error), np.maximum(error, drum_error), np.inf)
     taken = np.empty((0, len(PARAMETERS)))
     if exclude is not None and len(exclude):
         taken = ranges.to_unit(exclude[list(PARAMETERS)].to_numpy(dtype=float))
@@ -142,7 +158,7 @@ def choose_combinations(
     for widen in (False, True):
         for tier in (replicated, ~replicated):
             need = k - len(chosen)
-            index = np.flatnonzero(tier & (widen | (error <= tolerance)))
+            index = np.flatnonzero(tier & np.isfinite(error) & (widen | (error <= tolerance)))
             index = index[~np.isin(index, chosen)]
             if need <= 0 or len(index) == 0:
                 continue
@@ -184,13 +200,26 @@ def round_verdict(
     reference_scale: float,
     correction: dict,
     previous: Sequence[dict] = (),
+    drum_target: float | None = None,
 ) -> dict:
     """The round file: the reference-scale verdict of each combination, the offsets measured so
     far, whether enough distinct combinations hold at the reference scale, and the calibration
-    target of the next round."""
-    _, summary = validation_table(candidates, table, measured_aor, tolerance, method="reference")
+    target of the next round. With `drum_target` the round's table holds drum reruns too and a
+    combination holds only when both tests are within the tolerance (`validation_table`)."""
+    _, summary = validation_table(
+        candidates, table, measured_aor, tolerance, method="reference", drum_target=drum_target
+    )
     combinations = []
     for cand, row in zip(candidates.to_dict("records"), summary["rows"], strict=True):
+        drum = {}
+        if drum_target is not None:
+            drum = {
+                "calibration_drum_mean": _number(cand["calibration_drum_mean"]),
+                "drum_aor_mean": row["drum_aor_mean"],
+                "drum_aor_std": row["drum_aor_std"],
+                "drum_aor_seeds": row["drum_aor_replicates"],
+                "drum_statuses": row["drum_statuses"],
+            }
         combinations.append(
             {
                 "candidate": int(cand["candidate"]),
@@ -208,6 +237,7 @@ def round_verdict(
                 "offset": None
                 if row["n_failed"] or row["dem_aor_mean"] is None
                 else float(cand["calibration_aor_mean"]) - row["dem_aor_mean"],
+                **drum,
                 "valid": bool(row["valid"]),
             }
         )
@@ -236,6 +266,7 @@ def round_verdict(
             "std": float(np.std(offsets, ddof=1)) if len(offsets) > 1 else None,
             "pairs": len(offsets),
         },
+        **({} if drum_target is None else {"drum_target": float(drum_target)}),
         "converged": converged,
         "next_calibration_target": None
         if converged or measured is None
