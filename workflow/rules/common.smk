@@ -114,21 +114,6 @@ if "heap_aor" not in OBS:
             "[heap_aor, drum_aor])",
         )
     )
-if DRUM_ON:
-    for _section, _name in ((SUR, "surrogate"), (REF, "reference")):
-        if _section["enabled"]:
-            fail(
-                ConfigError(
-                    _config_source([_name, "enabled"]),
-                    f"{_name}.enabled",
-                    True,
-                    "false while observables lists drum_aor (the surrogates and the "
-                    "reference-scale stage calibrate on the heap alone so far; "
-                    "see config/heap_and_drum.yaml)",
-                )
-            )
-
-
 def material_file(wildcards):
     return str(Path(config["material_dir"]) / f"{wildcards.material}.yaml")
 
@@ -227,9 +212,9 @@ def observable_targets(material):
 
 
 def study_observables(wildcards):
-    """The observables of a study's runs: the configured ones for GrainLearning, the heap AoR
-    for the surrogates and the reference scale."""
-    return OBS if wildcards.study.startswith("gl_") else ["heap_aor"]
+    """The observables of a study's runs: the configured ones, in every study (GrainLearning,
+    surrogates, reference scale)."""
+    return OBS
 
 
 #: Extra options of gl-update and gl-candidates (none for the heap alone).
@@ -436,6 +421,48 @@ def gl_validations(material):
 
 def sur_dir(wildcards):
     return f"results/{wildcards.material}/surrogate"
+
+
+#: Where the drum models of a heap + drum study live: models/drum_aor/ (the heap's stay in
+#: models/, so a heap-only run's paths are those it always had).
+DRUM_MODEL_DIR = "drum_aor/"
+#: The model rules' observable_dir wildcard: "" (the heap), or DRUM_MODEL_DIR with a drum.
+OBSERVABLE_DIRS = f"({DRUM_MODEL_DIR})?" if DRUM_ON else "()"
+
+
+def model_file(wildcards, observable_dir=""):
+    """The model file of a surrogate kind and round, of the heap or (observable_dir
+    DRUM_MODEL_DIR) of the drum."""
+    extension = ".pt" if wildcards.model == "nn" else ".joblib"
+    return (
+        f"{sur_dir(wildcards)}/models/{observable_dir}{wildcards.model}_round{wildcards.r}"
+        f"{extension}"
+    )
+
+
+def drum_model_files(wildcards):
+    """The drum model the candidates of a heap + drum study also use (nothing otherwise)."""
+    return [model_file(wildcards, DRUM_MODEL_DIR)] if DRUM_ON else []
+
+
+def drum_candidate_options(wildcards, input):
+    """`demcal candidates` options of the drum model and target (heap + drum studies)."""
+    if not DRUM_ON:
+        return ""
+    target = float(MATERIALS[wildcards.material].observables(["drum_aor"]).values[0])
+    return (
+        f"--drum-model {input.drum_model[0]} --drum-target {target}"
+        f" --drum-seed-noise {GL['drum_noise']}"
+    )
+
+
+def training_options(settings, wildcards):
+    """train-nn / train-rf options of every setting; a drum model learns the drum AoR with the
+    drum's seed noise."""
+    if not wildcards.observable_dir:
+        return settings.command_line(SUR)
+    drum = settings.command_line({**SUR, "seed_noise": GL["drum_noise"]})
+    return f"--observable drum_aor {drum}"
 
 
 def sur_rounds():

@@ -33,8 +33,6 @@ rule drum_run:
         "results/{material}/{study}/drum_runs/{set}/run_{run}.json",
     log:
         "results/{material}/{study}/logs/drum_runs/{set}/run_{run}.log",
-    wildcard_constraints:
-        study=r"gl_[A-Za-z0-9_-]+",
     conda:
         "../envs/demcal.yaml"
     threads: DRUM["threads"]

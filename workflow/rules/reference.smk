@@ -30,7 +30,8 @@ rule reference_candidates:
             f" --replicates {REF['replicates']}"
             f" --selection-tolerance {REF['selection_tolerance']}"
             f" --min-distance {REF['min_distance']}"
-        ),
+        )
+        + OBSERVABLE_OPTIONS,
     shell:
         "demcal reference-candidates --material {params.material} --round {wildcards.j}"
         " --validations {input.validations} --tables {input.tables}"
@@ -61,7 +62,8 @@ checkpoint reference_verdict:
             f"--calibration-scale {HEAP['size_factor']}"
             f" --reference-scale {HEAP['reference_scale']}"
             f" --required {REF['required']} --tolerance {REF['tolerance']}"
-        ),
+        )
+        + OBSERVABLE_OPTIONS,
     shell:
         "demcal reference-verdict --material {params.material} --round {wildcards.j}"
         " --candidates {input.candidates} --table {input.table} {params.previous}"

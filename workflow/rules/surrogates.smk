@@ -1,6 +1,7 @@
 # Surrogate calibration: training set -> NN and RF (trained on every calibration-scale run of
 # the material) -> grid candidates -> replicate validation, repeated for the active-learning
-# rounds.
+# rounds. A heap + drum study trains one model of each kind per observable (the drum's in
+# models/drum_aor/) and its candidates must meet both targets.
 
 
 rule surrogate_training_samples:
@@ -31,12 +32,13 @@ rule train_nn:
         gl=lambda w: gl_all_tables(w.material),
         train_only=sur_train_only_tables,
     output:
-        model="results/{material}/surrogate/models/{model}_round{r}.pt",
-        metrics="results/{material}/surrogate/models/{model}_round{r}.json",
+        model="results/{material}/surrogate/models/{observable_dir}{model}_round{r}.pt",
+        metrics="results/{material}/surrogate/models/{observable_dir}{model}_round{r}.json",
     log:
-        "results/{material}/surrogate/logs/models/{model}_round{r}.log",
+        "results/{material}/surrogate/logs/models/{observable_dir}{model}_round{r}.log",
     wildcard_constraints:
         model="nn",
+        observable_dir=OBSERVABLE_DIRS,
     conda:
         "../envs/demcal.yaml"
     threads: SUR["train_threads"]
@@ -49,7 +51,7 @@ rule train_nn:
             else ""
         ),
         seed=lambda w: stable_seed("nn", w.material, w.r),
-        options=NNSettings.command_line(SUR),
+        options=lambda w: training_options(NNSettings, w),
     shell:
         "demcal train-nn --material {params.material} --tables {input.lhs} {input.gl}"
         " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
@@ -64,12 +66,13 @@ rule train_rf:
         gl=lambda w: gl_all_tables(w.material),
         train_only=sur_train_only_tables,
     output:
-        model="results/{material}/surrogate/models/{model}_round{r}.joblib",
-        metrics="results/{material}/surrogate/models/{model}_round{r}.json",
+        model="results/{material}/surrogate/models/{observable_dir}{model}_round{r}.joblib",
+        metrics="results/{material}/surrogate/models/{observable_dir}{model}_round{r}.json",
     log:
-        "results/{material}/surrogate/logs/models/{model}_round{r}.log",
+        "results/{material}/surrogate/logs/models/{observable_dir}{model}_round{r}.log",
     wildcard_constraints:
         model="rf",
+        observable_dir=OBSERVABLE_DIRS,
     conda:
         "../envs/demcal.yaml"
     threads: SUR["train_threads"]
@@ -82,7 +85,7 @@ rule train_rf:
             else ""
         ),
         seed=lambda w: stable_seed("rf", w.material, w.r),
-        options=RFSettings.command_line(SUR),
+        options=lambda w: training_options(RFSettings, w),
     shell:
         "demcal train-rf --material {params.material} --tables {input.lhs} {input.gl}"
         " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
@@ -91,8 +94,8 @@ rule train_rf:
 
 rule candidates:
     input:
-        model=lambda w: f"{sur_dir(w)}/models/{w.model}_round{w.r}"
-        + (".pt" if w.model == "nn" else ".joblib"),
+        model=model_file,
+        drum_model=drum_model_files,
         exclude=sur_train_only_tables,
         failures=lambda w: sur_split_tables(w) + sur_train_only_tables(w),
     output:
@@ -115,10 +118,11 @@ rule candidates:
             "validation-packing", w.material, w.model, w.r
         ),
         options=lambda w: CandidateSettings.command_line(SUR, kind=w.model),
+        drum=drum_candidate_options,
     shell:
         "demcal candidates --material {params.material} --kind {wildcards.model}"
         " --model {input.model} --target {params.target}"
-        " {params.options}"
+        " {params.options} {params.drum}"
         " {params.exclude} --failure-tables {input.failures}"
         " --packing-seed {params.packing_seed} --threads {threads}"
         " --out-candidates {output.candidates} --out-samples {output.samples}"
