@@ -30,3 +30,10 @@ def posterior_draws():
 @pytest.fixture(scope="session")
 def world(tmp_path_factory):
     return build_world(tmp_path_factory.mktemp("world"))
+
+
+@pytest.fixture(scope="session")
+def drum_world(tmp_path_factory):
+    from tests.report.drum_world import build_drum_world
+
+    return build_drum_world(tmp_path_factory.mktemp("drum_world"))

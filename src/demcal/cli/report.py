@@ -134,9 +134,11 @@ def cmd_gl_plot(args) -> int:
     from demcal.calibrate.stages import load_study
     from demcal.io import write_bytes_atomic
     from demcal.report.gl_figures import FIGURE_NAMES, render_figures
+    from demcal.report.inputs import state_drum_target
 
     study = load_study(args.material, args.attempt, args.states, args.tables)
-    # the target the study calibrated against (shifted at a cheap scale), from its last state
+    # the target the study calibrated against (shifted at a cheap scale), from its last state;
+    # a heap + drum study's state also records its drum target
     target = study.states[-1]["target"]["aor"]
     figures = render_figures(
         study.states,
@@ -144,6 +146,7 @@ def cmd_gl_plot(args) -> int:
         target,
         study.ranges,
         title=f"{study.material.name} / {args.attempt}",
+        drum_target=state_drum_target(study.states[-1]),
     )
     for name in FIGURE_NAMES:
         write_bytes_atomic(Path(args.out_dir) / name, figures[name])

@@ -20,6 +20,13 @@
   family_range_fraction, verdict}}, correlations [{pair, posterior_r, family_r}], ridge_pairs,
   statement}` (see `demcal.report.identification`).
 
+Heap + drum (validations with a `drum_target`, `demcal.validation`): after `tolerance` come
+`observables` ([heap_aor, drum_aor]) and `drum_target` (the measured drum AoR the drum runs were
+validated against); the rule gets RULE_DRUM; each family member's `calibration_scale` gets
+`abs_error`, `drum {target, aor_mean, aor_std, seeds, seeds_run, statuses, abs_error}` and
+`ranking_error` (`demcal.report.family`); a posterior entry of a heap + drum study gets
+`drum_target` after `target`. None of these keys exists in a heap-only document.
+
 Numbers are rounded: parameters to 4 significant digits, AoR to 0.01 deg, fractions to 0.001.
 """
 
@@ -29,9 +36,16 @@ import numpy as np
 import yaml
 
 from demcal.parameters import PARAMETERS
-from demcal.report.family import family, r2, sig
+from demcal.report.family import family, has_drum, r2, sig
 from demcal.report.identification import identification
-from demcal.report.recommendation import RULE, closest, recommend, recommendation_sentence
+from demcal.report.inputs import state_drum_target
+from demcal.report.recommendation import (
+    RULE,
+    RULE_DRUM,
+    closest,
+    recommend,
+    recommendation_sentence,
+)
 
 FORMAT = "demcal-calibrated/1"
 INTERVALS = (5, 50, 95)
@@ -46,12 +60,14 @@ def intervals(
         hi = np.array([state["ranges"][p][1] for p in PARAMETERS], dtype=float)
         q = np.percentile(x, INTERVALS, axis=0)
         width = np.where(hi > lo, hi - lo, 1.0)
+        drum = state_drum_target(state)
         out.append(
             {
                 "study": f"gl_{state['attempt']}",
                 "iteration": int(state["iteration"]),
                 "scale": f_cal,
                 "target": r2(state.get("target", {}).get("aor")),
+                **({} if drum is None else {"drum_target": r2(drum)}),
                 "converged": bool(state["converged"]),
                 "draws": len(x),
                 "seed": seed,
@@ -98,6 +114,12 @@ def calibrated_document(
         (float(x["tolerance"]) for x in (*refs[::-1], *validations)), None
     )  # the latest reference round's, else the validations'
     replicates = int(last["replicates"]) if last else None
+    drum_target = next((float(v["drum_target"]) for v in validations if has_drum(v)), None)
+    if drum_target is None:
+        drum_target = next((t for t in map(state_drum_target, states) if t is not None), None)
+    rule = RULE.format(replicates=replicates or "R", tolerance=tolerance or 0)
+    if drum_target is not None:
+        rule += RULE_DRUM.format(tolerance=tolerance or 0)
 
     def per_scale(key, cast):
         if not refs:
@@ -115,6 +137,11 @@ def calibrated_document(
         "material": material.name,
         "measured_aor": r2(material.measured_aor),
         "tolerance": tolerance,
+        **(
+            {}
+            if drum_target is None
+            else {"observables": ["heap_aor", "drum_aor"], "drum_target": r2(drum_target)}
+        ),
         "scales": scales,
         "calibration_target": r2(last["calibration_target"]) if last else None,
         "correction": None
@@ -126,7 +153,7 @@ def calibrated_document(
         },
         "dem_runs": per_scale("dem_runs", int),
         "wall_time_dem": per_scale("wall_time_dem", lambda x: round(x, 1)),
-        "rule": RULE.format(replicates=replicates or "R", tolerance=tolerance or 0),
+        "rule": rule,
         "recommended": chosen,
         "recommendation": recommendation_sentence(chosen, members, refs, scales),
         "closest": [] if chosen else closest(members),

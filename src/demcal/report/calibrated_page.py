@@ -1,4 +1,7 @@
-"""`calibrated.md`: the calibrated.yaml document for people (same content, same order)."""
+"""`calibrated.md`: the calibrated.yaml document for people (same content, same order).
+
+With a drum (a heap + drum document) the page also gives the drum target, and the tables of
+combinations a drum AoR column (mean +/- std and the seeds behind it) and the drum target."""
 
 from __future__ import annotations
 
@@ -25,18 +28,32 @@ def _yes(x) -> str:
 def _family_table(members, scales) -> list[str]:
     f_cal, f_ref = scales["calibration"], scales["reference"]
     head = " | ".join(SYMBOLS[p] for p in PARAMETERS)
+    drum = any(m["calibration_scale"].get("drum") for m in members)
+    drum_head = "drum AoR (deg) | drum target | larger error (deg) | " if drum else ""
+    both = " (heap and drum)" if drum else ""
     lines = [
         f"| id | source | {head} | AoR f = {_v(f_cal)} (deg) | target f = {_v(f_cal)} | "
-        f"valid f = {_v(f_cal)} | AoR f = {_v(f_ref)} (deg) | seeds f = {_v(f_ref)} | "
-        f"valid f = {_v(f_ref)} |",
-        "|---|---|" + "---|" * len(PARAMETERS) + "---|---|---|---|---|---|",
+        f"{drum_head}valid f = {_v(f_cal)}{both} | AoR f = {_v(f_ref)} (deg) | "
+        f"seeds f = {_v(f_ref)} | valid f = {_v(f_ref)} |",
+        "|---|---|"
+        + "---|" * len(PARAMETERS)
+        + "---|---|"
+        + "---|---|---|" * drum
+        + "---|---|---|---|",
     ]
     for m in members:
         cal, ref = m["calibration_scale"], m["reference_scale"]
         values = " | ".join(_v(m["parameters"][p]) for p in PARAMETERS)
+        cells = ""
+        if drum:
+            d = cal.get("drum") or {}
+            cells = (
+                f"{_aor(d or None)} | {_v(d.get('target'))} | "
+                f"{_v(cal.get('ranking_error'), '.2f')} | "
+            )
         lines.append(
             f"| {m['id']} | {m['source']} | {values} | {_aor(cal)} | {_v(cal['target'])} | "
-            f"{_yes(cal['valid'])} | {_aor(ref)} | {ref['statuses'] if ref else '-'} | "
+            f"{cells}{_yes(cal['valid'])} | {_aor(ref)} | {ref['statuses'] if ref else '-'} | "
             f"{_yes(ref['valid']) if ref else 'not rerun'} |"
         )
     return lines
@@ -47,11 +64,13 @@ def _posterior(entries) -> list[str]:
         return ["No GrainLearning posterior was given."]
     lines = []
     for e in entries:
+        drum = "" if e.get("drum_target") is None else f", drum target {e['drum_target']:g} deg"
         lines += [
             f"**{e['study']}**, iteration {e['iteration']} "
             f"({'converged' if e['converged'] else 'not converged'}): calibration scale "
-            f"f = {_v(e['scale'])}, target {_v(e['target'])} deg; {e['draws']} draws from the "
-            f"posterior mixture (seed {e['seed']}). The intervals belong to that scale and target.",
+            f"f = {_v(e['scale'])}, target {_v(e['target'])} deg{drum}; {e['draws']} draws from "
+            f"the posterior mixture (seed {e['seed']}). The intervals belong to that scale and "
+            f"target{'s' if drum else ''}.",
             "",
             "| parameter | prior range | 5 % | 50 % | 95 % | 90 % width / range |",
             "|---|---|---|---|---|---|",
@@ -102,6 +121,12 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
         f"Reference scale (the answer) f = {_v(scales['reference'])}; calibration scale "
         f"(cheap runs) f = {_v(scales['calibration'])}."
     )
+    if doc.get("drum_target") is not None:
+        lines.append(
+            f"Heap + drum: drum AoR target {doc['drum_target']:g} deg (the measured drum AoR), "
+            "the same tolerance; a combination is valid only when both tests are and is ranked "
+            "by the larger of its two errors."
+        )
     if doc["correction"]:
         c = doc["correction"]
         lines.append(
@@ -128,14 +153,18 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
         f"## Validated combinations ({len(doc['family'])})",
         "",
         "Every distinct combination that passed replicate validation (every seed ok, seed mean "
-        "within tolerance) at some scale, and every combination rerun at the reference scale.",
+        "within tolerance"
+        + (", in the heap and in the drum" if doc.get("drum_target") is not None else "")
+        + ") at some scale, and every combination rerun at the reference scale.",
         "",
         *_family_table(doc["family"], scales),
         "",
         "## Credible intervals (GrainLearning posterior)",
         "",
         *_posterior(doc["posterior"]),
-        "## What one AoR identifies",
+        "## What the heap and drum AoR identify"
+        if doc.get("drum_target") is not None
+        else "## What one AoR identifies",
         "",
         *_identification(doc["identification"]),
     ]

@@ -18,6 +18,16 @@ Every column means the same for every row:
   `best_abs_error` the smallest |replicate mean - target| over candidates whose seeds all
   finished, `seed_spread` the mean replicate std, `replicates` the seeds per candidate.
 - `wall_time`: summed DEM run wall times (s) of the charged runs plus surrogate training time.
+
+Heap + drum (a GL summary or a validation with a `drum_target`): three columns more, each next
+to its heap column (DRUM_COLUMNS): `drum_target` after `target`, `drum_failed_runs` after
+`failed_runs`, `best_drum_abs_error` after `best_abs_error`. A run row is then one heap run and
+one drum run with the same parameters and seed: the run counts count the rows (heap runs, with
+as many drum runs beside them), `failed_runs` the failed heap runs and `drum_failed_runs` the
+failed drum runs (a GL summary's from its `failed_by_status` labels, `tables.failure_labels`);
+`best_drum_abs_error` is the smallest |drum replicate mean - drum target| over candidates whose
+seeds all finished in both tests (`demcal.validation`), a row without drum runs has none. A
+heap-only input gives the heap-only COLUMNS.
 """
 
 from __future__ import annotations
@@ -62,10 +72,44 @@ COLUMNS = [
     "training_time",
     "wall_time",
 ]
+#: heap + drum only: (column, the heap column it follows)
+DRUM_COLUMNS = (
+    ("drum_target", "target"),
+    ("drum_failed_runs", "failed_runs"),
+    ("best_drum_abs_error", "best_abs_error"),
+)
 _COUNTS = ("scale", "dem_runs", "failed_runs", "single_seed_hits", "distinct_single_seed_hits")
 INT_COLUMNS = [c for c in COLUMNS if c.startswith(("runs_", "n_")) or c in _COUNTS]
 GL_METHODS = ("grainlearning", "gl")
 REFERENCE = "reference"
+
+
+def columns(drum: bool) -> list[str]:
+    """COLUMNS, with the drum columns each after its heap column when `drum`."""
+    if not drum:
+        return list(COLUMNS)
+    after = {heap: name for name, heap in DRUM_COLUMNS}
+    return [x for c in COLUMNS for x in (c, after.get(c)) if x is not None]
+
+
+def drum_failures(summary: dict) -> tuple[int, int]:
+    """(failed heap runs, failed drum runs) of a heap + drum GL summary, from its
+    `failed_by_status` labels ('timeout', 'drum timeout', 'timeout, drum timeout')."""
+    heap = drum = 0
+    for label, n in (summary.get("failed_by_status") or {}).items():
+        label = str(label)
+        if label.startswith("drum "):
+            drum += int(n)
+        elif ", drum " in label:
+            heap += int(n)
+            drum += int(n)
+        else:
+            heap += int(n)
+    return heap, drum
+
+
+def _drum_of(vals: Sequence[dict]) -> bool:
+    return any(v.get("drum_target") is not None for v in vals)
 
 
 def _key(path) -> str:
@@ -77,7 +121,7 @@ def table_stats(paths: Sequence, target: float | None = None, tolerance: float |
     once); None if a table is missing (a run count must not be guessed)."""
     from demcal.calibrate.tables import read_table
 
-    runs = failed = hits = 0
+    runs = failed = hits = drum_failed = 0
     wall = 0.0
     for path in dict.fromkeys(map(_key, paths)):
         if not Path(path).is_file():
@@ -87,11 +131,22 @@ def table_stats(paths: Sequence, target: float | None = None, tolerance: float |
         ok = (table["status"] == "ok").to_numpy() & np.isfinite(aor)
         runs += len(table)
         failed += int((~ok).sum())
+        if "drum_status" in table:
+            drum = pd.to_numeric(table["drum_aor"], errors="coerce").to_numpy(dtype=float)
+            drum_failed += int(
+                (~((table["drum_status"] == "ok").to_numpy() & np.isfinite(drum))).sum()
+            )
         if target is not None and tolerance is not None:
             hits += int((ok & (np.abs(aor - target) <= tolerance)).sum())
         if "wall_time" in table:
             wall += float(pd.to_numeric(table["wall_time"], errors="coerce").sum(skipna=True))
-    return {"runs": runs, "failed": failed, "wall_time": wall, "hits": hits}
+    return {
+        "runs": runs,
+        "failed": failed,
+        "wall_time": wall,
+        "hits": hits,
+        "drum_failed": drum_failed,
+    }
 
 
 def _validation_stats(vals: Sequence[dict]) -> dict:
@@ -102,6 +157,7 @@ def _validation_stats(vals: Sequence[dict]) -> dict:
         if r.get("n_failed", 0) == 0 and r.get("dem_aor_std") is not None
     ]
     best = [v["best_abs_error"] for v in vals if v.get("best_abs_error") is not None]
+    best_drum = [v["best_drum_abs_error"] for v in vals if v.get("best_drum_abs_error") is not None]
     reps = sorted({replicates_of(v) for v in vals} - {None})
     n_valid = sum(int(v["n_valid"]) for v in vals)
     n_tried = sum(int(v["n_candidates"]) for v in vals)
@@ -111,6 +167,7 @@ def _validation_stats(vals: Sequence[dict]) -> dict:
         "hit_rate": n_valid / n_tried if n_tried else None,
         "replicates": "-".join(dict.fromkeys(map(str, (reps[:1] + reps[-1:])))) or None,
         "best_abs_error": min(best) if best else None,
+        "best_drum_abs_error": min(best_drum) if best_drum else None,
         "seed_spread": float(np.mean(spread)) if spread else None,
     }
 
@@ -122,6 +179,7 @@ def _row(method, study, scale, target, vals=(), *, at_reference=False, **runs) -
         "study": study,
         "scale": scale,
         "target": target,
+        "drum_target": runs.get("drum_target"),
         "runs_calibration": runs.get("calibration", 0),
         "runs_training": runs.get("training", 0),
         "runs_validation": runs.get("validation", 0),
@@ -131,6 +189,7 @@ def _row(method, study, scale, target, vals=(), *, at_reference=False, **runs) -
         "runs_reused": runs.get("reused", 0),
         "training_shared_with": runs.get("shared", ""),
         "failed_runs": runs.get("failed", 0),
+        "drum_failed_runs": runs.get("drum_failed"),
         "single_seed_hits": runs.get("single"),
         "distinct_single_seed_hits": runs.get("distinct"),
         **_validation_stats(vals),
@@ -156,6 +215,10 @@ def _gl_rows(summaries, vals, default_scale) -> list[dict]:
         ]
         used.update(map(id, mine))
         scale = s.get("scale") or next((v["scale"] for v in mine if v.get("scale")), None)
+        drum = s.get("drum_target") is not None or _drum_of(mine)
+        heap_failed, drum_failed = (
+            drum_failures(s) if s.get("drum_target") is not None else (int(s["failed_runs"]), 0)
+        )
         rows.append(
             _row(
                 "grainlearning",
@@ -165,7 +228,9 @@ def _gl_rows(summaries, vals, default_scale) -> list[dict]:
                 mine,
                 calibration=int(s["dem_runs"]),
                 validation=int(_val_sum(mine, "dem_runs")),
-                failed=int(s["failed_runs"]) + int(_val_sum(mine, "failed_runs")),
+                failed=heap_failed + int(_val_sum(mine, "failed_runs")),
+                drum_target=s.get("drum_target", next(_drum_targets(mine), None)),
+                drum_failed=drum_failed + int(_val_sum(mine, "drum_failed_runs")) if drum else None,
                 single=int(s.get("n_single_seed_hits", s["n_within_tolerance"])),
                 distinct=s.get("n_distinct_hits"),
                 wall=float(s["wall_time_dem"]) + _val_sum(mine, "wall_time_dem"),
@@ -182,10 +247,16 @@ def _gl_rows(summaries, vals, default_scale) -> list[dict]:
                     [v],
                     validation=int(v["dem_runs"]),
                     failed=int(v["failed_runs"]),
+                    drum_target=v.get("drum_target"),
+                    drum_failed=int(v["drum_failed_runs"]) if _drum_of([v]) else None,
                     wall=float(v.get("wall_time_dem") or 0.0),
                 )
             )
     return rows
+
+
+def _drum_targets(vals: Sequence[dict]):
+    return (v["drum_target"] for v in vals if v.get("drum_target") is not None)
 
 
 def comparison_table(
@@ -218,6 +289,7 @@ def comparison_table(
         "failed": 0,
         "wall_time": 0.0,
         "hits": 0,
+        "drum_failed": 0,
     }
     methods = list(dict.fromkeys([m.get("method", "unknown") for m in metrics]))
     methods += [m for m in dict.fromkeys(v["method"] for v in sur_vals) if m not in methods]
@@ -239,6 +311,10 @@ def comparison_table(
                 reused=None if reused is None else reused["runs"],
                 shared="+".join(m for m in methods if m != method) if len(methods) > 1 else "",
                 failed=lhs["failed"] + int(_val_sum(mine, "failed_runs")),
+                drum_target=next(_drum_targets(mine), None),
+                drum_failed=lhs["drum_failed"] + int(_val_sum(mine, "drum_failed_runs"))
+                if _drum_of(mine)
+                else None,
                 single=lhs["hits"] if own_tables and first else None,
                 training_time=sum(float(m.get("training_time", 0.0)) for m in models),
                 wall=lhs["wall_time"] + _val_sum(mine, "wall_time_dem"),
@@ -256,12 +332,16 @@ def comparison_table(
                 at_reference=True,
                 validation=int(v["dem_runs"]),
                 failed=int(v["failed_runs"]),
+                drum_target=v.get("drum_target"),
+                drum_failed=int(v["drum_failed_runs"]) if _drum_of([v]) else None,
                 wall=float(v.get("wall_time_dem") or 0.0),
             )
         )
-    rows.append(_total(rows, [v for v in vals if v["method"] != REFERENCE], lhs))
-    frame = pd.DataFrame(rows, columns=COLUMNS)
-    for column in INT_COLUMNS:  # counts stay integers next to the missing ones
+    drum = _drum_of(vals) or any(s.get("drum_target") is not None for s in summaries)
+    rows.append(_total(rows, [v for v in vals if v["method"] != REFERENCE], lhs, drum))
+    frame = pd.DataFrame(rows, columns=columns(drum))
+    ints = [*INT_COLUMNS, *(["drum_failed_runs"] if drum else [])]
+    for column in ints:  # counts stay integers next to the missing ones
         frame[column] = pd.array(frame[column].astype(float), dtype="Int64")
     return frame
 
@@ -276,13 +356,13 @@ def _distinct(vals: Sequence[dict], valid_only: bool) -> int:
     return len(seen)
 
 
-def _total(rows: list[dict], vals: Sequence[dict], lhs: dict) -> dict:
+def _total(rows: list[dict], vals: Sequence[dict], lhs: dict, drum: bool = False) -> dict:
     """Every run once: the shared training set once; candidates distinct across methods at the
     calibration scale (reference rounds rerun candidates at another scale: not added)."""
-    frame = pd.DataFrame(rows, columns=COLUMNS)
+    frame = pd.DataFrame(rows, columns=columns(drum))
     sur = frame["runs_training"] > 0
     n_tried = _distinct(vals, valid_only=False)
-    total = {c: None for c in COLUMNS} | {
+    total = {c: None for c in columns(drum)} | {
         "method": "total",
         "study": "each run once",
         "training_shared_with": "",
@@ -296,6 +376,11 @@ def _total(rows: list[dict], vals: Sequence[dict], lhs: dict) -> dict:
     total["runs_training"] = lhs["runs"] if sur.any() else 0
     total["failed_runs"] -= lhs["failed"] * max(int(sur.sum()) - 1, 0)
     total["wall_time"] -= lhs["wall_time"] * max(int(sur.sum()) - 1, 0)
+    if drum:
+        drum_failed = pd.to_numeric(frame["drum_failed_runs"], errors="coerce")
+        total["drum_failed_runs"] = int(drum_failed.fillna(0).sum()) - lhs["drum_failed"] * max(
+            int((sur & drum_failed.notna()).sum()) - 1, 0
+        )
     total["dem_runs"] = sum(total[f"runs_{c}"] for c in ("calibration", "training", "validation"))
     at_ref = int(frame["runs_reference_scale"].sum())
     total["runs_reference_scale"] = at_ref

@@ -1,4 +1,9 @@
-"""The comparison as people read it: Markdown page, PNG figure, CSV; written together."""
+"""The comparison as people read it: Markdown page, PNG figure, CSV; written together.
+
+A table with the drum columns (`demcal.report.comparison.DRUM_COLUMNS`, heap + drum inputs)
+adds "drum failed" after "failed" and the drum's best |mean - drum target| after the heap's,
+a note on what the drum numbers count, and the drum bars in the best-error panel; a heap-only
+table gives the heap-only page and figure."""
 
 from __future__ import annotations
 
@@ -31,6 +36,10 @@ def aor_cell(mean, std, n_ok, n_run=None) -> str:
     return f"{mean:.2f}{spread} ({seeds_phrase(None if n_ok is None else int(n_ok))}{failed})"
 
 
+def has_drum(table: pd.DataFrame) -> bool:
+    return "drum_failed_runs" in table.columns
+
+
 def counting_notes(table: pd.DataFrame, training_tables: Sequence = ()) -> list[str]:
     """What was counted, in words (the page header)."""
     sur = table[table["runs_training"].fillna(0) > 0]
@@ -57,16 +66,32 @@ def counting_notes(table: pd.DataFrame, training_tables: Sequence = ()) -> list[
         "parameters once over the calibration-scale validations of all methods (reference "
         "rounds rerun those combinations at the reference scale and are not added).",
     ]
+    drum = has_drum(table)
+    if drum:
+        notes.append(
+            "Heap + drum: each DEM run counted here is a heap run made together with one drum "
+            "run of the same parameters and seed (the drum runs are beside, not in, the counts). "
+            "failed = failed heap runs, drum failed = failed drum runs; valid needs both tests "
+            "(every seed ok in both, both means within the tolerance); best drum |mean - "
+            "drum target| is over candidates whose seeds all finished in both tests, the "
+            "same seeds as the heap's. wall time includes the drum runs of the GrainLearning "
+            "iterations but not those of the validation reruns (a validation summary sums the "
+            "heap runs' wall time only)."
+        )
     for r in table[table["method"] != "total"].itertuples():
         if r.replicates:
+            target = f"target {_num(r.target)} deg"
+            if drum and not pd.isna(r.drum_target):
+                target += f", drum target {_num(r.drum_target)} deg"
             notes.append(
-                f"- {r.method} {r.study}: f = {_int(r.scale)}, target {_num(r.target)} deg, "
+                f"- {r.method} {r.study}: f = {_int(r.scale)}, {target}, "
                 f"validation AoR = {seeds_phrase(int(str(r.replicates).split('-')[-1]))}"
             )
     return notes
 
 
 def methods_table(table: pd.DataFrame) -> list[str]:
+    drum = has_drum(table)
     head = [
         "method",
         "study",
@@ -81,6 +106,9 @@ def methods_table(table: pd.DataFrame) -> list[str]:
         "seed spread (deg)",
         "wall time (min)",
     ]
+    if drum:
+        head.insert(head.index("failed") + 1, "drum failed")
+        head.insert(head.index("seed spread (deg)"), "best drum \\|mean - drum target\\| (deg)")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in table.itertuples():
         shared = "*" if r.training_shared_with else ""
@@ -93,10 +121,14 @@ def methods_table(table: pd.DataFrame) -> list[str]:
         if r.distinct_single_seed_hits is not None and not pd.isna(r.distinct_single_seed_hits):
             hits += f" ({int(r.distinct_single_seed_hits)} distinct)"
         rate = "-" if r.hit_rate is None or pd.isna(r.hit_rate) else f"{r.hit_rate:.0%}"
+        failed, best = _int(r.failed_runs), _num(r.best_abs_error, ".3f")
+        if drum:
+            failed += f" | {_int(r.drum_failed_runs)}"
+            best += f" | {_num(r.best_drum_abs_error, '.3f')}"
         lines.append(
             f"| {r.method} | {r.study} | {_int(r.scale)} | {runs} | {_int(r.runs_reused)} | "
-            f"{_int(r.failed_runs)} | {hits} | {_int(r.n_valid)} / {_int(r.n_tried)} | {rate} | "
-            f"{_num(r.best_abs_error, '.3f')} | {_num(r.seed_spread)} | "
+            f"{failed} | {hits} | {_int(r.n_valid)} / {_int(r.n_tried)} | {rate} | "
+            f"{best} | {_num(r.seed_spread)} | "
             f"{_num(r.wall_time / 60, '.1f')} |"
         )
     return lines
@@ -197,8 +229,15 @@ def comparison_figure(table: pd.DataFrame, references: Sequence[dict] = ()) -> b
     axes[1].legend(fontsize=7)
     axes[1].set_title("distinct candidates (replicate-validated)", fontsize=9)
     best = pd.to_numeric(rows["best_abs_error"], errors="coerce").fillna(0.0)
-    axes[2].bar(x, best, color="tab:purple")
-    axes[2].set_title("best |replicate mean - target| (deg)", fontsize=9)
+    if has_drum(table):
+        drum = pd.to_numeric(rows["best_drum_abs_error"], errors="coerce").fillna(0.0)
+        axes[2].bar(x - 0.2, best, 0.4, color="tab:purple", label="heap")
+        axes[2].bar(x + 0.2, drum, 0.4, color="tab:olive", label="drum")
+        axes[2].legend(fontsize=7)
+        axes[2].set_title("best |replicate mean - target| (deg), heap and drum", fontsize=9)
+    else:
+        axes[2].bar(x, best, color="tab:purple")
+        axes[2].set_title("best |replicate mean - target| (deg)", fontsize=9)
     axes[3].bar(x, rows["wall_time"].fillna(0.0) / 60, color="tab:gray")
     axes[3].set_title("wall time (min)", fontsize=9)
     for ax in axes[:4]:

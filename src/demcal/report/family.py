@@ -5,6 +5,13 @@ A member is `{source, method, parameters {4}, calibration_scale {scale, target, 
 aor_std, seeds, seeds_run, statuses, valid}, reference_scale {scale, round, target, aor_mean,
 aor_std, seeds, seeds_run, statuses, abs_error, valid} | None}`; `seeds` counts the seeds behind
 the mean (those that finished ok), `seeds_run` the seeds run.
+
+Heap + drum validations (a `drum_target` in the validation JSON, drum fields in its rows): the
+member's `calibration_scale` also has `abs_error` (|heap mean - target|), `drum {target,
+aor_mean, aor_std, seeds, seeds_run, statuses, abs_error}` and `ranking_error`, the larger of
+the two errors, by which the family is ordered (`ranking_error`, also the recommendation's).
+`valid` is the validation's, i.e. both tests (every seed ok in both, both means within the
+tolerance). Without a drum these keys are absent and nothing changes.
 """
 
 from __future__ import annotations
@@ -49,7 +56,53 @@ def _params(x: np.ndarray) -> dict:
     return {p: sig(v) for p, v in zip(PARAMETERS, x, strict=True)}
 
 
+def ranking_error(entry: dict | None) -> float:
+    """What members are ranked by at one scale: |mean - target|, or with a drum block the larger
+    of the heap's and the drum's |mean - target| (a combination must hit both); inf when a mean
+    is missing."""
+    if not entry:
+        return float("inf")
+    heap = entry.get("abs_error")
+    if "abs_error" not in entry and entry.get("aor_mean") is not None:
+        heap = abs(entry["aor_mean"] - entry["target"])  # a heap-only calibration entry
+    if heap is None:
+        return float("inf")
+    drum = entry.get("drum")
+    if drum is None:
+        return heap
+    return max(heap, float("inf") if drum["abs_error"] is None else drum["abs_error"])
+
+
+def has_drum(validation: dict) -> bool:
+    """A heap + drum validation (demcal.validation.validation_table with a drum target)."""
+    return validation.get("drum_target") is not None
+
+
+def _drum_entry(validation: dict, row: dict) -> dict:
+    statuses = row.get("drum_statuses")
+    run = len(str(statuses).split(";")) if statuses else replicates_of(validation) or 0
+    return {
+        "target": r2(validation["drum_target"]),
+        "aor_mean": r2(row.get("drum_aor_mean")),
+        "aor_std": r2(row.get("drum_aor_std")),
+        "seeds": run - int(row.get("drum_n_failed") or 0),
+        "seeds_run": run,
+        "statuses": statuses,
+        "abs_error": r2(row.get("drum_abs_error")),
+    }
+
+
 def _calibration_entry(validation: dict, row: dict, f_cal) -> dict:
+    entry = _heap_calibration_entry(validation, row, f_cal)
+    if not has_drum(validation):
+        return entry
+    entry["abs_error"] = r2(row.get("abs_error"))
+    entry["drum"] = _drum_entry(validation, row)
+    entry["ranking_error"] = r2(ranking_error(entry))
+    return entry
+
+
+def _heap_calibration_entry(validation: dict, row: dict, f_cal) -> dict:
     return {
         "scale": validation.get("scale", f_cal),
         "target": r2(validation["target"]),
@@ -135,14 +188,11 @@ def family(validations: Sequence[dict], references: Sequence[dict], f_cal=None) 
 
 
 def _family_order(m: dict):
-    ref, cal = m["reference_scale"], m["calibration_scale"]
-    cal_error = (
-        abs(cal["aor_mean"] - cal["target"]) if cal["aor_mean"] is not None else float("inf")
-    )
+    ref = m["reference_scale"]
     return (
         0 if ref and ref["valid"] else 1 if ref else 2,
-        ref["abs_error"] if ref and ref["abs_error"] is not None else float("inf"),
-        cal_error,
+        ranking_error(ref),
+        ranking_error(m["calibration_scale"]),
         m["source"],
         tuple(m["parameters"][p] for p in PARAMETERS),
     )

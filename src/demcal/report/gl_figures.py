@@ -1,4 +1,7 @@
-"""Figures of one GrainLearning study (matplotlib, Agg backend), returned as PNG bytes."""
+"""Figures of one GrainLearning study (matplotlib, Agg backend), returned as PNG bytes.
+
+A heap + drum study (tables with the drum columns) gets a second row of panels in
+parameters_vs_aor.png: each parameter against the drum AoR, with the drum target."""
 
 from __future__ import annotations
 
@@ -27,9 +30,16 @@ def _png(fig: plt.Figure) -> bytes:
 
 
 def parameters_vs_aor(
-    tables: Sequence[pd.DataFrame], target: float, ranges: ParameterRanges, title: str = ""
+    tables: Sequence[pd.DataFrame],
+    target: float,
+    ranges: ParameterRanges,
+    title: str = "",
+    drum_target: float | None = None,
 ) -> bytes:
-    """Each parameter against the simulated AoR, points coloured by iteration, target as a line."""
+    """Each parameter against the simulated AoR, points coloured by iteration, target as a line;
+    with drum columns in the tables `parameters_vs_observables` (heap and drum rows)."""
+    if any("drum_aor" in t.columns for t in tables):
+        return _png(parameters_vs_observables(tables, target, ranges, title, drum_target))
     fig, axes = plt.subplots(2, 2, figsize=(9, 7), sharey=True, constrained_layout=True)
     colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.9, max(len(tables), 1)))
     for ax, name, lo, hi in zip(axes.flat, PARAMETERS, ranges.lower, ranges.upper, strict=True):
@@ -43,6 +53,42 @@ def parameters_vs_aor(
     axes.flat[0].legend(fontsize=8)
     fig.suptitle(f"{title}: parameters against angle of repose")
     return _png(fig)
+
+
+DRUM_ROWS = (
+    ("aor", "status", "heap AoR"),
+    ("drum_aor", "drum_status", "drum AoR"),
+)
+
+
+def parameters_vs_observables(
+    tables: Sequence[pd.DataFrame],
+    target: float,
+    ranges: ParameterRanges,
+    title: str = "",
+    drum_target: float | None = None,
+) -> plt.Figure:
+    """Heap + drum: row 0 each parameter against the heap AoR (heap target), row 1 against the
+    drum AoR (drum target); one point per run (one seed), points of a failed test left out."""
+    fig, axes = plt.subplots(
+        2, len(PARAMETERS), figsize=(16, 7), sharey="row", constrained_layout=True
+    )
+    colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.9, max(len(tables), 1)))
+    for row, ((column, status, label), line) in enumerate(
+        zip(DRUM_ROWS, (target, drum_target), strict=True)
+    ):
+        for ax, name, lo, hi in zip(axes[row], PARAMETERS, ranges.lower, ranges.upper, strict=True):
+            for k, table in enumerate(tables):
+                ok = table[table[status] == "ok"]
+                ax.scatter(ok[name], ok[column], s=18, color=colours[k], label=f"iteration {k}")
+            if line is not None:
+                ax.axhline(line, color="crimson", lw=1.2, ls="--", label=f"target {line:g} deg")
+            ax.set_xlim(lo - 0.02 * (hi - lo), hi + 0.02 * (hi - lo))
+            ax.set_xlabel(_LABELS[name])
+            ax.set_ylabel(f"{label} (deg, 1 seed per point)")
+        axes[row, 0].legend(fontsize=8)
+    fig.suptitle(f"{title}: parameters against the heap and the drum angle of repose")
+    return fig
 
 
 def sigma_ess(states: Sequence[dict], title: str = "") -> bytes:
@@ -93,10 +139,11 @@ def render_figures(
     target: float,
     ranges: ParameterRanges,
     title: str = "",
+    drum_target: float | None = None,
 ) -> dict[str, bytes]:
-    """All figures of a study, keyed by FIGURE_NAMES."""
+    """All figures of a study, keyed by FIGURE_NAMES (`drum_target`: a heap + drum study's)."""
     return {
-        "parameters_vs_aor.png": parameters_vs_aor(tables, target, ranges, title),
+        "parameters_vs_aor.png": parameters_vs_aor(tables, target, ranges, title, drum_target),
         "sigma_ess.png": sigma_ess(states, title),
         "posterior.png": posterior(states[-1], tables[-1], ranges, title),
     }

@@ -4,10 +4,12 @@ Required keys are checked (a ConfigError names the file and the first missing ke
 key is read with ``.get`` so older and newer versions of a file both work:
 
 - GrainLearning summary (`summary.json`): GL_KEYS; optional `n_single_seed_hits`,
-  `n_distinct_hits`, `runs_by_purpose`, `target`, `measured_aor`, `scale_correction`, `scale`.
+  `n_distinct_hits`, `runs_by_purpose`, `target`, `measured_aor`, `scale_correction`, `scale`;
+  a heap + drum summary's `drum_target` and `failed_by_status` (drum failures by label).
 - replicate validation (`demcal.validation.validation_table` summary): VALIDATION_KEYS;
   optional `scale`, `study`, `round` (added by the workflow), `replicates`, `seed_spread`,
-  `wall_time_dem`, `table`.
+  `wall_time_dem`, `table`; a heap + drum validation's `drum_target`, `drum_failed_runs`,
+  `best_drum_abs_error` and its rows' drum fields (read where `drum_target` is present).
 - reference-scale round (`demcal-reference/1`): REFERENCE_KEYS, `validation` as above,
   each combination COMBINATION_KEYS, `dem_runs` with both scales; optional `wall_time_dem`,
   `converged`, `next_calibration_target`.
@@ -125,6 +127,14 @@ def read_reference(path) -> dict:
     for i, combo in enumerate(data["combinations"]):
         _require(combo, COMBINATION_KEYS, f"{path} combinations[{i}]", "a reference combination")
     return data
+
+
+def state_drum_target(state: dict) -> float | None:
+    """The drum target a GrainLearning state's filter used (a heap + drum study records it in
+    `observables`), else None."""
+    obs = state.get("observables") or {}
+    names = list(obs.get("names", []))
+    return float(obs["targets"][names.index("drum_aor")]) if "drum_aor" in names else None
 
 
 def parameter_vector(record: dict) -> np.ndarray:

@@ -1,10 +1,19 @@
-"""The recommended combination: the rule, its application, and the plain sentences."""
+"""The recommended combination: the rule, its application, and the plain sentences.
+
+Heap + drum (choice): a combination must hit both targets, so where a scale entry carries a
+drum block it is ranked by the larger of |heap mean - heap target| and |drum mean - drum
+target| (`family.ranking_error`), not by the heap error alone and not by a sum: the worse of
+the two decides, in the same degrees as the one tolerance both must meet. This orders the
+family (F1 first), the closest combinations and the recommendation (RULE_DRUM is added to the
+rule). Heap-only entries are ranked by the heap error exactly as before.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
 from demcal.parameters import PARAMETERS, SYMBOLS
+from demcal.report.family import ranking_error
 
 RULE = (
     "Among the combinations rerun at the reference scale whose every seed finished ok (all "
@@ -13,10 +22,17 @@ RULE = (
     "smaller seed spread. Validity is recomputed here from each seed's status and the mean, not "
     "taken from the file. Without such a combination nothing is recommended."
 )
+RULE_DRUM = (
+    " Heap + drum: a combination is valid only when every seed finished ok in both tests and "
+    "both seed means lie within {tolerance:g} deg of their targets (heap and drum), and its "
+    "error is the larger of |heap mean - heap target| and |drum mean - drum target|: the family "
+    "is ordered, and the closest and recommended combinations chosen, by that error."
+)
 
 
 def recommend(members: Sequence[dict]) -> dict | None:
-    """RULE: the valid-at-reference member of smallest error (0.01 deg), then smaller spread."""
+    """RULE: the valid-at-reference member of smallest error (0.01 deg; with a drum the larger
+    of the two errors, `ranking_error`), then smaller spread."""
     valid = [m for m in members if m["reference_scale"] and m["reference_scale"]["valid"]]
     if not valid:
         return None
@@ -24,7 +40,7 @@ def recommend(members: Sequence[dict]) -> dict | None:
     def key(m):
         ref = m["reference_scale"]
         spread = ref["aor_std"] if ref["aor_std"] is not None else float("inf")
-        return (round(ref["abs_error"], 2), spread, int(m["id"][1:]))
+        return (round(ranking_error(ref), 2), spread, int(m["id"][1:]))
 
     return min(valid, key=key)
 
@@ -37,7 +53,7 @@ def closest(members: Sequence[dict], n: int = 3) -> list[dict]:
         def key(m):
             ref = m["reference_scale"]
             failed = sum(s != "ok" for s in str(ref["statuses"]).split(";"))
-            return (failed, float("inf") if ref["abs_error"] is None else ref["abs_error"])
+            return (failed, ranking_error(ref))
 
         return sorted(rerun, key=key)[:n]
     return list(members[:n])
@@ -48,6 +64,12 @@ def describe(m: dict) -> str:
     cal, ref = m["calibration_scale"], m["reference_scale"]
     text = f"{m['id']} ({m['source']}): {values}; AoR {cal['aor_mean']} deg at f = {cal['scale']}"
     text += f" (mean of {cal['seeds']} seeds, target {cal['target']})"
+    drum = cal.get("drum")
+    if drum:
+        text += (
+            f", drum AoR {drum['aor_mean']} +/- {drum['aor_std']} deg (mean of {drum['seeds']} "
+            f"seeds, drum target {drum['target']})"
+        )
     if ref:
         text += (
             f", {ref['aor_mean']} +/- {ref['aor_std']} deg at f = {ref['scale']} (mean of "
