@@ -5,9 +5,11 @@
 #   snakemake --cores 2 --configfile config/heap_and_drum.yaml
 # (the keys set here override those of config/config.yaml, which the Snakefile loads first;
 # keys set in neither take the schema defaults).
-# Not yet: surrogates per observable and the reference-scale reruns, both switched off here (the
-# workflow stops with a message if either is enabled together with drum_aor). The answer
-# (calibrated.yaml) is then at the calibration scale heap.size_factor, not at reference_scale.
+# The surrogates (config/config.yaml's settings) train one NN and one RF per observable (the drum
+# models in results/<material>/surrogate/models/drum_aor/) and their candidates must meet both
+# targets; the training design and every validation run both tests too. The reference-scale
+# stage reruns the heap at reference_scale and the drum (one scale) with new seeds: a
+# combination holds only when both tests meet their targets.
 # See docs/drum_test.md, "Two tests in the workflow", and config/README.md.
 materials: [limestone_drum]    # lists measurements.heap_aor and measurements.drum_aor
 observables: [heap_aor, drum_aor]
@@ -24,7 +26,3 @@ grainlearning:
   iterations: 4
   validation_candidates: 4
   validation_replicates: 2
-surrogate:
-  enabled: false
-reference:
-  enabled: false

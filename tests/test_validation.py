@@ -69,3 +69,15 @@ def test_select_distinct_respects_exclusion_and_avoid():
     assert select_distinct(unit, error, 2, 1.0, fill=False, **kwargs).rows.tolist() == [3]
     filled = select_distinct(unit, error, 2, 1.0, **kwargs)
     assert len(filled.rows) == 2 and not filled.distinct
+
+
+def test_the_dem_wall_time_counts_the_drum_runs_too():
+    candidates = pd.DataFrame([[0.8, 0.3, 0.2, 0.1]], columns=list(PARAMETERS))
+    candidates.insert(0, "candidate", [0])
+    samples = validation_samples(candidates, 2, packing_seed=4)
+    table = samples.copy()
+    table["status"], table["aor"], table["wall_time"] = "ok", [33.0, 33.2], [2.0, 3.0]
+    table["drum_status"], table["drum_aor"], table["drum_wall_time"] = "ok", [38.0, 38.4], 10.0
+    _, heap = validation_table(candidates, table.drop(columns=["drum_wall_time"]), 33.0, 1.0, "nn")
+    _, both = validation_table(candidates, table, 33.0, 1.0, "nn", drum_target=38.5)
+    assert heap["wall_time_dem"] == 5.0 and both["wall_time_dem"] == 25.0

@@ -243,7 +243,13 @@ def validation_table(
         row["valid"] = bool(valid)
         rows.append(row)
     frame = pd.DataFrame(rows)
-    wall = pd.to_numeric(table.get("wall_time", pd.Series(dtype=float)), errors="coerce")
+    # DEM wall time of every run of the table: the heap's, and the drum's in a two-test study
+    wall = pd.concat(
+        [
+            pd.to_numeric(table.get(column, pd.Series(dtype=float)), errors="coerce")
+            for column in ("wall_time", "drum_wall_time")
+        ]
+    )
     complete = frame[frame["n_failed"] == 0]
     if drum_target is not None:
         complete = complete[complete["drum_n_failed"] == 0]

@@ -232,3 +232,49 @@ def test_heap_only_inputs_give_no_drum_text(world, tmp_path):
         tmp_path / "cmp" / "comparison.md",
     ):
         assert "drum" not in path.read_text().lower(), path.name
+
+
+def test_reference_reruns_of_both_tests_decide_validity_and_rank():
+    """A heap + drum reference round (the fields `scale.transfer.round_verdict` writes): a
+    combination holds only when its drum reruns meet the drum target too, and it is ranked by
+    the larger error."""
+    from demcal.report.family import reference_entry
+
+    ref = {
+        "reference_scale": 15,
+        "round": 0,
+        "measured_aor": 33.0,
+        "tolerance": 1.0,
+        "replicates": 3,
+        "drum_target": 38.5,
+    }
+
+    def combo(heap, drum, drum_statuses="ok;ok;ok"):
+        return {
+            "reference_statuses": "ok;ok;ok",
+            "reference_aor_mean": heap,
+            "reference_aor_std": 0.2,
+            "reference_replicates": 3,
+            "drum_aor_mean": drum,
+            "drum_aor_std": 0.3,
+            "drum_statuses": drum_statuses,
+        }
+
+    both = reference_entry(ref, combo(33.2, 38.9))
+    assert both["valid"] and both["ranking_error"] == 0.4
+    assert both["drum"] == {
+        "target": 38.5,
+        "aor_mean": 38.9,
+        "aor_std": 0.3,
+        "seeds": 3,
+        "seeds_run": 3,
+        "statuses": "ok;ok;ok",
+        "abs_error": 0.4,
+    }
+    assert not reference_entry(ref, combo(33.2, 40.0))["valid"]  # the drum misses by 1.5
+    failed = reference_entry(ref, combo(33.2, 38.6, "ok;timeout;ok"))
+    assert not failed["valid"] and failed["drum"]["seeds"] == 2
+    heap_only = reference_entry(
+        {k: v for k, v in ref.items() if k != "drum_target"}, combo(33.2, 40.0)
+    )
+    assert heap_only["valid"] and "drum" not in heap_only

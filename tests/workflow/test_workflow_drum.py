@@ -1,6 +1,6 @@
 """Rule-level test of the two-test workflow (issue 14): GrainLearning on the heap AND the drum
 AoR, each sample run in both tests, on a tiny heap and a tiny drum (surrogates and the
-reference scale off, as in config/heap_and_drum.yaml)."""
+reference scale off here; tests/workflow/test_workflow_drum_full.py runs them too)."""
 
 from __future__ import annotations
 
@@ -166,10 +166,3 @@ def test_validation_needs_both_tests_within_tolerance(two_test_run: Path) -> Non
         )
         assert row["valid"] == within
     assert (w / "results" / MATERIAL / "calibrated.yaml").is_file()
-
-
-def test_drum_observable_needs_the_surrogates_off(tmp_path: Path) -> None:
-    overrides = {**OVERRIDES, "surrogate": {"enabled": True}}
-    proc = run_snakemake(prepare_workdir(tmp_path, overrides), "--dry-run")
-    assert proc.returncode != 0
-    assert "surrogate.enabled" in proc.stderr and "drum_aor" in proc.stderr

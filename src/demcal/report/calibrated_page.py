@@ -34,12 +34,15 @@ def _family_table(members, scales) -> list[str]:
     lines = [
         f"| id | source | {head} | AoR f = {_v(f_cal)} (deg) | target f = {_v(f_cal)} | "
         f"{drum_head}valid f = {_v(f_cal)}{both} | AoR f = {_v(f_ref)} (deg) | "
-        f"seeds f = {_v(f_ref)} | valid f = {_v(f_ref)} |",
+        f"{'drum AoR, reference reruns (deg) | ' if drum else ''}"
+        f"seeds f = {_v(f_ref)} | valid f = {_v(f_ref)}{both} |",
         "|---|---|"
         + "---|" * len(PARAMETERS)
         + "---|---|"
         + "---|---|---|" * drum
-        + "---|---|---|---|",
+        + "---|---|"
+        + "---|" * drum
+        + "---|---|",
     ]
     for m in members:
         cal, ref = m["calibration_scale"], m["reference_scale"]
@@ -53,7 +56,9 @@ def _family_table(members, scales) -> list[str]:
             )
         lines.append(
             f"| {m['id']} | {m['source']} | {values} | {_aor(cal)} | {_v(cal['target'])} | "
-            f"{cells}{_yes(cal['valid'])} | {_aor(ref)} | {ref['statuses'] if ref else '-'} | "
+            f"{cells}{_yes(cal['valid'])} | {_aor(ref)} | "
+            f"{_aor((ref or {}).get('drum')) + ' | ' if drum else ''}"
+            f"{ref['statuses'] if ref else '-'} | "
             f"{_yes(ref['valid']) if ref else 'not rerun'} |"
         )
     return lines

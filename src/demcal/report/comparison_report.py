@@ -74,9 +74,7 @@ def counting_notes(table: pd.DataFrame, training_tables: Sequence = ()) -> list[
             "failed = failed heap runs, drum failed = failed drum runs; valid needs both tests "
             "(every seed ok in both, both means within the tolerance); best drum |mean - "
             "drum target| is over candidates whose seeds all finished in both tests, the "
-            "same seeds as the heap's. wall time includes the drum runs of the GrainLearning "
-            "iterations but not those of the validation reruns (a validation summary sums the "
-            "heap runs' wall time only)."
+            "same seeds as the heap's. wall time includes the drum runs."
         )
     for r in table[table["method"] != "total"].itertuples():
         if r.replicates:

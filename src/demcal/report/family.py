@@ -127,7 +127,7 @@ def reference_entry(ref: dict, combo: dict) -> dict:
         and error is not None
         and error <= float(ref["tolerance"])
     )
-    return {
+    entry = {
         "scale": ref["reference_scale"],
         "round": int(ref["round"]),
         "target": r2(ref["measured_aor"]),
@@ -139,6 +139,29 @@ def reference_entry(ref: dict, combo: dict) -> dict:
         "abs_error": r2(error),
         "valid": bool(valid),
     }
+    if ref.get("drum_target") is None:
+        return entry
+    # heap + drum: the round reran the drum too; valid only when its seeds meet the drum target
+    drum_statuses = str(combo["drum_statuses"]).split(";")
+    drum_mean = combo["drum_aor_mean"]
+    drum_error = None if drum_mean is None else abs(float(drum_mean) - float(ref["drum_target"]))
+    entry["drum"] = {
+        "target": r2(ref["drum_target"]),
+        "aor_mean": r2(drum_mean),
+        "aor_std": r2(combo["drum_aor_std"]),
+        "seeds": sum(st == "ok" for st in drum_statuses),
+        "seeds_run": len(drum_statuses),
+        "statuses": combo["drum_statuses"],
+        "abs_error": r2(drum_error),
+    }
+    entry["valid"] = bool(
+        valid
+        and all(st == "ok" for st in drum_statuses)
+        and drum_error is not None
+        and drum_error <= float(ref["tolerance"])
+    )
+    entry["ranking_error"] = r2(ranking_error(entry))
+    return entry
 
 
 def family(validations: Sequence[dict], references: Sequence[dict], f_cal=None) -> list[dict]:

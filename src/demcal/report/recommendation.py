@@ -75,6 +75,12 @@ def describe(m: dict) -> str:
             f", {ref['aor_mean']} +/- {ref['aor_std']} deg at f = {ref['scale']} (mean of "
             f"{ref['seeds']} of {ref['seeds_run']} seeds, statuses {ref['statuses']})"
         )
+        if ref.get("drum"):
+            d = ref["drum"]
+            text += (
+                f" with drum AoR {d['aor_mean']} +/- {d['aor_std']} deg in those reruns (mean of "
+                f"{d['seeds']} of {d['seeds_run']} seeds)"
+            )
     return text
 
 
