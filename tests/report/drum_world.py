@@ -13,15 +13,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from demcal.calibrate.grainlearning import FilterSettings, run_iteration
-from demcal.calibrate.sampling import draw_samples
 from demcal.calibrate.stages import ObservableTargets
-from demcal.calibrate.state import build_state
-from demcal.calibrate.summary import summarize
 from demcal.calibrate.tables import DRUM_COLUMNS, TABLE_COLUMNS, write_table
 from demcal.parameters import PARAMETERS
 from demcal.validation import validation_samples, validation_table
-from tests.report.world import F_CAL, MATERIAL, T_CAL, TOL, table, toy_aor, write_json
+from tests.report.world import F_CAL, T_CAL, TOL, gl_study, table, toy_aor, write_json
 
 DRUM = 38.5  # drum target (the measured drum AoR; no scale shift)
 T = T_CAL
@@ -71,62 +67,15 @@ def drum_table(theta, seeds, aor, drum_aor, failed=(), drum_failed=()) -> pd.Dat
 def gl_drum_study(root: Path, iterations: int = 2, n: int = 12) -> dict:
     """A heap + drum GrainLearning study: iteration 0 has a heap timeout (run 5) and a drum
     timeout (run 7), iteration 1 a run that timed out in both tests (run 3)."""
-    ranges = MATERIAL.attempts["default"]
     obs = ObservableTargets(("heap_aor", "drum_aor"), np.array([T_CAL, DRUM]), np.ones(2))
-    d = root / "gl_default"
-    theta = draw_samples(ranges, "halton", n)
-    states, tables, paths = [], [], {"states": [], "tables": []}
     failures = [((5,), (7,)), ((3,), (3,))]
-    previous = None
-    for k in range(iterations):
-        seeds = 100 * k + np.arange(n)
+
+    def make_table(k, theta, seeds):
         heap_failed, drum_failed = failures[k]
-        t = drum_table(
-            theta, seeds, toy_aor(theta, seeds), toy_drum(theta, seeds), heap_failed, drum_failed
-        )
-        path = d / "tables" / f"iter_{k}.csv"
-        write_table(path, t)
-        x = np.column_stack(
-            [
-                np.where(t["status"] == "ok", t["aor"], np.nan),
-                np.where(t["drum_status"] == "ok", t["drum_aor"], np.nan),
-            ]
-        )
-        result = run_iteration(
-            theta,
-            x,
-            obs.targets,
-            ranges,
-            FilterSettings(),
-            n,
-            seed=k,
-            sigma_previous=None if previous is None else previous.sigma.sigma,
-            proposal=None if previous is None else previous.mixture,
-            observation_weights=obs.observation_weights,
-        )
-        state = build_state(
-            material="limestone",
-            attempt="default",
-            iteration=k,
-            table_path=path,
-            table=t,
-            target=T_CAL,
-            ranges=ranges,
-            settings=FilterSettings(),
-            result=result,
-            seed=k,
-            packing_seed=100 * k,
-            next_samples_path=d / "samples" / f"iter_{k + 1}.csv",
-            observables=obs.as_dict(),
-        )
-        paths["states"].append(write_json(d / "state" / f"iter_{k}.json", state))
-        paths["tables"].append(path)
-        states.append(state)
-        tables.append(t)
-        previous, theta = result, result.next_samples
-    summary = summarize(states, tables, T_CAL, TOL, material="limestone", attempt="default")
-    paths["summary"] = write_json(d / "summary.json", summary)
-    return {**paths, "summary_data": summary, "tables_data": tables}
+        aor, drum = toy_aor(theta, seeds), toy_drum(theta, seeds)
+        return drum_table(theta, seeds, aor, drum, heap_failed, drum_failed)
+
+    return gl_study(root, iterations, n, make_table, obs)
 
 
 def candidates(names, mu_s0: float) -> pd.DataFrame:

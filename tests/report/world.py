@@ -18,7 +18,7 @@ from demcal.calibrate.grainlearning import FilterSettings, run_iteration
 from demcal.calibrate.sampling import draw_samples
 from demcal.calibrate.state import build_state
 from demcal.calibrate.summary import summarize
-from demcal.calibrate.tables import TABLE_COLUMNS, write_table
+from demcal.calibrate.tables import TABLE_COLUMNS, observable_matrix, write_table
 from demcal.errors import DemcalError
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
@@ -79,28 +79,42 @@ def write_json(path: Path, data: dict) -> Path:
     return path
 
 
-def gl_study(root: Path, iterations: int = 3, n: int = 12) -> dict:
-    """A GrainLearning study on the toy: tables, states, summary.json."""
+def heap_table(k: int, theta: np.ndarray, seeds: np.ndarray) -> pd.DataFrame:
+    """Iteration k's toy heap table: run 5 of iteration 0 times out."""
+    return table(theta, seeds, toy_aor(theta, seeds), failed=(5,) if k == 0 else ())
+
+
+def gl_study(
+    root: Path, iterations: int = 3, n: int = 12, make_table=heap_table, observables=None
+) -> dict:
+    """A GrainLearning study on the toy: tables (`make_table(k, theta, seeds)`), states,
+    summary.json; `observables` (a `demcal.calibrate.stages.ObservableTargets`) for a study on
+    several observables, else the heap AoR alone."""
     ranges = MATERIAL.attempts["default"]
+    names = ("heap_aor",) if observables is None else observables.names
+    targets = np.array([T_CAL]) if observables is None else observables.targets
+    weights = None if observables is None else observables.observation_weights
+    recorded = {} if observables is None else {"observables": observables.as_dict()}
     d = root / "gl_default"
     theta = draw_samples(ranges, "halton", n)
     states, tables, paths = [], [], {"states": [], "tables": []}
     previous = None
     for k in range(iterations):
         seeds = 100 * k + np.arange(n)
-        t = table(theta, seeds, toy_aor(theta, seeds), failed=(5,) if k == 0 else ())
+        t = make_table(k, theta, seeds)
         path = d / "tables" / f"iter_{k}.csv"
         write_table(path, t)
         result = run_iteration(
             theta,
-            t["aor"].to_numpy(dtype=float),
-            np.array([T_CAL]),
+            observable_matrix(t, names),
+            targets,
             ranges,
             FilterSettings(),
             n,
             seed=k,
             sigma_previous=None if previous is None else previous.sigma.sigma,
             proposal=None if previous is None else previous.mixture,
+            observation_weights=weights,
         )
         state = build_state(
             material="limestone",
@@ -115,6 +129,7 @@ def gl_study(root: Path, iterations: int = 3, n: int = 12) -> dict:
             seed=k,
             packing_seed=100 * k,
             next_samples_path=d / "samples" / f"iter_{k + 1}.csv",
+            **recorded,
         )
         paths["states"].append(write_json(d / "state" / f"iter_{k}.json", state))
         paths["tables"].append(path)
@@ -123,7 +138,8 @@ def gl_study(root: Path, iterations: int = 3, n: int = 12) -> dict:
         previous, theta = result, result.next_samples
     summary = summarize(states, tables, T_CAL, TOL, material="limestone", attempt="default")
     paths["summary"] = write_json(d / "summary.json", summary)
-    return {**paths, "summary_data": summary, "runs": pd.concat(tables, ignore_index=True)}
+    runs = pd.concat(tables, ignore_index=True)
+    return {**paths, "summary_data": summary, "runs": runs, "tables_data": tables}
 
 
 def validate(path: Path, cands: pd.DataFrame, method: str, extra: dict, seed0: int, failed=()):
