@@ -82,8 +82,8 @@ HEAP = config["heap"]
 GL = config["grainlearning"]
 SUR = config["surrogate"]
 REF = config["reference"]
-# What the GrainLearning studies calibrate on: the heap AoR, and the drum AoR when listed
-# (one drum run per sample beside its heap run; config/heap_and_drum.yaml).
+# What every study calibrates on: the heap AoR, and the drum AoR when listed (one drum run per
+# sample beside its heap run, in every study; config/heap_and_drum.yaml).
 OBS = config["observables"]
 DRUM_ON = "drum_aor" in OBS
 
@@ -211,19 +211,13 @@ def observable_targets(material):
     ]
 
 
-def study_observables(wildcards):
-    """The observables of a study's runs: the configured ones, in every study (GrainLearning,
-    surrogates, reference scale)."""
-    return OBS
-
-
 #: Extra options of gl-update and gl-candidates (none for the heap alone).
 OBSERVABLE_OPTIONS = f" --observables {' '.join(OBS)}" if DRUM_ON else ""
 
 
 def drum_target_option(wildcards):
     """validation-table's --drum-target of a heap + drum study (the measured drum AoR)."""
-    if "drum_aor" not in study_observables(wildcards):
+    if not DRUM_ON:
         return ""
     obs = MATERIALS[wildcards.material].observables(["drum_aor"])
     return f" --drum-target {float(obs.values[0])}"
@@ -272,7 +266,7 @@ def set_size(wildcards):
 
 def drum_run_results(wildcards):
     """The drum runs of a sample file (heap + drum studies only), in run order."""
-    if "drum_aor" not in study_observables(wildcards):
+    if not DRUM_ON:
         return []
     return [
         f"{study_dir(wildcards)}/drum_runs/{wildcards.set}/run_{i}.json"
