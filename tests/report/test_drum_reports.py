@@ -278,3 +278,27 @@ def test_reference_reruns_of_both_tests_decide_validity_and_rank():
         {k: v for k, v in ref.items() if k != "drum_target"}, combo(33.2, 40.0)
     )
     assert heap_only["valid"] and "drum" not in heap_only
+
+
+def test_candidates_figure_shows_every_seed_and_the_drum(drum_world, world):
+    """Every ok seed of every candidate is a point (a failed seed is none), in the heap panel
+    and, with a drum, in the drum panel below it."""
+    from demcal.report.surrogate_figures import (
+        OBSERVABLE_FIELDS,
+        candidate_points,
+        candidates_figure,
+    )
+
+    val = drum_world["nn_validation_data"]
+    heap = candidate_points([val], OBSERVABLE_FIELDS[0])
+    drum = candidate_points([val], OBSERVABLE_FIELDS[1])
+    heap_seeds = sum(v is not None for spec in NN_CANDIDATES.values() for v in spec[0])
+    drum_seeds = sum(v is not None for spec in NN_CANDIDATES.values() for v in spec[1])
+    assert len(heap["DEM replicate (1 seed)"]) == heap_seeds == 5
+    assert len(drum["DEM replicate (1 seed)"]) == drum_seeds == 4
+    assert len(drum["DEM mean, valid"]) + len(drum["DEM mean, invalid"]) == 2  # N2 has none
+    heap_only = next(iter(world["validation_data"].values()))
+    assert len(candidate_points([heap_only])["DEM replicate (1 seed)"]) > 0
+    two_rows = struct.unpack(">II", candidates_figure([val])[16:24])
+    one_row = struct.unpack(">II", candidates_figure([heap_only])[16:24])
+    assert two_rows[1] > one_row[1]  # the drum row makes the figure taller
