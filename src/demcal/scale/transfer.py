@@ -64,8 +64,8 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
     summaries) and one per `ok` run of the AoR `tables` ((name, table) pairs): the four
     parameters, `calibration_aor_mean`, `calibration_aor_std`, `calibration_replicates` (1 for
     a single run), `source`, and `calibration_drum_mean`: the drum AoR (replicate mean or
-    single run) where the evidence holds drum runs, else NaN. In a two-test study a row counts
-    only when its drum runs finished ok too.
+    single run) where the evidence holds drum runs (the column is left out when none does). In
+    a two-test study a row counts only when its drum runs finished ok too.
     """
     rows = []
     for summary in validations:
@@ -101,7 +101,10 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
                     "calibration_drum_mean": float(row.get("drum_aor", np.nan)),
                 }
             )
-    return pd.DataFrame(rows, columns=POOL_COLUMNS)
+    pool = pd.DataFrame(rows, columns=POOL_COLUMNS)
+    if pool["calibration_drum_mean"].isna().all():  # heap-only evidence: no drum column
+        pool = pool.drop(columns="calibration_drum_mean")
+    return pool
 
 
 def local_offsets(
@@ -146,7 +149,8 @@ def choose_combinations(
     predicted = pool["calibration_aor_mean"].to_numpy(dtype=float) - expected_offset
     error = np.abs(predicted - measured_aor)
     if drum_target is not None:
-        drum_error = np.abs(pool["calibration_drum_mean"].to_numpy(dtype=float) - drum_target)
+        drum = pool.get("calibration_drum_mean", pd.Series(np.nan, index=pool.index))
+        drum_error = np.abs(drum.to_numpy(dtype=float) - drum_target)
         error = np.where(np.isfinite(drum_error), np.maximum(error, drum_error), np.inf)
     taken = np.empty((0, len(PARAMETERS)))
     if exclude is not None and len(exclude):
@@ -214,7 +218,7 @@ def round_verdict(
         drum = {}
         if drum_target is not None:
             drum = {
-                "calibration_drum_mean": _number(cand["calibration_drum_mean"]),
+                "calibration_drum_mean": _number(cand.get("calibration_drum_mean")),
                 "drum_aor_mean": row["drum_aor_mean"],
                 "drum_aor_std": row["drum_aor_std"],
                 "drum_aor_seeds": row["drum_aor_replicates"],
