@@ -1,0 +1,64 @@
+"""Twin-experiment table (docs/drum_test.md): posterior intervals and validated combinations of
+finished calibrations against the known truth.
+
+    python scripts/twin_table.py E MU_S MU_R BO RESULTS_DIR [RESULTS_DIR ...]
+
+(E MU_S MU_R BO: the truth)
+
+RESULTS_DIR is a `results/<material>` folder of a finished run (GrainLearning on; its
+`calibrated.yaml` and `gl_default/validation/validation.json` are read). Prints, per run, the
+5-95 % posterior interval of each parameter with whether it holds the truth, the filter's last
+iteration and convergence, and every replicate-validated combination with its distance to the
+truth in the unit box of the attempt's prior ranges.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+PARAMETERS = ("restitution", "sliding_friction", "rolling_friction", "bond_number")
+
+
+def main(argv: list[str]) -> None:
+    truth = np.array([float(v) for v in argv[:4]])
+    for folder in map(Path, argv[4:]):
+        calibrated = yaml.safe_load((folder / "calibrated.yaml").read_text())
+        posterior = calibrated["posterior"][0]
+        ranges = posterior["prior_ranges"]
+        lo = np.array([ranges[p][0] for p in PARAMETERS])
+        hi = np.array([ranges[p][1] for p in PARAMETERS])
+        print(
+            f"## {folder}: iteration {posterior['iteration']}, converged {posterior['converged']}"
+        )
+        print("| parameter | truth | p05-p95 | truth inside? |")
+        print("|---|---:|---|---|")
+        for p, t in zip(PARAMETERS, truth, strict=True):
+            q = posterior["intervals"][p]
+            inside = "yes" if q["p05"] <= t <= q["p95"] else "no"
+            print(f"| {p} | {t:g} | {q['p05']:.3f}-{q['p95']:.3f} | {inside} |")
+        validation = json.loads(
+            (folder / "gl_default" / "validation" / "validation.json").read_text()
+        )
+        print(
+            f"validated: {validation['n_valid']} of {validation['n_candidates']} "
+            f"({validation['replicates']} seeds each)"
+        )
+        for row in validation["rows"]:
+            x = np.array([row[p] for p in PARAMETERS])
+            distance = float(np.linalg.norm((x - truth) / (hi - lo)))
+            drum = ""
+            if "drum_aor_mean" in row:
+                drum = f", drum {row['drum_aor_mean']:.2f}"
+            print(
+                f"- {'valid' if row['valid'] else 'not valid'}: "
+                + ", ".join(f"{v:.3g}" for v in x)
+                + f"; heap {row['dem_aor_mean']:.2f}{drum}; distance {distance:.2f}"
+            )
+        print()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
