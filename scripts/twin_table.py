@@ -6,10 +6,11 @@ finished calibrations against the known truth.
 (E MU_S MU_R BO: the truth)
 
 RESULTS_DIR is a `results/<material>` folder of a finished run (GrainLearning on; its
-`calibrated.yaml` and `gl_default/validation/validation.json` are read). Prints, per run, the
-5-95 % posterior interval of each parameter with whether it holds the truth, the filter's last
-iteration and convergence, and every replicate-validated combination with its distance to the
-truth in the unit box of the attempt's prior ranges.
+`calibrated.yaml`, `gl_default/validation/validation.json` and any
+`surrogate/validation/*.json` are read). Prints, per run, the 5-95 % posterior interval of
+each parameter with whether it holds the truth, the filter's last iteration and convergence,
+and every replicate-validated candidate with its distance to the truth in the unit box of the
+attempt's prior ranges.
 """
 
 import json
@@ -39,24 +40,27 @@ def main(argv: list[str]) -> None:
             q = posterior["intervals"][p]
             inside = "yes" if q["p05"] <= t <= q["p95"] else "no"
             print(f"| {p} | {t:g} | {q['p05']:.3f}-{q['p95']:.3f} | {inside} |")
-        validation = json.loads(
-            (folder / "gl_default" / "validation" / "validation.json").read_text()
-        )
-        print(
-            f"validated: {validation['n_valid']} of {validation['n_candidates']} "
-            f"({validation['replicates']} seeds each)"
-        )
-        for row in validation["rows"]:
-            x = np.array([row[p] for p in PARAMETERS])
-            distance = float(np.linalg.norm((x - truth) / (hi - lo)))
-            drum = ""
-            if "drum_aor_mean" in row:
-                drum = f", drum {row['drum_aor_mean']:.2f}"
+        files = [folder / "gl_default" / "validation" / "validation.json"]
+        files += sorted((folder / "surrogate" / "validation").glob("*.json"))
+        for path in files:
+            validation = json.loads(path.read_text())
+            name = path.stem if path.parent.parent.name == "surrogate" else "grainlearning"
             print(
-                f"- {'valid' if row['valid'] else 'not valid'}: "
-                + ", ".join(f"{v:.3g}" for v in x)
-                + f"; heap {row['dem_aor_mean']:.2f}{drum}; distance {distance:.2f}"
+                f"{name}: {validation['n_valid']} of {validation['n_candidates']} valid "
+                f"({validation['replicates']} seeds each)"
             )
+            for row in validation["rows"]:
+                x = np.array([row[p] for p in PARAMETERS])
+                distance = float(np.linalg.norm((x - truth) / (hi - lo)))
+                drum = ""
+                if row.get("drum_aor_mean") is not None:
+                    drum = f", drum {row['drum_aor_mean']:.2f}"
+                heap = "failed" if row["dem_aor_mean"] is None else f"{row['dem_aor_mean']:.2f}"
+                print(
+                    f"- {'valid' if row['valid'] else 'not valid'}: "
+                    + ", ".join(f"{v:.3g}" for v in x)
+                    + f"; heap {heap}{drum}; distance {distance:.2f}"
+                )
         print()
 
 
