@@ -114,6 +114,8 @@ if "heap_aor" not in OBS:
             "[heap_aor, drum_aor])",
         )
     )
+
+
 def material_file(wildcards):
     return str(Path(config["material_dir"]) / f"{wildcards.material}.yaml")
 
