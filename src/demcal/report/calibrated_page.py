@@ -28,7 +28,10 @@ def _yes(x) -> str:
 def _family_table(members, scales) -> list[str]:
     f_cal, f_ref = scales["calibration"], scales["reference"]
     head = " | ".join(SYMBOLS[p] for p in PARAMETERS)
-    drum = any(m["calibration_scale"].get("drum") for m in members)
+    drum = any(
+        m["calibration_scale"].get("drum") or (m["reference_scale"] or {}).get("drum")
+        for m in members
+    )
     drum_head = "drum AoR (deg) | drum target | larger error (deg) | " if drum else ""
     both = " (heap and drum)" if drum else ""
     lines = [
