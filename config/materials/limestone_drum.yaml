@@ -1,6 +1,8 @@
 # Limestone measured in two bulk tests: the heap's static AoR (as limestone.yaml) and a rotating
 # drum's dynamic AoR, for config/heap_and_drum.yaml. The drum value is ILLUSTRATIVE, not a
-# measurement (no drum measurement of Eskal 150 is at hand): replace it with your own.
+# measurement (no drum measurement of Eskal 150 is at hand): replace it with your own. It is
+# not reachable together with the heap's 33 deg (docs/drum_test.md, the last section), so
+# config/heap_and_drum.yaml ends, correctly, without a recommendation until it is replaced.
 name: limestone_drum
 description: Eskal 150 limestone powder, heap and drum (the drum AoR is illustrative)
 density: 2761              # kg/m^3

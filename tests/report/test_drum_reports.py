@@ -302,3 +302,38 @@ def test_candidates_figure_shows_every_seed_and_the_drum(drum_world, world):
     two_rows = struct.unpack(">II", candidates_figure([val])[16:24])
     one_row = struct.unpack(">II", candidates_figure([heap_only])[16:24])
     assert two_rows[1] > one_row[1]  # the drum row makes the figure taller
+
+
+def test_family_table_shows_the_drum_of_reference_reruns_alone():
+    """Combinations rerun at the reference scale without a drum-validated calibration entry (a
+    round that had to fill up with single runs) still show their drum reruns."""
+    from demcal.report.calibrated_page import _family_table
+    from demcal.report.family import reference_entry
+
+    ref = {"reference_scale": 15, "round": 0, "measured_aor": 33.0, "tolerance": 1.0}
+    ref |= {"replicates": 3, "drum_target": 38.5}
+    combo = {
+        "reference_statuses": "ok;ok;ok",
+        "reference_aor_mean": 33.4,
+        "reference_aor_std": 0.2,
+        "reference_replicates": 3,
+        "drum_aor_mean": 36.4,
+        "drum_aor_std": 0.37,
+        "drum_statuses": "ok;ok;ok",
+    }
+    member = {
+        "id": "F1",
+        "source": "rf_round1/candidate_0",
+        "parameters": dict.fromkeys(PARAMETERS, 0.5),
+        "calibration_scale": {
+            "aor_mean": 37.9,
+            "aor_std": 0.3,
+            "seeds": 2,
+            "target": 36.6,
+            "valid": False,
+        },
+        "reference_scale": reference_entry(ref, combo),
+    }
+    header, _, row = _family_table([member], {"calibration": 8, "reference": 15})
+    assert "drum AoR, reference reruns (deg)" in header
+    assert "36.40 +/- 0.37 (mean of 3 seeds)" in row and row.endswith("| no |")
