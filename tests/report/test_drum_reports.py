@@ -337,3 +337,24 @@ def test_family_table_shows_the_drum_of_reference_reruns_alone():
     header, _, row = _family_table([member], {"calibration": 8, "reference": 15})
     assert "drum AoR, reference reruns (deg)" in header
     assert "36.40 +/- 0.37 (mean of 3 seeds)" in row and row.endswith("| no |")
+
+
+def test_failures_and_single_seed_hits_are_counted_per_test(drum_world, tmp_path):
+    """The GL summary counts failed samples per test (iteration 0: a heap and a drum timeout,
+    iteration 1: one run that failed both), and a two-test table's single-seed hit needs both
+    targets: the heap-only count would take the run that misses the drum."""
+    from demcal.calibrate.tables import write_table
+    from demcal.report.comparison import table_stats
+    from tests.report.drum_world import drum_table
+
+    summary = drum_world["gl"]["summary_data"]
+    assert summary["failed_by_test"] == {"heap_aor": 2, "drum_aor": 2}
+    assert summary["failed_runs"] == 3  # samples with any failed test
+    theta = np.full((4, 4), 0.5)
+    heap = [T + 0.2, T + 0.3, T - 0.5, T + 3.0]
+    drum = [DRUM + 0.1, DRUM + 2.0, None, DRUM]  # a drum miss, a drum timeout
+    write_table(tmp_path / "t.csv", drum_table(theta, range(4), heap, drum))
+    both = table_stats([tmp_path / "t.csv"], T, 1.0, DRUM)
+    heap_only = table_stats([tmp_path / "t.csv"], T, 1.0)
+    assert (both["hits"], heap_only["hits"]) == (1, 3)
+    assert (both["failed"], both["drum_failed"]) == (0, 1)

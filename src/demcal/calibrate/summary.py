@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from demcal.calibrate.candidates import METHOD, distinct_rows, ranked_ok_runs, study_runs
-from demcal.calibrate.tables import all_ok, failure_labels
+from demcal.calibrate.tables import all_ok, failed_by_test, failure_labels
 from demcal.parameters import PARAMETERS, SYMBOLS, ParameterRanges
 
 
@@ -82,7 +82,12 @@ def summarize(
         **(
             {}
             if drum_target is None
-            else {"observables": ["heap_aor", "drum_aor"], "drum_target": drum_target}
+            else {
+                "observables": ["heap_aor", "drum_aor"],
+                "drum_target": drum_target,
+                # failed samples by test (a sample that failed both counts in both)
+                "failed_by_test": failed_by_test(runs),
+            }
         ),
         "iterations": len(states),
         "converged": bool(last["converged"]),

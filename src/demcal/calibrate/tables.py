@@ -233,6 +233,13 @@ def observable_matrix(
     return np.column_stack(columns)
 
 
+def failed_by_test(table: pd.DataFrame) -> dict[str, int]:
+    """Per observable of the table: the rows whose run of that test did not finish ok."""
+    names = table_observables(table)
+    x = observable_matrix(table, names)
+    return {name: int(np.isnan(x[:, j]).sum()) for j, name in enumerate(names)}
+
+
 def failure_labels(rows: pd.DataFrame) -> tuple[list[str], list[str]]:
     """Status and reason of each row (meant for failed samples); in a two-test table a failed
     drum run beside an ok heap run shows as 'drum <status>', one that failed both tests names

@@ -24,7 +24,7 @@ to its heap column (DRUM_COLUMNS): `drum_target` after `target`, `drum_failed_ru
 `failed_runs`, `best_drum_abs_error` after `best_abs_error`. A run row is then one heap run and
 one drum run with the same parameters and seed: the run counts count the rows (heap runs, with
 as many drum runs beside them), `failed_runs` the failed heap runs and `drum_failed_runs` the
-failed drum runs (a GL summary's from its `failed_by_status` labels, `tables.failure_labels`);
+failed drum runs (a GL summary's from its `failed_by_test`, `tables.failed_by_test`);
 `best_drum_abs_error` is the smallest |drum replicate mean - drum target| over candidates whose
 seeds all finished in both tests (`demcal.validation`), a row without drum runs has none. A
 heap-only input gives the heap-only COLUMNS.
@@ -92,22 +92,6 @@ def columns(drum: bool) -> list[str]:
     return [x for c in COLUMNS for x in (c, after.get(c)) if x is not None]
 
 
-def drum_failures(summary: dict) -> tuple[int, int]:
-    """(failed heap runs, failed drum runs) of a heap + drum GL summary, from its
-    `failed_by_status` labels ('timeout', 'drum timeout', 'timeout, drum timeout')."""
-    heap = drum = 0
-    for label, n in (summary.get("failed_by_status") or {}).items():
-        label = str(label)
-        if label.startswith("drum "):
-            drum += int(n)
-        elif ", drum " in label:
-            heap += int(n)
-            drum += int(n)
-        else:
-            heap += int(n)
-    return heap, drum
-
-
 def _drum_of(vals: Sequence[dict]) -> bool:
     return any(v.get("drum_target") is not None for v in vals)
 
@@ -116,10 +100,16 @@ def _key(path) -> str:
     return str(Path(path).resolve())
 
 
-def table_stats(paths: Sequence, target: float | None = None, tolerance: float | None = None):
-    """Runs, failed runs, summed wall time and runs within tolerance of AoR tables (each path
-    once); None if a table is missing (a run count must not be guessed)."""
-    from demcal.calibrate.tables import read_table
+def table_stats(
+    paths: Sequence,
+    target: float | None = None,
+    tolerance: float | None = None,
+    drum_target: float | None = None,
+):
+    """Runs, failed runs (heap, and drum in a two-test table), summed wall time and runs within
+    tolerance of AoR tables (each path once; with `drum_target` within tolerance of both
+    targets); None if a table is missing (a run count must not be guessed)."""
+    from demcal.calibrate.tables import failed_by_test, observable_matrix, read_table
 
     runs = failed = hits = drum_failed = 0
     wall = 0.0
@@ -127,17 +117,15 @@ def table_stats(paths: Sequence, target: float | None = None, tolerance: float |
         if not Path(path).is_file():
             return None
         table = read_table(path)
-        aor = pd.to_numeric(table["aor"], errors="coerce").to_numpy(dtype=float)
-        ok = (table["status"] == "ok").to_numpy() & np.isfinite(aor)
         runs += len(table)
-        failed += int((~ok).sum())
-        if "drum_status" in table:
-            drum = pd.to_numeric(table["drum_aor"], errors="coerce").to_numpy(dtype=float)
-            drum_failed += int(
-                (~((table["drum_status"] == "ok").to_numpy() & np.isfinite(drum))).sum()
-            )
+        by_test = failed_by_test(table)
+        failed += by_test["heap_aor"]
+        drum_failed += by_test.get("drum_aor", 0)
         if target is not None and tolerance is not None:
-            hits += int((ok & (np.abs(aor - target) <= tolerance)).sum())
+            names = ["heap_aor"] + (["drum_aor"] if "drum_aor" in by_test and drum_target else [])
+            goals = [target, drum_target][: len(names)]
+            deviation = np.abs(observable_matrix(table, names) - goals).max(axis=1)
+            hits += int((deviation <= tolerance).sum())  # NaN (a failed test) is no hit
         if "wall_time" in table:
             wall += float(pd.to_numeric(table["wall_time"], errors="coerce").sum(skipna=True))
     return {
@@ -216,9 +204,9 @@ def _gl_rows(summaries, vals, default_scale) -> list[dict]:
         used.update(map(id, mine))
         scale = s.get("scale") or next((v["scale"] for v in mine if v.get("scale")), None)
         drum = s.get("drum_target") is not None or _drum_of(mine)
-        heap_failed, drum_failed = (
-            drum_failures(s) if s.get("drum_target") is not None else (int(s["failed_runs"]), 0)
-        )
+        # a heap + drum summary counts its failed samples by test
+        by_test = s.get("failed_by_test", {"heap_aor": int(s["failed_runs"])})
+        heap_failed, drum_failed = by_test["heap_aor"], by_test.get("drum_aor", 0)
         rows.append(
             _row(
                 "grainlearning",
@@ -284,7 +272,9 @@ def comparison_table(
     val_tables = {_key(v["table"]) for v in vals if v.get("table")}
     own_tables = [t for t in training_tables if _key(t) not in val_tables]
     first = next(iter(sur_vals), {})
-    lhs = table_stats(own_tables, first.get("target"), first.get("tolerance")) or {
+    lhs = table_stats(
+        own_tables, first.get("target"), first.get("tolerance"), first.get("drum_target")
+    ) or {
         "runs": 0,
         "failed": 0,
         "wall_time": 0.0,

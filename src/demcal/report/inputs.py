@@ -5,7 +5,7 @@ key is read with ``.get`` so older and newer versions of a file both work:
 
 - GrainLearning summary (`summary.json`): GL_KEYS; optional `n_single_seed_hits`,
   `n_distinct_hits`, `runs_by_purpose`, `target`, `measured_aor`, `scale_correction`, `scale`;
-  a heap + drum summary's `drum_target` and `failed_by_status` (drum failures by label).
+  a heap + drum summary's `drum_target` and `failed_by_test` (failed samples per test).
 - replicate validation (`demcal.validation.validation_table` summary): VALIDATION_KEYS;
   optional `scale`, `study`, `round` (added by the workflow), `replicates`, `seed_spread`,
   `wall_time_dem`, `table`; a heap + drum validation's `drum_target`, `drum_failed_runs`,
