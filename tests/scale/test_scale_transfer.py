@@ -241,3 +241,5 @@ def test_the_observables_of_a_reference_round_are_checked():
         drum_target(MATERIAL, TWO)  # limestone.yaml measures no drum AoR
     with pytest.raises(ConfigError, match="--observables"):
         drum_target(DRUM_MATERIAL, ["drum_aor"])
+    with pytest.raises(ConfigError, match="measurements.foo"):
+        drum_target(DRUM_MATERIAL, ["heap_aor", "foo"])

@@ -16,7 +16,7 @@ import pandas as pd
 from demcal.calibrate.tables import read_table
 from demcal.errors import ConfigError
 from demcal.materials import Material
-from demcal.materials.measurements import OBSERVABLES, PRIMARY
+from demcal.materials.measurements import PRIMARY
 from demcal.parameters import PARAMETERS
 from demcal.scale.transfer import (
     FORMAT,
@@ -95,9 +95,9 @@ def expected_offsets(
 
 def drum_target(material: Material, observables: Sequence[str] | None) -> float | None:
     """The measured drum AoR when `observables` lists drum_aor (a two-test study), else None;
-    every name must be an observable the material measures (ConfigError)."""
+    the heap must be listed, and every name measured by the material (its ConfigError)."""
     names = list(observables or [PRIMARY])
-    if PRIMARY not in names or not set(names) <= set(OBSERVABLES):
+    if PRIMARY not in names:
         raise ConfigError(
             "command line", "--observables", names, f"{PRIMARY}, optionally with drum_aor"
         )
