@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import os
+from importlib.metadata import version
 from pathlib import Path
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
@@ -47,3 +49,48 @@ def engine_hash() -> str:
 def drum_engine_hash() -> str:
     """Fingerprint of everything that determines a drum run's numbers."""
     return source_hash(*DRUM_PACKAGES)
+
+
+#: Where the engine's code-generation target is chosen (the CLI's --engine-target sets it).
+TARGET_VARIABLE = "DEMCAL_ENGINE_TARGET"
+
+#: Code-generation targets: `portable` compiles every kernel for x86-64-v3 (AVX2 + FMA), so a
+#: run gives the same bits on every such CPU; `host` lets numba tune for the machine it runs on
+#: (recorded in every result as `host:<cpu>` and keyed in the run cache, so results of different
+#: nodes never mix). Any other value is taken as an LLVM CPU name (e.g. `x86-64`, `znver4`),
+#: for tests that compile the same kernels for several targets.
+TARGETS = {"portable": "x86-64-v3", "host": None}
+DEFAULT_TARGET = "portable"
+
+
+def engine_target() -> str:
+    """The requested target: $DEMCAL_ENGINE_TARGET, else `portable`."""
+    return os.environ.get(TARGET_VARIABLE) or DEFAULT_TARGET
+
+
+def llvm_cpu_name(target: str | None = None) -> str:
+    """The LLVM CPU name the kernels are compiled for under `target` (default: requested)."""
+    target = target or engine_target()
+    if target in TARGETS and TARGETS[target] is not None:
+        return TARGETS[target]
+    if target == "host":
+        from llvmlite import binding
+
+        return binding.get_host_cpu_name()
+    return target
+
+
+def codegen_target() -> str:
+    """What the results record: `x86-64-v3` (portable), `host:<cpu>` or a named CPU."""
+    target = engine_target()
+    return f"host:{llvm_cpu_name(target)}" if target == "host" else llvm_cpu_name(target)
+
+
+@functools.cache
+def numerics() -> dict:
+    """Everything besides demcal's own source that decides a run's bits: the code-generation
+    target and the versions of the compiler stack and of numpy / scipy."""
+    return {
+        "target": codegen_target(),
+        **{name: version(name) for name in ("numba", "llvmlite", "numpy", "scipy")},
+    }

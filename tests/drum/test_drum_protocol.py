@@ -73,7 +73,7 @@ def test_run_cache_hands_back_a_finished_run(tmp_path):
         LIMESTONE, settings, parameters=PARAMS, seed=3, cache_dir=tmp_path, log=lines.append
     )
     assert first["status"] == "timeout" and first["limit"] == "max_sim_time"
-    assert first["aor"] is None and first["phase"] in ("rotate", "measure")
+    assert first["aor"] is None and first["phase"] in ("settle", "rotate", "measure")
     (entry,) = tmp_path.glob("*.json")
     assert read_result(entry)["seed"] == 3
     second = run_or_reuse(

@@ -136,7 +136,7 @@ BAD = {
     "unknown measurement key": (
         lambda d: d.update(measurements={"drum_aor": {"value": 38.5, "unit": "deg"}}),
         "measurements.drum_aor.unit",
-        "a known key (value, weight)",
+        "a known key (value, weight, uncertainty)",
     ),
     "empty measurements": (
         lambda d: d.update(measurements={}),

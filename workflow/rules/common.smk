@@ -79,6 +79,7 @@ def _validate_config():
 _validate_config()
 
 HEAP = config["heap"]
+ENGINE_TARGET = f"--engine-target {config['engine']['target']}"
 GL = config["grainlearning"]
 SUR = config["surrogate"]
 REF = config["reference"]
@@ -300,11 +301,12 @@ def heap_options(wildcards):
     from demcal.cli.heap import SETTINGS
 
     values = {**HEAP, "size_factor": run_scale(wildcards)}
-    return " ".join(
+    options = [
         f"{option} {values[key]}"
         for key, (option, _, _) in SETTINGS.items()
         if key != "threads"
-    )
+    ]
+    return " ".join([*options, ENGINE_TARGET])
 
 
 def heap_physics(wildcards):
@@ -324,11 +326,12 @@ def drum_options(wildcards):
     options (the threads come from the rule)."""
     from demcal.cli.drum import SETTING_OPTIONS
 
-    return " ".join(
+    options = [
         f"{SETTING_OPTIONS[key]} {value}"
         for key, value in DRUM.items()
         if key in SETTING_OPTIONS and key != "threads"
-    )
+    ]
+    return " ".join([*options, ENGINE_TARGET])
 
 
 def drum_physics(wildcards):

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
-from demcal import __version__
+from demcal import __version__, fingerprint
 from demcal.errors import DemcalError
 
 #: Stage modules contributing subcommands, in the order they appear in `demcal --help`.
@@ -43,8 +44,36 @@ def build_parser(modules: tuple[str, ...] = STAGE_MODULES) -> argparse.ArgumentP
     return parser
 
 
+ENGINE_TARGET_OPTION = "--engine-target"
+
+
+def add_engine_target_argument(parser: argparse.ArgumentParser) -> None:
+    """--engine-target of the commands that run the engine (read by `main` before the engine is
+    imported: numba's target is fixed when its first kernel is compiled)."""
+    parser.add_argument(
+        ENGINE_TARGET_OPTION,
+        choices=tuple(fingerprint.TARGETS),
+        default=fingerprint.engine_target(),
+        help="code-generation target of the DEM kernels: portable = x86-64-v3, the same bits on "
+        "every AVX2 + FMA CPU; host = tuned for this CPU (recorded in the result and keyed in "
+        f"the run cache); default ${fingerprint.TARGET_VARIABLE} or portable",
+    )
+
+
+def _engine_target_from(argv: list[str]) -> str | None:
+    for k, arg in enumerate(argv):
+        if arg == ENGINE_TARGET_OPTION and k + 1 < len(argv):
+            return argv[k + 1]
+        if arg.startswith(ENGINE_TARGET_OPTION + "="):
+            return arg.split("=", 1)[1]
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    target = _engine_target_from(argv)
+    if target in fingerprint.TARGETS:  # anything else is refused by argparse below
+        os.environ[fingerprint.TARGET_VARIABLE] = target
     command = next((arg for arg in argv if not arg.startswith("-")), None)
     parser = build_parser(
         (COMMAND_MODULES[command],) if command in COMMAND_MODULES else STAGE_MODULES

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from demcal.cli import add_engine_target_argument
 from demcal.cli.heap import PARAMETER_HELP, _integer, _number, run_stage
 from demcal.drum.config import SPEC, allowed, defaults, python_type
 
@@ -48,6 +49,7 @@ def register(subparsers) -> None:
     g.add_argument("--samples", type=Path, metavar="FILE.csv", help="sample file")
     g.add_argument("--run", type=_integer, metavar="I", help="row index `run` in --samples")
     h = p.add_argument_group("drum test settings")
+    add_engine_target_argument(h)
     for name, option in SETTING_OPTIONS.items():
         text = " ".join(SPEC[name]["description"].split())
         h.add_argument(

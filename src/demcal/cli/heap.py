@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from demcal import schemas
+from demcal.cli import add_engine_target_argument
 from demcal.errors import ConfigError
 from demcal.heap.config import ADHESION_MASSES, REST_CRITERIA, defaults
 from demcal.parameters import PARAMETERS
@@ -179,6 +180,7 @@ def register(subparsers) -> None:
         h.add_argument(
             option, dest=name, type=_TYPES[kind], default=default[name], metavar=metavar, help=text
         )
+    add_engine_target_argument(h)
     p.add_argument(
         "--snapshot",
         type=Path,

@@ -7,6 +7,10 @@ changed module would otherwise be served stale from the cache. The folder lies i
 `$NUMBA_CACHE_DIR` if that is set, else in this package's `__pycache__` (or, where that is not
 writable, in the user's cache folder); see `cache_dir()`. `warm_up()` compiles or loads every
 serial kernel of a heap run, so that timings can leave JIT and cache loading out.
+
+The kernels are compiled for one fixed CPU, x86-64-v3, unless $DEMCAL_ENGINE_TARGET says
+otherwise (`demcal.fingerprint.TARGETS`; `_set_target`), and the cache folder is named after
+that target too.
 """
 
 from __future__ import annotations
@@ -17,7 +21,8 @@ from pathlib import Path
 
 import numba
 
-from demcal.fingerprint import source_hash
+from demcal.errors import DemcalError
+from demcal.fingerprint import TARGET_VARIABLE, engine_target, llvm_cpu_name, source_hash
 
 
 def numba_cache_dir(base: str | os.PathLike, fingerprint: str) -> str:
@@ -45,7 +50,40 @@ def _cache_base() -> Path:
     return Path(xdg) / "demcal"
 
 
-_CACHE_DIR = numba_cache_dir(_cache_base(), source_hash("dem"))
+def _set_target() -> str:
+    """Point numba's code generation at the requested CPU before any kernel is compiled; fail
+    clearly on a CPU that cannot run it, or when numba was set up for another CPU already."""
+    from llvmlite import binding
+
+    target = engine_target()
+    cpu = llvm_cpu_name(target)
+    if target == "portable":
+        features = binding.get_host_cpu_features()
+        missing = [f for f in ("avx2", "fma") if not features.get(f, False)]
+        if missing:
+            raise DemcalError(
+                f"{TARGET_VARIABLE}=portable needs an x86-64-v3 CPU (AVX2 + FMA); this one lacks "
+                f"{', '.join(missing)}: set engine.target (or --engine-target) to host"
+            )
+    if target == "host":
+        numba.config.CPU_NAME, numba.config.CPU_FEATURES = None, None
+    else:
+        numba.config.CPU_NAME, numba.config.CPU_FEATURES = cpu, ""
+    from numba.core.registry import cpu_target
+
+    # numba fixes the target machine when its code generator is first made: if other numba
+    # code came first, the features it captured tell (a fixed CPU has none beyond its own).
+    codegen = cpu_target.target_context.codegen()
+    if codegen._tm_features != codegen._get_host_cpu_features():
+        raise DemcalError(
+            f"numba was set up for another CPU before demcal.dem was imported ({target} wanted): "
+            f"import demcal.dem first, or set NUMBA_CPU_NAME={cpu} NUMBA_CPU_FEATURES=''"
+        )
+    return cpu
+
+
+_CPU = _set_target()
+_CACHE_DIR = numba_cache_dir(_cache_base(), f"{source_hash('dem')}-{_CPU}")
 
 
 def cache_dir() -> str:

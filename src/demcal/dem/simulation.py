@@ -126,8 +126,9 @@ class Simulation:
                 "<Simulation>", "reorder_interval", reorder_interval, "an integer >= 1"
             )
         self._r = radii
-        self._m = rho * 4.0 / 3.0 * np.pi * radii**3
-        self._inertia = 0.4 * self._m * radii**2
+        # radii * radii * radii, not radii**3: numpy's power rounds differently per CPU.
+        self._m = rho * 4.0 / 3.0 * np.pi * (radii * radii * radii)
+        self._inertia = 0.4 * self._m * (radii * radii)
         self._inv_m = 1.0 / self._m
         self._inv_i = 1.0 / self._inertia
         self._ids = np.arange(n, dtype=np.int64)

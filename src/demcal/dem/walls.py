@@ -136,7 +136,8 @@ def pack_walls(
         mu[w] = wall.sliding_friction, wall.rolling_friction
         if isinstance(wall, Plane):
             n = np.asarray(wall.normal, dtype=float)
-            kind[w], geo[w, :3], geo[w, 3:] = PLANE, wall.point, n / np.linalg.norm(n)
+            # math, not np.linalg.norm (BLAS: its rounding depends on the CPU's kernel)
+            kind[w], geo[w, :3], geo[w, 3:] = PLANE, wall.point, n / math.sqrt(math.fsum(n * n))
         elif isinstance(wall, Drum):
             kind[w] = DRUM
             geo[w, :4] = wall.radius, wall.centre[0], wall.centre[1], wall.angular_velocity

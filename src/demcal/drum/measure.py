@@ -9,9 +9,18 @@ positive there; a bed lifted the other way (omega < 0) reads negative.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from demcal.heap.measure import APEX_CUT, RIM_CUT, surface_profile
+from demcal.heap.measure import (
+    APEX_CUT,
+    RIM_CUT,
+    atan_degrees,
+    line_fit,
+    surface_profile,
+    weighted_mean,
+)
 
 
 def aor_center_of_mass(positions: np.ndarray, masses: np.ndarray) -> float:
@@ -25,8 +34,9 @@ def aor_center_of_mass(positions: np.ndarray, masses: np.ndarray) -> float:
     """
     if len(masses) == 0:
         return 0.0
-    com = masses @ positions / np.sum(masses)
-    return float(np.degrees(np.arctan2(-com[0], -com[2])))
+    # Sums and angles from math, not BLAS or numpy (heap.measure: the same bits on every CPU).
+    x_com, z_com = (weighted_mean(positions[:, c], masses) for c in (0, 2))
+    return math.degrees(math.atan2(-x_com, -z_com))
 
 
 def surface_fit(
@@ -43,7 +53,7 @@ def surface_fit(
     if len(radii) == 0:
         return None
     if bin_width is None:
-        bin_width = min(2.0 * float(np.mean(radii)), drum_radius / 5.0)
+        bin_width = min(2.0 * math.fsum(radii) / len(radii), drum_radius / 5.0)
     shifted = np.column_stack(
         [positions[:, 0] + drum_radius, np.zeros(len(radii)), positions[:, 2]]
     )
@@ -54,7 +64,7 @@ def surface_fit(
     keep = (centres >= lo + APEX_CUT * (hi - lo)) & (centres <= lo + RIM_CUT * (hi - lo))
     if np.count_nonzero(keep) < 3:
         return None
-    slope, intercept = np.polyfit(centres[keep] - drum_radius, top[keep], 1)
+    intercept, slope = line_fit(centres[keep] - drum_radius, top[keep])
     return float(intercept), float(slope)
 
 
@@ -64,7 +74,7 @@ def aor_surface(
     """Secondary dynamic AoR (degrees): atan(-b) of the surface line of `surface_fit`, with the
     primary one's sign (positive when the surface falls towards +x, the bed lifted at -x)."""
     fit = surface_fit(positions, radii, drum_radius, bin_width)
-    return None if fit is None else float(np.degrees(np.arctan(-fit[1])))
+    return None if fit is None else atan_degrees(-fit[1])
 
 
 def window_means(values: np.ndarray, size: int) -> np.ndarray:

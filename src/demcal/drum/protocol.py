@@ -156,6 +156,7 @@ def run_drum_test(
         "drum_config": config.as_dict(),
         "demcal_version": __version__,
         "engine_hash": fingerprint.drum_engine_hash(),
+        "numerics": fingerprint.numerics(),
     }
     run = None
     try:

@@ -7,8 +7,10 @@ it again, so a completed DEM run is never recomputed.
 
 The key (`run_key`) is built from what decides a run's numbers only: the material's physics
 (density, collision time, PSD; not its name, description, measured AoR or parameter ranges), the
-four parameters, the packing seed, the heap settings except `max_wall_time` and `snapshot`, and
-the fingerprint of the engine's source (`demcal.fingerprint.engine_hash`). Editing a material
+four parameters, the packing seed, the heap settings except `max_wall_time` and `snapshot`, the
+fingerprint of the engine's source (`demcal.fingerprint.engine_hash`) and the numerics it ran
+with (`demcal.fingerprint.numerics`: code-generation target, numba, llvmlite, numpy and scipy
+versions). Editing a material
 file's target or ranges therefore keeps every stored run; changing the engine's code retires
 them all.
 
@@ -52,6 +54,9 @@ def run_key(
         "seed": int(seed),
         f"{protocol}_config": config.physics_dict(),
         "engine": engine or fingerprint.engine_hash(),
+        # the code-generation target and the compiler / numpy versions: a result made under
+        # another target is recomputed, never returned (docs/benchmarks.md, portable numerics)
+        "numerics": fingerprint.numerics(),
     }
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+import demcal.dem  # noqa: F401  (sets numba's code-generation target before this module's kernel)
 from demcal.materials.psd import PSD
 
 #: Consecutive failed placements of one particle before the fill height is raised by 5 %.
@@ -105,6 +106,11 @@ class Packing:
     height: float
 
 
+def _cubes(d: np.ndarray) -> np.ndarray:
+    # d * d * d, not d**3: numpy's power is CPU-dispatched (AVX-512 rounds differently).
+    return d * d * d
+
+
 def insert_particles(psd: PSD, geometry: HeapGeometry, solid_fraction: float, seed: int) -> Packing:
     """Random sequential insertion until the solid volume reaches solid_fraction * pi R^2 H.
 
@@ -117,14 +123,14 @@ def insert_particles(psd: PSD, geometry: HeapGeometry, solid_fraction: float, se
     R, H = geometry.radius, geometry.height
     target = solid_fraction * np.pi * R**2 * H
     # Draw diameters until their volume reaches the target; the last one crosses it.
-    mean_volume = np.pi / 6.0 * np.mean(psd.sample(4096, np.random.default_rng(seed + 1)) ** 3)
+    mean_volume = np.pi / 6.0 * np.mean(_cubes(psd.sample(4096, np.random.default_rng(seed + 1))))
     chunks, volume = [], 0.0
     while volume < target:
         d = psd.sample(int(1.1 * (target - volume) / mean_volume) + 16, rng)
         chunks.append(d)
-        volume += np.pi / 6.0 * np.sum(d**3)
+        volume += np.pi / 6.0 * np.sum(_cubes(d))
     diameters = np.concatenate(chunks)
-    n = int(np.searchsorted(np.cumsum(np.pi / 6.0 * diameters**3), target)) + 1
+    n = int(np.searchsorted(np.cumsum(np.pi / 6.0 * _cubes(diameters)), target)) + 1
     radii = np.ascontiguousarray(diameters[:n] / 2.0, dtype=np.float64)
     pos = np.zeros((n, 3), dtype=np.float64)
     placed = 0

@@ -1,6 +1,14 @@
-"""Angle-of-repose measures of a heap on a pedestal of radius R (top face at z = 0)."""
+"""Angle-of-repose measures of a heap on a pedestal of radius R (top face at z = 0).
+
+Every sum is `math.fsum` (correctly rounded, so independent of summation order) and every
+angle comes from `math`: numpy's vectorised trigonometry, its power and BLAS (`@`, `polyfit`)
+pick CPU-specific code paths that round differently, and the results must be the same bits on
+every x86-64-v3 CPU (docs/benchmarks.md, "Portable numerics").
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -17,8 +25,26 @@ def aor_center_of_mass(positions: np.ndarray, masses: np.ndarray, radius: float)
     """
     if len(masses) == 0:
         return 0.0
-    z_com = float(np.sum(masses * positions[:, 2]) / np.sum(masses))
-    return float(np.degrees(np.arctan(4.0 * max(z_com, 0.0) / radius)))
+    z_com = weighted_mean(positions[:, 2], masses)
+    return atan_degrees(4.0 * max(z_com, 0.0) / radius)
+
+
+def weighted_mean(values: np.ndarray, weights: np.ndarray) -> float:
+    """sum w x / sum w, both sums correctly rounded."""
+    return math.fsum(np.asarray(weights) * np.asarray(values)) / math.fsum(weights)
+
+
+def atan_degrees(x: float) -> float:
+    """atan(x) in degrees (libm, not numpy's CPU-dispatched arctan)."""
+    return math.degrees(math.atan(x))
+
+
+def line_fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Least-squares line y = a + b x: (a, b), from correctly rounded sums (no BLAS)."""
+    x_mean, y_mean = math.fsum(x) / len(x), math.fsum(y) / len(y)
+    dx, dy = np.asarray(x) - x_mean, np.asarray(y) - y_mean
+    slope = math.fsum(dx * dy) / math.fsum(dx * dx)
+    return y_mean - slope * x_mean, slope
 
 
 def surface_profile(
@@ -28,7 +54,7 @@ def surface_profile(
 
     Returns (bin centres, heights); empty bins are left out.
     """
-    rho = np.hypot(positions[:, 0], positions[:, 1])
+    rho = np.sqrt(positions[:, 0] * positions[:, 0] + positions[:, 1] * positions[:, 1])
     n_bins = max(1, int(np.ceil(radius / bin_width)))
     edges = np.linspace(0.0, radius, n_bins + 1)
     index = np.clip(np.digitize(rho, edges) - 1, 0, n_bins - 1)
@@ -52,12 +78,12 @@ def profile_fit(
     if len(radii) == 0:
         return None
     if bin_width is None:
-        bin_width = min(2.0 * float(np.mean(radii)), radius / 10.0)
+        bin_width = min(2.0 * math.fsum(radii) / len(radii), radius / 10.0)
     centres, top = surface_profile(positions, radii, radius, bin_width)
     keep = (centres >= APEX_CUT * radius) & (centres <= RIM_CUT * radius)
     if np.count_nonzero(keep) < 3:
         return None
-    slope, intercept = np.polyfit(centres[keep], top[keep], 1)
+    intercept, slope = line_fit(centres[keep], top[keep])
     return float(intercept), float(slope)
 
 
@@ -66,4 +92,4 @@ def aor_profile(
 ) -> float | None:
     """Secondary AoR (degrees): atan(|b|) of the surface line of `profile_fit`."""
     fit = profile_fit(positions, radii, radius, bin_width)
-    return None if fit is None else float(np.degrees(np.arctan(abs(fit[1]))))
+    return None if fit is None else atan_degrees(abs(fit[1]))

@@ -202,6 +202,7 @@ def run_heap_test(
         "heap_config": config.as_dict(),
         "demcal_version": __version__,
         "engine_hash": fingerprint.engine_hash(),
+        "numerics": fingerprint.numerics(),
     }
     run = None
     try:

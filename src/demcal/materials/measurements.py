@@ -30,16 +30,20 @@ OBSERVABLES: tuple[str, ...] = tuple(_SCHEMA["properties"]["measurements"]["prop
 #: The observable `measured_aor` stands for (the heap is the primary test).
 PRIMARY = "heap_aor"
 
-_DEFAULT_WEIGHT = float(_SCHEMA["$defs"]["measurement"]["properties"]["weight"]["default"])
+_MEASUREMENT = _SCHEMA["$defs"]["measurement"]["properties"]
+_DEFAULT_WEIGHT = float(_MEASUREMENT["weight"]["default"])
+_DEFAULT_UNCERTAINTY = float(_MEASUREMENT["uncertainty"]["default"])
 
 
 @dataclass(frozen=True)
 class Measurement:
-    """One measured observable: name (one of OBSERVABLES), value (degrees), weight (> 0)."""
+    """One measured observable: name (one of OBSERVABLES), value (degrees), weight (> 0) and
+    the measurement's own standard uncertainty (degrees)."""
 
     name: str
     value: float
     weight: float = _DEFAULT_WEIGHT
+    uncertainty: float = _DEFAULT_UNCERTAINTY
 
 
 @dataclass(frozen=True)
@@ -83,7 +87,10 @@ def parse_measurements(data: dict, file: object) -> tuple[Measurement, ...]:
         listed = {PRIMARY: {"value": measured}, **listed}
     return tuple(
         Measurement(
-            name, float(listed[name]["value"]), float(listed[name].get("weight", _DEFAULT_WEIGHT))
+            name,
+            float(listed[name]["value"]),
+            float(listed[name].get("weight", _DEFAULT_WEIGHT)),
+            float(listed[name].get("uncertainty", _DEFAULT_UNCERTAINTY)),
         )
         for name in OBSERVABLES
         if name in listed

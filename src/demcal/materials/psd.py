@@ -10,6 +10,7 @@ which makes the inserted solid volume follow Q3. All diameters are in metres.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,6 +19,12 @@ import numpy as np
 MIN_DIAMETER_FRACTION = 0.1
 #: A log-normal PSD is truncated at median * gsd^(+-LOGNORMAL_TAIL) of its own basis.
 LOGNORMAL_TAIL = 3.0
+
+
+def _elementwise(function, x) -> np.ndarray:
+    """`function` (a scalar `math` function) applied to every value of x, as a float64 array."""
+    values = np.asarray(x, dtype=np.float64)
+    return np.fromiter(map(function, values.ravel()), np.float64, values.size).reshape(values.shape)
 
 
 @dataclass(frozen=True)
@@ -45,7 +52,7 @@ class TablePSD:
         a, b = d[:-1], d[1:]
         slope = np.diff(q) / (b - a)
         # Number of particles per unit volume fraction on each segment, up to a common factor.
-        weights = slope / 2.0 * (a**-2 - b**-2)
+        weights = slope / 2.0 * (1.0 / (a * a) - 1.0 / (b * b))
         object.__setattr__(self, "_segment_weights", weights / weights.sum())
 
     @classmethod
@@ -101,7 +108,10 @@ class TablePSD:
         b = np.asarray(self.diameters)[seg + 1]
         w = self._segment_weights[seg]
         local = np.where(w > 0, (u - cum[seg]) / np.where(w > 0, w, 1.0), 0.0)
-        return (a**-2 - np.clip(local, 0.0, 1.0) * (a**-2 - b**-2)) ** -0.5
+        # Only IEEE-exact operations (*, /, sqrt): numpy's power is CPU-dispatched and rounds
+        # differently with AVX-512, which would make the packing depend on the CPU.
+        inv_a2, inv_b2 = 1.0 / (a * a), 1.0 / (b * b)
+        return 1.0 / np.sqrt(inv_a2 - np.clip(local, 0.0, 1.0) * (inv_a2 - inv_b2))
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """Draw n diameters (m) from the number distribution."""
@@ -123,13 +133,17 @@ class LogNormalPSD:
 
     @property
     def _sigma(self) -> float:
-        return float(np.log(self.gsd))
+        return math.log(self.gsd)
 
     @property
     def _number_median(self) -> float:
         if self.basis == "number":
             return self.median
-        return self.median * float(np.exp(-3.0 * self._sigma**2))
+        return self.median * math.exp(-3.0 * self._sigma**2)
+
+    @property
+    def _volume_median(self) -> float:
+        return self._number_median * math.exp(3.0 * self._sigma**2)
 
     @property
     def d_min(self) -> float:
@@ -139,31 +153,37 @@ class LogNormalPSD:
     def d_max(self) -> float:
         return self.median * self.gsd**LOGNORMAL_TAIL
 
-    def _truncated(self, median: float):
-        # scipy.stats costs ~1 s to import: load it only for log-normal PSDs.
-        from scipy import stats
+    def _cdf(self, median: float, d) -> np.ndarray:
+        # scipy.special costs less to import than scipy.stats; its ndtr/ndtri are not
+        # CPU-dispatched, and the logarithms and exponentials go through `math` (one libm
+        # call per value) because numpy's own are vectorised per CPU and round differently.
+        from scipy.special import ndtr
 
-        dist = stats.lognorm(s=self._sigma, scale=median)
-        return dist, float(dist.cdf(self.d_min)), float(dist.cdf(self.d_max))
+        z = (_elementwise(math.log, d) - math.log(median)) / self._sigma
+        return ndtr(z)
 
     def _quantile(self, median: float, p) -> np.ndarray:
-        dist, lo, hi = self._truncated(median)
-        return dist.ppf(lo + np.asarray(p) * (hi - lo))
+        from scipy.special import ndtri
+
+        lo, hi = (float(self._cdf(median, x)) for x in (self.d_min, self.d_max))
+        z = ndtri(lo + np.asarray(p, dtype=np.float64) * (hi - lo))
+        return median * _elementwise(math.exp, self._sigma * z)
 
     @property
     def d50(self) -> float:
-        return float(self._quantile(self._number_median * np.exp(3.0 * self._sigma**2), 0.5))
+        return float(self._quantile(self._volume_median, 0.5))
 
     @property
     def d_num50(self) -> float:
         return float(self._quantile(self._number_median, 0.5))
 
     def volume_quantile(self, p: float) -> float:
-        return float(self._quantile(self._number_median * np.exp(3.0 * self._sigma**2), p))
+        return float(self._quantile(self._volume_median, p))
 
     def cumulative_volume(self, d) -> np.ndarray:
-        dist, lo, hi = self._truncated(self._number_median * np.exp(3.0 * self._sigma**2))
-        return np.clip((dist.cdf(d) - lo) / (hi - lo), 0.0, 1.0)
+        median = self._volume_median
+        lo, hi = (float(self._cdf(median, x)) for x in (self.d_min, self.d_max))
+        return np.clip((self._cdf(median, d) - lo) / (hi - lo), 0.0, 1.0)
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """Draw n diameters (m) from the truncated number distribution."""

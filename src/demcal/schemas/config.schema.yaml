@@ -120,6 +120,21 @@ properties:
       default. Checked before any job like the other sections.
     type: object
     default: {}
+  engine:
+    description: How the DEM engine's kernels are compiled (docs/benchmarks.md, "Portable numerics").
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      target:
+        description: >
+          Code-generation target of the numba kernels: portable = x86-64-v3 (AVX2 + FMA), the
+          same bits on every such CPU, so mixed cluster nodes agree and share the run cache;
+          host = tuned for the CPU each job runs on (recorded in every result as host:<cpu> and
+          keyed in the run cache, so results of different CPUs never mix).
+        type: string
+        enum: [portable, host]
+        default: portable
   grainlearning:
     description: Iterative Bayesian (GrainLearning-style) calibration.
     type: object

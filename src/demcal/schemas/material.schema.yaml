@@ -134,6 +134,16 @@ $defs:
         type: number
         exclusiveMinimum: 0
         default: 1
+      uncertainty:
+        description: >
+          Standard uncertainty of the measured angle itself (degrees; repeatability of the
+          test, reading of the slope), the eps_meas term of the reference-scale posterior's
+          error model (docs/posterior.md). 0.5 deg: the repeatability usually quoted for a
+          careful heap or drum test; put in your own when you have replicate measurements.
+        type: number
+        minimum: 0
+        maximum: 30
+        default: 0.5
   ranges:
     description: "[min, max] of each of the four contact parameters (min <= max)."
     type: object

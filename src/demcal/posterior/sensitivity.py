@@ -1,0 +1,48 @@
+"""Sobol sensitivity indices of an observable's mean response over the prior box (SALib).
+
+S1 (first order): the share of the response's variance over the box that one parameter explains
+alone; ST (total): its share including every interaction. ST ~ 0 means the test does not respond
+to the parameter at all, so no measurement of this test can identify it. Saltelli sampling with
+N base points costs N (d + 2) evaluations of the (cheap) emulator mean.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from SALib.analyze import sobol as sobol_analyze
+from SALib.sample import sobol as sobol_sample
+
+from demcal.parameters import PARAMETERS
+
+N_BASE = 1024
+
+
+def sobol_indices(
+    mean: Callable[[np.ndarray], np.ndarray],
+    lo,
+    hi,
+    n_base: int = N_BASE,
+    seed: int = 0,
+    names=PARAMETERS,
+) -> dict[str, dict[str, float]]:
+    """{parameter: {S1, ST, S1_conf, ST_conf}} of `mean(theta (n, d))` over the box [lo, hi]."""
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    # SALib needs lo < hi; a pinned parameter gets a token width and so an index of 0
+    bounds = np.column_stack([lo, np.where(hi > lo, hi, lo + 1e-12)])
+    problem = {"num_vars": len(lo), "names": list(names), "bounds": bounds.tolist()}
+    x = sobol_sample.sample(problem, n_base, calc_second_order=False, seed=seed)
+    y = np.asarray(mean(x), dtype=float)
+    if np.var(y) <= 1e-12 * max(1.0, np.mean(y) ** 2):  # a flat response responds to nothing
+        return {n: {"S1": 0.0, "ST": 0.0, "S1_conf": 0.0, "ST_conf": 0.0} for n in names}
+    result = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=seed)
+    return {
+        n: {
+            "S1": float(result["S1"][j]),
+            "ST": float(result["ST"][j]),
+            "S1_conf": float(result["S1_conf"][j]),
+            "ST_conf": float(result["ST_conf"][j]),
+        }
+        for j, n in enumerate(names)
+    }

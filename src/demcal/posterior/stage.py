@@ -1,0 +1,276 @@
+"""The reference-scale posterior from a run store: one function, plain inputs, a JSON document.
+
+`reference_posterior` fits the emulators and the offset model on the runs, builds the error
+model's terms (likelihood.py), samples the posterior over the prior box, and reports intervals,
+correlations, Sobol indices, verdicts, ridges, a statement and (optionally) spread candidates.
+`analyse` does everything after the terms, so an analytic response can stand in for the GPs.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pandas as pd
+
+from demcal.parameters import PARAMETERS
+from demcal.posterior.candidates import spread_candidates
+from demcal.posterior.emulator import ResponseGP
+from demcal.posterior.likelihood import (
+    Term,
+    combination_keys,
+    heap_term,
+    log_likelihood,
+    one_scale_term,
+    pooled_seed_std,
+)
+from demcal.posterior.offset import B_MEAN, B_STD, OffsetModel
+from demcal.posterior.sampling import (
+    MAX_POINTS,
+    MIN_ESS,
+    N_DRAWS,
+    QUANTILES,
+    Posterior,
+    importance_sample,
+)
+from demcal.posterior.sensitivity import N_BASE, sobol_indices
+from demcal.posterior.verdicts import RULE, ridges, statement, verdicts
+
+FORMAT = "demcal-posterior/1"
+#: measurements.<observable>.uncertainty when the material gives none (deg)
+DEFAULT_UNCERTAINTY = 0.5
+#: interval ends of two scrambles may differ by this fraction of the box and still count
+MC_TOLERANCE = 0.02
+#: observable -> (value column, status column) of the run tables
+COLUMNS = {"heap_aor": ("aor", "status"), "drum_aor": ("drum_aor", "drum_status")}
+
+
+def analyse(
+    terms: list[Term],
+    lo,
+    hi,
+    *,
+    n_points: int = 2**17,
+    seed: int = 0,
+    min_ess: float = MIN_ESS,
+    max_points: int = MAX_POINTS,
+    n_draws: int = N_DRAWS,
+    sobol_base: int = N_BASE,
+    names=PARAMETERS,
+) -> tuple[dict, Posterior]:
+    """Sample exp(sum of the terms' log-likelihoods) on the box and summarise it."""
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    width = np.where(hi > lo, hi - lo, 1.0)
+    post = importance_sample(
+        lambda theta: log_likelihood(terms, theta),
+        lo,
+        hi,
+        n_points=n_points,
+        seed=seed,
+        n_draws=n_draws,
+        min_ess=min_ess,
+        max_points=max_points,
+    )
+    q = post.quantiles
+    intervals = {}
+    for j, name in enumerate(names):
+        intervals[name] = {
+            f"p{round(100 * p):02d}": float(q[i, j]) for i, p in enumerate(QUANTILES)
+        }
+        intervals[name]["width90_fraction"] = float((q[4, j] - q[0, j]) / width[j])
+        intervals[name]["width50_fraction"] = float((q[3, j] - q[1, j]) / width[j])
+    sensitivity = {
+        t.name: sobol_indices(t.mean, lo, hi, n_base=sobol_base, seed=seed, names=names)
+        for t in terms
+    }
+    judged = verdicts(intervals, sensitivity)
+    found = ridges(post.correlation, names)
+    doc = {
+        "sampling": {
+            "method": "importance sampling of a uniform prior on the box: 2 independent "
+            "scrambled Sobol sequences (scipy.stats.qmc), pooled",
+            "n_points": post.n_points,
+            "n_evaluated": 2 * post.n_points,
+            "ess": post.ess,
+            "min_ess": min_ess,
+            "mc_error_fraction": post.mc_error_fraction,
+            "converged": bool(post.ess >= min_ess and post.mc_error_fraction <= MC_TOLERANCE),
+            "history": post.history,
+            "seconds": post.seconds,
+        },
+        "intervals": intervals,
+        "correlations": {
+            a: {b: float(post.correlation[i, j]) for j, b in enumerate(names)}
+            for i, a in enumerate(names)
+        },
+        "sensitivity": sensitivity,
+        "rule": RULE,
+        "verdicts": {
+            n: {"verdict": v["verdict"], "reason": v["reason"]} for n, v in judged.items()
+        },
+        "ridges": found,
+        "statement": statement(judged, found, intervals),
+    }
+    return doc, post
+
+
+def _ok(runs: pd.DataFrame, observable: str) -> pd.DataFrame:
+    value, status = COLUMNS[observable]
+    if runs is None or len(runs) == 0 or value not in runs.columns:
+        return pd.DataFrame(columns=[*PARAMETERS, "seed", value])
+    y = pd.to_numeric(runs[value], errors="coerce")
+    keep = (runs[status] == "ok") & np.isfinite(y)
+    frame = runs.loc[keep, [*PARAMETERS, "seed"]].astype(float).reset_index(drop=True)
+    frame[value] = y[keep].to_numpy(dtype=float)
+    return frame
+
+
+def _emulator(runs: pd.DataFrame, column: str, lo, hi, seed: int) -> tuple[ResponseGP, dict]:
+    if len(runs) < 10:
+        raise ValueError(f"only {len(runs)} ok runs with a finite {column}; the emulator needs 10")
+    theta, y = runs[list(PARAMETERS)].to_numpy(), runs[column].to_numpy()
+    gp = ResponseGP(lo, hi, random_state=seed).fit(theta, y)
+    check = gp.holdout_mae(theta, y, combination_keys(runs).to_numpy(), seed=seed)
+    return gp, {**gp.hyperparameters(), "holdout": check}
+
+
+def _measured_offsets(cal: pd.DataFrame, ref: pd.DataFrame, s_cal: float, s_ref: float):
+    """Per combination run at both scales: theta, cheap mean, offset and its variance."""
+    stats = {}
+    for name, frame in (("cal", cal), ("ref", ref)):
+        groups = frame.groupby(combination_keys(frame))
+        stats[name] = pd.DataFrame({"mean": groups["aor"].mean(), "n": groups["aor"].count()}).join(
+            groups[list(PARAMETERS)].first()
+        )
+    both = stats["ref"].merge(
+        stats["cal"][["mean", "n"]], left_index=True, right_index=True, suffixes=("", "_cal")
+    )
+    unmatched = len(stats["ref"]) - len(both)
+    offset = (both["mean_cal"] - both["mean"]).to_numpy()
+    variance = s_cal**2 / both["n_cal"].to_numpy() + s_ref**2 / both["n"].to_numpy()
+    return (
+        both[list(PARAMETERS)].to_numpy(),
+        both["mean_cal"].to_numpy(),
+        offset,
+        variance,
+        unmatched,
+    )
+
+
+def reference_posterior(
+    cal_runs: pd.DataFrame,
+    ref_runs: pd.DataFrame | None,
+    box_lo,
+    box_hi,
+    calibration_scale: float,
+    reference_scale: float,
+    measurements,
+    n_meas: int = 1,
+    n_points: int = 2**17,
+    seed: int = 0,
+    n_candidates: int = 0,
+    b_mean: float = B_MEAN,
+    b_std: float = B_STD,
+    min_ess: float = MIN_ESS,
+    max_points: int = MAX_POINTS,
+    n_draws: int = N_DRAWS,
+    sobol_base: int = N_BASE,
+) -> tuple[dict, np.ndarray]:
+    """The posterior document and its resampled draws (n_draws, 4).
+
+    `measurements`: (name, value, uncertainty) per observable, name 'heap_aor' (at the
+    reference scale) or 'drum_aor' (one scale); uncertainty None means DEFAULT_UNCERTAINTY.
+    """
+    start = time.perf_counter()
+    lo, hi = np.asarray(box_lo, dtype=float), np.asarray(box_hi, dtype=float)
+    error_model = {
+        "likelihood": "y ~ N(g_ref, sigma_meas^2 + sigma_seed_ref^2/n_meas + s_cal^2 + s_off^2), "
+        "g_ref = mu_cal - offset_mean; one-scale observables: N(mu, sigma_meas^2 + "
+        "sigma_seed^2/n_meas + s^2); the terms' log-likelihoods add",
+        "n_meas": n_meas,
+        "observables": {},
+        "emulators": {},
+    }
+    terms = []
+    heap_parts = None
+    for name, value, uncertainty in measurements:
+        if name not in COLUMNS:
+            raise ValueError(f"unknown observable {name!r}: one of {', '.join(COLUMNS)}")
+        sigma_meas = DEFAULT_UNCERTAINTY if uncertainty is None else float(uncertainty)
+        column = COLUMNS[name][0]
+        cal = _ok(cal_runs, name)
+        gp, summary = _emulator(cal, column, lo, hi, seed)
+        error_model["emulators"][name] = summary
+        if name == "drum_aor":
+            terms.append(one_scale_term(name, value, gp.predict, sigma_meas, gp.seed_noise, n_meas))
+            error_model["observables"][name] = {
+                **terms[-1].info,
+                "value": float(value),
+                "sigma_seed_source": "drum emulator's seed noise",
+            }
+            continue
+        ref = _ok(ref_runs, name)
+        s_ref, pooled = pooled_seed_std(ref, column)
+        source = f"pooled within-combination std of {pooled} reference combinations"
+        if s_ref is None:
+            s_ref = gp.seed_noise
+            source = (
+                "the cheap-scale emulator's seed noise (fewer than 2 reference "
+                "combinations with >= 2 ok seeds)"
+            )
+        theta_k, g_k, off_k, var_k, unmatched = _measured_offsets(cal, ref, gp.seed_noise, s_ref)
+        offset = OffsetModel(lo, hi, calibration_scale, reference_scale, b_mean, b_std)
+        offset.fit(theta_k, g_k, off_k, var_k)
+        terms.append(heap_term(name, value, gp.predict, offset, sigma_meas, s_ref, n_meas))
+        heap_parts = (gp, offset)
+        error_model["observables"][name] = {
+            **terms[-1].info,
+            "value": float(value),
+            "sigma_seed_ref_source": source,
+        }
+        error_model["offset"] = {
+            **offset.summary(),
+            "prior_std_at_measured": float(offset.prior_std(value + offset.prior_mean(value))),
+            "unmatched_reference_combinations": int(unmatched),
+            "measured": [
+                {
+                    **dict(zip(PARAMETERS, map(float, t), strict=True)),
+                    "offset": float(o),
+                    "std": float(np.sqrt(v)),
+                }
+                for t, o, v in zip(theta_k, off_k, var_k, strict=True)
+            ],
+        }
+    if not terms:
+        raise ValueError("no measurements: give at least heap_aor")
+
+    doc, post = analyse(
+        terms,
+        lo,
+        hi,
+        n_points=n_points,
+        seed=seed,
+        min_ess=min_ess,
+        max_points=max_points,
+        n_draws=n_draws,
+        sobol_base=sobol_base,
+    )
+    if heap_parts is not None:  # which uncertainty dominates where the posterior lives
+        gp, offset = heap_parts
+        mu, s_cal = gp.predict(post.draws)
+        error_model["at_draws"] = {
+            "s_cal_mean": float(np.mean(s_cal)),
+            "s_off_mean": float(np.mean(offset.predict(post.draws, mu)[1])),
+        }
+    document = {
+        "format": FORMAT,
+        "scales": {"calibration": float(calibration_scale), "reference": float(reference_scale)},
+        "box": {n: [float(a), float(b)] for n, a, b in zip(PARAMETERS, lo, hi, strict=True)},
+        "error_model": error_model,
+        **doc,
+    }
+    if n_candidates > 0:
+        picks = spread_candidates(post.draws, (lo, hi), n_candidates, rng_seed=seed)
+        document["candidates"] = [dict(zip(PARAMETERS, map(float, p), strict=True)) for p in picks]
+    document["seconds"] = time.perf_counter() - start
+    return document, post.draws
