@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from demcal.materials.measurements import Measurement
 from demcal.parameters import PARAMETERS
 from demcal.posterior import FORMAT, OffsetModel, reference_posterior
 
@@ -106,7 +107,10 @@ def test_no_reference_runs_and_a_drum():
         HI,
         F_CAL,
         F_REF,
-        [("heap_aor", measured, None), ("drum_aor", float(drum(TRUTH)[0]), 0.5)],
+        [
+            ("heap_aor", measured, None),
+            Measurement("drum_aor", float(drum(TRUTH)[0]), uncertainty=0.5),
+        ],
         n_points=2**15,
         sobol_base=256,
     )

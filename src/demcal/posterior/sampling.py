@@ -105,7 +105,8 @@ def importance_sample(
     history = []
     while True:
         for engine, held in zip(engines, sets, strict=True):
-            # the first call draws 2^m points, each later one as many again: 2^(m+1) in all
+            # first 2^m points, then each pass as many again: the set doubles and stays a
+            # power of 2, where a Sobol sequence is balanced
             k = m if len(held[1]) == 0 else int(np.log2(len(held[1])))
             new = lo + engine.random_base2(k) * (hi - lo)
             held[0] = np.vstack([held[0], new])

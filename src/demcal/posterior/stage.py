@@ -13,6 +13,8 @@ import time
 import numpy as np
 import pandas as pd
 
+from demcal.calibrate.tables import OBSERVABLE_COLUMNS
+from demcal.materials.measurements import PRIMARY, Measurement
 from demcal.parameters import PARAMETERS
 from demcal.posterior.candidates import spread_candidates
 from demcal.posterior.emulator import ResponseGP
@@ -37,12 +39,12 @@ from demcal.posterior.sensitivity import N_BASE, sobol_indices
 from demcal.posterior.verdicts import RULE, ridges, statement, verdicts
 
 FORMAT = "demcal-posterior/1"
-#: measurements.<observable>.uncertainty when the material gives none (deg)
-DEFAULT_UNCERTAINTY = 0.5
+#: measurements.<observable>.uncertainty when none is given (deg): the material schema's default
+DEFAULT_UNCERTAINTY = Measurement(PRIMARY, 0.0).uncertainty
 #: interval ends of two scrambles may differ by this fraction of the box and still count
 MC_TOLERANCE = 0.02
 #: observable -> (value column, status column) of the run tables
-COLUMNS = {"heap_aor": ("aor", "status"), "drum_aor": ("drum_aor", "drum_status")}
+COLUMNS = OBSERVABLE_COLUMNS
 
 
 def analyse(
@@ -157,6 +159,38 @@ def _measured_offsets(cal: pd.DataFrame, ref: pd.DataFrame, s_cal: float, s_ref:
     )
 
 
+def _heap(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior):
+    """The heap term (reference scale) and what the document says of its parts."""
+    s_ref, pooled = pooled_seed_std(ref, "aor")
+    source = f"pooled within-combination std of {pooled} reference combinations"
+    if s_ref is None:  # the cheap-scale noise is the larger one: a cautious stand-in
+        s_ref = gp.seed_noise
+        source = (
+            "the cheap-scale emulator's seed noise (fewer than 2 reference "
+            "combinations with >= 2 ok seeds)"
+        )
+    theta_k, g_k, off_k, var_k, unmatched = _measured_offsets(cal, ref, gp.seed_noise, s_ref)
+    offset = OffsetModel(lo, hi, *scales, *b_prior).fit(theta_k, g_k, off_k, var_k)
+    term = heap_term("heap_aor", value, gp.predict, offset, sigma_meas, s_ref, n_meas)
+    info = {**term.info, "value": float(value), "sigma_seed_ref_source": source}
+    offset_info = {
+        **offset.summary(),
+        # at g_cal ~ y + offset_prior(y): the b-prior std near the measured AoR
+        "prior_std_at_measured": float(offset.prior_std(value + offset.prior_mean(value))),
+        "unmatched_reference_combinations": int(unmatched),
+        "measured": [
+            {
+                **dict(zip(PARAMETERS, map(float, t), strict=True)),
+                "calibration_mean": float(g),
+                "offset": float(o),
+                "std": float(np.sqrt(v)),
+            }
+            for t, g, o, v in zip(theta_k, g_k, off_k, var_k, strict=True)
+        ],
+    }
+    return term, info, offset_info, offset
+
+
 def reference_posterior(
     cal_runs: pd.DataFrame,
     ref_runs: pd.DataFrame | None,
@@ -178,8 +212,11 @@ def reference_posterior(
 ) -> tuple[dict, np.ndarray]:
     """The posterior document and its resampled draws (n_draws, 4).
 
-    `measurements`: (name, value, uncertainty) per observable, name 'heap_aor' (at the
-    reference scale) or 'drum_aor' (one scale); uncertainty None means DEFAULT_UNCERTAINTY.
+    `measurements`: (name, value, uncertainty) per observable (or `Measurement` objects),
+    name 'heap_aor' (at the reference scale) or 'drum_aor' (one scale); uncertainty None means
+    DEFAULT_UNCERTAINTY. `cal_runs` / `ref_runs`: one row per run with the 4 parameters, seed,
+    status, aor (and drum_status, drum_aor); only ok rows with a finite value are used.
+    Combinations are matched between the scales by their parameters to 10 significant digits.
     """
     start = time.perf_counter()
     lo, hi = np.asarray(box_lo, dtype=float), np.asarray(box_hi, dtype=float)
@@ -191,56 +228,32 @@ def reference_posterior(
         "observables": {},
         "emulators": {},
     }
-    terms = []
-    heap_parts = None
-    for name, value, uncertainty in measurements:
+    terms, heap_parts = [], None
+    for item in measurements:
+        # (name, value, uncertainty) tuples or demcal.materials.Measurement objects
+        if isinstance(item, Measurement):
+            item = (item.name, item.value, item.uncertainty)
+        name, value, uncertainty = item
         if name not in COLUMNS:
             raise ValueError(f"unknown observable {name!r}: one of {', '.join(COLUMNS)}")
         sigma_meas = DEFAULT_UNCERTAINTY if uncertainty is None else float(uncertainty)
-        column = COLUMNS[name][0]
         cal = _ok(cal_runs, name)
-        gp, summary = _emulator(cal, column, lo, hi, seed)
-        error_model["emulators"][name] = summary
-        if name == "drum_aor":
-            terms.append(one_scale_term(name, value, gp.predict, sigma_meas, gp.seed_noise, n_meas))
-            error_model["observables"][name] = {
-                **terms[-1].info,
+        gp, error_model["emulators"][name] = _emulator(cal, COLUMNS[name][0], lo, hi, seed)
+        if name == PRIMARY:
+            term, info, error_model["offset"], offset = _heap(
+                cal, _ok(ref_runs, name), value, sigma_meas, n_meas, gp, lo, hi,
+                (calibration_scale, reference_scale), (b_mean, b_std),
+            )  # fmt: skip
+            heap_parts = (gp, offset)
+        else:  # the drum: one scale, no offset
+            term = one_scale_term(name, value, gp.predict, sigma_meas, gp.seed_noise, n_meas)
+            info = {
+                **term.info,
                 "value": float(value),
-                "sigma_seed_source": "drum emulator's seed noise",
+                "sigma_seed_source": "the drum emulator's fitted seed noise",
             }
-            continue
-        ref = _ok(ref_runs, name)
-        s_ref, pooled = pooled_seed_std(ref, column)
-        source = f"pooled within-combination std of {pooled} reference combinations"
-        if s_ref is None:
-            s_ref = gp.seed_noise
-            source = (
-                "the cheap-scale emulator's seed noise (fewer than 2 reference "
-                "combinations with >= 2 ok seeds)"
-            )
-        theta_k, g_k, off_k, var_k, unmatched = _measured_offsets(cal, ref, gp.seed_noise, s_ref)
-        offset = OffsetModel(lo, hi, calibration_scale, reference_scale, b_mean, b_std)
-        offset.fit(theta_k, g_k, off_k, var_k)
-        terms.append(heap_term(name, value, gp.predict, offset, sigma_meas, s_ref, n_meas))
-        heap_parts = (gp, offset)
-        error_model["observables"][name] = {
-            **terms[-1].info,
-            "value": float(value),
-            "sigma_seed_ref_source": source,
-        }
-        error_model["offset"] = {
-            **offset.summary(),
-            "prior_std_at_measured": float(offset.prior_std(value + offset.prior_mean(value))),
-            "unmatched_reference_combinations": int(unmatched),
-            "measured": [
-                {
-                    **dict(zip(PARAMETERS, map(float, t), strict=True)),
-                    "offset": float(o),
-                    "std": float(np.sqrt(v)),
-                }
-                for t, o, v in zip(theta_k, off_k, var_k, strict=True)
-            ],
-        }
+        terms.append(term)
+        error_model["observables"][name] = info
     if not terms:
         raise ValueError("no measurements: give at least heap_aor")
 
