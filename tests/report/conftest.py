@@ -1,4 +1,5 @@
-"""Report test fixtures: the toy world, and a stand-in for `posterior_draws` until it lands."""
+"""Report test fixtures: the toy worlds, their reference-scale posteriors, and a stand-in for
+`posterior_draws` until it lands."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import pytest
 from demcal.calibrate import state as gl_state
 from demcal.calibrate.mixture import draw_inside
 from demcal.parameters import PARAMETERS, ParameterRanges
-from tests.report.world import build_world
+from tests.report.world import build_world, posterior_files
 
 
 def _posterior_draws(state: dict, n: int, seed: int) -> np.ndarray:
@@ -37,3 +38,9 @@ def drum_world(tmp_path_factory):
     from tests.report.drum_world import build_drum_world
 
     return build_drum_world(tmp_path_factory.mktemp("drum_world"))
+
+
+@pytest.fixture(scope="session")
+def posterior_run(world, tmp_path_factory):
+    """The toy world's reference-scale posterior (posterior.json, draws.csv)."""
+    return posterior_files(world, tmp_path_factory.mktemp("posterior"))

@@ -1,16 +1,19 @@
-"""`demcal calibrated`: one answer per material, chosen by the stated rule."""
+"""`demcal calibrated`: one answer per material, chosen by the stated rule; what it says the
+measurement identifies comes from the reference-scale posterior alone."""
 
 from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 import yaml
 
 from demcal.calibrate.state import read_state
 from demcal.parameters import PARAMETERS
-from demcal.report.family import reference_entry
+from demcal.posterior import RULE
+from demcal.posterior.candidates import extent
+from demcal.report.family import reference_entry, sig
+from demcal.report.posterior import FILTER_NOTE, NO_POSTERIOR
 from demcal.report.recommendation import recommend
 from tests.report.world import MATERIAL_FILE, build_world, run_report
 
@@ -31,10 +34,12 @@ TOP_KEYS = [
     "family",
     "posterior",
     "identification",
+    "filter_ensemble",
 ]
 
 
-def calibrated(world, out, references=True):
+def calibrated(world, out, references=True, posterior=None):
+    """Run `demcal calibrated` on the world; `posterior` = posterior_files(...) or None."""
     vals = [world["gl_validation"], *world["validations"].values()]
     args = ["calibrated", "--material", str(MATERIAL_FILE)]
     args += ["--gl-summaries", str(world["gl"]["summary"])]
@@ -42,6 +47,9 @@ def calibrated(world, out, references=True):
     args += ["--validations", *map(str, vals)]
     if references:
         args += ["--references", *map(str, world["references"])]
+    if posterior:
+        args += ["--posterior", str(posterior["posterior"])]
+        args += ["--posterior-draws", str(posterior["draws"])]
     args += ["--out-yaml", str(out / "calibrated.yaml"), "--out-md", str(out / "calibrated.md")]
     args += ["--out-figure", str(out / "figures" / "corner.png")]
     assert run_report(args) == 0
@@ -49,12 +57,19 @@ def calibrated(world, out, references=True):
 
 
 @pytest.fixture(scope="module")
-def doc(world, tmp_path_factory):
-    return calibrated(world, tmp_path_factory.mktemp("calibrated"))
+def doc(world, posterior_run, tmp_path_factory):
+    return calibrated(world, tmp_path_factory.mktemp("calibrated"), posterior=posterior_run)
+
+
+@pytest.fixture(scope="module")
+def bare(world, tmp_path_factory):
+    """The same inputs without a posterior (the config disabled it)."""
+    out = tmp_path_factory.mktemp("calibrated_bare")
+    return calibrated(world, out), out
 
 
 def test_file_holds_every_field(world, doc):
-    assert list(doc) == TOP_KEYS and doc["format"] == "demcal-calibrated/1"
+    assert list(doc) == TOP_KEYS and doc["format"] == "demcal-calibrated/2"
     assert doc["scales"] == {"calibration": 8, "reference": 15}
     assert doc["correction"] == {"method": "scale-law prior", "value_deg": 4.4, "round": 0}
     assert doc["dem_runs"] == {"calibration_scale": 212, "reference_scale": 12}
@@ -73,7 +88,8 @@ def test_file_holds_every_field(world, doc):
         assert m["calibration_scale"]["seeds"] == 2 and m["calibration_scale"]["scale"] == 8
     rerun = [m for m in doc["family"] if m["reference_scale"]]
     assert len(rerun) == 4 and all(m["reference_scale"]["seeds_run"] == 3 for m in rerun)
-    post = doc["posterior"][0]
+    assert doc["filter_ensemble"]["note"] == FILTER_NOTE
+    post = doc["filter_ensemble"]["studies"][0]
     assert (post["study"], post["scale"], post["target"], post["draws"]) == (
         "gl_default",
         8,
@@ -112,31 +128,132 @@ def test_recommendation_is_the_closest_valid_never_a_failed_seed(world, doc):
     assert timed_out["reference_scale"]["seeds"] == 2
 
 
-def test_ridge_statement_flags_the_correlated_pair(world, doc, posterior_draws):
+def test_posterior_block_is_the_reference_scale_posterior(doc, posterior_run):
+    post, full = doc["posterior"], posterior_run["doc"]
+    assert (post["scale"], post["calibration_scale"], post["draws"]) == (15, 8, 4000)
+    for p in PARAMETERS:
+        for key, value in full["intervals"][p].items():
+            assert post["intervals"][p][key] == sig(value)
+        for obs in full["sensitivity"]:
+            assert post["sensitivity"][obs][p]["ST"] == round(full["sensitivity"][obs][p]["ST"], 2)
+    assert set(post["sampling"]) == {"method", "ess", "mc_error_fraction", "converged"}
+    assert post["sampling"]["converged"] is True
+    heap = post["error_model"]["observables"]["heap_aor"]
+    assert (heap["value"], heap["sigma_meas"], heap["n_meas"]) == (33.0, 0.5, 1)
+    assert heap["sigma_seed_scale"] == "reference"
+    assert heap["sigma_seed_source"].startswith("pooled")
+    offset = post["error_model"]["offset"]
+    assert (offset["b_mean"], offset["b_std"], offset["reference_combinations"]) == (2.0, 1.0, 4)
+    emulator = post["error_model"]["emulators"]["heap_aor"]
+    assert emulator["runs"] == full["error_model"]["emulators"]["heap_aor"]["rows"] > 90
+    assert emulator["holdout_mae"] > 0
+
+
+def test_identification_comes_from_the_posterior(doc, posterior_run):
+    ident, full = doc["identification"], posterior_run["doc"]
+    assert ident["rule"] == RULE == full["rule"]
+    assert ident["statement"] == full["statement"]
+    assert set(ident["parameters"]) == set(PARAMETERS)
+    for p, v in ident["parameters"].items():
+        assert (v["verdict"], v["reason"]) == (full["verdicts"][p]["verdict"],
+                                               full["verdicts"][p]["reason"])  # fmt: skip
+        assert v["width90_fraction"] == sig(full["intervals"][p]["width90_fraction"])
+        st = max(full["sensitivity"][obs][p]["ST"] for obs in full["sensitivity"])
+        assert v["total_sobol"] == round(st, 2)
+    # the toy's reference-scale AoR 20 + 10 mu_s + 15 mu_r + 2 Bo - e = 33: a mu_s / mu_r ridge,
+    # restitution and Bo barely move it
+    assert [r["parameters"] for r in ident["ridge_pairs"]] == [
+        r["parameters"] for r in full["ridges"]
+    ]
+    assert ident["ridge_pairs"][0]["parameters"] == ["sliding_friction", "rolling_friction"]
+    assert ident["ridge_pairs"][0]["r"] <= -0.5
+    assert ident["parameters"]["restitution"]["reason"] == "the test does not respond to it"
+    # the family's reach (members valid at f = 15) beside the posterior's 5-95 % interval
+    members = [m for m in doc["family"] if (m["reference_scale"] or {}).get("valid")]
+    assert ident["family_basis"].startswith(f"{len(members)} combinations valid at the reference")
+    points = [[m["parameters"][p] for p in PARAMETERS] for m in members]
+    box = [[full["box"][p][i] for p in PARAMETERS] for i in (0, 1)]
+    for p, e in extent(points, box).items():
+        assert ident["family_extent"][p] == {k: sig(x) for k, x in e.items()}
+        post = ident["posterior_extent"][p]
+        assert (post["min"], post["max"]) == (sig(full["intervals"][p]["p05"]),
+                                              sig(full["intervals"][p]["p95"]))  # fmt: skip
+
+
+def test_without_a_posterior_there_are_no_verdicts(bare):
+    doc, out = bare
+    assert list(doc) == TOP_KEYS and doc["posterior"] is None
     ident = doc["identification"]
-    draws = posterior_draws(read_state(world["gl"]["states"][-1]), 4000, 0)
-    r = np.corrcoef(draws[:, 1], draws[:, 2])[0, 1]
-    assert r <= -0.6  # the toy's ridge: 10 mu_s + 15 mu_r = const
-    assert ["sliding_friction", "rolling_friction"] in ident["ridge_pairs"]
-    assert "mu_s and mu_r lie along a ridge" in ident["statement"]
-    assert ident["parameters"]["sliding_friction"]["verdict"] == "not identified"
+    assert ident["parameters"] == {} and ident["ridge_pairs"] == []
+    assert ident["statement"] == NO_POSTERIOR and ident["posterior_extent"] is None
+    assert set(ident["family_extent"]) == set(PARAMETERS)  # the family's reach, no verdict
+    page = (out / "calibrated.md").read_text()
+    assert NO_POSTERIOR in page and "| verdict |" not in page
+    for word in ("identified", "loosely"):
+        section = page.split("## Posterior at the reference scale")[1].split("## GrainLearning")[0]
+        assert word not in section
+    assert (out / "figures" / "corner.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_page_and_figure(world, doc, tmp_path):
+def test_corner_title_names_what_the_grey_draws_are(doc, bare):
+    from demcal.report.corner import _title
+
+    assert "posterior at the reference scale f = 15 (grey, 4000 draws" in _title(doc, 4000)
+    text = _title(bare[0], 4000)
+    assert "filter ensemble" in text and "not a posterior" in text and "calibration scale" in text
+
+
+def test_page_and_figure(world, posterior_run, tmp_path):
     out = tmp_path / "a"
-    calibrated(world, out)
+    calibrated(world, out, posterior=posterior_run)
     page = (out / "calibrated.md").read_text()
     assert page.startswith("# Calibrated contact parameters: limestone")
     for text in ("## Recommended combination", "Rule: Among", "## Validated combinations",
-                 "## Credible intervals", "## What one AoR identifies", "mean of 3 seeds",
-                 "1 of 3 failed", "not rerun"):  # fmt: skip
-        assert text in page
+                 "## Posterior at the reference scale", "| S_T | verdict |",
+                 "mu_s - mu_r: r = -0.", "family min - max", "Error model: heap_aor 33 deg",
+                 "b ~ N(2, 1^2)", "4 combinations run at both scales", "hold-out MAE",
+                 "Sampling: importance sampling", "ESS", "4000 resampled draws",
+                 "## GrainLearning's filter ensemble (calibration scale; not a posterior)",
+                 FILTER_NOTE, "mean of 3 seeds", "1 of 3 failed", "not rerun"):  # fmt: skip
+        assert text in page, text
+    assert doc_statement(posterior_run) in page
     assert (out / "figures" / "corner.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # same inputs, same bytes
     again = tmp_path / "b"
-    calibrated(world, again)
+    calibrated(world, again, posterior=posterior_run)
     for name in ("calibrated.yaml", "calibrated.md"):
         assert (again / name).read_bytes() == (out / name).read_bytes()
+
+
+def doc_statement(posterior_run) -> str:
+    return posterior_run["doc"]["statement"]
+
+
+def test_posterior_options_come_together_and_must_match(world, posterior_run, tmp_path, capsys):
+    base = ["calibrated", "--material", str(MATERIAL_FILE)]
+    base += ["--references", *map(str, world["references"])]
+    base += ["--out-yaml", str(tmp_path / "o.yaml"), "--out-md", str(tmp_path / "o.md")]
+    base += ["--out-figure", str(tmp_path / "o.png")]
+    assert run_report([*base, "--posterior", str(posterior_run["posterior"])]) == 2
+    assert "--posterior-draws" in capsys.readouterr().err
+    stale = json.loads(posterior_run["posterior"].read_text())
+    stale["error_model"]["observables"]["heap_aor"]["value"] = 34.0
+    bad = tmp_path / "posterior.json"
+    bad.write_text(json.dumps(stale))
+    args = [*base, "--posterior", str(bad), "--posterior-draws", str(posterior_run["draws"])]
+    assert run_report(args) == 2
+    assert "stale posterior" in capsys.readouterr().err
+    stale = json.loads(posterior_run["posterior"].read_text())
+    stale["scales"]["reference"] = 12.0
+    bad.write_text(json.dumps(stale))
+    assert run_report(args) == 2
+    assert "scales.reference" in capsys.readouterr().err
+    draws = tmp_path / "draws.csv"
+    draws.write_text("restitution,sliding_friction\n0.5,0.5\n")
+    args = [*base, "--posterior", str(posterior_run["posterior"]), "--posterior-draws", str(draws)]
+    assert run_report(args) == 2
+    assert "rolling_friction" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["draws.csv", "posterior.json"]
 
 
 def test_nothing_valid_at_the_reference_scale_recommends_nothing(tmp_path):

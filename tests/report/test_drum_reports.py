@@ -18,11 +18,14 @@ from demcal.report.recommendation import recommend
 from tests.report.drum_world import DRUM, GL_CANDIDATES, NN_CANDIDATES, T
 from tests.report.test_calibrated import calibrated
 from tests.report.test_comparison import compare_args
-from tests.report.world import MATERIAL, MATERIAL_FILE, run_report
+from tests.report.world import MATERIAL, MATERIAL_FILE, posterior_files, run_report
 
 
-def _calibrated(dw, out):
+def _calibrated(dw, out, posterior=None):
     args = ["calibrated", "--material", str(MATERIAL_FILE)]
+    if posterior:
+        args += ["--posterior", str(posterior["posterior"])]
+        args += ["--posterior-draws", str(posterior["draws"])]
     args += ["--gl-summaries", str(dw["gl"]["summary"])]
     args += ["--gl-states", *map(str, dw["gl"]["states"])]
     args += ["--validations", str(dw["gl_validation"]), str(dw["nn_validation"])]
@@ -33,8 +36,15 @@ def _calibrated(dw, out):
 
 
 @pytest.fixture(scope="module")
-def drum_doc(drum_world, tmp_path_factory):
-    return _calibrated(drum_world, tmp_path_factory.mktemp("drum_calibrated"))
+def drum_posterior(drum_world, tmp_path_factory):
+    """A heap + drum posterior of the drum world (no reference runs: the offset's prior)."""
+    measurements = [("heap_aor", 33.0, 0.5), ("drum_aor", DRUM, 0.5)]
+    return posterior_files(drum_world, tmp_path_factory.mktemp("drum_posterior"), measurements)
+
+
+@pytest.fixture(scope="module")
+def drum_doc(drum_world, drum_posterior, tmp_path_factory):
+    return _calibrated(drum_world, tmp_path_factory.mktemp("drum_calibrated"), drum_posterior)
 
 
 def _name(dw, member) -> str:
@@ -59,11 +69,21 @@ def _seeds(spec):
     return np.mean(heap), np.mean(ok), np.std(ok, ddof=1), len(ok)
 
 
-def test_calibrated_yaml_gives_the_drum_per_combination(drum_world, drum_doc):
+def test_calibrated_yaml_gives_the_drum_per_combination(drum_world, drum_doc, drum_posterior):
     doc, _ = drum_doc
     assert doc["observables"] == ["heap_aor", "drum_aor"] and doc["drum_target"] == DRUM
     assert "Heap + drum" in doc["rule"] and "larger of" in doc["rule"]
-    assert doc["posterior"][0]["drum_target"] == DRUM
+    assert doc["filter_ensemble"]["studies"][0]["drum_target"] == DRUM
+    # the posterior has both likelihood terms, and the verdicts are its own
+    post = doc["posterior"]
+    assert set(post["error_model"]["observables"]) == {"heap_aor", "drum_aor"}
+    assert set(post["sensitivity"]) == {"heap_aor", "drum_aor"}
+    assert post["error_model"]["observables"]["drum_aor"]["sigma_seed_scale"] == "calibration"
+    assert post["error_model"]["offset"]["reference_combinations"] == 0
+    full = drum_posterior["doc"]
+    assert doc["identification"]["statement"] == full["statement"]
+    for p, v in doc["identification"]["parameters"].items():
+        assert v["verdict"] == full["verdicts"][p]["verdict"]
     # only combinations valid in both tests: D (drum off), E (drum timeout), N1, N2 are not
     names = [_name(drum_world, m) for m in doc["family"]]
     assert sorted(names) == ["A", "B", "C", "N0"]
@@ -123,7 +143,9 @@ def test_calibrated_page_shows_the_drum_with_its_seeds(drum_world, drum_doc):
     assert "drum AoR target 38.5 deg" in page
     assert "| drum AoR (deg) | drum target | larger error (deg) |" in page
     assert "valid f = 8 (heap and drum)" in page
-    assert "## What the heap and drum AoR identify" in page
+    assert "## Posterior at the reference scale" in page
+    assert "over heap_aor, drum_aor" in page and "Error model: heap_aor 33 deg" in page
+    assert "drum_aor 38.5 deg" in page
     a = next(m for m in doc["family"] if _name(drum_world, m) == "A")
     row = next(line for line in page.splitlines() if line.startswith(f"| {a['id']} |"))
     cells = _cells(row)

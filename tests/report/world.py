@@ -247,7 +247,47 @@ def build_world(root: Path, with_reference: bool = True, reference_aor=None) -> 
     }
     if with_reference:
         world["references"].append(reference_round(m, val_data, gl_val_data, reference_aor))
+        world["reference_tables"] = [m / "reference" / "tables" / "round_0.csv"]
     return world
+
+
+def run_tables(world: dict, key: str) -> pd.DataFrame:
+    """Every run of one scale: `calibration` (GL iterations, training set, validations at f = 8)
+    or `reference` (the reference rounds' reruns at f = 15)."""
+    if key == "reference":
+        paths = world.get("reference_tables", [])
+    else:
+        vals = [world["gl_validation"], *world.get("validations", {}).values()]
+        vals += [world["nn_validation"]] if "nn_validation" in world else []  # the drum world
+        paths = [*world["gl"]["tables"], *([world["train"]] if "train" in world else [])]
+        paths += [json.loads(Path(v).read_text())["table"] for v in vals]
+    frames = [pd.read_csv(p) for p in paths]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def posterior_files(world: dict, out: Path, measurements=None, **options) -> dict:
+    """`reference_posterior` on the world's run store, written as the workflow writes it:
+    posterior.json (the document, json) and draws.csv (header row, no index). Small settings
+    (2^14 points, 256 Sobol base points); b ~ N(2, 1), the toy's 4.4 deg between f = 8 and 15
+    being b ~ 2."""
+    from demcal.posterior.stage import reference_posterior
+
+    settings = {"n_points": 2**14, "sobol_base": 256, "b_mean": 2.0, "b_std": 1.0} | options
+    doc, draws = reference_posterior(
+        run_tables(world, "calibration"),
+        run_tables(world, "reference"),
+        MATERIAL.surrogate_ranges.lower_array,
+        MATERIAL.surrogate_ranges.upper_array,
+        F_CAL,
+        F_REF,
+        measurements or [("heap_aor", MEASURED, 0.5)],
+        **settings,
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "posterior.json").write_text(json.dumps(doc, indent=1))
+    pd.DataFrame(draws, columns=list(PARAMETERS)).to_csv(out / "draws.csv", index=False)
+    return {"posterior": out / "posterior.json", "draws": out / "draws.csv", "doc": doc,
+            "draws_data": draws}  # fmt: skip
 
 
 DEFAULT_REFERENCE_AOR = [
@@ -273,6 +313,7 @@ def reference_round(m: Path, val_data: dict, gl_val: dict, reference_aor=None) -
     samples = validation_samples(cands, 3, 5000)
     values = np.array([np.nan if a is None else a for seeds in aor for a in seeds], dtype=float)
     t = table(samples[list(PARAMETERS)].to_numpy(), samples["seed"], values)
+    write_table(m / "reference" / "tables" / "round_0.csv", t)
     frame, summary = validation_table(cands, t, MEASURED, TOL, "reference")
     combos = []
     for (source, row), (_, ref) in zip(valid, frame.iterrows(), strict=True):

@@ -83,13 +83,39 @@ def _last_states(paths) -> list[dict]:
     return list(last.values())
 
 
+def _check_posterior(doc: dict, path, material, refs: list[dict]) -> None:
+    """The posterior belongs to this material's measurement and to the rounds' scales."""
+    heap = doc["error_model"]["observables"].get("heap_aor")
+    if heap is not None and abs(float(heap["value"]) - material.measured_aor) > 1e-9:
+        raise ConfigError(
+            path,
+            "error_model.observables.heap_aor.value",
+            heap["value"],
+            f"the material's measured AoR {material.measured_aor:g} (a stale posterior)",
+        )
+    last = max(refs, key=lambda r: int(r["round"]), default=None)
+    if last is None:
+        return
+    for key, ref_key in (("reference", "reference_scale"), ("calibration", "calibration_scale")):
+        if abs(float(doc["scales"][key]) - float(last[ref_key])) > 1e-9:
+            raise ConfigError(
+                path, f"scales.{key}", doc["scales"][key], f"{last[ref_key]} (the rounds' scale)"
+            )
+
+
 def cmd_calibrated(args) -> int:
     from demcal.calibrate import state as gl_state
     from demcal.io import write_bytes_atomic, write_text_atomic
     from demcal.report.calibrated import calibrated_document, to_yaml
     from demcal.report.calibrated_page import calibrated_markdown
     from demcal.report.corner import corner_figure
-    from demcal.report.inputs import read_gl_summary, read_reference, read_validation
+    from demcal.report.inputs import (
+        read_gl_summary,
+        read_posterior,
+        read_posterior_draws,
+        read_reference,
+        read_validation,
+    )
 
     if args.draws < 100:
         raise ConfigError(CLI, "--draws", args.draws, "an integer >= 100")
@@ -119,10 +145,26 @@ def cmd_calibrated(args) -> int:
                 ref["measured_aor"],
                 f"the material's measured AoR {material.measured_aor:g} (a stale round)",
             )
-    doc = calibrated_document(material, states, draws, vals, refs, args.seed, summaries)
+    if (args.posterior is None) != (args.posterior_draws is None):
+        given, other = (
+            ("--posterior", "--posterior-draws")
+            if args.posterior
+            else ("--posterior-draws", "--posterior")
+        )
+        raise ConfigError(CLI, other, None, f"given together with {given}")
+    posterior = post_draws = None
+    if args.posterior is not None:
+        _existing([args.posterior], "--posterior")
+        _existing([args.posterior_draws], "--posterior-draws")
+        posterior = read_posterior(args.posterior)
+        post_draws = read_posterior_draws(args.posterior_draws)
+        _check_posterior(posterior, args.posterior, material, refs)
+    doc = calibrated_document(
+        material, states, draws, vals, refs, args.seed, summaries, posterior, post_draws
+    )
     text = to_yaml(doc)
     markdown = calibrated_markdown(doc, Path(args.out_figure).name)
-    figure = corner_figure(doc, draws)
+    figure = corner_figure(doc, draws, post_draws)
     write_text_atomic(args.out_yaml, text)
     write_text_atomic(args.out_md, markdown)
     write_bytes_atomic(args.out_figure, figure)
@@ -199,8 +241,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--validations", nargs="*", default=[], help="calibration-scale validation JSONs"
     )
     p.add_argument("--references", nargs="*", default=[], help="reference-scale round JSONs")
-    p.add_argument("--draws", type=int, default=4000, help="posterior draws per study")
-    p.add_argument("--seed", type=int, default=0, help="seed of the posterior draws")
+    p.add_argument(
+        "--posterior",
+        help="reference-scale posterior (posterior.json of demcal posterior); with "
+        "--posterior-draws, or neither (then no verdicts)",
+    )
+    p.add_argument("--posterior-draws", help="its resampled draws (draws.csv)")
+    p.add_argument(
+        "--draws", type=int, default=4000, help="draws of each GL study's filter ensemble"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the filter-ensemble draws")
     p.add_argument("--out-yaml", required=True)
     p.add_argument("--out-md", required=True)
     p.add_argument("--out-figure", required=True, help="corner plot (PNG)")

@@ -1,8 +1,10 @@
-"""One answer per material: the recommended combination, the validated family, the posterior.
+"""One answer per material: the recommended combination, the validated family, the
+reference-scale posterior and what it identifies.
 
 `calibrated_document` returns a plain dict (written as `calibrated.yaml`) with these keys:
 
-- `format` ("demcal-calibrated/1"), `material`, `measured_aor`, `tolerance`,
+- `format` ("demcal-calibrated/2"; /1 had the GrainLearning intervals as `posterior` and a
+  family/mixture-based `identification`), `material`, `measured_aor`, `tolerance`,
   `scales {calibration, reference}` (size factors; null when unknown),
   `calibration_target` and `correction {method, value_deg, round}` of the last reference round
   (null without one), `dem_runs` and `wall_time_dem` `{calibration_scale, reference_scale}`
@@ -14,20 +16,31 @@
   aor_std, seeds, statuses, valid}` and `reference_scale {scale, round, target, aor_mean,
   aor_std, seeds, statuses, abs_error, valid}` (null when not rerun there); `seeds` = the number
   of seeds behind the mean.
-- `posterior`: per GrainLearning study `{study, iteration, scale, target, converged, draws, seed,
-  prior_ranges, intervals {parameter: {p05, p50, p95, width_fraction}}}`.
-- `identification`: `{rule, box, parameters {p: {posterior_width_fraction,
-  family_range_fraction, verdict}}, correlations [{pair, posterior_r, family_r}], ridge_pairs,
-  statement}` (see `demcal.report.identification`).
+- `posterior`: the reference-scale posterior (`demcal posterior`, docs/posterior.md) in brief,
+  null when none was given: `scale` (reference), `calibration_scale`, `box`, `error_model
+  {observables {obs: {value, sigma_meas, sigma_seed, sigma_seed_scale, sigma_seed_source,
+  n_meas}}, offset {law, b_mean, b_std, reference_combinations}, emulators {obs: {runs,
+  holdout_mae, held_out_combinations}}}`, `sampling {method, ess, mc_error_fraction,
+  converged}`, `intervals {p: {p05, p25, p50, p75, p95, width90_fraction, width50_fraction}}`,
+  `sensitivity {obs: {p: {S1, ST}}}`, `draws` (see `demcal.report.posterior`).
+- `identification`: from that posterior only: `{rule, parameters {p: {verdict, reason,
+  width90_fraction, total_sobol}}, ridge_pairs [{parameters, r, meaning}], statement,
+  family_basis, family_extent {p: {min, max, fraction}}, posterior_extent {p: {min, max,
+  fraction}}}`; without a posterior no verdicts and a statement saying so.
+- `filter_ensemble`: `{note, studies}`: GrainLearning's last mixture per study, the filter's
+  ensemble at the calibration scale (not a posterior), `studies` = `[{study, iteration, scale,
+  target, converged, draws, seed, prior_ranges, intervals {parameter: {p05, p50, p95,
+  width_fraction}}, dem_runs}]`.
 
 Heap + drum (validations with a `drum_target`, `demcal.validation`): after `tolerance` come
 `observables` ([heap_aor, drum_aor]) and `drum_target` (the measured drum AoR the drum runs were
 validated against); the rule gets RULE_DRUM; each family member's `calibration_scale` gets
 `abs_error`, `drum {target, aor_mean, aor_std, seeds, seeds_run, statuses, abs_error}` and
-`ranking_error` (`demcal.report.family`); a posterior entry of a heap + drum study gets
+`ranking_error` (`demcal.report.family`); a filter-ensemble study on heap + drum gets
 `drum_target` after `target`. None of these keys exists in a heap-only document.
 
-Numbers are rounded: parameters to 4 significant digits, AoR to 0.01 deg, fractions to 0.001.
+Numbers are rounded: parameters and posterior intervals to 4 significant digits, AoR to
+0.01 deg, filter-ensemble width fractions to 0.001, Sobol indices and ridge correlations to 0.01.
 """
 
 from collections.abc import Sequence
@@ -37,8 +50,8 @@ import yaml
 
 from demcal.parameters import PARAMETERS
 from demcal.report.family import family, has_drum, r2, sig
-from demcal.report.identification import identification
 from demcal.report.inputs import state_drum_target
+from demcal.report.posterior import FILTER_NOTE, identification, posterior_summary
 from demcal.report.recommendation import (
     RULE,
     RULE_DRUM,
@@ -47,7 +60,7 @@ from demcal.report.recommendation import (
     recommendation_sentence,
 )
 
-FORMAT = "demcal-calibrated/1"
+FORMAT = "demcal-calibrated/2"
 INTERVALS = (5, 50, 95)
 
 
@@ -96,10 +109,14 @@ def calibrated_document(
     references: Sequence[dict],
     seed: int = 0,
     summaries: dict | None = None,
+    posterior: dict | None = None,
+    posterior_draws: np.ndarray | None = None,
 ) -> dict:
-    """The calibrated.yaml content (module docstring); `draws[i]` are posterior draws of
-    `states[i]` (physical units), `validations` the calibration-scale validation summaries,
-    `summaries` the GrainLearning summaries by study (for the runs behind each posterior)."""
+    """The calibrated.yaml content (module docstring); `draws[i]` are draws of the filter
+    ensemble of `states[i]` (physical units), `validations` the calibration-scale validation
+    summaries, `summaries` the GrainLearning summaries by study (for the runs behind each
+    ensemble), `posterior` the `demcal-posterior/1` document (or None) and `posterior_draws`
+    its resampled draws."""
     refs = sorted(references, key=lambda r: int(r["round"]))
     last = refs[-1] if refs else None
     f_cal = (
@@ -129,8 +146,12 @@ def calibrated_document(
             for s in ("calibration_scale", "reference_scale")
         }
 
-    posterior = intervals(states, draws, f_cal, seed)
-    for entry in posterior:
+    # the prior box of the posterior (its own box when given): what the family's extent is a
+    # fraction of
+    box = (material.surrogate_ranges.lower_array, material.surrogate_ranges.upper_array)
+    ensemble = intervals(states, draws, f_cal, seed)
+    n_draws = None if posterior_draws is None else len(posterior_draws)
+    for entry in ensemble:
         entry["dem_runs"] = (summaries or {}).get(entry["study"], {}).get("dem_runs")
     return {
         "format": FORMAT,
@@ -158,8 +179,9 @@ def calibrated_document(
         "recommendation": recommendation_sentence(chosen, members, refs, scales),
         "closest": [] if chosen else closest(members),
         "family": members,
-        "posterior": posterior,
-        "identification": identification(material, states, draws, members),
+        "posterior": None if posterior is None else posterior_summary(posterior, n_draws),
+        "identification": identification(posterior, members, box),
+        "filter_ensemble": {"note": FILTER_NOTE, "studies": ensemble},
     }
 
 

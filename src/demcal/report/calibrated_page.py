@@ -1,4 +1,6 @@
-"""`calibrated.md`: the calibrated.yaml document for people (same content, same order).
+"""`calibrated.md`: the calibrated.yaml document for people (same content, same order): the
+recommendation, the validated family, the reference-scale posterior with its verdicts, ridges,
+error model and sampling diagnostics, and GrainLearning's filter ensemble, labelled as such.
 
 With a drum (a heap + drum document) the page also gives the drum target, and the tables of
 combinations a drum AoR column (mean +/- std and the seeds behind it) and the drum target."""
@@ -67,17 +69,19 @@ def _family_table(members, scales) -> list[str]:
     return lines
 
 
-def _posterior(entries) -> list[str]:
+def _filter_ensemble(block: dict) -> list[str]:
+    entries = block["studies"]
     if not entries:
-        return ["No GrainLearning posterior was given."]
-    lines = []
+        return [block["note"], "", "No GrainLearning study was given.", ""]
+    lines = [block["note"], ""]
     for e in entries:
         drum = "" if e.get("drum_target") is None else f", drum target {e['drum_target']:g} deg"
+        runs = "" if e.get("dem_runs") is None else f", {e['dem_runs']} DEM runs"
         lines += [
             f"**{e['study']}**, iteration {e['iteration']} "
-            f"({'converged' if e['converged'] else 'not converged'}): calibration scale "
+            f"({'converged' if e['converged'] else 'not converged'}{runs}): calibration scale "
             f"f = {_v(e['scale'])}, target {_v(e['target'])} deg{drum}; {e['draws']} draws from "
-            f"the posterior mixture (seed {e['seed']}). The intervals belong to that scale and "
+            f"the filter's last mixture (seed {e['seed']}). The ranges belong to that scale and "
             f"target{'s' if drum else ''}.",
             "",
             "| parameter | prior range | 5 % | 50 % | 95 % | 90 % width / range |",
@@ -93,31 +97,114 @@ def _posterior(entries) -> list[str]:
     return lines
 
 
-def _identification(ident) -> list[str]:
+def _pct(x) -> str:
+    return "-" if x is None else f"{x:.0%}"
+
+
+def _error_model(post: dict) -> list[str]:
+    em = post["error_model"]
+    parts = []
+    for name, o in em["observables"].items():
+        parts.append(
+            f"{name} {_v(o['value'])} deg: measurement uncertainty {_v(o['sigma_meas'])} deg, "
+            f"seed noise {_v(o['sigma_seed'], '.2f')} deg at the {o['sigma_seed_scale']} scale "
+            f"({o['sigma_seed_source']}), measured on {o['n_meas']} "
+            f"packing{'s' if o['n_meas'] != 1 else ''}"
+        )
+    lines = [f"Error model: {'; '.join(parts)}."]
+    off, emulators = em["offset"], em["emulators"]
+    sentence = []
+    if off is not None:
+        sentence.append(
+            f"Scale transfer f = {_v(post['calibration_scale'])} -> f = {_v(post['scale'])}: "
+            f"{off['law']} with b ~ N({off['b_mean']:g}, {off['b_std']:g}^2), conditioned on the "
+            f"measured offsets of {off['reference_combinations']} combinations run at both scales"
+        )
+    for name, e in emulators.items():
+        held = e.get("held_out_combinations")
+        sentence.append(
+            f"{name} emulator on {_v(e['runs'])} DEM runs at f = {_v(post['calibration_scale'])}, "
+            f"hold-out MAE {_v(e['holdout_mae'], '.2f')} deg"
+            + ("" if not held else f" ({held} combinations held out)")
+        )
+    if sentence:
+        lines += ["", "; ".join(sentence) + "."]
+    return lines
+
+
+def _reference_posterior(post: dict | None, ident: dict) -> list[str]:
+    if post is None:
+        lines = [ident["statement"], ""]
+        if ident["family_extent"]:
+            lines += [
+                f"The validated family ({ident['family_basis']}) reaches, as fractions of the "
+                "prior box (no verdict follows from it):",
+                "",
+                "| parameter | family min - max | range / box |",
+                "|---|---|---|",
+            ]
+            for p, e in ident["family_extent"].items():
+                lines.append(
+                    f"| {SYMBOLS[p]} | {e['min']:g} - {e['max']:g} | {_pct(e['fraction'])} |"
+                )
+            lines.append("")
+        return lines
+    sampling, draws = post["sampling"], post["draws"]
+    sens = post["sensitivity"]
     lines = [
-        ident["statement"],
+        f"The posterior of the parameters at the reference scale f = {_v(post['scale'])} given "
+        f"the measurement{'s' if len(post['error_model']['observables']) > 1 else ''} "
+        f"({', '.join(post['error_model']['observables'])}), over a uniform prior on the box "
+        f"below; every DEM run of the material informs it (cheap runs through the emulator, "
+        "reference reruns through the scale-transfer offset). S_T: the largest total Sobol index "
+        f"over {', '.join(sens)} (how much the test responds to the parameter at all).",
         "",
-        "| parameter | posterior 90 % width / box | validated family range / box | verdict |",
-        "|---|---|---|---|",
+        "| parameter | box | 5 % | 50 % | 95 % | 90 % width / box | S_T | verdict |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for p, e in ident["parameters"].items():
-        post, fam = e["posterior_width_fraction"], e["family_range_fraction"]
+    for p in PARAMETERS:
+        i, (lo, hi), v = post["intervals"][p], post["box"][p], ident["parameters"][p]
         lines.append(
-            f"| {SYMBOLS[p]} | {'-' if post is None else f'{post:.0%}'} | "
-            f"{'-' if fam is None else f'{fam:.0%}'} | {e['verdict'] or '-'} |"
+            f"| {SYMBOLS[p]} | [{lo:g}, {hi:g}] | {i['p05']:g} | {i['p50']:g} | {i['p95']:g} | "
+            f"{_pct(i['width90_fraction'])} | {_v(v['total_sobol'], '.2f')} | {v['verdict']} |"
         )
+    lines += ["", ident["statement"], ""]
+    if ident["ridge_pairs"]:
+        lines += ["Ridges (weighted posterior correlation):", ""]
+        for r in ident["ridge_pairs"]:
+            a, b = (SYMBOLS[p] for p in r["parameters"])
+            lines.append(f"- {a} - {b}: r = {r['r']:+.2f}; {r['meaning']}.")
+        lines.append("")
+    else:
+        lines += ["No pair of parameters lies on a ridge (rule below).", ""]
+    fam = ident["family_extent"] or {}
     lines += [
+        f"How far the solutions reach: the posterior's 5-95 % interval beside the validated "
+        f"family ({ident['family_basis']}), both as fractions of the box.",
         "",
-        "| pair | r (posterior draws) | r (validated family) | ridge |",
-        "|---|---|---|---|",
+        "| parameter | posterior 5 - 95 % | / box | family min - max | / box |",
+        "|---|---|---|---|---|",
     ]
-    for c in ident["correlations"]:
-        a, b = (SYMBOLS[p] for p in c["pair"])
+    for p in PARAMETERS:
+        e, f = ident["posterior_extent"][p], fam.get(p)
+        family = "-" if f is None else f"{f['min']:g} - {f['max']:g}"
         lines.append(
-            f"| {a} - {b} | {_v(c['posterior_r'], '+.2f')} | {_v(c['family_r'], '+.2f')} | "
-            f"{'yes' if c['pair'] in ident['ridge_pairs'] else ''} |"
+            f"| {SYMBOLS[p]} | {e['min']:g} - {e['max']:g} | {_pct(e['fraction'])} | {family} | "
+            f"{_pct(None if f is None else f['fraction'])} |"
         )
-    lines += ["", f"Rule: {ident['rule']}."]
+    lines += ["", *_error_model(post), ""]
+    mc = sampling["mc_error_fraction"]
+    lines += [
+        f"Sampling: {sampling['method']}; ESS {sampling['ess']:.0f}, Monte Carlo error "
+        f"{'-' if mc is None else f'{mc:.2%}'} of the box (largest difference of an interval end "
+        "between the two scrambles) "
+        f"({'converged' if sampling['converged'] else 'NOT converged'})"
+        + ("" if draws is None else f"; {draws} resampled draws in the corner plot")
+        + ".",
+        "",
+        f"Rule: {ident['rule']}",
+        "",
+    ]
     return lines
 
 
@@ -167,14 +254,12 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
         "",
         *_family_table(doc["family"], scales),
         "",
-        "## Credible intervals (GrainLearning posterior)",
+        "## Posterior at the reference scale",
         "",
-        *_posterior(doc["posterior"]),
-        "## What the heap and drum AoR identify"
-        if doc.get("drum_target") is not None
-        else "## What one AoR identifies",
+        *_reference_posterior(doc["posterior"], doc["identification"]),
+        "## GrainLearning's filter ensemble (calibration scale; not a posterior)",
         "",
-        *_identification(doc["identification"]),
+        *_filter_ensemble(doc["filter_ensemble"]),
     ]
     if figure:
         lines += ["", f"Corner plot: `{figure}`."]

@@ -1,8 +1,12 @@
-"""Corner (pair) plot: posterior draws with the validated combinations on top.
+"""Corner (pair) plot: the reference-scale posterior's draws with the validated combinations on
+top; without a posterior, GrainLearning's filter ensemble (calibration scale) in their place,
+labelled so.
 
 Lower triangle: every pair of parameters (draws as grey dots); validated combinations by
 method (marker) and by their reference-scale verdict (colour); the recommended one as a star.
 Diagonal: marginal histograms of the draws. Upper triangle: the correlation of the draws.
+Axes: the posterior's prior box (else the filter ensemble's prior ranges), widened to every
+member shown.
 """
 
 from __future__ import annotations
@@ -19,17 +23,68 @@ COLOURS = {True: "tab:green", False: "tab:red", None: "tab:blue"}
 VERDICTS = {True: "valid at f_ref", False: "not valid at f_ref", None: "not rerun at f_ref"}
 
 
-def corner_figure(doc: dict, draws: Sequence[np.ndarray], max_points: int = 3000) -> bytes:
+def _limits(doc: dict, pooled: np.ndarray) -> dict[str, tuple[float, float]]:
+    boxes = []
+    if doc["posterior"] is not None:
+        boxes.append(doc["posterior"]["box"])
+    else:
+        boxes += [s["prior_ranges"] for s in doc["filter_ensemble"]["studies"]]
+    boxes += [{p: [v, v] for p, v in m["parameters"].items()} for m in doc["family"]]
+    if len(pooled):
+        low, high = pooled.min(axis=0), pooled.max(axis=0)
+        boxes.append({p: [low[j], high[j]] for j, p in enumerate(PARAMETERS)})
+    out = {}
+    for p in PARAMETERS:
+        lo, hi = min(b[p][0] for b in boxes), max(b[p][1] for b in boxes)
+        out[p] = (lo, hi) if hi > lo else (lo - 0.5, hi + 0.5)
+    return out
+
+
+def _title(doc: dict, n_draws: int) -> str:
+    scales = doc["scales"]
+    n_ref = next(
+        (m["reference_scale"]["seeds"] for m in doc["family"] if m["reference_scale"]), None
+    )
+    if doc["posterior"] is not None:
+        post = doc["posterior"]
+        what = (
+            f"posterior at the reference scale f = {post['scale']:g} (grey, {n_draws} draws; "
+            f"ESS {post['sampling']['ess']:.0f})"
+        )
+    else:
+        what = (
+            f"GrainLearning's filter ensemble (grey, {n_draws} draws; calibration scale "
+            f"f = {scales['calibration']}; not a posterior)"
+        )
+    return (
+        f"{doc['material']}: {what}\nand the validated combinations (calibration-scale AoR = "
+        f"replicate mean; colour: reference scale f = {scales['reference']}"
+        f"{'' if n_ref is None else f', mean of {n_ref} seeds'})"
+    )
+
+
+def corner_figure(
+    doc: dict,
+    draws: Sequence[np.ndarray],
+    posterior_draws: np.ndarray | None = None,
+    max_points: int = 3000,
+) -> bytes:
+    """The figure (PNG bytes): `posterior_draws` (the reference-scale posterior's, with
+    doc["posterior"]) when given, else the filter-ensemble `draws` of each GL study pooled."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     d = len(PARAMETERS)
-    pooled = np.concatenate(draws) if len(draws) else np.empty((0, d))
+    if posterior_draws is not None:
+        pooled = np.asarray(posterior_draws, dtype=float).reshape(-1, d)
+    else:
+        pooled = np.concatenate(draws) if len(draws) else np.empty((0, d))
+    n_draws = len(pooled)
     if len(pooled) > max_points:  # a fixed thinning keeps the figure light and reproducible
         pooled = pooled[:: int(np.ceil(len(pooled) / max_points))]
-    box = doc["identification"]["box"]
+    box = _limits(doc, pooled)
     fig, axes = plt.subplots(d, d, figsize=(10, 10))
     for i in range(d):
         for j in range(d):
@@ -51,17 +106,7 @@ def corner_figure(doc: dict, draws: Sequence[np.ndarray], max_points: int = 3000
             if j == 0 and i > 0:
                 ax.set_ylabel(SYMBOLS[PARAMETERS[i]])
     _legend(fig, doc)
-    scales = doc["scales"]
-    n_ref = next(
-        (m["reference_scale"]["seeds"] for m in doc["family"] if m["reference_scale"]), None
-    )
-    fig.suptitle(
-        f"{doc['material']}: posterior draws (grey, calibration scale f = {scales['calibration']}) "
-        f"and validated combinations\n(calibration-scale AoR = replicate mean; colour: "
-        f"reference scale f = {scales['reference']}"
-        f"{'' if n_ref is None else f', mean of {n_ref} seeds'})",
-        fontsize=10,
-    )
+    fig.suptitle(_title(doc, n_draws), fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.9))
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=100)

@@ -13,6 +13,9 @@ key is read with ``.get`` so older and newer versions of a file both work:
 - reference-scale round (`demcal-reference/1`): REFERENCE_KEYS, `validation` as above,
   each combination COMBINATION_KEYS, `dem_runs` with both scales; optional `wall_time_dem`,
   `converged`, `next_calibration_target`.
+- reference-scale posterior (`posterior.json`, `demcal-posterior/1`, `demcal posterior`):
+  `demcal.report.posterior.POSTERIOR_KEYS`; its draws (`draws.csv`): a header row with the four
+  parameters (other columns are ignored), one draw per row, every value finite.
 """
 
 from __future__ import annotations
@@ -127,6 +130,32 @@ def read_reference(path) -> dict:
     for i, combo in enumerate(data["combinations"]):
         _require(combo, COMBINATION_KEYS, f"{path} combinations[{i}]", "a reference combination")
     return data
+
+
+def read_posterior(path) -> dict:
+    from demcal.report.posterior import check_posterior
+
+    return check_posterior(read_json(path, "--posterior"), path)
+
+
+def read_posterior_draws(path) -> np.ndarray:
+    """(n, 4) draws in PARAMETERS order from a CSV with a header row."""
+    import pandas as pd
+
+    try:
+        frame = pd.read_csv(path)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ConfigError(path, "--posterior-draws", str(path), f"a readable CSV ({exc})") from exc
+    missing = [p for p in PARAMETERS if p not in frame.columns]
+    if missing:
+        raise ConfigError(path, missing[0], None, "a column of the posterior draws")
+    try:
+        draws = frame[list(PARAMETERS)].to_numpy(dtype=float)
+    except ValueError as exc:
+        raise ConfigError(path, "--posterior-draws", str(path), f"numbers ({exc})") from exc
+    if len(draws) == 0 or not np.all(np.isfinite(draws)):
+        raise ConfigError(path, "--posterior-draws", len(draws), "at least one row, all finite")
+    return draws
 
 
 def state_drum_target(state: dict) -> float | None:
