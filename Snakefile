@@ -14,6 +14,7 @@ include: "workflow/rules/heap.smk"
 include: "workflow/rules/grainlearning.smk"
 include: "workflow/rules/surrogates.smk"
 include: "workflow/rules/reference.smk"
+include: "workflow/rules/posterior.smk"
 include: "workflow/rules/report.smk"
 
 

@@ -27,7 +27,7 @@ def main(argv: list[str]) -> None:
     truth = np.array([float(v) for v in argv[:4]])
     for folder in map(Path, argv[4:]):
         calibrated = yaml.safe_load((folder / "calibrated.yaml").read_text())
-        posterior = calibrated["posterior"][0]
+        posterior = calibrated["filter_ensemble"]["studies"][0]
         ranges = posterior["prior_ranges"]
         lo = np.array([ranges[p][0] for p in PARAMETERS])
         hi = np.array([ranges[p][1] for p in PARAMETERS])

@@ -83,6 +83,7 @@ ENGINE_TARGET = f"--engine-target {config['engine']['target']}"
 GL = config["grainlearning"]
 SUR = config["surrogate"]
 REF = config["reference"]
+POSTERIOR = config["posterior"]
 # What every study calibrates on: the heap AoR, and the drum AoR when listed (one drum run per
 # sample beside its heap run, in every study; config/heap_and_drum.yaml).
 OBS = config["observables"]
@@ -183,7 +184,8 @@ def material_part(*parts):
     """The parts of the material file a rule depends on, as one string (a rule parameter).
 
     physics (density, collision time, PSD), target (measured AoR and the calibration-scale
-    target derived from it), surrogate_ranges, ranges (of the wildcard's attempt), name.
+    target derived from it), measurements (name, value, uncertainty of each), surrogate_ranges,
+    ranges (of the wildcard's attempt), name.
     """
 
     def param(wildcards):
@@ -192,6 +194,9 @@ def material_part(*parts):
             "physics": material.physics(),
             "target": [material.measured_aor, calibration_target(wildcards)]
             + observable_targets(material),
+            "measurements": [
+                [m.name, m.value, m.uncertainty] for m in material.measurements
+            ],
             "surrogate_ranges": material.surrogate_ranges.as_dict(),
             "name": material.name,
         }
@@ -559,6 +564,30 @@ def ref_rounds(material):
     ]
 
 
+# ---- reference-scale posterior -----------------------------------------------------------
+
+
+def ref_tables(material):
+    """The AoR tables of the reference rounds that ran (none without the reference stage)."""
+    return [
+        f"results/{material}/reference/tables/round_{j}.csv"
+        for j in ref_rounds_run(material)
+    ]
+
+
+def posterior_outputs(material):
+    """The posterior files the reports read (none when the posterior is disabled)."""
+    if not POSTERIOR["enabled"]:
+        return []
+    return [f"results/{material}/posterior/posterior.json"]
+
+
+def posterior_draws(material):
+    if not POSTERIOR["enabled"]:
+        return []
+    return [f"results/{material}/posterior/draws.csv"]
+
+
 # ---- report and targets -------------------------------------------------------------------
 
 
@@ -576,6 +605,8 @@ def report_inputs(wildcards):
         # the surrogates' own training set (the runs they reuse are read from the metrics)
         "training": [f"results/{m}/surrogate/tables/train.csv"] * SUR["enabled"],
         "references": ref_rounds(m),
+        "posterior": posterior_outputs(m),
+        "posterior_draws": posterior_draws(m),
     }
 
 
@@ -607,6 +638,8 @@ def report_arguments(input, keys):
         "metrics": "--surrogate-metrics",
         "training": "--training-tables",
         "references": "--references",
+        "posterior": "--posterior",
+        "posterior_draws": "--posterior-draws",
     }
     # before a checkpoint is resolved the named inputs do not exist yet
     given = {key: list(getattr(input, key, None) or []) for key in keys}

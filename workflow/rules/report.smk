@@ -28,7 +28,15 @@ rule calibrated:
         material=material_file,
         depends=material_part("target", "name"),
         args=lambda w, input: report_arguments(
-            input, ("gl", "states", "validations", "references")
+            input,
+            (
+                "gl",
+                "states",
+                "validations",
+                "references",
+                "posterior",
+                "posterior_draws",
+            ),
         ),
     shell:
         "demcal calibrated --material {params.material} {params.args}"

@@ -15,7 +15,16 @@ from demcal import __version__, fingerprint
 from demcal.errors import DemcalError
 
 #: Stage modules contributing subcommands, in the order they appear in `demcal --help`.
-STAGE_MODULES = ("heap", "drum", "calibrate", "surrogate", "validation", "scale", "report")
+STAGE_MODULES = (
+    "heap",
+    "drum",
+    "calibrate",
+    "surrogate",
+    "validation",
+    "scale",
+    "posterior",
+    "report",
+)
 
 #: Which stage module defines each subcommand: a run imports only that module, so a heap job
 #: does not pay for importing torch or scikit-learn (hundreds of jobs start this command).
@@ -28,6 +37,7 @@ COMMAND_MODULES = {
     **dict.fromkeys(("train-nn", "train-rf", "candidates"), "surrogate"),
     "validation-table": "validation",
     **dict.fromkeys(("reference-candidates", "reference-verdict"), "scale"),
+    "posterior": "posterior",
     **dict.fromkeys(("compare", "calibrated", "gl-plot", "surrogate-plot"), "report"),
 }
 

@@ -531,3 +531,41 @@ properties:
         type: number
         minimum: 0
         default: 0.05
+  posterior:
+    description: >
+      The posterior of the parameters at the reference scale from every run of the material
+      (docs/posterior.md): it decides calibrated.yaml's intervals and verdicts.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled: {type: boolean, default: true, description: Compute the reference-scale posterior.}
+      points:
+        description: >
+          Quasi-random points of the importance sampling per scramble (two scrambles; doubled
+          up to 2^20 while the effective sample size is below 500).
+        type: integer
+        minimum: 1024
+        maximum: 1048576
+        default: 131072
+      draws:
+        description: Resampled posterior draws written for the corner plot and the candidates.
+        type: integer
+        minimum: 100
+        default: 4000
+      measurement_seeds:
+        description: >
+          Simulated packings the measured value stands for (the seed-noise term of the
+          likelihood is divided by it): 1 for a real measurement, 3 in twin experiments whose
+          "measurement" is a 3-seed DEM mean.
+        type: integer
+        minimum: 1
+        default: 1
+      scale_slope_std:
+        description: >
+          Standard deviation of the scale-law slope b, whose prior mean is
+          reference.scale_slope: the uncertainty of the scale transfer where no reference run
+          lies nearby (1.5: mean +- 2 std covers the slopes 1.47-4.7 of the scale study).
+        type: number
+        exclusiveMinimum: 0
+        default: 1.5

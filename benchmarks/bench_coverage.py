@@ -1,0 +1,138 @@
+"""Coverage of the reference-scale posterior, measured with twins (issue 19, docs/posterior.md).
+
+A twin is a parameter set drawn from the prior box whose "measurement" is made by the DEM
+itself: the heap test at the reference scale with 3 packing seeds, their mean. The posterior is
+then computed from a finished workflow's run store (its cheap-scale tables and reference
+reruns; the training design does not depend on the truth, so one store serves every twin), and
+each parameter's truth is checked against the posterior's central 50 % and 90 % intervals.
+For comparison the same is done for GrainLearning's mixture as the workflow builds it today: the
+filter's likelihood and mixture (`demcal.calibrate`) applied to the store's runs, one update.
+
+Two steps, the first one costly (3 reference-scale heap runs per truth, through the run cache,
+so an interrupted measurement resumes):
+
+    python benchmarks/bench_coverage.py measure --truths 20 --jobs 2 --out results/twins
+    python benchmarks/bench_coverage.py analyse --store results/limestone --twins results/twins \\
+        --json docs/data/coverage_heap.json
+
+`measure` calls the `demcal heap` command (`--demcal` picks which installation, so the twins
+can be run with the same engine as the store while the source tree changes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pandas as pd
+from scipy.stats import qmc
+
+ROOT = Path(__file__).resolve().parents[1]
+PARAMETERS = ("restitution", "sliding_friction", "rolling_friction", "bond_number")
+OPTIONS = {
+    "restitution": "--restitution",
+    "sliding_friction": "--sliding-friction",
+    "rolling_friction": "--rolling-friction",
+    "bond_number": "--bond-number",
+}
+
+
+def _parse() -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="step", required=True)
+    m = sub.add_parser("measure", help="draw the truths and run their reference-scale heaps")
+    m.add_argument("--material", type=Path, default=ROOT / "config/materials/limestone.yaml")
+    m.add_argument("--truths", type=int, default=20)
+    m.add_argument("--seeds", type=int, nargs="+", default=[9001, 9002, 9003])
+    m.add_argument("--scale", type=float, default=15.0, help="reference size factor")
+    m.add_argument("--draw-seed", type=int, default=19, help="seed of the truths' design")
+    m.add_argument("--jobs", type=int, default=2)
+    m.add_argument("--demcal", default="demcal", help="the demcal command to run")
+    m.add_argument("--out", type=Path, default=ROOT / "results/twins")
+    a = sub.add_parser("analyse", help="posterior per twin and coverage table")
+    a.add_argument("--store", type=Path, required=True, help="results/<material> of a run")
+    a.add_argument("--twins", type=Path, default=ROOT / "results/twins")
+    a.add_argument("--material", type=Path, default=ROOT / "config/materials/limestone.yaml")
+    a.add_argument("--calibration-scale", type=float, default=8.0)
+    a.add_argument("--reference-scale", type=float, default=15.0)
+    a.add_argument("--points", type=int, default=2**16)
+    a.add_argument("--json", type=Path, help="write the per-twin results and the table here")
+    return p.parse_args()
+
+
+def draw_truths(material_path: Path, n: int, seed: int) -> pd.DataFrame:
+    """n truths from a Latin hypercube over the material's prior box (its surrogate ranges)."""
+    from demcal.materials import load_material
+
+    ranges = load_material(material_path).surrogate_ranges
+    lo, hi = ranges.lower_array, ranges.upper_array
+    unit = qmc.LatinHypercube(d=len(PARAMETERS), seed=seed).random(n)
+    return pd.DataFrame(lo + unit * (hi - lo), columns=list(PARAMETERS))
+
+
+def _run(args, truth: dict, seed: int, path: Path) -> dict:
+    if not path.is_file():
+        command = [
+            *args.demcal.split(),
+            "heap",
+            "--material",
+            str(args.material),
+            *[x for p in PARAMETERS for x in (OPTIONS[p], repr(float(truth[p])))],
+            "--seed",
+            str(seed),
+            "--size-factor",
+            str(args.scale),
+            "--cache-dir",
+            str(args.out / "run_cache"),
+            "--out",
+            str(path),
+            "--quiet",
+        ]
+        subprocess.run(["nice", "-n", "19", *command], check=True)
+    return json.loads(path.read_text())
+
+
+def measure(args) -> None:
+    args.out.mkdir(parents=True, exist_ok=True)
+    truths = draw_truths(args.material, args.truths, args.draw_seed)
+    truths.to_csv(args.out / "truths.csv", index_label="truth")
+    jobs = [
+        (i, seed, args.out / "runs" / f"truth_{i}_seed_{seed}.json")
+        for i in range(len(truths))
+        for seed in args.seeds
+    ]
+    (args.out / "runs").mkdir(exist_ok=True)
+    start = time.perf_counter()
+    with ThreadPoolExecutor(args.jobs) as pool:
+        results = list(pool.map(lambda job: _run(args, truths.loc[job[0]], job[1], job[2]), jobs))
+    rows = [
+        {"truth": i, "seed": seed, "status": r["status"], "aor": r["aor"], "wall": r["wall_time"]}
+        for (i, seed, _), r in zip(jobs, results, strict=True)
+    ]
+    table = pd.DataFrame(rows)
+    table.to_csv(args.out / "measurements.csv", index=False)
+    print(
+        table.groupby("truth").agg(aor=("aor", "mean"), ok=("status", lambda s: (s == "ok").sum()))
+    )
+    print(f"{len(jobs)} runs, {time.perf_counter() - start:.0f} s wall")
+
+
+def main() -> int:
+    args = _parse()
+    if args.step == "measure":
+        measure(args)
+    else:
+        from coverage_analysis import analyse  # benchmarks/coverage_analysis.py
+
+        analyse(args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).parent))
+    sys.exit(main())

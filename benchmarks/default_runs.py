@@ -1,0 +1,101 @@
+"""The default run's figures over several master seeds: median and range per figure.
+
+    python benchmarks/default_runs.py CLONE [CLONE ...]
+
+CLONE is a fresh clone in which `snakemake --cores 2 --config seed=N` ran under
+`/usr/bin/time -v ... 2> time_v.txt` (its `results/limestone` is read). Prints one row per run
+and the median [min-max] of each figure: replicate-validated hit rate per method at the
+calibration scale, combinations valid at the reference scale (3 seeds each), reference rounds,
+the posterior's verdicts and the validated family's extent, and wall and CPU time.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import statistics
+import sys
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+PARAMETERS = ("restitution", "sliding_friction", "rolling_friction", "bond_number")
+SYMBOL = {"restitution": "e", "sliding_friction": "mu_s", "rolling_friction": "mu_r",
+          "bond_number": "Bo"}  # fmt: skip
+
+
+def _time(clone: Path) -> tuple[float | None, float | None]:
+    text = (clone / "time_v.txt").read_text() if (clone / "time_v.txt").is_file() else ""
+    wall = re.search(r"Elapsed \(wall clock\) time.*: (?:(\d+):)?(\d+):([\d.]+)", text)
+    user = re.search(r"User time \(seconds\): ([\d.]+)", text)
+    minutes = None
+    if wall:
+        h, m, s = (float(g) if g else 0.0 for g in wall.groups())
+        minutes = 60 * h + m + s / 60
+    return minutes, float(user[1]) if user else None
+
+
+def run_figures(clone: Path) -> dict:
+    store = clone / "results" / "limestone"
+    comparison = pd.read_csv(store / "report" / "comparison.csv")
+    calibrated = yaml.safe_load((store / "calibrated.yaml").read_text())
+    rounds = sorted((store / "reference").glob("round_*.json"))
+    wall, user = _time(clone)
+    figures = {"run": clone.name, "wall_min": wall, "user_cpu_s": user, "rounds": len(rounds)}
+    for method in ("grainlearning", "nn", "rf"):
+        rows = comparison[comparison["method"] == method]
+        valid, tried = int(rows["n_valid"].sum()), int(rows["n_tried"].sum())
+        figures[f"{method}_hits"] = f"{valid}/{tried}"
+        figures[f"{method}_rate"] = valid / tried if tried else None
+    family = calibrated["family"]
+    at_ref = [m for m in family if (m.get("reference_scale") or {}).get("valid")]
+    figures["valid_at_reference"] = len(at_ref)
+    figures["recommended"] = (calibrated.get("recommended") or {}).get("parameters")
+    posterior = store / "posterior" / "posterior.json"
+    if posterior.is_file():
+        doc = json.loads(posterior.read_text())
+        figures["verdicts"] = {p: doc["verdicts"][p]["verdict"] for p in PARAMETERS}
+        figures["intervals90"] = {
+            p: (doc["intervals"][p]["p05"], doc["intervals"][p]["p95"]) for p in PARAMETERS
+        }
+    figures["family_extent"] = {
+        p: (min(m["parameters"][p] for m in at_ref), max(m["parameters"][p] for m in at_ref))
+        for p in PARAMETERS
+    } if at_ref else None  # fmt: skip
+    return figures
+
+
+def _stat(values) -> str:
+    values = [v for v in values if v is not None]
+    if not values:
+        return "-"
+    return f"{statistics.median(values):.3g} [{min(values):.3g}-{max(values):.3g}]"
+
+
+def main(argv: list[str]) -> int:
+    runs = [run_figures(Path(a)) for a in argv]
+    for r in runs:
+        print(json.dumps(r, indent=1, default=str))
+    print(f"\n| figure | median [range] over {len(runs)} master seeds |\n|---|---|")
+    for key in ("grainlearning_rate", "nn_rate", "rf_rate", "valid_at_reference", "rounds",
+                "wall_min", "user_cpu_s"):  # fmt: skip
+        print(f"| {key} | {_stat([r[key] for r in runs])} |")
+    print("\n| run | " + " | ".join(SYMBOL[p] for p in PARAMETERS) + " |")
+    print("|---|" + "---|" * len(PARAMETERS))
+    for r in runs:
+        cells = []
+        for p in PARAMETERS:
+            verdict = (r.get("verdicts") or {}).get(p, "-")
+            lo, hi = (r.get("intervals90") or {}).get(p, (None, None))
+            fam = (r.get("family_extent") or {}).get(p)
+            text = f"{verdict}; 90 % {lo:.3g}-{hi:.3g}" if lo is not None else verdict
+            if fam:
+                text += f"; family {fam[0]:.3g}-{fam[1]:.3g}"
+            cells.append(text)
+        print(f"| {r['run']} | " + " | ".join(cells) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
