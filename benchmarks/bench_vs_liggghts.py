@@ -15,6 +15,11 @@ time of the process minus that of the same input with `run 0` (set-up, reading t
 Prints particle-timesteps per second of both and the ratio demcal / LIGGGHTS.
 
     python benchmarks/bench_vs_liggghts.py [--size-factor 10.5] [--steps 20000] [--liggghts-skin M]
+        [--out results/bench_vs_liggghts.jsonl]
+
+Every row it prints names the CPU (model, LLVM name, main vector extensions; benchmarks/machine.py)
+and, with --out, one JSON line per invocation holds both codes' numbers with the CPU model and its
+full list of vector extensions (/proc/cpuinfo flags: avx2, fma, avx512f, ...).
 
 Needs the `liggghts` executable (Debian: `apt-get install liggghts`). A benchmark, not a test.
 """
@@ -22,6 +27,7 @@ Needs the `liggghts` executable (Debian: `apt-get install liggghts`). A benchmar
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import re
@@ -35,8 +41,10 @@ from pathlib import Path
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from machine import cpu_label, cpu_record  # noqa: E402
 
 import demcal.dem  # noqa: E402
+from demcal import fingerprint  # noqa: E402
 from demcal.dem import Casing, ContactModel, Pedestal, Simulation, Walls  # noqa: E402
 from demcal.heap.geometry import HeapGeometry, insert_particles  # noqa: E402
 from demcal.materials import load_material  # noqa: E402
@@ -65,6 +73,7 @@ def _parse() -> argparse.Namespace:
     p.add_argument("--liggghts", default="liggghts", help="LIGGGHTS executable")
     p.add_argument("--keep", type=Path, help="keep the LIGGGHTS input, data and log here")
     p.add_argument("--skip-liggghts", action="store_true", help="time demcal only")
+    p.add_argument("--out", type=Path, help="append one JSON line (with the CPU) to this file")
     return p.parse_args()
 
 
@@ -270,10 +279,13 @@ def main() -> None:
     args = _parse()
     material, geometry, packing, model, walls, dt = heap_setup(args)
     n = len(packing.radii)
+    cpu = cpu_label()
     print(
         f"machine: {platform.node()} {platform.processor() or platform.machine()}, "
         f"{os.cpu_count()} cpus; load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}"
     )
+    print(f"cpu: {cpu}; vector extensions {' '.join(cpu_record()['cpu_vector_extensions'])}")
+    print(f"demcal numerics: {fingerprint.numerics()}")
     print(
         f"heap: f = {args.size_factor}, seed {args.seed}, N = {n} grains, R = "
         f"{geometry.radius * 1e3:.3f} mm, fill height {packing.height * 1e3:.3f} mm, "
@@ -286,9 +298,21 @@ def main() -> None:
         f"{d['pts_cpu'] / 1e6:6.2f} M per CPU-s ({d['wall']:.2f} s wall, {d['cpu']:.2f} s CPU; "
         f"{d['rebuilds']} list builds, skin {d['skin'] * 1e6:.2f} um, {d['contacts']} contacts "
         f"at the end, centre of mass at z = {d['z_com'] * 1e3:.4f} mm; warm-up "
-        f"{d['jit']:.2f} s not counted; load {d['load']:.2f})"
+        f"{d['jit']:.2f} s not counted; load {d['load']:.2f}); cpu {cpu}"
     )
+    row = {
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "size_factor": args.size_factor,
+        "seed": args.seed,
+        "steps": args.steps,
+        "n": n,
+        **cpu_record(),
+        "numerics": fingerprint.numerics(),
+        "demcal": d,
+        "liggghts": None,
+    }
     if args.skip_liggghts:
+        _write_row(args.out, row)
         return
     skin = (
         args.liggghts_skin if args.liggghts_skin is not None else 0.9 * float(packing.radii.min())
@@ -300,15 +324,27 @@ def main() -> None:
         f"{lg['pts_cpu'] / 1e6:6.2f} M per CPU-s ({lg['wall']:.2f} s loop, {lg['cpu']:.2f} s CPU; "
         f"{lg['rebuilds']} list builds, skin {lg['skin'] * 1e6:.2f} um, {lg['atoms_end']} atoms "
         f"and centre of mass at z = {lg['z_com'] * 1e3:.4f} mm at the end; {parts}; "
-        f"load {lg['load']:.2f})"
+        f"load {lg['load']:.2f}); cpu {cpu}"
     )
     if lg["n"] != n or lg["atoms_end"] not in (-1, n):
         print(f"WARNING: LIGGGHTS ran {lg['n']} atoms, ended with {lg['atoms_end']} (demcal {n})")
     print(
         f"ratio demcal / LIGGGHTS: {d['pts_wall'] / lg['pts_wall']:.2f} (wall), "
         f"{d['pts_cpu'] / lg['pts_cpu']:.2f} (CPU); load average now "
-        f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}; {time.strftime('%Y-%m-%d %H:%M:%S')}"
+        f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}; {time.strftime('%Y-%m-%d %H:%M:%S')}; "
+        f"cpu {cpu}"
     )
+    row["liggghts"] = {k: v for k, v in lg.items() if k != "log"}
+    _write_row(args.out, row)
+
+
+def _write_row(out: Path | None, row: dict) -> None:
+    """Append `row` as one JSON line to `out` (if given)."""
+    if out is None:
+        return
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with out.open("a", encoding="utf-8") as f:
+        f.write(json.dumps(row, default=str) + "\n")
 
 
 if __name__ == "__main__":
