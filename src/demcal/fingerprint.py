@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import platform
 from importlib.metadata import version
 from pathlib import Path
 
@@ -89,8 +90,12 @@ def codegen_target() -> str:
 @functools.cache
 def numerics() -> dict:
     """Everything besides demcal's own source that decides a run's bits: the code-generation
-    target and the versions of the compiler stack and of numpy / scipy."""
+    target and the versions of the compiler stack, numpy / scipy, the C library and Python."""
+    libc, libc_version = platform.libc_ver()
     return {
         "target": codegen_target(),
         **{name: version(name) for name in ("numba", "llvmlite", "numpy", "scipy")},
+        # the measures' and the PSD's exp/log/atan come from the C library (`math`)
+        "libc": f"{libc} {libc_version}".strip(),
+        "python": platform.python_version(),
     }

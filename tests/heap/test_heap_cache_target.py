@@ -65,7 +65,7 @@ def test_key_changes_with_the_numerics(monkeypatch, change, protocol) -> None:
 def test_key_uses_the_numerics_of_this_process() -> None:
     # no monkeypatching: what the key is built from is what the results record
     numerics = fingerprint.numerics()
-    assert set(numerics) == {"target", "numba", "llvmlite", "numpy", "scipy"}
+    assert set(numerics) == {"target", "numba", "llvmlite", "numpy", "scipy", "libc", "python"}
     assert numerics["target"] == fingerprint.codegen_target()
 
 

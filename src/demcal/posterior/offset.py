@@ -8,7 +8,8 @@ Prior mean: the scale law tan(AoR_f) = a + b / f. Given the cheap-scale AoR g_ca
 b is uncertain (the scale study measured 1.47-4.73 for five parameter sets, docs/heap_test.md):
 prior b ~ N(b_mean, b_std^2), defaults 3.1 and 0.8, the middle of that range and about half its
 spread. The workflow passes its own instead: the config's reference.scale_slope as b_mean and
-posterior.scale_slope_std as b_std (docs/posterior.md). Its std becomes the offset's prior std by linearisation,
+posterior.scale_slope_std as b_std (docs/posterior.md). Its std becomes the offset's prior std
+by linearisation,
 
     s_prior(theta) = |d offset / d b| b_std = D / (1 + (tan g_cal - b_mean D)^2) b_std (rad->deg).
 
