@@ -174,7 +174,11 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
         )
     lines += [
         "",
-        "## Posterior of the last iteration",
+        "## The filter's ensemble after the last iteration",
+        "",
+        "Weighted mean and coefficient of variation of the filter's samples at the calibration "
+        "scale: an optimiser's last samples, not a posterior (the reference-scale posterior is "
+        "in calibrated.yaml, docs/posterior.md).",
         "",
         "| parameter | mean | CoV |",
         "|---|---|---|",

@@ -127,9 +127,11 @@ def posterior(state: dict, table: pd.DataFrame, ranges: ParameterRanges, title: 
         ax.hist(values, bins=edges, weights=weights, color="steelblue", edgecolor="white")
         ax.axvline(state["posterior"]["mean"][name], color="crimson", ls="--", label="mean")
         ax.set_xlabel(f"{_LABELS[name]}  (range [{lo:g}, {hi:g}])")
-        ax.set_ylabel("posterior weight")
+        ax.set_ylabel("filter weight")
     axes.flat[0].legend(fontsize=8)
-    fig.suptitle(f"{title}: marginal posterior, iteration {state['iteration']}")
+    fig.suptitle(
+        f"{title}: the filter's weighted ensemble (not a posterior), iteration {state['iteration']}"
+    )
     return _png(fig)
 
 
