@@ -10,6 +10,13 @@ nets' 'log' feature map (`demcal.surrogate.nn.input_features`), so that the smal
 Bond numbers, where the AoR changes fastest, are spread out as they are for the nets. y is
 normalised (scikit-learn's `normalize_y`); `seed_noise` is s in degrees.
 
+The GP models the residuals of a least-squares trend in those features (`TREND`, the
+surrogates' `demcal.surrogate.trend`): the runs of a calibration cluster at the target, so a
+constant prior mean would be the target itself, and every unexplored corner of the box would
+then look like a solution with a large std. With the trend, far from the runs the emulator
+reverts to the trend's slope (the AoR rises with mu_s, mu_r and Bo) and the residual GP's
+amplitude, not to "about the target".
+
 `predict` returns the *latent* predictive std: the uncertainty of the mean response that the
 runs leave, without the seed noise. The likelihood adds the seed noise of the scale the
 measurement is for as a separate term, so counting it here too would count it twice.
@@ -25,12 +32,15 @@ from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 from threadpoolctl import threadpool_limits
 
 from demcal.surrogate.nn import input_features
+from demcal.surrogate.trend import fit_trend, trend_value
 
 #: Bounds of the fitted hyper-parameters, in normalised-y units and in feature (unit box) units.
 #: A length scale up to 100 box widths lets an inert parameter be recognised as flat.
 AMPLITUDE_BOUNDS = (1e-2, 1e2)
 LENGTH_BOUNDS = (0.03, 100.0)
 NOISE_BOUNDS = (1e-6, 1.0)
+#: Prior mean of the GP: a least-squares trend in the features ('linear': 5 terms).
+TREND = "linear"
 #: Points per predict call: sklearn's predictive std builds an (n_train, n) matrix.
 CHUNK = 8192
 
@@ -45,12 +55,22 @@ def features(theta: np.ndarray, lo: np.ndarray, hi: np.ndarray, inputs: str = "l
 class ResponseGP:
     """GP emulator of one observable on the prior box [lo, hi] (arrays of 4)."""
 
-    def __init__(self, lo, hi, inputs: str = "log", n_restarts: int = 1, random_state: int = 0):
+    def __init__(
+        self,
+        lo,
+        hi,
+        inputs: str = "log",
+        n_restarts: int = 1,
+        random_state: int = 0,
+        trend: str = TREND,
+    ):
         self.lo = np.asarray(lo, dtype=float)
         self.hi = np.asarray(hi, dtype=float)
         self.inputs = inputs
         self.n_restarts = n_restarts
         self.random_state = random_state
+        self.trend = trend
+        self.coef: np.ndarray | None = None
         self.gp: GaussianProcessRegressor | None = None
 
     def _kernel(self):
@@ -62,6 +82,8 @@ class ResponseGP:
     def fit(self, theta, y, kernel=None) -> ResponseGP:
         """Fit on runs (n, 4) -> y (n,). With `kernel` (a fitted `kernel_`), keep it fixed."""
         x = features(theta, self.lo, self.hi, self.inputs)
+        y = np.asarray(y, dtype=float)
+        self.coef = fit_trend(x, y, self.trend)
         gp = GaussianProcessRegressor(
             self._kernel() if kernel is None else kernel,
             normalize_y=True,
@@ -73,7 +95,7 @@ class ResponseGP:
         with threadpool_limits(1), warnings.catch_warnings():
             # a length scale at its upper bound is the expected answer for an inert parameter
             warnings.filterwarnings("ignore", "The optimal value found for dimension")
-            self.gp = gp.fit(x, np.asarray(y, dtype=float))
+            self.gp = gp.fit(x, y - trend_value(x, self.trend, self.coef))
         return self
 
     @property
@@ -94,6 +116,7 @@ class ResponseGP:
         k = self.gp.kernel_
         return {
             "kernel": "C * Matern(nu=2.5, ARD) + White, on unit-box 'log' features, y normalised",
+            "trend": self.trend,
             "amplitude": float(np.sqrt(k.k1.k1.constant_value) * self._scale),
             "length_scales": np.atleast_1d(k.k1.k2.length_scale).astype(float).tolist(),
             "seed_noise": self.seed_noise,
@@ -109,7 +132,7 @@ class ResponseGP:
         with threadpool_limits(1):
             for start in range(0, len(x), CHUNK):
                 m, s = self.gp.predict(x[start : start + CHUNK], return_std=True)
-                means.append(m)
+                means.append(m + trend_value(x[start : start + CHUNK], self.trend, self.coef))
                 stds.append(np.sqrt(np.maximum(s**2 - noise, 0.0)))
         return np.concatenate(means), np.concatenate(stds)
 
@@ -125,7 +148,9 @@ class ResponseGP:
         if len(labels) < 5:
             return {"mae": None, "held_out_combinations": 0, "held_out_rows": 0}
         out = np.isin(groups, rng.choice(labels, n_out, replace=False))
-        check = ResponseGP(self.lo, self.hi, self.inputs, random_state=self.random_state)
+        check = ResponseGP(
+            self.lo, self.hi, self.inputs, random_state=self.random_state, trend=self.trend
+        )
         check.fit(theta[~out], y[~out], kernel=self.gp.kernel_)
         mean, _ = check.predict(theta[out])
         return {
