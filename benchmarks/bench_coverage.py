@@ -53,6 +53,10 @@ def _parse() -> argparse.Namespace:
     m.add_argument("--draw-seed", type=int, default=19, help="seed of the truths' design")
     m.add_argument("--jobs", type=int, default=2)
     m.add_argument("--demcal", default="demcal", help="the demcal command to run")
+    m.add_argument("--nice", type=int, default=0, help="niceness of the heap runs")
+    m.add_argument(
+        "--max-wall-time", type=float, default=7200.0, help="per run (s): a niced run is slow"
+    )
     m.add_argument("--out", type=Path, default=ROOT / "results/twins")
     a = sub.add_parser("analyse", help="posterior per twin and coverage table")
     a.add_argument("--store", type=Path, required=True, help="results/<material> of a run")
@@ -61,6 +65,7 @@ def _parse() -> argparse.Namespace:
     a.add_argument("--calibration-scale", type=float, default=8.0)
     a.add_argument("--reference-scale", type=float, default=15.0)
     a.add_argument("--points", type=int, default=2**16)
+    a.add_argument("--seeds", type=int, default=3, help="measurement runs a twin needs")
     a.add_argument("--json", type=Path, help="write the per-twin results and the table here")
     return p.parse_args()
 
@@ -87,13 +92,15 @@ def _run(args, truth: dict, seed: int, path: Path) -> dict:
             str(seed),
             "--size-factor",
             str(args.scale),
+            "--max-wall-time",
+            str(args.max_wall_time),
             "--cache-dir",
             str(args.out / "run_cache"),
             "--out",
             str(path),
             "--quiet",
         ]
-        subprocess.run(["nice", "-n", "19", *command], check=True)
+        subprocess.run(["nice", "-n", str(args.nice), *command], check=True)
     return json.loads(path.read_text())
 
 

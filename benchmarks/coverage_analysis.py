@@ -47,6 +47,16 @@ def _inside(truth: np.ndarray, quantiles: dict) -> dict:
     }
 
 
+def _measurements(twins: Path) -> pd.DataFrame:
+    """One row per finished measurement run (truth, seed, status, aor), read from its file."""
+    rows = []
+    for path in sorted((twins / "runs").glob("truth_*_seed_*.json")):
+        _, truth, _, seed = path.stem.split("_")
+        result = json.loads(path.read_text())
+        rows.append((int(truth), int(seed), result["status"], result["aor"]))
+    return pd.DataFrame(rows, columns=["truth", "seed", "status", "aor"])
+
+
 def _gl_quantiles(runs: pd.DataFrame, material, target: float, seed: int) -> dict:
     ok = runs["status"] == "ok"
     theta = runs[list(PARAMETERS)].to_numpy(float)
@@ -64,7 +74,7 @@ def analyse(args) -> None:
     material = load_material(args.material)
     calibration, reference = store_tables(args.store)
     truths = pd.read_csv(args.twins / "truths.csv", index_col="truth")
-    measured = pd.read_csv(args.twins / "measurements.csv")
+    measured = _measurements(args.twins)
     settings = {
         **schemas.defaults("posterior"),
         "points": args.points,
@@ -78,6 +88,8 @@ def analyse(args) -> None:
     rows = []
     for i, truth in truths.iterrows():
         runs = measured[measured["truth"] == i]
+        if len(runs) < args.seeds:
+            continue  # not measured (yet): left out of the table and counted as such
         if not (runs["status"] == "ok").all():
             rows.append({"truth": int(i), "skipped": "a measurement run failed"})
             continue
@@ -123,7 +135,13 @@ def analyse(args) -> None:
         }
         for method in ("posterior", "grainlearning")
     }
-    summary = {"twins": len(used), "skipped": len(rows) - len(used), "coverage": table}
+    summary = {
+        "twins": len(used),
+        "skipped": len(rows) - len(used),
+        "not_measured": len(truths) - len(rows),
+        "store": str(args.store),
+        "coverage": table,
+    }
     print(json.dumps(summary, indent=1))
     _markdown(summary)
     if args.json:
@@ -138,4 +156,7 @@ def _markdown(summary: dict) -> None:
         for level, shares in levels.items():
             cells = " | ".join(f"{shares[p]:.0%}" for p in PARAMETERS)
             print(f"| {method} | {level} % | {cells} |")
-    print(f"\n{summary['twins']} twins ({summary['skipped']} skipped: a measurement run failed)")
+    print(
+        f"\n{summary['twins']} twins ({summary['skipped']} skipped: a measurement run failed; "
+        f"{summary['not_measured']} not measured yet)"
+    )

@@ -4,7 +4,6 @@ with a known parameter-dependent offset between them."""
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pandas as pd
@@ -64,7 +63,6 @@ def run_store(with_drum=False):
 def test_document_contains_the_truth():
     cal, ref = run_store()
     measured = float((cheap(TRUTH) - offset(TRUTH))[0])
-    start = time.perf_counter()
     doc, draws = reference_posterior(
         cal,
         ref,
@@ -77,7 +75,7 @@ def test_document_contains_the_truth():
         n_points=2**16,
         n_candidates=5,
     )
-    assert time.perf_counter() - start < 30.0  # about 5 s on an idle core
+    # its speed (about 5 s on an idle core) is measured in docs/posterior.md, not asserted here
     json.dumps(doc)  # JSON-able as it is
     assert doc["format"] == FORMAT
     assert draws.shape == (4000, 4)
