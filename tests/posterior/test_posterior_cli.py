@@ -75,3 +75,18 @@ def test_bad_setting_is_one_clear_error_and_writes_nothing(tmp_path, capsys, opt
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and key in err[0] and "allowed" in err[0]
     assert not (tmp_path / "p.json").exists() and not (tmp_path / "d.csv").exists()
+
+
+def test_too_few_runs_is_a_recorded_outcome_the_report_names(tmp_path):
+    from demcal.report.calibrated import calibrated_document
+
+    cal, ref = _tables(tmp_path)
+    pd.read_csv(cal).head(6).to_csv(cal, index=False)  # 6 runs: too few for an emulator
+    assert main(_args(tmp_path, cal, ref)) == 0
+    doc = json.loads((tmp_path / "p.json").read_text())
+    assert doc["status"] == "not computed" and "only 6 ok runs" in doc["reason"]
+    assert (tmp_path / "d.csv").read_text().strip() == ",".join(PARAMETERS)
+    calibrated = calibrated_document(load_material(LIMESTONE), [], [], [], [], posterior=doc)
+    assert calibrated["posterior"] is None
+    assert calibrated["identification"]["parameters"] == {}
+    assert "only 6 ok runs" in calibrated["identification"]["statement"]

@@ -24,6 +24,7 @@ def cmd_posterior(args) -> int:
 
     from demcal.materials import load_material
     from demcal.parameters import PARAMETERS
+    from demcal.posterior.stage import FORMAT, NOT_COMPUTED, NotEnoughRuns
     from demcal.posterior.store import material_posterior
 
     given = {k: getattr(args, k) for k in OPTIONS if getattr(args, k) is not None}
@@ -34,20 +35,28 @@ def cmd_posterior(args) -> int:
     heap = {"size_factor": args.calibration_scale, "reference_scale": args.reference_scale}
     schemas.check_section("heap", heap, "command line", {"size_factor": "--calibration-scale"}.get)
     material = load_material(args.material)
-    document, draws = material_posterior(
-        material,
-        args.tables,
-        args.reference_tables,
-        {
-            **settings,
-            "b_std": settings["scale_slope_std"],
-            "scale_slope": slope,
-            "calibration_scale": args.calibration_scale,
-            "reference_scale": args.reference_scale,
-        },
-        observables=args.observables or ("heap_aor",),
-        seed=args.seed,
-    )
+    try:
+        document, draws = material_posterior(
+            material,
+            args.tables,
+            args.reference_tables,
+            {
+                **settings,
+                "b_std": settings["scale_slope_std"],
+                "scale_slope": slope,
+                "calibration_scale": args.calibration_scale,
+                "reference_scale": args.reference_scale,
+            },
+            observables=args.observables or ("heap_aor",),
+            seed=args.seed,
+        )
+    except NotEnoughRuns as exc:  # a recorded outcome: the reports say why there is none
+        reason = str(exc)
+        document = {"format": FORMAT, "material": material.name, "status": NOT_COMPUTED}
+        write_text_atomic(args.out, json.dumps({**document, "reason": reason}, indent=1) + "\n")
+        write_text_atomic(args.out_draws, ",".join(PARAMETERS) + "\n")
+        print(f"posterior not computed: {reason}")
+        return 0
     write_text_atomic(args.out, json.dumps(document, indent=1) + "\n")
     write_text_atomic(
         args.out_draws, pd.DataFrame(draws, columns=list(PARAMETERS)).to_csv(index=False)

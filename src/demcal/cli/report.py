@@ -116,6 +116,7 @@ def cmd_calibrated(args) -> int:
         read_reference,
         read_validation,
     )
+    from demcal.report.posterior import not_computed
 
     if args.draws < 100:
         raise ConfigError(CLI, "--draws", args.draws, "an integer >= 100")
@@ -157,8 +158,9 @@ def cmd_calibrated(args) -> int:
         _existing([args.posterior], "--posterior")
         _existing([args.posterior_draws], "--posterior-draws")
         posterior = read_posterior(args.posterior)
-        post_draws = read_posterior_draws(args.posterior_draws)
-        _check_posterior(posterior, args.posterior, material, refs)
+        if not_computed(posterior) is None:
+            post_draws = read_posterior_draws(args.posterior_draws)
+            _check_posterior(posterior, args.posterior, material, refs)
     doc = calibrated_document(
         material, states, draws, vals, refs, args.seed, summaries, posterior, post_draws
     )

@@ -39,6 +39,16 @@ from demcal.posterior.sensitivity import N_BASE, sobol_indices
 from demcal.posterior.verdicts import RULE, ridges, statement, verdicts
 
 FORMAT = "demcal-posterior/1"
+#: ok runs an emulator needs; with fewer the posterior is not computed (`NotEnoughRuns`)
+MIN_RUNS = 10
+#: `status` of the document written instead when the runs are too few
+NOT_COMPUTED = "not computed"
+
+
+class NotEnoughRuns(ValueError):
+    """Too few ok runs for an emulator: a recorded outcome of the stage, not a defect."""
+
+
 #: measurements.<observable>.uncertainty when none is given (deg): the material schema's default
 DEFAULT_UNCERTAINTY = Measurement(PRIMARY, 0.0).uncertainty
 #: interval ends of two scrambles may differ by this fraction of the box and still count
@@ -128,8 +138,10 @@ def _ok(runs: pd.DataFrame, observable: str) -> pd.DataFrame:
 
 
 def _emulator(runs: pd.DataFrame, column: str, lo, hi, seed: int) -> tuple[ResponseGP, dict]:
-    if len(runs) < 10:
-        raise ValueError(f"only {len(runs)} ok runs with a finite {column}; the emulator needs 10")
+    if len(runs) < MIN_RUNS:
+        raise NotEnoughRuns(
+            f"only {len(runs)} ok runs with a finite {column}; the emulator needs {MIN_RUNS}"
+        )
     theta, y = runs[list(PARAMETERS)].to_numpy(), runs[column].to_numpy()
     gp = ResponseGP(lo, hi, random_state=seed).fit(theta, y)
     check = gp.holdout_mae(theta, y, combination_keys(runs).to_numpy(), seed=seed)

@@ -51,7 +51,7 @@ import yaml
 from demcal.parameters import PARAMETERS
 from demcal.report.family import family, has_drum, r2, sig
 from demcal.report.inputs import state_drum_target
-from demcal.report.posterior import FILTER_NOTE, identification, posterior_summary
+from demcal.report.posterior import FILTER_NOTE, identification, not_computed, posterior_summary
 from demcal.report.recommendation import (
     RULE,
     RULE_DRUM,
@@ -150,6 +150,10 @@ def calibrated_document(
     # fraction of
     box = (material.surrogate_ranges.lower_array, material.surrogate_ranges.upper_array)
     ensemble = intervals(states, draws, f_cal, seed)
+    # a stage that had too few runs wrote why instead of a posterior: no posterior, its reason
+    absent = not_computed(posterior)
+    if absent is not None:
+        posterior = posterior_draws = None
     n_draws = None if posterior_draws is None else len(posterior_draws)
     for entry in ensemble:
         entry["dem_runs"] = (summaries or {}).get(entry["study"], {}).get("dem_runs")
@@ -180,7 +184,7 @@ def calibrated_document(
         "closest": [] if chosen else closest(members),
         "family": members,
         "posterior": None if posterior is None else posterior_summary(posterior, n_draws),
-        "identification": identification(posterior, members, box),
+        "identification": identification(posterior, members, box, absent),
         "filter_ensemble": {"note": FILTER_NOTE, "studies": ensemble},
     }
 

@@ -29,6 +29,7 @@ from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS
 from demcal.posterior import FORMAT as POSTERIOR_FORMAT
 from demcal.posterior.candidates import extent
+from demcal.posterior.stage import NOT_COMPUTED
 from demcal.posterior.verdicts import RULE, verdicts
 from demcal.report.family import sig
 
@@ -56,8 +57,18 @@ POSTERIOR_KEYS = (
 )
 
 
+def not_computed(doc: dict | None) -> str | None:
+    """Why the posterior stage wrote no posterior (too few runs), or None."""
+    if doc is not None and doc.get("status") == NOT_COMPUTED:
+        return str(doc.get("reason", ""))
+    return None
+
+
 def check_posterior(doc: dict, path) -> dict:
-    """A `demcal-posterior/1` document with the keys the report reads (ConfigError if not)."""
+    """A `demcal-posterior/1` document with the keys the report reads (ConfigError if not);
+    a document of a stage that could not compute one (`not_computed`) passes as it is."""
+    if not_computed(doc) is not None and doc.get("format") == POSTERIOR_FORMAT:
+        return doc
     missing = [k for k in POSTERIOR_KEYS if k not in doc]
     if missing:
         raise ConfigError(path, missing[0], None, "present in a reference-scale posterior")
@@ -156,9 +167,12 @@ def _rounded_extent(points, box) -> dict:
     }
 
 
-def identification(doc: dict | None, members: Sequence[dict], box) -> dict:
+def identification(
+    doc: dict | None, members: Sequence[dict], box, absent: str | None = None
+) -> dict:
     """The identification block (module docstring); `box` = (lo, hi) for the family's extent
-    when there is no posterior (with one, the posterior's own box)."""
+    when there is no posterior (with one, the posterior's own box); `absent`: why the stage
+    could not compute one."""
     if doc is not None:
         box = _box(doc)
     points, basis = _family_points(members)
@@ -171,7 +185,10 @@ def identification(doc: dict | None, members: Sequence[dict], box) -> dict:
             "rule": RULE,
             "parameters": {},
             "ridge_pairs": [],
-            "statement": NO_POSTERIOR,
+            "statement": NO_POSTERIOR
+            if absent is None
+            else f"No reference-scale posterior could be computed ({absent}), so nothing is said "
+            "about which parameters the measurement identifies.",
             **family,
             "posterior_extent": None,
         }
