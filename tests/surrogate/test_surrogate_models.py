@@ -130,12 +130,18 @@ def test_log_inputs_fit_a_response_that_is_steep_near_zero_better():
 
     x = np.random.default_rng(5).random((80, 4))
     data = _dataset(x, steep(x))
+    # judged on a dense grid, not on the 12 test rows of 80 (whose MAE swaps the order between
+    # training seeds), and for two training seeds
+    grid = np.random.default_rng(6).random((4000, 4))
     settings = {"search_size": 3, "ensemble_size": 2, "epochs": 200}
-    mae = {
-        inputs: search_nn(data, _nn(**settings, inputs=inputs), seed=1)[1]["test_mae"]
-        for inputs in ("linear", "log")
-    }
-    assert mae["log"] < 0.75 * mae["linear"]  # measured 0.11 against 0.20 deg
+    mae = {"linear": [], "log": []}
+    for seed in (1, 2):
+        for inputs in mae:
+            model, _ = search_nn(data, _nn(**settings, inputs=inputs), seed=seed)
+            mae[inputs].append(float(np.mean(np.abs(model.predict(grid) - steep(grid)))))
+    assert all(lg < li for lg, li in zip(mae["log"], mae["linear"], strict=True)), mae
+    # measured (2026-12-20): log 0.275, 0.127 against linear 0.291, 0.275 deg
+    assert np.mean(mae["log"]) < 0.8 * np.mean(mae["linear"]), mae
 
 
 def test_members_far_worse_than_the_best_are_left_out():
