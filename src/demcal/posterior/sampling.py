@@ -20,9 +20,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import stats
 from scipy.special import logsumexp
 from scipy.stats import qmc
+
+from demcal.calibrate.state import weighted_quantiles as state_quantiles
 
 QUANTILES = (0.05, 0.25, 0.50, 0.75, 0.95)
 #: interval ends compared between the two scrambles
@@ -59,14 +60,8 @@ def ess(weights: np.ndarray) -> float:
 
 
 def weighted_quantiles(points: np.ndarray, weights: np.ndarray, q=QUANTILES) -> np.ndarray:
-    """(len(q), d) weighted quantiles per column (inverse of the weighted empirical CDF)."""
-    q = np.asarray(q, dtype=float)
-    return np.column_stack(
-        [
-            stats.quantile(points[:, j], q, weights=weights, method="inverted_cdf")
-            for j in range(points.shape[1])
-        ]
-    )
+    """(len(q), d) weighted quantiles per column: the filter's own (`calibrate.state`)."""
+    return state_quantiles(points, weights, q)
 
 
 def weighted_correlation(points: np.ndarray, weights: np.ndarray) -> np.ndarray:
