@@ -53,7 +53,8 @@ def _args(tmp_path, cal, ref, *extra):
 
 def test_writes_the_document_and_the_draws(tmp_path, capsys):
     cal, ref = _tables(tmp_path)
-    assert main(_args(tmp_path, cal, ref)) == 0
+    # the toy's 3 deg offset at ~36 deg is the scale law's with b = 1.3
+    assert main(_args(tmp_path, cal, ref, "--scale-slope", "1.3")) == 0
     doc = json.loads((tmp_path / "p.json").read_text())
     assert doc["material"] == "limestone" and doc["scales"]["reference"] == 15.0
     assert doc["error_model"]["offset"]["reference_combinations"] == 3

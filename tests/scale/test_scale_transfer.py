@@ -12,10 +12,12 @@ import pandas as pd
 import pytest
 
 from demcal.calibrate.tables import write_table
+from demcal.errors import DemcalError
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
 from demcal.scale import choose_combinations, plan_round, prior_calibration_target
 from demcal.scale.stages import judge_round
+from demcal.scale.transfer import chance_valid
 from demcal.validation import validation_samples, validation_table
 
 MATERIAL = load_material("config/materials/limestone.yaml")  # measured AoR 33 deg
@@ -51,8 +53,8 @@ def _table(samples: pd.DataFrame, aor: np.ndarray) -> pd.DataFrame:
 
 
 def _cheap_pool(tmp_path, rng) -> list:
-    """Validation summaries of 400 cheap-scale candidates (2 toy replicates each)."""
-    theta = MATERIAL.surrogate_ranges.from_unit(rng.uniform(0, 1, (400, 4)))
+    """Validation summaries of 200 cheap-scale candidates (2 toy replicates each)."""
+    theta = MATERIAL.surrogate_ranges.from_unit(rng.uniform(0, 1, (200, 4)))
     candidates = pd.DataFrame(theta, columns=list(PARAMETERS))
     candidates.insert(0, "candidate", np.arange(len(candidates)))
     samples = validation_samples(candidates, 2, packing_seed=1)
@@ -70,18 +72,19 @@ SETTINGS = {
     "reference_scale": 15,
     # deliberately too small a prior slope: the prior correction is ~2.3 deg, the truth 4-6
     "scale_slope": 0.8,
+    "scale_slope_std": 1.5,
     "combinations": 4,
     "replicates": 3,
     "required": 3,
     "tolerance": 1.0,
-    "selection_tolerance": 0.5,
     "min_distance": 0.05,
 }
 
 
 def _run_round(tmp_path, rng, pool, j: int) -> dict:
     previous = [tmp_path / f"round_{i}.json" for i in range(j)]
-    candidates, samples = plan_round(MATERIAL, pool, [], previous, j, SETTINGS, packing_seed=50)
+    tables = [tmp_path / "cheap.csv"]
+    candidates, samples = plan_round(MATERIAL, pool, tables, previous, j, SETTINGS, packing_seed=50)
     assert len(candidates) == SETTINGS["combinations"]
     assert len(samples) == SETTINGS["combinations"] * SETTINGS["replicates"]
     candidates.to_csv(tmp_path / f"candidates_{j}.csv", index=False)
@@ -121,9 +124,11 @@ def test_space_mapping_recovers_combinations_valid_at_the_reference_scale(tmp_pa
     measured = [c["offset"] for c in first["combinations"]]
     assert 3.0 <= min(measured) and max(measured) <= 7.0 + 3 * NOISE
     second = _run_round(tmp_path, rng, pool, 1)
-    assert second["correction"]["method"] == "space mapping (local offsets)"
-    low, high = second["correction"]["range_deg"]
-    assert min(measured) - 1e-9 <= low <= high <= max(measured) + 1e-9
+    assert second["correction"]["method"] == "multi-fidelity model (4 measured offsets)"
+    # the offset model learnt the parameter-dependent offset where round 1 chose
+    chosen = pd.read_csv(tmp_path / "candidates_1.csv")
+    truth = offset(chosen[list(PARAMETERS)].to_numpy())
+    assert np.all(np.abs(chosen["expected_offset"] - truth) < 1.0)
     assert second["converged"] and second["valid_so_far"] >= 3
     # what the stage calls valid is valid in truth (known offset), and never re-tried
     valid = [c for c in first["combinations"] + second["combinations"] if c["valid"]]
@@ -131,25 +136,28 @@ def test_space_mapping_recovers_combinations_valid_at_the_reference_scale(tmp_pa
     assert np.all(np.abs(truth - 33.0) < 1.0 + 3 * NOISE / np.sqrt(3))
     tried = {tuple(c[p] for p in PARAMETERS) for c in first["combinations"]}
     assert not tried & {tuple(c[p] for p in PARAMETERS) for c in second["combinations"]}
-    assert first["dem_runs"] == {"calibration_scale": 800, "reference_scale": 12}
+    assert first["dem_runs"] == {"calibration_scale": 400, "reference_scale": 12}
     assert second["dem_runs"] == {"calibration_scale": 0, "reference_scale": 12}
 
 
-def test_single_runs_fill_up_only_when_replicated_ones_are_too_few():
+def test_the_most_likely_distinct_untried_combinations_are_chosen():
     ranges = MATERIAL.surrogate_ranges
-    theta = ranges.from_unit(np.array([[0.1] * 4, [0.5] * 4, [0.9] * 4, [0.3] * 4, [0.7] * 4]))
-    pool = pd.DataFrame(theta, columns=list(PARAMETERS))
-    pool["calibration_aor_mean"] = [36.0, 36.2, 45.0, 36.1, 36.05]
-    pool["calibration_aor_std"] = None
-    pool["calibration_replicates"] = [2, 2, 2, 1, 1]
-    pool["source"] = ["a", "b", "c", "d", "e"]
-    near = choose_combinations(pool, 3.0, 33.0, 2, 0.5, ranges, 0.05)
-    assert list(near["source"]) == ["a", "b"]  # replicated ones suffice
-    more = choose_combinations(pool, 3.0, 33.0, 4, 0.5, ranges, 0.05)
-    # the replicated one far off the target is not taken while single runs lie near it
-    assert sorted(more["source"]) == ["a", "b", "d", "e"]
-    tried = choose_combinations(pool, 3.0, 33.0, 2, 0.5, ranges, 0.05, exclude=pool.iloc[:1])
-    assert "a" not in set(tried["source"])
+    unit = np.array([[0.1] * 4, [0.5] * 4, [0.51] * 4, [0.3] * 4, [0.7] * 4])
+    pool = pd.DataFrame(ranges.from_unit(unit), columns=list(PARAMETERS))
+    pool["source"] = ["a", "b", "b-copy", "d", "e"]
+    p_valid = np.array([0.2, 0.9, 0.85, 0.5, np.nan])
+    best = choose_combinations(pool, p_valid, 2, ranges, 0.05)
+    assert list(best["source"]) == ["b", "d"]  # b-copy lies within min_distance of b
+    tried = choose_combinations(pool, p_valid, 2, ranges, 0.05, exclude=pool.iloc[[1]])
+    assert list(tried["source"]) == ["d", "a"]  # b and its copy were run already
+    with pytest.raises(DemcalError, match="only 3 distinct"):
+        choose_combinations(pool, p_valid, 4, ranges, 0.05)  # e has no prediction
+
+
+def test_chance_valid_is_the_normal_probability_of_the_tolerance_band():
+    assert chance_valid(33.0, 0.5**2, 33.0, 1.0) == pytest.approx(0.9545, abs=1e-4)
+    assert chance_valid(34.0, 1e-12, 33.0, 1.0) == pytest.approx(0.5)
+    assert chance_valid(36.0, 0.5**2, 33.0, 1.0) < 1e-4
 
 
 # ---- two tests: heap + drum ---------------------------------------------------------------
@@ -181,7 +189,10 @@ def test_two_test_rounds_hold_on_both_tests(tmp_path):
     used, the chosen combinations meet the drum target at their (only) scale, and a combination
     holds only when its drum reruns meet it too."""
     rng = np.random.default_rng(12)
-    theta = DRUM_MATERIAL.surrogate_ranges.from_unit(rng.uniform(0, 1, (1500, 4)))
+    theta = DRUM_MATERIAL.surrogate_ranges.from_unit(rng.uniform(0, 1, (20000, 4)))
+    # a calibration's pool: 250 combinations near both targets (within 4 deg), not all of them
+    near = (np.abs(reference_aor(theta) - 33.0) < 4.0) & (np.abs(drum_aor(theta) - 38.5) < 4.0)
+    theta = theta[near][:250]
     candidates = pd.DataFrame(theta, columns=list(PARAMETERS))
     candidates.insert(0, "candidate", np.arange(len(candidates)))
     samples = validation_samples(candidates, 2, packing_seed=1)
@@ -190,17 +201,18 @@ def test_two_test_rounds_hold_on_both_tests(tmp_path):
     write_table(tmp_path / "cheap.csv", table)
     _, summary = validation_table(candidates, table, 36.0, 1.0, method="nn", drum_target=38.5)
     (tmp_path / "pool.json").write_text(json.dumps(summary | {"study": "surrogate", "round": 0}))
-    pool = [tmp_path / "pool.json"]
+    pool, tables = [tmp_path / "pool.json"], [tmp_path / "cheap.csv"]
     settings = SETTINGS | {"combinations": 3, "required": 2}
     rounds = []
     for j in range(2):
         previous = [tmp_path / f"round_{i}.json" for i in range(j)]
         chosen, samples = plan_round(
-            DRUM_MATERIAL, pool, [], previous, j, settings, packing_seed=50, observables=TWO
+            DRUM_MATERIAL, pool, tables, previous, j, settings, packing_seed=50, observables=TWO
         )
         assert "candidate_0" not in " ".join(chosen["source"])  # its drum run failed
-        drum_error = np.abs(chosen["calibration_drum_mean"] - 38.5)
-        assert np.all(drum_error <= chosen["selection_tolerance"] + 1e-12)
+        # the drum has one scale: the chosen combinations meet its target in truth
+        truth = drum_aor(chosen[list(PARAMETERS)].to_numpy())
+        assert np.all(np.abs(truth - 38.5) <= 1.0)
         chosen.to_csv(tmp_path / f"candidates_{j}.csv", index=False)
         x = samples[list(PARAMETERS)].to_numpy()
         ref = _table(samples, reference_aor(x) + rng.normal(0, NOISE, len(x)))
@@ -227,8 +239,8 @@ def test_two_test_rounds_hold_on_both_tests(tmp_path):
         assert len(c["drum_aor_seeds"].split(";")) == 3
     assert rounds[-1]["converged"]
     # the heap-only stage on the same pool ignores the drum: its choice misses the drum target
-    heap_only, _ = plan_round(DRUM_MATERIAL, pool, [], [], 0, settings, packing_seed=50)
-    assert np.abs(heap_only["calibration_drum_mean"] - 38.5).max() > 1.0
+    heap_only, _ = plan_round(DRUM_MATERIAL, pool, tables, [], 0, settings, packing_seed=50)
+    assert np.abs(drum_aor(heap_only[list(PARAMETERS)].to_numpy()) - 38.5).max() > 1.0
 
 
 def test_the_observables_of_a_reference_round_are_checked():

@@ -9,6 +9,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -97,12 +98,13 @@ def test_final_combinations_are_rerun_at_the_reference_scale(tiny_run: Path) -> 
     assert len(runs) == 4  # 2 combinations x 2 seeds
     for path in runs:
         assert json.loads(path.read_text())["heap_config"]["size_factor"] == 4
-    # replicate-validated candidates first; a single ok run fills up only when too few of them
-    # lie within the tolerance (scale.transfer.choose_combinations)
-    replicated = [c["calibration_replicates"] >= 2 for c in first["combinations"]]
-    assert any(replicated)
-    for combination, from_candidate in zip(first["combinations"], replicated, strict=True):
-        assert from_candidate or "/run_" in combination["source"]
+    # chosen by the multi-fidelity model's chance to hold at the reference scale, best first
+    candidates = pd.read_csv(w / REF_DIR / "candidates" / "round_0.csv")
+    assert candidates["p_valid"].between(0.0, 1.0).all()
+    assert list(candidates["p_valid"]) == sorted(candidates["p_valid"], reverse=True)
+    assert np.isfinite(candidates["predicted_reference_std"]).all()
+    for combination in first["combinations"]:
+        assert "/candidate_" in combination["source"] or "/run_" in combination["source"]
         assert combination["reference_statuses"].count(";") == 1  # 2 seeds
     assert first["dem_runs"]["reference_scale"] == 4
     # the answer shows both scales

@@ -28,7 +28,8 @@ rule reference_candidates:
             f" --reference-scale {HEAP['reference_scale']}"
             f" --scale-slope {REF['scale_slope']} --combinations {REF['combinations']}"
             f" --replicates {REF['replicates']}"
-            f" --selection-tolerance {REF['selection_tolerance']}"
+            f" --tolerance {REF['tolerance']}"
+            f" --scale-slope-std {POSTERIOR['scale_slope_std']}"
             f" --min-distance {REF['min_distance']}"
         )
         + OBSERVABLE_OPTIONS,

@@ -16,7 +16,6 @@ OPTIONS = {
     "replicates": "--replicates",
     "required": "--required",
     "tolerance": "--tolerance",
-    "selection_tolerance": "--selection-tolerance",
     "min_distance": "--min-distance",
 }
 
@@ -27,6 +26,12 @@ def _settings(args) -> dict:
     settings = schemas.check_section("reference", given, "command line", OPTIONS.get)
     heap = {"size_factor": args.calibration_scale, "reference_scale": args.reference_scale}
     schemas.check_section("heap", heap, "command line", {"size_factor": "--calibration-scale"}.get)
+    if getattr(args, "scale_slope_std", None) is not None:
+        checked = schemas.check_section(
+            "posterior", {"scale_slope_std": args.scale_slope_std}, "command line",
+            {"scale_slope_std": "--scale-slope-std"}.get,
+        )  # fmt: skip
+        settings["scale_slope_std"] = checked["scale_slope_std"]
     return settings | {
         "calibration_scale": args.calibration_scale,
         "reference_scale": args.reference_scale,
@@ -100,7 +105,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="combinations of one reference-scale round and their sample file",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    common(p, ["scale_slope", "combinations", "replicates", "selection_tolerance", "min_distance"])
+    common(p, ["scale_slope", "combinations", "replicates", "tolerance", "min_distance"])
+    p.add_argument(
+        "--scale-slope-std",
+        type=float,
+        default=schemas.defaults("posterior")["scale_slope_std"],
+        help="std of the scale-law slope b (the offset model's prior, as in the posterior)",
+    )
     p.add_argument(
         "--validations", nargs="+", required=True, help="cheap-scale validation JSONs (the pool)"
     )

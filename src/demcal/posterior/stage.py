@@ -126,7 +126,8 @@ def analyse(
     return doc, post
 
 
-def _ok(runs: pd.DataFrame, observable: str) -> pd.DataFrame:
+def ok_runs(runs: pd.DataFrame, observable: str) -> pd.DataFrame:
+    """The ok rows of `runs` with a finite value of `observable`: parameters, seed, value."""
     value, status = COLUMNS[observable]
     if runs is None or len(runs) == 0 or value not in runs.columns:
         return pd.DataFrame(columns=[*PARAMETERS, "seed", value])
@@ -137,13 +138,19 @@ def _ok(runs: pd.DataFrame, observable: str) -> pd.DataFrame:
     return frame
 
 
-def _emulator(runs: pd.DataFrame, column: str, lo, hi, seed: int) -> tuple[ResponseGP, dict]:
+def cheap_emulator(
+    runs: pd.DataFrame, column: str, lo, hi, seed: int, holdout: bool = True
+) -> tuple[ResponseGP, dict]:
+    """The emulator of `column` fitted on ok runs (`ok_runs`), and its summary (with a hold-out
+    check unless `holdout` is False); `NotEnoughRuns` below MIN_RUNS."""
     if len(runs) < MIN_RUNS:
         raise NotEnoughRuns(
             f"only {len(runs)} ok runs with a finite {column}; the emulator needs {MIN_RUNS}"
         )
     theta, y = runs[list(PARAMETERS)].to_numpy(), runs[column].to_numpy()
     gp = ResponseGP(lo, hi, random_state=seed).fit(theta, y)
+    if not holdout:
+        return gp, gp.hyperparameters()
     check = gp.holdout_mae(theta, y, combination_keys(runs).to_numpy(), seed=seed)
     return gp, {**gp.hyperparameters(), "holdout": check}
 
@@ -171,8 +178,11 @@ def _measured_offsets(cal: pd.DataFrame, ref: pd.DataFrame, s_cal: float, s_ref:
     )
 
 
-def _heap(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior):
-    """The heap term (reference scale) and what the document says of its parts."""
+def reference_model(cal, ref, gp, lo, hi, scales, b_prior):
+    """What the reference-scale runs teach: the offset model fitted on every combination run at
+    both scales, the reference seed noise s_ref, and a description of both. `cal` / `ref`: ok
+    heap runs (`ok_runs`) at the cheap and the reference scale; `gp` the cheap-scale emulator;
+    scales = (f_cal, f_ref); b_prior = (b_mean, b_std)."""
     s_ref, pooled = pooled_seed_std(ref, "aor")
     source = f"pooled within-combination std of {pooled} reference combinations"
     if s_ref is None:  # the cheap-scale noise is the larger one: a cautious stand-in
@@ -183,12 +193,8 @@ def _heap(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior):
         )
     theta_k, g_k, off_k, var_k, unmatched = _measured_offsets(cal, ref, gp.seed_noise, s_ref)
     offset = OffsetModel(lo, hi, *scales, *b_prior).fit(theta_k, g_k, off_k, var_k)
-    term = heap_term("heap_aor", value, gp.predict, offset, sigma_meas, s_ref, n_meas)
-    info = {**term.info, "value": float(value), "sigma_seed_ref_source": source}
-    offset_info = {
+    info = {
         **offset.summary(),
-        # at g_cal ~ y + offset_prior(y): the b-prior std near the measured AoR
-        "prior_std_at_measured": float(offset.prior_std(value + offset.prior_mean(value))),
         "unmatched_reference_combinations": int(unmatched),
         "measured": [
             {
@@ -200,6 +206,16 @@ def _heap(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior):
             for t, g, o, v in zip(theta_k, g_k, off_k, var_k, strict=True)
         ],
     }
+    return offset, s_ref, source, info
+
+
+def _heap(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior):
+    """The heap term (reference scale) and what the document says of its parts."""
+    offset, s_ref, source, offset_info = reference_model(cal, ref, gp, lo, hi, scales, b_prior)
+    term = heap_term("heap_aor", value, gp.predict, offset, sigma_meas, s_ref, n_meas)
+    info = {**term.info, "value": float(value), "sigma_seed_ref_source": source}
+    # at g_cal ~ y + offset_prior(y): the b-prior std near the measured AoR
+    offset_info["prior_std_at_measured"] = float(offset.prior_std(value + offset.prior_mean(value)))
     return term, info, offset_info, offset
 
 
@@ -249,11 +265,11 @@ def reference_posterior(
         if name not in COLUMNS:
             raise ValueError(f"unknown observable {name!r}: one of {', '.join(COLUMNS)}")
         sigma_meas = DEFAULT_UNCERTAINTY if uncertainty is None else float(uncertainty)
-        cal = _ok(cal_runs, name)
-        gp, error_model["emulators"][name] = _emulator(cal, COLUMNS[name][0], lo, hi, seed)
+        cal = ok_runs(cal_runs, name)
+        gp, error_model["emulators"][name] = cheap_emulator(cal, COLUMNS[name][0], lo, hi, seed)
         if name == PRIMARY:
             term, info, error_model["offset"], offset = _heap(
-                cal, _ok(ref_runs, name), value, sigma_meas, n_meas, gp, lo, hi,
+                cal, ok_runs(ref_runs, name), value, sigma_meas, n_meas, gp, lo, hi,
                 (calibration_scale, reference_scale), (b_mean, b_std),
             )  # fmt: skip
             heap_parts = (gp, offset)

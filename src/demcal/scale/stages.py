@@ -18,12 +18,14 @@ from demcal.errors import ConfigError
 from demcal.materials import Material
 from demcal.materials.measurements import PRIMARY
 from demcal.parameters import PARAMETERS
+from demcal.posterior.likelihood import heap_term, one_scale_term
+from demcal.posterior.stage import NotEnoughRuns, cheap_emulator, ok_runs, reference_model
+from demcal.posterior.store import read_runs
 from demcal.scale.transfer import (
     FORMAT,
     calibration_pool,
+    chance_valid,
     choose_combinations,
-    local_offsets,
-    prior_calibration_target,
     round_verdict,
 )
 from demcal.validation import read_candidates, validation_samples
@@ -51,46 +53,80 @@ def _previous_rounds(paths: Sequence[str | Path], round_index: int) -> list[dict
     return rounds
 
 
-def expected_offsets(
-    material: Material, unit: np.ndarray, previous: Sequence[dict], settings: dict
-) -> tuple[np.ndarray, dict]:
-    """Expected calibration-minus-reference offset at each pool point, and the correction's
-    description: the scale-law prior in round 0, the measured offsets after it."""
-    prior = (
-        prior_calibration_target(
-            material.measured_aor,
-            settings["calibration_scale"],
-            settings["reference_scale"],
-            settings["scale_slope"],
-        )
-        - material.measured_aor
-    )
-    pairs = [c for r in previous for c in r["combinations"] if c["offset"] is not None]
-    if previous and not pairs:
+def _reference_runs(previous: Sequence[dict]) -> pd.DataFrame:
+    """One row per ok reference-scale seed of the rounds so far (parameters, seed, aor)."""
+    rows = []
+    for combination in (c for r in previous for c in r["combinations"]):
+        values = str(combination["reference_aor_seeds"] or "").split(";")
+        statuses = str(combination["reference_statuses"]).split(";")
+        for seed, (status, value) in enumerate(zip(statuses, values, strict=False)):
+            if status == "ok" and value not in ("", "nan", "None"):
+                rows.append({**{p: combination[p] for p in PARAMETERS}, "seed": seed,
+                             "aor": float(value)})  # fmt: skip
+    return pd.DataFrame(rows, columns=[*PARAMETERS, "seed", "aor"])
+
+
+def reference_prediction(
+    material: Material,
+    points: np.ndarray,
+    tables: Sequence[str | Path],
+    previous: Sequence[dict],
+    settings: dict,
+    drum_target: float | None = None,
+) -> tuple[pd.DataFrame, dict]:
+    """The multi-fidelity model's reference-scale prediction at `points` (n, 4): per point the
+    expected offset, the predicted R-seed reference mean and std, and the chance that it holds
+    (both tests when `drum_target` is set: the drum has one scale); and a description of the
+    model. Fitted on the cheap-scale `tables` and the reference seeds of the `previous` rounds.
+    """
+    ranges = material.surrogate_ranges
+    lo, hi = ranges.lower_array, ranges.upper_array
+    cheap = read_runs(tables)
+    try:
+        gp, _ = cheap_emulator(ok_runs(cheap, PRIMARY), "aor", lo, hi, 0, holdout=False)
+        drum_gp = None
+        if drum_target is not None:
+            drum_gp, _ = cheap_emulator(
+                ok_runs(cheap, "drum_aor"), "drum_aor", lo, hi, 0, holdout=False
+            )
+    except NotEnoughRuns as exc:
         raise ConfigError(
-            "reference rounds so far",
-            "offset",
-            None,
-            "at least one combination with every reference seed ok (none measured an offset)",
-        )
-    measured = material.surrogate_ranges.to_unit(
-        np.array([[c[p] for p in PARAMETERS] for c in pairs]).reshape(-1, len(PARAMETERS))
+            ", ".join(map(str, tables)) or "command line", "--tables", str(exc), "more ok runs"
+        ) from None
+    scales = (settings["calibration_scale"], settings["reference_scale"])
+    b_prior = (settings["scale_slope"], settings["scale_slope_std"])
+    offset, s_ref, _, info = reference_model(
+        ok_runs(cheap, PRIMARY), _reference_runs(previous), gp, lo, hi, scales, b_prior
     )
-    offsets = np.array([c["offset"] for c in pairs])
-    expected = local_offsets(unit, measured, offsets, prior)
-    if not pairs:
-        return expected, {
-            "method": "scale-law prior",
-            "details": {"scale_slope": settings["scale_slope"], "offset_deg": prior},
+    replicates = settings["replicates"]
+    term = heap_term(PRIMARY, material.measured_aor, gp.predict, offset, 0.0, s_ref, replicates)
+    mean, variance = term.predict(points)
+    mu_cal, _ = gp.predict(points)
+    tolerance = settings["tolerance"]
+    p_valid = chance_valid(mean, variance, material.measured_aor, tolerance)
+    prediction = pd.DataFrame(
+        {
+            "expected_offset": offset.predict(points, mu_cal)[0],
+            "predicted_reference_aor": mean,
+            "predicted_reference_std": np.sqrt(variance),
         }
-    return expected, {
-        "method": "space mapping (local offsets)",
-        "details": {
-            "pairs": len(pairs),
-            "measured_offset_mean": float(offsets.mean()),
-            "measured_offset_range": [float(offsets.min()), float(offsets.max())],
-        },
-    }
+    )
+    if drum_gp is not None:
+        drum = one_scale_term("drum_aor", drum_target, drum_gp.predict, 0.0,
+                              drum_gp.seed_noise, replicates)  # fmt: skip
+        drum_mean, drum_variance = drum.predict(points)
+        prediction["predicted_drum_aor"] = drum_mean
+        p_valid = p_valid * chance_valid(drum_mean, drum_variance, drum_target, tolerance)
+    prediction["p_valid"] = p_valid
+    measured = info["reference_combinations"]
+    model = {
+        "method": "scale-law prior"
+        if measured == 0
+        else f"multi-fidelity model ({measured} measured offsets)",
+        "details": {"scale_slope": b_prior[0], "scale_slope_std": b_prior[1],
+                    "reference_seed_std": s_ref, "measured_offsets": measured},
+    }  # fmt: skip
+    return prediction, model
 
 
 def drum_target(material: Material, observables: Sequence[str] | None) -> float | None:
@@ -115,13 +151,14 @@ def plan_round(
     packing_seed: int,
     observables: Sequence[str] | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(candidates, reference-scale sample file) of round `round_index`; `tables` are the
-    cheap-scale AoR tables whose single runs may fill up the pool. With drum_aor among the
-    `observables` the combinations must also meet the measured drum AoR (their calibration
-    runs' drum value; the drum has one scale) and the round reruns the drum as well.
+    """(candidates, reference-scale sample file) of round `round_index`; `tables` are every
+    cheap-scale AoR table: the emulator's runs and, with the validations, the pool. With
+    drum_aor among the `observables` the combinations must also meet the measured drum AoR
+    (the drum has one scale) and the round reruns the drum as well.
 
-    settings: calibration_scale, reference_scale and the `reference` config section
-    (scale_slope, combinations, replicates, selection_tolerance, min_distance).
+    settings: calibration_scale, reference_scale, scale_slope_std (posterior section) and the
+    `reference` config section (scale_slope, combinations, replicates, tolerance,
+    min_distance).
     """
     previous = _previous_rounds(previous_paths, round_index)
     summaries = [_read_json(p, "--validations", "demcal-validation/1") for p in validations]
@@ -134,23 +171,25 @@ def plan_round(
             0,
             "at least one cheap-scale combination whose runs finished ok",
         )
-    unit = material.surrogate_ranges.to_unit(pool[list(PARAMETERS)].to_numpy(dtype=float))
-    expected, correction = expected_offsets(material, unit, previous, settings)
+    # one row per combination: a validated candidate's runs are also single rows of a table
+    pool = pool.drop_duplicates(subset=list(PARAMETERS)).reset_index(drop=True)
+    points = pool[list(PARAMETERS)].to_numpy(dtype=float)
+    target = drum_target(material, observables)
+    prediction, model = reference_prediction(material, points, tables, previous, settings, target)
+    pool = pd.concat([pool, prediction], axis=1)
     tried = pd.DataFrame(
         [c for r in previous for c in r["combinations"]], columns=[*PARAMETERS, "candidate"]
     )
     candidates = choose_combinations(
         pool,
-        expected,
-        material.measured_aor,
+        pool["p_valid"].to_numpy(),
         settings["combinations"],
-        settings["selection_tolerance"],
         material.surrogate_ranges,
         settings["min_distance"],
         exclude=tried,
-        drum_target=drum_target(material, observables),
     )
-    candidates["correction_method"] = correction["method"]
+    candidates["calibration_target"] = material.measured_aor + candidates["expected_offset"]
+    candidates["correction_method"] = model["method"]
     samples = validation_samples(candidates, settings["replicates"], packing_seed)
     return candidates, samples
 

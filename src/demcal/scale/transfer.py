@@ -6,19 +6,21 @@ cheap scale f_cal reads several degrees low at the reference scale f_ref. The wo
 *space mapping* on the target:
 
 1. **Prior**: calibrate at f_cal against t_cal = atan(tan(t_ref) + b (1/f_cal - 1/f_ref)),
-   b the scale-law slope measured in the scale study (`prior_calibration_target`).
-2. **Round j**: from the pool of cheap-scale combinations whose replicates all finished and
-   whose replicate mean is near the calibration target (single runs fill up when too few
-   replicated ones are near it), pick K distinct untried ones (`choose_combinations`) and
-   rerun each at f_ref with R seeds.
+   b the scale-law slope (`prior_calibration_target`; the default 2.1 is the mean measured by
+   24 combinations of three default runs, docs/scale_transfer.md).
+2. **Round j**: the pool is every cheap-scale combination whose runs finished (validated
+   candidates and single runs). The multi-fidelity model of the posterior (a GP emulator of the
+   cheap-scale AoR on every cheap run, minus the offset model: the scale law as prior mean, a
+   GP on the offsets measured by rounds < j) predicts the reference-scale R-seed mean at each
+   pool point with its variance; the K distinct untried points most likely to land within the
+   tolerance of t_ref (`chance_valid`, `choose_combinations`) are rerun at f_ref with R seeds.
+   The offset depends on the parameters (the scale study; -0.77 correlation with e over the
+   default runs' reruns), so the offsets measured in one round move the next round's choice
+   only near where they were measured.
 3. **Verdict** (`round_verdict`): valid = every reference seed ok and the R-seed mean within
    the tolerance of t_ref. Each rerun combination measures its offset (calibration mean -
    reference mean). The study has converged when enough distinct combinations are valid at
-   f_ref; otherwise round j + 1 picks new combinations with the offsets measured so far:
-   the expected offset at a pool point is the inverse-square-distance weighted mean of the
-   measured ones (`local_offsets`; the scale study shows that the offset depends on the
-   parameters, so one global shift cannot serve the whole ridge), and the point is expected to
-   hit when its calibration mean minus that offset is near t_ref.
+   f_ref; otherwise round j + 1 chooses again with the offsets measured so far.
 """
 
 from __future__ import annotations
@@ -28,13 +30,16 @@ from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
+from scipy.special import ndtr
 
 from demcal.calibrate.tables import observable_matrix, table_observables
 from demcal.errors import DemcalError
 from demcal.parameters import PARAMETERS, ParameterRanges
-from demcal.validation import select_distinct, validation_table
+from demcal.validation import validation_table
 
 FORMAT = "demcal-reference/1"
+#: what the reference stage predicted of a combination before rerunning it
+PREDICTION = ("predicted_reference_aor", "predicted_reference_std", "p_valid")
 
 
 def prior_calibration_target(
@@ -107,77 +112,38 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
     return pool
 
 
-def local_offsets(
-    unit: np.ndarray, measured_unit: np.ndarray, offsets: np.ndarray, prior: float
-) -> np.ndarray:
-    """Expected offset (calibration minus reference AoR, deg) at each point of `unit`: the
-    inverse-square-distance weighted mean of the offsets measured at `measured_unit`, or
-    `prior` where nothing was measured yet. Points within ~0.05 of a measured one take its
-    offset."""
-    if len(offsets) == 0:
-        return np.full(len(unit), float(prior))
-    d2 = ((np.asarray(unit)[:, None, :] - np.asarray(measured_unit)[None, :, :]) ** 2).sum(-1)
-    weights = 1.0 / (d2 + 0.05**2)
-    return weights @ np.asarray(offsets, dtype=float) / weights.sum(axis=1)
+def chance_valid(mean, variance, measured: float, tolerance: float) -> np.ndarray:
+    """P(|reference mean - measured| <= tolerance) for a reference mean ~ N(mean, variance)."""
+    sd = np.sqrt(np.asarray(variance, dtype=float))
+    miss = np.asarray(mean, dtype=float) - measured
+    return ndtr((tolerance - miss) / sd) - ndtr((-tolerance - miss) / sd)
 
 
 def choose_combinations(
     pool: pd.DataFrame,
-    expected_offset: np.ndarray,
-    measured_aor: float,
+    p_valid: np.ndarray,
     k: int,
-    tolerance: float,
     ranges: ParameterRanges,
     min_distance: float,
     exclude: pd.DataFrame | None = None,
-    drum_target: float | None = None,
 ) -> pd.DataFrame:
-    """K distinct pool rows expected to hit `measured_aor` at the reference scale: those whose
-    calibration mean minus `expected_offset` (one per row) is nearest it. With `drum_target`
-    (a two-test study) a row's error is the larger of that and |drum mean - drum_target|: the
-    drum has one scale, so its calibration-scale value is its expected value; rows without a
-    drum value are not taken.
-
-    Replicated rows (validated candidates) come first; single runs fill up only when too few
-    replicated ones lie within the (widened) tolerance, which happens after the target moved
-    in a later round. Distances are in the unit box of `ranges`; rows within `min_distance`
-    of `exclude` (combinations already run at the reference scale) or of a chosen row are
-    not taken.
-    """
+    """The K pool rows most likely to hold at the reference scale (`p_valid`, one per row), best
+    first, each at least `min_distance` (unit box of `ranges`) from the chosen ones and from
+    `exclude` (combinations already run at the reference scale)."""
     unit = ranges.to_unit(pool[list(PARAMETERS)].to_numpy(dtype=float))
-    expected_offset = np.broadcast_to(np.asarray(expected_offset, dtype=float), (len(pool),))
-    predicted = pool["calibration_aor_mean"].to_numpy(dtype=float) - expected_offset
-    error = np.abs(predicted - measured_aor)
-    if drum_target is not None:
-        drum = pool.get("calibration_drum_mean", pd.Series(np.nan, index=pool.index))
-        drum_error = np.abs(drum.to_numpy(dtype=float) - drum_target)
-        error = np.where(np.isfinite(drum_error), np.maximum(error, drum_error), np.inf)
     taken = np.empty((0, len(PARAMETERS)))
     if exclude is not None and len(exclude):
         taken = ranges.to_unit(exclude[list(PARAMETERS)].to_numpy(dtype=float))
-    replicated = pool["calibration_replicates"].to_numpy() >= 2
-    chosen, tolerances = [], []
-    # first only rows within the tolerance (replicated, then single runs); then the tolerance
-    # widens over what is left, in the same order
-    for widen in (False, True):
-        for tier in (replicated, ~replicated):
-            need = k - len(chosen)
-            index = np.flatnonzero(tier & np.isfinite(error) & (widen | (error <= tolerance)))
-            index = index[~np.isin(index, chosen)]
-            if need <= 0 or len(index) == 0:
-                continue
-            blocked = np.vstack([taken, unit[chosen]]) if chosen else taken
-            selection = select_distinct(
-                unit[index],
-                error[index],
-                need,
-                tolerance,
-                min_distance=min_distance,
-                exclude_unit=blocked if len(blocked) else None,
-                fill=False,
-            )
-            chosen += index[selection.rows].tolist()
-            tolerances.append(selection.tolerance)
+    p_valid = np.asarray(p_valid, dtype=float)
+    chosen = []
+    # stable: ties (e.g. p = 0 far from the target) keep the pool's order
+    for i in np.argsort(-np.where(np.isfinite(p_valid), p_valid, -1.0), kind="stable"):
+        if len(chosen) == k or not np.isfinite(p_valid[i]):
+            break
+        near = np.vstack([taken, unit[chosen]])
+        if len(near) and np.min(np.linalg.norm(near - unit[i], axis=1)) < min_distance:
+            continue
+        chosen.append(int(i))
     if len(chosen) < k:
         raise DemcalError(
             f"only {len(chosen)} distinct untried cheap-scale combinations for the "
@@ -185,10 +151,6 @@ def choose_combinations(
         )
     result = pool.iloc[chosen].reset_index(drop=True)
     result.insert(0, "candidate", np.arange(len(result)))
-    result["expected_offset"] = expected_offset[chosen]
-    result["calibration_target"] = measured_aor + expected_offset[chosen]
-    result["predicted_reference_aor"] = predicted[chosen]
-    result["selection_tolerance"] = max(tolerances)
     return result
 
 
@@ -231,6 +193,8 @@ def round_verdict(
                 "source": cand["source"],
                 "calibration_aor_mean": float(cand["calibration_aor_mean"]),
                 "expected_offset": float(cand["expected_offset"]),
+                # the multi-fidelity model's prediction when it chose the combination
+                **{k: _number(cand[k]) for k in PREDICTION if k in cand},
                 "calibration_aor_std": _number(cand["calibration_aor_std"]),
                 "calibration_replicates": int(cand["calibration_replicates"]),
                 "reference_aor_mean": row["dem_aor_mean"],

@@ -487,12 +487,13 @@ properties:
       scale_slope:
         description: >
           Prior slope b of tan(AoR) = a + b / f (scale study, docs/heap_test.md): the first
-          cheap-scale target is atan(tan(measured) + b (1/size_factor - 1/reference_scale)).
-          1.6 lies between the slopes measured for the parameter sets nearest 33 deg at f = 15
-          (1.47 for low sliding / high rolling friction, 1.89-2.22 for the frictional ones;
-          4.4-4.7 for the adhesive sets).
+          cheap-scale target is atan(tan(measured) + b (1/size_factor - 1/reference_scale)),
+          and the offset model's prior mean. 2.1 is the mean (2.14 +- 0.08) of the slopes
+          measured by the 24 combinations that three default limestone runs reran at f = 15
+          (1.36-3.08; docs/scale_transfer.md); the scale study measured 1.47-2.22 for its
+          non-adhesive sets.
         type: number
-        default: 1.6
+        default: 2.1
       combinations:
         description: Distinct combinations rerun at the reference scale per round.
         type: integer
@@ -519,13 +520,6 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 1.0
-      selection_tolerance:
-        description: >
-          Pool combinations whose cheap-scale mean lies within this of the cheap-scale target
-          are preferred (degrees; widened stepwise when too few).
-        type: number
-        exclusiveMinimum: 0
-        default: 0.5
       min_distance:
         description: Minimum scaled distance between combinations (unit box of surrogate_ranges).
         type: number
