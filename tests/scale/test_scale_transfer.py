@@ -125,10 +125,14 @@ def test_space_mapping_recovers_combinations_valid_at_the_reference_scale(tmp_pa
     assert 3.0 <= min(measured) and max(measured) <= 7.0 + 3 * NOISE
     second = _run_round(tmp_path, rng, pool, 1)
     assert second["correction"]["method"] == "multi-fidelity model (4 measured offsets)"
-    # the offset model learnt the parameter-dependent offset where round 1 chose
-    chosen = pd.read_csv(tmp_path / "candidates_1.csv")
-    truth = offset(chosen[list(PARAMETERS)].to_numpy())
-    assert np.all(np.abs(chosen["expected_offset"] - truth) < 1.0)
+    # the offset model learnt the parameter-dependent offset where round 1 chose: its error
+    # there is a fraction of the scale-law prior's in round 0
+    errors = []
+    for j in range(2):
+        chosen = pd.read_csv(tmp_path / f"candidates_{j}.csv")
+        truth = offset(chosen[list(PARAMETERS)].to_numpy())
+        errors.append(np.mean(np.abs(chosen["expected_offset"] - truth)))
+    assert errors[1] < 0.4 * errors[0]
     assert second["converged"] and second["valid_so_far"] >= 3
     # what the stage calls valid is valid in truth (known offset), and never re-tried
     valid = [c for c in first["combinations"] + second["combinations"] if c["valid"]]
@@ -140,18 +144,24 @@ def test_space_mapping_recovers_combinations_valid_at_the_reference_scale(tmp_pa
     assert second["dem_runs"] == {"calibration_scale": 0, "reference_scale": 12}
 
 
-def test_the_most_likely_distinct_untried_combinations_are_chosen():
+def test_the_choice_spreads_along_the_likely_combinations():
+    """A ridge of equally likely combinations (the diagonal of the box) and one unlikely point:
+    the choice starts at the best, reaches the ridge's ends, and never takes the tried ones."""
     ranges = MATERIAL.surrogate_ranges
-    unit = np.array([[0.1] * 4, [0.5] * 4, [0.51] * 4, [0.3] * 4, [0.7] * 4])
+    t = np.linspace(0.1, 0.9, 9)
+    unit = np.vstack([np.outer(t, np.ones(4)), [[0.9, 0.1, 0.1, 0.1]], [[0.5] * 4]])
     pool = pd.DataFrame(ranges.from_unit(unit), columns=list(PARAMETERS))
-    pool["source"] = ["a", "b", "b-copy", "d", "e"]
-    p_valid = np.array([0.2, 0.9, 0.85, 0.5, np.nan])
-    best = choose_combinations(pool, p_valid, 2, ranges, 0.05)
-    assert list(best["source"]) == ["b", "d"]  # b-copy lies within min_distance of b
-    tried = choose_combinations(pool, p_valid, 2, ranges, 0.05, exclude=pool.iloc[[1]])
-    assert list(tried["source"]) == ["d", "a"]  # b and its copy were run already
-    with pytest.raises(DemcalError, match="only 3 distinct"):
-        choose_combinations(pool, p_valid, 4, ranges, 0.05)  # e has no prediction
+    pool["source"] = [f"t{x:.1f}" for x in t] + ["off", "none"]
+    p_valid = np.r_[np.full(9, 0.8), 0.1, np.nan]
+    p_valid[4] = 0.9  # the ridge's best point in its middle
+    chosen = choose_combinations(pool, p_valid, 3, ranges, 0.05)
+    assert list(chosen["source"]) == ["t0.5", "t0.1", "t0.9"]
+    tried = choose_combinations(pool, p_valid, 3, ranges, 0.05, exclude=chosen)
+    assert "off" not in set(tried["source"]) and not set(tried["source"]) & set(chosen["source"])
+    every = choose_combinations(pool, p_valid, 10, ranges, 0.05)
+    assert "off" in set(every["source"]) and "none" not in set(every["source"])
+    with pytest.raises(DemcalError, match="only 10 distinct"):
+        choose_combinations(pool, p_valid, 11, ranges, 0.05)  # "none" has no prediction
 
 
 def test_chance_valid_is_the_normal_probability_of_the_tolerance_band():

@@ -41,6 +41,10 @@ def _read_json(path, key: str, expected_format: str | None = None) -> dict:
     return data
 
 
+#: the spread of a round keeps to predicted means within this fraction of the tolerance
+NEAR_TARGET = 0.5
+
+
 def _previous_rounds(paths: Sequence[str | Path], round_index: int) -> list[dict]:
     rounds = [_read_json(p, "--previous", FORMAT) for p in paths]
     if [r["round"] for r in rounds] != list(range(round_index)):
@@ -187,6 +191,8 @@ def plan_round(
         material.surrogate_ranges,
         settings["min_distance"],
         exclude=tried,
+        near_target=np.abs(pool["predicted_reference_aor"] - material.measured_aor)
+        <= NEAR_TARGET * settings["tolerance"],
     )
     candidates["calibration_target"] = material.measured_aor + candidates["expected_offset"]
     candidates["correction_method"] = model["method"]

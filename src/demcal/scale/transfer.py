@@ -12,8 +12,9 @@ cheap scale f_cal reads several degrees low at the reference scale f_ref. The wo
    candidates and single runs). The multi-fidelity model of the posterior (a GP emulator of the
    cheap-scale AoR on every cheap run, minus the offset model: the scale law as prior mean, a
    GP on the offsets measured by rounds < j) predicts the reference-scale R-seed mean at each
-   pool point with its variance; the K distinct untried points most likely to land within the
-   tolerance of t_ref (`chance_valid`, `choose_combinations`) are rerun at f_ref with R seeds.
+   pool point with its variance, hence its chance to land within the tolerance of t_ref
+   (`chance_valid`); K distinct untried points, spread over those nearly as likely as the best
+   (`choose_combinations`), are rerun at f_ref with R seeds.
    The offset depends on the parameters (the scale study; -0.77 correlation with e over the
    default runs' reruns), so the offsets measured in one round move the next round's choice
    only near where they were measured.
@@ -30,16 +31,19 @@ from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
+from scipy.spatial import cKDTree
 from scipy.special import ndtr
 
 from demcal.calibrate.tables import observable_matrix, table_observables
 from demcal.errors import DemcalError
 from demcal.parameters import PARAMETERS, ParameterRanges
-from demcal.validation import validation_table
+from demcal.validation import farthest_point, validation_table
 
 FORMAT = "demcal-reference/1"
 #: what the reference stage predicted of a combination before rerunning it
 PREDICTION = ("predicted_reference_aor", "predicted_reference_std", "p_valid")
+#: rows at least this fraction as likely to hold as the best one are spread over first
+SPREAD_FRACTION = 0.8
 
 
 def prior_calibration_target(
@@ -126,24 +130,38 @@ def choose_combinations(
     ranges: ParameterRanges,
     min_distance: float,
     exclude: pd.DataFrame | None = None,
+    near_target: np.ndarray | None = None,
 ) -> pd.DataFrame:
-    """The K pool rows most likely to hold at the reference scale (`p_valid`, one per row), best
-    first, each at least `min_distance` (unit box of `ranges`) from the chosen ones and from
-    `exclude` (combinations already run at the reference scale)."""
+    """K distinct pool rows likely to hold at the reference scale, spread over where they are
+    likely. Of the rows whose `p_valid` is at least SPREAD_FRACTION of the best one's (and
+    `near_target`, when given: a bool per row), greedy farthest-point selection from the best
+    (`farthest_point`), so that the rerun combinations reach along the solution set instead of
+    crowding one patch; when these give fewer than K, the most likely of the rest fill up.
+    `near_target` matters while the offset is known only from the scale law: its uncertainty is
+    then shared by every row and makes `p_valid` nearly flat, so the spread must keep to rows
+    whose predicted mean is near the target. Distances are in the unit box of `ranges`; no row is
+    taken within `min_distance` of `exclude` (combinations already run at the reference scale)
+    or of a chosen row, nor one without a prediction."""
     unit = ranges.to_unit(pool[list(PARAMETERS)].to_numpy(dtype=float))
-    taken = np.empty((0, len(PARAMETERS)))
+    p_valid = np.asarray(p_valid, dtype=float)
+    allowed = np.isfinite(p_valid)
     if exclude is not None and len(exclude):
         taken = ranges.to_unit(exclude[list(PARAMETERS)].to_numpy(dtype=float))
-    p_valid = np.asarray(p_valid, dtype=float)
-    chosen = []
-    # stable: ties (e.g. p = 0 far from the target) keep the pool's order
-    for i in np.argsort(-np.where(np.isfinite(p_valid), p_valid, -1.0), kind="stable"):
-        if len(chosen) == k or not np.isfinite(p_valid[i]):
+        distance, _ = cKDTree(taken).query(unit, k=1)
+        allowed &= distance >= min_distance
+    order = np.flatnonzero(allowed)[np.argsort(-p_valid[allowed], kind="stable")]  # best first
+    likely = order[p_valid[order] >= SPREAD_FRACTION * p_valid[order[0]]] if len(order) else order
+    if near_target is not None:
+        likely = likely[np.asarray(near_target, dtype=bool)[likely]]
+    chosen = likely[farthest_point(unit[likely], k, min_distance)].tolist()
+    for i in order:  # fill up with the most likely of the rest
+        if len(chosen) == k:
             break
-        near = np.vstack([taken, unit[chosen]])
-        if len(near) and np.min(np.linalg.norm(near - unit[i], axis=1)) < min_distance:
-            continue
-        chosen.append(int(i))
+        if (
+            i not in chosen
+            and np.min(np.linalg.norm(unit[chosen] - unit[i], axis=1)) >= min_distance
+        ):
+            chosen.append(int(i))
     if len(chosen) < k:
         raise DemcalError(
             f"only {len(chosen)} distinct untried cheap-scale combinations for the "
