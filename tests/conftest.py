@@ -8,6 +8,24 @@ import pytest
 
 from tests.workflow.helpers import prepare_workdir, run_snakemake
 
+#: session fixtures built once per worker: the tests that use one are kept on one worker
+SHARED_RUNS = {
+    "tiny_reference": "tiny_reference",
+    "world": "report_worlds",
+    "drum_world": "report_worlds",
+    "posterior_run": "report_worlds",
+}
+
+
+def pytest_collection_modifyitems(items) -> None:
+    """Worker groups for pytest-xdist (--dist loadgroup, see pyproject.toml): a test using a
+    shared session run goes with the others that use it; every other test stays with its file,
+    so that module fixtures (a heap, a trained model) are built once."""
+    for item in items:
+        used = [SHARED_RUNS[f] for f in getattr(item, "fixturenames", ()) if f in SHARED_RUNS]
+        group = used[0] if used else item.nodeid.split("::")[0]
+        item.add_marker(pytest.mark.xdist_group(group))
+
 
 @pytest.fixture(scope="session")
 def tiny_reference(tmp_path_factory) -> Path:
