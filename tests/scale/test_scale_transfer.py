@@ -15,7 +15,7 @@ from demcal.calibrate.tables import write_table
 from demcal.errors import DemcalError
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
-from demcal.scale import choose_combinations, plan_round, prior_calibration_target
+from demcal.scale import choose_combinations, plan_round, prior_calibration_target, round_size
 from demcal.scale.stages import judge_round
 from demcal.scale.transfer import chance_valid
 from demcal.validation import validation_samples, validation_table
@@ -76,6 +76,7 @@ SETTINGS = {
     "combinations": 4,
     "replicates": 3,
     "required": 3,
+    "spare": 1,
     "tolerance": 1.0,
     "min_distance": 0.05,
 }
@@ -85,8 +86,10 @@ def _run_round(tmp_path, rng, pool, j: int) -> dict:
     previous = [tmp_path / f"round_{i}.json" for i in range(j)]
     tables = [tmp_path / "cheap.csv"]
     candidates, samples = plan_round(MATERIAL, pool, tables, previous, j, SETTINGS, packing_seed=50)
-    assert len(candidates) == SETTINGS["combinations"]
-    assert len(samples) == SETTINGS["combinations"] * SETTINGS["replicates"]
+    valid = json.loads(previous[-1].read_text())["valid_so_far"] if previous else 0
+    size = round_size(j, valid, SETTINGS["combinations"], SETTINGS["required"], 1)
+    assert len(candidates) == size
+    assert len(samples) == size * SETTINGS["replicates"]
     candidates.to_csv(tmp_path / f"candidates_{j}.csv", index=False)
     x = samples[list(PARAMETERS)].to_numpy()
     write_table(
@@ -158,10 +161,21 @@ def test_the_choice_spreads_along_the_likely_combinations():
     assert list(chosen["source"]) == ["t0.5", "t0.1", "t0.9"]
     tried = choose_combinations(pool, p_valid, 3, ranges, 0.05, exclude=chosen)
     assert "off" not in set(tried["source"]) and not set(tried["source"]) & set(chosen["source"])
+    # nothing predicted near the target: the most likely ones, in order
+    far = choose_combinations(pool, p_valid, 2, ranges, 0.05, near_target=np.zeros(11, bool))
+    assert list(far["source"]) == ["t0.5", "t0.1"]
     every = choose_combinations(pool, p_valid, 10, ranges, 0.05)
     assert "off" in set(every["source"]) and "none" not in set(every["source"])
     with pytest.raises(DemcalError, match="only 10 distinct"):
         choose_combinations(pool, p_valid, 11, ranges, 0.05)  # "none" has no prediction
+
+
+def test_later_rounds_rerun_only_what_is_still_needed():
+    assert round_size(0, 0, 4, 3, 1) == 4
+    assert round_size(1, 0, 4, 3, 1) == 4  # nothing held yet: a whole round
+    assert round_size(1, 2, 4, 3, 1) == 2  # one more needed, one spare
+    assert round_size(2, 2, 4, 3, 0) == 1
+    assert round_size(1, 5, 4, 3, 1) == 1  # never an empty round
 
 
 def test_chance_valid_is_the_normal_probability_of_the_tolerance_band():

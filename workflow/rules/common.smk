@@ -16,7 +16,7 @@ from demcal import schemas
 from demcal.errors import ConfigError
 from demcal.fingerprint import drum_engine_hash, engine_hash
 from demcal.materials import load_material
-from demcal.scale import prior_calibration_target
+from demcal.scale import prior_calibration_target, round_size
 from demcal.surrogate.settings import CandidateSettings, NNSettings, RFSettings
 
 
@@ -268,7 +268,8 @@ def set_size(wildcards):
     if wildcards.set == "validation":
         return GL["validation_candidates"] * GL["validation_replicates"]
     if wildcards.set.startswith("round_"):
-        return REF["combinations"] * REF["replicates"]
+        j = int(wildcards.set.removeprefix("round_"))
+        return ref_round_size(wildcards.material, j) * REF["replicates"]
     return SUR["candidates"] * SUR["replicates"]
 
 
@@ -541,6 +542,16 @@ def ref_dir(wildcards):
 
 def ref_previous(wildcards):
     return [f"{ref_dir(wildcards)}/round_{j}.json" for j in range(int(wildcards.j))]
+
+
+def ref_round_size(material, j):
+    """Combinations of reference round j (demcal.scale.round_size): later rounds rerun only
+    what is still needed, read from round j - 1's file (a checkpoint)."""
+    valid = 0
+    if j > 0:
+        path = checkpoints.reference_verdict.get(material=material, j=j - 1).output[0]
+        valid = json.loads(Path(path).read_text())["valid_so_far"]
+    return round_size(j, valid, REF["combinations"], REF["required"], REF["spare"])
 
 
 def ref_rounds_run(material):

@@ -27,6 +27,7 @@ rule reference_candidates:
             f"--calibration-scale {HEAP['size_factor']}"
             f" --reference-scale {HEAP['reference_scale']}"
             f" --scale-slope {REF['scale_slope']} --combinations {REF['combinations']}"
+            f" --required {REF['required']} --spare {REF['spare']}"
             f" --replicates {REF['replicates']}"
             f" --tolerance {REF['tolerance']}"
             f" --scale-slope-std {POSTERIOR['scale_slope_std']}"

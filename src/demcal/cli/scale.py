@@ -15,6 +15,7 @@ OPTIONS = {
     "combinations": "--combinations",
     "replicates": "--replicates",
     "required": "--required",
+    "spare": "--spare",
     "tolerance": "--tolerance",
     "min_distance": "--min-distance",
 }
@@ -105,7 +106,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="combinations of one reference-scale round and their sample file",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    common(p, ["scale_slope", "combinations", "replicates", "tolerance", "min_distance"])
+    common(
+        p,
+        [
+            "scale_slope", "combinations", "required", "spare", "replicates", "tolerance",
+            "min_distance",
+        ],
+    )  # fmt: skip
     p.add_argument(
         "--scale-slope-std",
         type=float,

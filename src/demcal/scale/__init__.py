@@ -5,6 +5,7 @@ from demcal.scale.transfer import (
     calibration_pool,
     choose_combinations,
     prior_calibration_target,
+    round_size,
     round_verdict,
 )
 
@@ -14,5 +15,6 @@ __all__ = [
     "judge_round",
     "plan_round",
     "prior_calibration_target",
+    "round_size",
     "round_verdict",
 ]

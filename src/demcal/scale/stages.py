@@ -26,6 +26,7 @@ from demcal.scale.transfer import (
     calibration_pool,
     chance_valid,
     choose_combinations,
+    round_size,
     round_verdict,
 )
 from demcal.validation import read_candidates, validation_samples
@@ -161,8 +162,8 @@ def plan_round(
     (the drum has one scale) and the round reruns the drum as well.
 
     settings: calibration_scale, reference_scale, scale_slope_std (posterior section) and the
-    `reference` config section (scale_slope, combinations, replicates, tolerance,
-    min_distance).
+    `reference` config section (scale_slope, combinations, required, spare, replicates,
+    tolerance, min_distance); round j > 0 reruns `round_size` combinations.
     """
     previous = _previous_rounds(previous_paths, round_index)
     summaries = [_read_json(p, "--validations", "demcal-validation/1") for p in validations]
@@ -184,10 +185,17 @@ def plan_round(
     tried = pd.DataFrame(
         [c for r in previous for c in r["combinations"]], columns=[*PARAMETERS, "candidate"]
     )
+    size = round_size(
+        round_index,
+        previous[-1]["valid_so_far"] if previous else 0,
+        settings["combinations"],
+        settings["required"],
+        settings["spare"],
+    )
     candidates = choose_combinations(
         pool,
         pool["p_valid"].to_numpy(),
-        settings["combinations"],
+        size,
         material.surrogate_ranges,
         settings["min_distance"],
         exclude=tried,

@@ -116,6 +116,17 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
     return pool
 
 
+def round_size(
+    round_index: int, valid_so_far: int, combinations: int, required: int, spare: int
+) -> int:
+    """Combinations rerun in round j: `combinations` in round 0; later only as many as are still
+    needed (`required` - `valid_so_far`) plus `spare`, at most `combinations`. A later round
+    then costs the reference runs it needs, not a whole round's."""
+    if round_index == 0:
+        return combinations
+    return max(1, min(combinations, required - valid_so_far + spare))
+
+
 def chance_valid(mean, variance, measured: float, tolerance: float) -> np.ndarray:
     """P(|reference mean - measured| <= tolerance) for a reference mean ~ N(mean, variance)."""
     sd = np.sqrt(np.asarray(variance, dtype=float))
@@ -157,10 +168,8 @@ def choose_combinations(
     for i in order:  # fill up with the most likely of the rest
         if len(chosen) == k:
             break
-        if (
-            i not in chosen
-            and np.min(np.linalg.norm(unit[chosen] - unit[i], axis=1)) >= min_distance
-        ):
+        distance = np.linalg.norm(unit[chosen] - unit[i], axis=1) if chosen else [np.inf]
+        if i not in chosen and np.min(distance) >= min_distance:
             chosen.append(int(i))
     if len(chosen) < k:
         raise DemcalError(

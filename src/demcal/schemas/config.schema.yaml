@@ -515,6 +515,13 @@ properties:
         minimum: 1
         maximum: 10
         default: 2
+      spare:
+        description: >
+          Rounds after the first rerun only the combinations still needed to reach `required`
+          plus this many spares (at most `combinations`).
+        type: integer
+        minimum: 0
+        default: 1
       tolerance:
         description: Valid when abs(mean reference-scale AoR - measured AoR) <= this (degrees).
         type: number
