@@ -64,6 +64,25 @@ def weighted_quantiles(points: np.ndarray, weights: np.ndarray, q=QUANTILES) -> 
     return state_quantiles(points, weights, q)
 
 
+def weighted_ranks(points: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Each column mapped to its weighted mid-rank in (0, 1): the weighted marginal CDF at the
+    point, less half the point's own weight."""
+    points = np.asarray(points, dtype=float)
+    w = np.asarray(weights, dtype=float) / np.sum(weights)
+    ranks = np.empty_like(points)
+    for j in range(points.shape[1]):
+        order = np.argsort(points[:, j], kind="stable")
+        ranks[order, j] = np.cumsum(w[order]) - 0.5 * w[order]
+    return ranks
+
+
+def weighted_rank_correlation(points: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Weighted Spearman correlation: the weighted Pearson correlation of the weighted ranks.
+    A monotone but curved ridge (mu_s falling as Bo rises, then levelling off) shows in it
+    as strongly as a straight one; Pearson's r saw -0.38 to -0.49 of limestone's -0.60 to -0.83."""
+    return weighted_correlation(weighted_ranks(points, weights), weights)
+
+
 def weighted_correlation(points: np.ndarray, weights: np.ndarray) -> np.ndarray:
     cov = np.cov(points, rowvar=False, aweights=weights)
     sd = np.sqrt(np.diag(cov))
@@ -122,7 +141,7 @@ def importance_sample(
         weights=weights,
         log_likelihood=log_w,
         quantiles=weighted_quantiles(points, weights),
-        correlation=weighted_correlation(points, weights),
+        correlation=weighted_rank_correlation(points, weights),
         draws=draws,
         ess=history[-1]["ess"],
         n_points=n_each,

@@ -16,8 +16,8 @@ RULE = (
     f"response over the prior box; width90 = (p95 - p05) / box width of the posterior. "
     f"S_T < {NO_RESPONSE_ST}: 'not identified' (the test does not respond to it); otherwise "
     f"width90 <= {IDENTIFIED_WIDTH}: 'identified', width90 <= {LOOSE_WIDTH}: 'loosely "
-    f"constrained', else 'not identified'. Ridges: pairs with weighted posterior correlation "
-    f"|r| >= {RIDGE_R}, strongest first."
+    f"constrained', else 'not identified'. Ridges: pairs with weighted posterior rank "
+    f"(Spearman) correlation |r| >= {RIDGE_R}, strongest first."
 )
 
 

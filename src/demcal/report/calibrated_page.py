@@ -170,7 +170,7 @@ def _reference_posterior(post: dict | None, ident: dict) -> list[str]:
         )
     lines += ["", ident["statement"], ""]
     if ident["ridge_pairs"]:
-        lines += ["Ridges (weighted posterior correlation):", ""]
+        lines += ["Ridges (weighted posterior rank correlation):", ""]
         for r in ident["ridge_pairs"]:
             a, b = (SYMBOLS[p] for p in r["parameters"])
             lines.append(f"- {a} - {b}: r = {r['r']:+.2f}; {r['meaning']}.")
