@@ -1,7 +1,7 @@
 """demcal's DEM engine against LIGGGHTS on the same heap fill, one core, one after the other.
 
-Both codes start from the same packing of a limestone heap (demcal.heap.geometry.insert_particles,
-the heap test's PSD, pedestal radius and fill height for the size factor f) and integrate the same
+Both codes start from the same packing of a limestone heap (demcal.bulk.insertion, the heap
+test's PSD, pedestal radius and fill height for the size factor f) and integrate the same
 number of time steps of the fill phase (particles fall into the casing onto the pedestal and pile
 up) with the same contact constants: k and gamma from t_c and e for two d_min particles
 (physics.md), k_t = 2/7 k, gamma_t = 2/7 gamma, dt = t_c / 20, sliding friction mu_s between
@@ -45,8 +45,9 @@ from machine import cpu_label, cpu_record  # noqa: E402
 
 import demcal.dem  # noqa: E402
 from demcal import fingerprint  # noqa: E402
+from demcal.bulk.insertion import insert_particles  # noqa: E402
 from demcal.dem import Casing, ContactModel, Pedestal, Simulation, Walls  # noqa: E402
-from demcal.heap.geometry import HeapGeometry, insert_particles  # noqa: E402
+from demcal.heap.geometry import HeapGeometry  # noqa: E402
 from demcal.materials import load_material  # noqa: E402
 
 GRAVITY = 9.81

@@ -20,8 +20,8 @@ from pathlib import Path
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
 
-#: The packages whose code decides what a heap run computes (engine, protocol, packing).
-ENGINE_PACKAGES = ("dem", "heap", "materials")
+#: The packages whose code decides what a heap run computes (engine, bulk-test layer, protocol).
+ENGINE_PACKAGES = ("dem", "bulk", "heap", "materials")
 
 
 @functools.cache
@@ -38,18 +38,28 @@ def source_hash(*packages: str) -> str:
     return digest.hexdigest()[:16]
 
 
-#: The drum test: the heap's packages (engine, phase runner, insertion) and its own.
-DRUM_PACKAGES = (*ENGINE_PACKAGES, "drum")
+#: The packages whose code decides what a drum run computes.
+DRUM_PACKAGES = ("dem", "bulk", "materials", "drum")
+
+#: Source fingerprint -> the older fingerprint of code that computes the same numbers. A pure
+#: refactor of the engine or a test (code moved, renamed, reworded) changes the source but not
+#: one bit of any result; listing it here keeps the older fingerprint, so every result stored
+#: under it is still found in the run cache and the workflow's rerun triggers stay quiet. An
+#: entry is added at the commit of the refactor, with the golden runs (tests/dem/test_golden.py)
+#: as the evidence; any later edit of that code gives a fingerprint not listed here.
+SAME_NUMBERS: dict[str, str] = {}
 
 
 def engine_hash() -> str:
     """Fingerprint of everything that determines a heap run's numbers."""
-    return source_hash(*ENGINE_PACKAGES)
+    current = source_hash(*ENGINE_PACKAGES)
+    return SAME_NUMBERS.get(current, current)
 
 
 def drum_engine_hash() -> str:
     """Fingerprint of everything that determines a drum run's numbers."""
-    return source_hash(*DRUM_PACKAGES)
+    current = source_hash(*DRUM_PACKAGES)
+    return SAME_NUMBERS.get(current, current)
 
 
 #: Where the engine's code-generation target is chosen (the CLI's --engine-target sets it).

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from demcal.bulk.contact import GRAVITY, contact_model
 from demcal.heap import HeapConfig
-from demcal.heap.protocol import GRAVITY, contact_model
 from demcal.materials import load_material
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "materials"

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from demcal.bulk.snapshot import read_vtp
 from demcal.cli import main
 from demcal.heap.result import read_result
-from demcal.heap.snapshot import read_vtp
 
 ROOT = Path(__file__).resolve().parents[2]
 LIMESTONE = str(ROOT / "config/materials/limestone.yaml")

@@ -5,10 +5,12 @@ import json
 import numpy as np
 import pytest
 
+from demcal.bulk.parameters import validate_parameters
+from demcal.bulk.snapshot import read_vtp, write_vtp
 from demcal.errors import ConfigError, ResultFileError
-from demcal.heap.config import HeapConfig, validate_parameters
+from demcal.heap.config import HeapConfig
 from demcal.heap.result import FORMAT, read_result
-from demcal.heap.snapshot import read_vtp, write_side_view, write_vtp
+from demcal.heap.snapshot import write_side_view
 
 GOOD = {"restitution": 0.5, "sliding_friction": 0.5, "rolling_friction": 0.1, "bond_number": 0}
 

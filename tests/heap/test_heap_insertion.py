@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from demcal.heap.geometry import HeapGeometry, insert_particles
+from demcal.bulk.insertion import insert_particles
+from demcal.heap.geometry import HeapGeometry
 from demcal.materials import TablePSD
 
 PSD = TablePSD.from_table([97, 138, 194], [10, 50, 90])

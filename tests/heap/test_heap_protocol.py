@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from demcal.bulk.snapshot import read_vtp
 from demcal.heap import HeapConfig, run_heap_test
 from demcal.heap.result import WALL_CLOCK_FIELDS, validate_result
-from demcal.heap.snapshot import read_vtp
 from demcal.materials import load_material
 
 MATERIAL = load_material(Path(__file__).resolve().parents[2] / "config/materials/limestone.yaml")

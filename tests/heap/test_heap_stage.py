@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 
 from demcal import fingerprint
+from demcal.bulk.samples import read_sample_row
 from demcal.calibrate.sampling import read_sample_file
 from demcal.errors import ConfigError
 from demcal.heap import HeapConfig
-from demcal.heap.samples import read_sample_row
 from demcal.heap.stage import prepare, run_or_reuse
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -22,9 +22,10 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from demcal.bulk.result import STATUSES
 from demcal.calibrate.sampling import SAMPLE_COLUMNS, read_sample_file
 from demcal.errors import ConfigError, ResultFileError
-from demcal.heap.result import STATUSES, read_result
+from demcal.heap.result import read_result
 from demcal.io import write_text_atomic
 from demcal.parameters import PARAMETERS
 

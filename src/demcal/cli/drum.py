@@ -70,7 +70,7 @@ def register(subparsers) -> None:
         "--cache-dir",
         type=Path,
         metavar="DIR",
-        help="store of finished results (the heap's run cache, drum keys); ignored with --snapshot",
+        help="store of finished results (the run cache, drum keys); ignored with --snapshot",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=run)

@@ -11,8 +11,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 
 from demcal import schemas
+from demcal.bulk.contact import adhesion_reference_mass
 from demcal.errors import ConfigError
-from demcal.heap.config import adhesion_reference_mass
 
 #: Setting -> its JSON-schema property (type, range, default, description).
 SPEC: dict[str, dict] = schemas.load("drum")["properties"]
@@ -90,7 +90,7 @@ class DrumConfig:
         return {k: v for k, v in asdict(self).items() if k not in NOT_PHYSICS}
 
     def adhesion_reference_mass(self, density: float, d50: float) -> float:
-        """m_a of F_max = Bo g m_a (kg), as the heap test's (`heap.config`)."""
+        """m_a of F_max = Bo g m_a (kg) of this config's `adhesion_mass` (`bulk.contact`)."""
         return adhesion_reference_mass(self.adhesion_mass, density, d50)
 
 

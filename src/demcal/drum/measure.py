@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from demcal.heap.measure import (
+from demcal.bulk.measure import (
     APEX_CUT,
     RIM_CUT,
     atan_degrees,
@@ -34,7 +34,7 @@ def aor_center_of_mass(positions: np.ndarray, masses: np.ndarray) -> float:
     """
     if len(masses) == 0:
         return 0.0
-    # Sums and angles from math, not BLAS or numpy (heap.measure: the same bits on every CPU).
+    # Sums and angles from math, not BLAS or numpy (bulk.measure: the same bits on every CPU).
     x_com, z_com = (weighted_mean(positions[:, c], masses) for c in (0, 2))
     return math.degrees(math.atan2(-x_com, -z_com))
 
@@ -45,7 +45,7 @@ def surface_fit(
     """Line z = a + b x through the free surface over the middle of the bed: (a, b) in metres,
     or None.
 
-    The free surface is the highest top z + r in bins of x (`heap.measure.surface_profile`
+    The free surface is the highest top z + r in bins of x (`bulk.measure.surface_profile`
     with x + R as its radial coordinate); only bins with centres within the middle
     [APEX_CUT, RIM_CUT] (20-80 %) of the bed's x extent enter the fit, away from where the
     surface meets the drum wall. Bin width: the mean diameter, at most R / 5.

@@ -21,21 +21,14 @@ from pathlib import Path
 import numpy as np
 
 from demcal import __version__, fingerprint
+from demcal.bulk.contact import GRAVITY, contact_model
+from demcal.bulk.insertion import Cylinder, insert_particles
+from demcal.bulk.parameters import validate_parameters
+from demcal.bulk.phases import PhaseRunner, Stop, error_reason, finish, warm_up_engine
+from demcal.bulk.snapshot import snapshot_title
 from demcal.drum.config import DrumConfig
 from demcal.drum.measure import aor_center_of_mass, aor_surface, steady_start, window_means
 from demcal.drum.result import AOR_FIELDS, FORMAT
-from demcal.heap.config import validate_parameters
-from demcal.heap.geometry import HeapGeometry, insert_particles
-from demcal.heap.protocol import (
-    GRAVITY,
-    PhaseRunner,
-    Stop,
-    contact_model,
-    error_reason,
-    finish,
-    snapshot_title,
-    warm_up_engine,
-)
 from demcal.materials import Material
 from demcal.materials.psd import PSD
 
@@ -64,12 +57,13 @@ class DrumGeometry:
 
 
 def insert_in_drum(psd: PSD, geometry: DrumGeometry, fill_fraction: float, seed: int):
-    """Random sequential insertion (the heap's `insert_particles`) of a solid volume
-    fill_fraction * pi R^2 depth into the drum: the heap's casing of radius R and height depth,
-    turned so that its axis is the drum's (heap (x, y, z) -> drum (x, z - depth / 2, y)).
-    Returns (positions, radii, depth reached: raised by 5 % steps if insertion stalled)."""
+    """Random sequential insertion (`bulk.insertion`) of a solid volume
+    fill_fraction * pi R^2 depth into the drum: an upright cylinder of radius R and height
+    depth, turned so that its axis is the drum's (cylinder (x, y, z) -> drum
+    (x, z - depth / 2, y)). Returns (positions, radii, depth reached: raised by 5 % steps if
+    insertion stalled)."""
     packing = insert_particles(
-        psd, HeapGeometry(radius=geometry.radius, height=geometry.depth), fill_fraction, seed
+        psd, Cylinder(radius=geometry.radius, height=geometry.depth), fill_fraction, seed
     )
     p = packing.positions
     positions = np.column_stack([p[:, 0], p[:, 2] - 0.5 * packing.height, p[:, 1]])
@@ -104,7 +98,7 @@ def run_drum_test(
 ) -> dict:
     """Run one drum test and return its result mapping (format demcal-drum-result/1).
 
-    Contact model: the heap test's (`heap.protocol.contact_model`); drum wall friction
+    Contact model: every bulk test's (`bulk.contact.contact_model`); drum wall friction
     max(1, mu_s), max(1, mu_r) (the pedestal's rule), end walls frictionless. Phases: settle
     (drum at rest, until E_kin < rest_ratio E_ref and at least the free-fall time of the drum
     diameter), rotate (omega = Fr sqrt(g / R); the AoR sampled every check_interval steps in
@@ -227,8 +221,8 @@ def run_drum_test(
 
 
 def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> dict:
+    from demcal.bulk.snapshot import write_vtp
     from demcal.drum.snapshot import write_drum_view
-    from demcal.heap.snapshot import write_vtp
 
     directory = Path(directory)
     positions, radii = np.asarray(sim.positions), np.asarray(sim.radii)

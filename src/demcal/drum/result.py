@@ -1,19 +1,15 @@
-"""The drum run result file (`demcal-drum-result/1` JSON): the heap result's conventions
-(status, reason, limit, AoR fields null unless ok; `heap.result.validate_result`) with the
-drum's fields."""
+"""The drum's run result file (`demcal-drum-result/1` JSON): the envelope of `bulk.result`
+(status, reason, limit, AoR fields null unless ok) with the drum's fields."""
 
 from __future__ import annotations
 
-import functools
-from pathlib import Path
-
-from demcal.heap import result as heap_result
+from demcal.bulk import result as envelope
 
 FORMAT = "demcal-drum-result/1"
 PHASES = ("insert", "settle", "rotate", "measure", "done")
 AOR_FIELDS = ("aor", "aor_std", "aor_profile")
 #: Fields that differ between two runs of the same inputs (everything else must be identical).
-WALL_CLOCK_FIELDS = heap_result.WALL_CLOCK_FIELDS
+WALL_CLOCK_FIELDS = envelope.WALL_CLOCK_FIELDS
 REQUIRED = (
     "format",
     "status",
@@ -38,17 +34,9 @@ REQUIRED = (
     "demcal_version",
 )
 
-validate_result = functools.partial(
-    heap_result.validate_result,
-    format=FORMAT,
-    required=REQUIRED,
-    phases=PHASES,
-    aor_fields=AOR_FIELDS,
-    config_key="drum_config",
-)
-validate_result.__doc__ = "Check a drum result mapping; ResultFileError names the source."
 
-
-def read_result(path: str | Path) -> dict:
-    """Read and validate one drum result; ResultFileError names the file on any defect."""
-    return heap_result.read_result(path, validate=validate_result)
+#: The drum's result file: `validate_result(data, source)` checks a mapping, `read_result(path)`
+#: reads and checks a file (ResultFileError names the source on any defect).
+DRUM_RESULT = envelope.ResultFormat(FORMAT, REQUIRED, PHASES, AOR_FIELDS, "drum_config")
+validate_result = DRUM_RESULT.validate
+read_result = DRUM_RESULT.read

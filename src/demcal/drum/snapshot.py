@@ -1,4 +1,4 @@
-"""PNG view of the drum along its axis (the heap's side view drawing, `heap.snapshot`)."""
+"""PNG view of the drum along its axis (spheres drawn by `bulk.snapshot.side_view_axes`)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from demcal.bulk.snapshot import save_png, side_view_axes
 from demcal.drum.measure import aor_center_of_mass, surface_fit
-from demcal.heap.snapshot import save_png, side_view_axes
 
 
 def write_drum_view(

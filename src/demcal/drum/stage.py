@@ -1,6 +1,5 @@
-"""The drum stage (what `demcal drum` calls): validate the inputs (the heap stage's `prepare`
-with a DrumConfig), hand back a cached result or run the drum test, keep a finished result in
-the run cache (the heap's `cache`, keys of protocol "drum" and the drum's engine hash)."""
+"""The drum stage (what `demcal drum` calls): the bulk-test stage (`bulk.stage`) with the drum's
+config, protocol, result reader and run-cache keys (protocol "drum", the drum's engine hash)."""
 
 from __future__ import annotations
 
@@ -9,15 +8,14 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from demcal import fingerprint
+from demcal.bulk import cache, stage
+from demcal.bulk.stage import BulkTest, Job
 from demcal.drum.config import DrumConfig
-from demcal.heap import cache
-from demcal.heap import stage as heap_stage
-from demcal.heap.stage import BulkTest
-
-logger = logging.getLogger("demcal.drum")
+from demcal.drum.protocol import run_drum_test
+from demcal.drum.result import read_result
 
 
-def run_key(job) -> str:
+def run_key(job: Job) -> str:
     """Run-cache key of a prepared drum job."""
     return cache.run_key(
         job.material,
@@ -29,14 +27,16 @@ def run_key(job) -> str:
     )
 
 
-def run_or_reuse(material: str | Path, settings: Mapping, **inputs) -> dict:
-    """`demcal.heap.stage.run_or_reuse` (the same keyword inputs) for the drum test: invalid
-    input raises ConfigError before anything runs; with `snapshot_dir` the run is always
-    computed (drum.vtp, drum.png) and not stored."""
-    from demcal.drum.protocol import run_drum_test
-    from demcal.drum.result import read_result
+DRUM = BulkTest(
+    runner=run_drum_test,
+    key=run_key,
+    make_config=DrumConfig.from_settings,
+    reader=read_result,
+    log=logging.getLogger("demcal.drum").info,
+)
 
-    drum = BulkTest(run_drum_test, run_key, DrumConfig.from_settings, read_result)
-    return heap_stage.run_or_reuse(
-        material, settings, log=inputs.pop("log", None) or logger.info, bulk_test=drum, **inputs
-    )
+
+def run_or_reuse(material: str | Path, settings: Mapping, **inputs) -> dict:
+    """`bulk.stage.run_or_reuse` of the drum test (the same keyword inputs); with
+    `snapshot_dir` the run writes drum.vtp and drum.png there."""
+    return stage.run_or_reuse(DRUM, material, settings, **inputs)

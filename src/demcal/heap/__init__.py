@@ -1,7 +1,8 @@
-"""The heap test: geometry, insertion, protocol, AoR measurement, snapshots, result files."""
+"""The heap test: geometry, protocol, AoR measurement, side view, result files (on the
+bulk-test layer, `demcal.bulk`)."""
 
-from demcal.heap.config import HeapConfig, validate_parameters
-from demcal.heap.geometry import HeapGeometry, insert_particles
+from demcal.heap.config import HeapConfig
+from demcal.heap.geometry import HeapGeometry
 from demcal.heap.measure import aor_center_of_mass, aor_profile
 from demcal.heap.protocol import run_heap_test
 from demcal.heap.result import read_result
@@ -12,9 +13,7 @@ __all__ = [
     "HeapGeometry",
     "aor_center_of_mass",
     "aor_profile",
-    "insert_particles",
     "read_result",
     "run_heap_test",
     "run_or_reuse",
-    "validate_parameters",
 ]

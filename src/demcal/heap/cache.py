@@ -1,91 +1,40 @@
-"""A store of finished heap-run results, keyed by everything that determines them.
-
-Snakemake marks a job's output incomplete while the job runs and, after a hard kill, cannot
-tell a run that finished in its last moments from one that did not: `--rerun-incomplete` then
-deletes and redoes it. The store lets `demcal heap` hand back such a run instead of computing
-it again, so a completed DEM run is never recomputed.
-
-The key (`run_key`) is built from what decides a run's numbers only: the material's physics
-(density, collision time, PSD; not its name, description, measured AoR or parameter ranges), the
-four parameters, the packing seed, the heap settings except `max_wall_time` and `snapshot`, the
-fingerprint of the engine's source (`demcal.fingerprint.engine_hash`) and the numerics it ran
-with (`demcal.fingerprint.numerics`: code-generation target, numba, llvmlite, numpy and scipy
-versions). Editing a material
-file's target or ranges therefore keeps every stored run; changing the engine's code retires
-them all.
-
-Not stored (`reusable`): status `error` (a defect of the code, retried) and timeouts on
-`max_wall_time` (a loaded machine, not the physics); a timeout on `max_sim_time` is stored.
-"""
+"""The heap's entries in the run cache (`bulk.cache`): keys of protocol "heap" with the heap's
+engine hash, entries read with the heap's result reader."""
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 
 from demcal import fingerprint
-from demcal.errors import ResultFileError
-from demcal.heap.config import HeapConfig
+from demcal.bulk import cache
+from demcal.bulk.cache import reusable, store
 from demcal.heap.result import read_result
-from demcal.io import write_json_atomic
 from demcal.materials import Material
+
+__all__ = ["lookup", "reusable", "run_key", "store"]
 
 
 def run_key(
     material: Material,
     parameters: dict,
     seed: int,
-    config: HeapConfig,
+    config,
     *,
     protocol: str = "heap",
     engine: str | None = None,
 ) -> str:
-    """sha256 (hex) of the material's physics, the parameters, the seed, the heap settings
-    that decide the numbers (all but max_wall_time and snapshot) and the engine hash: two runs
-    with the same key give the same result.
-
-    Another protocol (the drum) passes its name, its config (anything with `physics_dict()`)
-    and the hash of its code (`engine`, default `fingerprint.engine_hash()`); the name enters
-    the key, so its keys never meet the heap's."""
-    payload = {
-        "material": material.physics(),
-        "parameters": {k: float(v) for k, v in sorted(parameters.items())},
-        "seed": int(seed),
-        f"{protocol}_config": config.physics_dict(),
-        "engine": engine or fingerprint.engine_hash(),
-        # the code-generation target and the compiler / numpy versions: a result made under
-        # another target is recomputed, never returned (docs/benchmarks.md, portable numerics)
-        "numerics": fingerprint.numerics(),
-    }
-    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
-
-
-def reusable(result: dict) -> bool:
-    """Whether a result may be handed back for a later run with the same key: not an `error`,
-    and not a timeout unless it was on simulated time."""
-    status = result.get("status")
-    if status == "error":
-        return False
-    return status != "timeout" or result.get("limit") == "max_sim_time"
+    """`bulk.cache.run_key` of a heap run (`engine` default: `fingerprint.engine_hash()`,
+    taken at call time); another test's name and engine hash may be passed instead."""
+    return cache.run_key(
+        material,
+        parameters,
+        seed,
+        config,
+        protocol=protocol,
+        engine=engine or fingerprint.engine_hash(),
+    )
 
 
 def lookup(cache_dir: str | Path, key: str, reader=read_result) -> dict | None:
-    """The stored result for `key`, or None (also for an unreadable or non-reusable entry,
-    which is redone). `reader(path)` reads and validates an entry (the heap's by default)."""
-    path = Path(cache_dir) / f"{key}.json"
-    if not path.is_file():
-        return None
-    try:
-        result = reader(path)
-    except ResultFileError:
-        return None
-    return result if reusable(result) else None
-
-
-def store(cache_dir: str | Path, key: str, result: dict) -> bool:
-    """Keep `result` under `key` if it is `reusable`; return whether it was stored."""
-    if not reusable(result):
-        return False
-    write_json_atomic(Path(cache_dir) / f"{key}.json", result)
-    return True
+    """`bulk.cache.lookup` reading entries as heap results by default."""
+    return cache.lookup(cache_dir, key, reader)

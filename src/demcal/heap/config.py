@@ -1,4 +1,4 @@
-"""Heap-test settings (`HeapConfig`) and validation of the four contact parameters."""
+"""Heap-test settings (`HeapConfig`): defaults, allowed ranges, validation."""
 
 from __future__ import annotations
 
@@ -6,11 +6,9 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, fields
 
-import numpy as np
-
 from demcal import schemas
+from demcal.bulk.contact import adhesion_reference_mass
 from demcal.errors import ConfigError
-from demcal.parameters import PARAMETERS, PHYSICAL_LIMITS
 
 #: The `heap:` section of the workflow config schema (src/demcal/schemas/config.schema.yaml) is
 #: the single source of every default and allowed range of a heap setting; keys that describe
@@ -122,13 +120,6 @@ class HeapConfig:
         return adhesion_reference_mass(self.adhesion_mass, density, d50)
 
 
-def adhesion_reference_mass(adhesion_mass: str, density: float, d50: float) -> float:
-    """m_a of F_max = Bo g m_a (kg): rho 4/3 pi d50^3 for "mercurydpm" (MercuryDPM passes the
-    d50 diameter as a radius), rho pi d50^3 / 6 for "d50_particle"."""
-    radius = d50 if adhesion_mass == "mercurydpm" else 0.5 * d50
-    return density * 4.0 / 3.0 * np.pi * radius**3
-
-
 def defaults() -> dict:
     """Default of every HeapConfig field (the schema's, plus snapshot = False)."""
     return HeapConfig().as_dict()
@@ -154,33 +145,3 @@ def check_settings(
         **{k: _typed(k, v) if k in _SPEC else v for k, v in merged.items()},
         "snapshot": snapshot,
     }
-
-
-def validate_parameters(
-    parameters: dict, file: object = "<parameters>", key_name: Callable[[str], str] = str
-) -> dict[str, float]:
-    """Check the four contact parameters (e in [0, 1], the others >= 0); return them as floats."""
-    if not isinstance(parameters, dict):
-        raise ConfigError(file, "parameters", parameters, f"a mapping of {', '.join(PARAMETERS)}")
-    for name in parameters:
-        if name not in PARAMETERS:
-            raise ConfigError(
-                file, key_name(name), parameters[name], f"one of {', '.join(PARAMETERS)}"
-            )
-    out = {}
-    for name in PARAMETERS:
-        key = key_name(name)
-        if name not in parameters:
-            raise ConfigError(file, key, None, "a value (it is missing)")
-        v = parameters[name]
-        lo, hi = PHYSICAL_LIMITS[name]
-        allowed = f"a number in [{lo}, {hi}]" if np.isfinite(hi) else f"a number >= {lo}"
-        if (
-            not isinstance(v, int | float)
-            or isinstance(v, bool)
-            or not np.isfinite(v)
-            or not lo <= v <= hi
-        ):
-            raise ConfigError(file, key, v, allowed)
-        out[name] = float(v)
-    return out

@@ -12,128 +12,24 @@ from __future__ import annotations
 
 import logging
 import time
-import traceback
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from demcal import __version__, fingerprint
-from demcal.heap.config import HeapConfig, validate_parameters
-from demcal.heap.geometry import HeapGeometry, insert_particles
+from demcal.bulk.contact import GRAVITY, contact_model
+from demcal.bulk.insertion import insert_particles
+from demcal.bulk.parameters import validate_parameters
+from demcal.bulk.phases import PhaseRunner, Stop, error_reason, finish, warm_up_engine
+from demcal.bulk.snapshot import snapshot_title
+from demcal.heap.config import HeapConfig
+from demcal.heap.geometry import HeapGeometry
 from demcal.heap.measure import aor_center_of_mass, aor_profile
 from demcal.heap.result import FORMAT
 from demcal.materials import Material
 
-GRAVITY = 9.81
 logger = logging.getLogger("demcal.heap")
-
-
-class Stop(Exception):
-    """Ends a run early with a status (timeout or unstable); caught by the protocol (the heap's
-    run_heap_test, the drum's run_drum_test). `limit` names the limit of a timeout
-    (max_sim_time or max_wall_time)."""
-
-    def __init__(self, status: str, reason: str, limit: str | None = None):
-        super().__init__(reason)
-        self.status, self.reason, self.limit = status, reason, limit
-
-
-class PhaseRunner:
-    """Drives one Simulation through the phases, checking energies every check_interval steps.
-
-    `config` needs check_interval, rest_ratio, rest_criterion, max_sim_time and max_wall_time
-    (HeapConfig, and the drum's DrumConfig)."""
-
-    def __init__(
-        self,
-        sim,
-        config: HeapConfig,
-        rest_time: float,
-        log: Callable[[str], None],
-        wall_start: float,
-    ):
-        self.sim, self.config, self.rest_time, self.log = sim, config, rest_time, log
-        self.wall_start = wall_start
-        self.particle_steps = 0
-        self.engine_seconds = 0.0
-        self.phase, self.phase_start = "fill", 0.0
-
-    def advance(self) -> bool:
-        """Integrate one check interval; return whether the bed is at rest. Raises Stop."""
-        sim, cfg = self.sim, self.config
-        n, t0 = sim.n_particles, time.perf_counter()
-        outcome = sim.run(cfg.check_interval)
-        self.engine_seconds += time.perf_counter() - t0
-        self.particle_steps += n * outcome.steps_done
-        if not outcome.ok:
-            raise Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: {outcome.reason}")
-        e = sim.energies()
-        reference = e.elastic if cfg.rest_criterion == "elastic" else e.potential
-        ratio = e.kinetic / reference if reference > 0 else np.inf
-        self.log(
-            f"t={sim.time:.5f} s phase={self.phase} particles={sim.n_particles} "
-            f"E_kin/E_{cfg.rest_criterion}={ratio:.3e}"
-        )
-        if not all(np.isfinite([e.kinetic, e.elastic, e.potential])):
-            raise Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: non-finite energy")
-        if sim.time > cfg.max_sim_time:
-            raise Stop(
-                "timeout",
-                f"{self.phase}: simulated time {sim.time:.4g} s exceeds "
-                f"max_sim_time {cfg.max_sim_time} s",
-                "max_sim_time",
-            )
-        wall = time.perf_counter() - self.wall_start
-        if wall > cfg.max_wall_time:
-            raise Stop(
-                "timeout",
-                f"{self.phase}: wall time {wall:.1f} s exceeds max_wall_time {cfg.max_wall_time} s",
-                "max_wall_time",
-            )
-        return sim.n_particles == 0 or e.kinetic < cfg.rest_ratio * reference
-
-    def until_rest(self, phase: str) -> float:
-        """Integrate until at rest and at least rest_time into the phase; return its duration."""
-        self.phase, self.phase_start = phase, self.sim.time
-        while True:
-            at_rest = self.advance()
-            if at_rest and self.sim.time - self.phase_start >= self.rest_time:
-                return self.sim.time - self.phase_start
-
-
-def error_reason(exc: BaseException) -> str:
-    """The `reason` of an `error` result: type, message and the source line that raised."""
-    where = traceback.extract_tb(exc.__traceback__)[-1]
-    return f"{type(exc).__name__}: {exc} ({Path(where.filename).name}:{where.lineno})"
-
-
-def contact_model(material: Material, parameters: dict, config: HeapConfig):
-    """The heap test's `ContactModel`: k and gamma from the collision time and e for two
-    particles of the smallest PSD diameter (m_ref = rho pi d_min^3 / 6); adhesion limit
-    F_max = Bo g m_a with m_a from `config.adhesion_mass` (`HeapConfig.adhesion_reference_mass`:
-    rho 4/3 pi d50^3 for "mercurydpm", 8x rho pi d50^3 / 6 of "d50_particle")."""
-    from demcal.dem import ContactModel
-
-    psd = material.psd
-    return ContactModel.from_collision(
-        collision_time=material.collision_time,
-        restitution=parameters["restitution"],
-        reference_mass=material.particle_mass(psd.d_min),
-        sliding_friction=parameters["sliding_friction"],
-        rolling_friction=parameters["rolling_friction"],
-        adhesion_force=parameters["bond_number"]
-        * GRAVITY
-        * config.adhesion_reference_mass(material.density, psd.d50),
-    )
-
-
-def warm_up_engine() -> float:
-    """Compile, or load from numba's cache, every kernel a heap run uses (`demcal.dem.warm_up`)
-    so that the stepping that follows measures the engine alone; return the seconds it took."""
-    from demcal.dem import warm_up
-
-    return warm_up()
 
 
 def _measure(sim, radius: float) -> tuple[float, float | None]:
@@ -154,8 +50,8 @@ def run_heap_test(
 ) -> dict:
     """Run one heap test and return its result mapping (format demcal-heap-result/1).
 
-    Contact model: `contact_model` (k and gamma from material.collision_time and e for two
-    particles of the smallest PSD diameter; adhesion F_max = Bo g m_a with m_a from
+    Contact model: `bulk.contact.contact_model` (k and gamma from material.collision_time and
+    e for two particles of the smallest PSD diameter; adhesion F_max = Bo g m_a with m_a from
     config.adhesion_mass, default MercuryDPM's rho 4/3 pi d50^3); pedestal friction
     max(1, mu_s), max(1, mu_r); casing frictionless. Timeouts, blow-ups and unexpected
     exceptions become statuses `timeout`, `unstable`, `error` (never raised); only invalid
@@ -270,34 +166,9 @@ def run_heap_test(
     return finish(result, run, wall_start, ("aor", "aor_first", "aor_profile"))
 
 
-def finish(result: dict, run: PhaseRunner | None, wall_start: float, aor_fields) -> dict:
-    """Close a result: AoR fields null unless ok; particles kept, steps, total simulated time
-    and engine speed from the runner (if the run got that far); wall time since wall_start."""
-    if result["status"] != "ok":
-        result.update(dict.fromkeys(aor_fields))
-    if run is not None:
-        result["particles_kept"] = int(run.sim.n_particles)
-        result["steps"] = int(run.sim.step_count)
-        result["sim_time"]["total"] = float(run.sim.time)
-        if run.engine_seconds > 0:
-            result["particle_timesteps_per_second"] = run.particle_steps / run.engine_seconds
-    result["wall_time"] = time.perf_counter() - wall_start
-    return result
-
-
-def snapshot_title(result: dict, config_key: str, particles: int) -> str:
-    """Title of a snapshot picture: material, parameters, seed, size factor, particles."""
-    p = result["parameters"]
-    return (
-        f"{result['material']['name']}: e={p['restitution']:g}, "
-        f"mu_s={p['sliding_friction']:g}, mu_r={p['rolling_friction']:g}, "
-        f"Bo={p['bond_number']:g}, seed {result['seed']}, "
-        f"f={result[config_key]['size_factor']:g}, {particles} particles"
-    )
-
-
 def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> dict:
-    from demcal.heap.snapshot import write_side_view, write_vtp
+    from demcal.bulk.snapshot import write_vtp
+    from demcal.heap.snapshot import write_side_view
 
     directory = Path(directory)
     positions = np.asarray(sim.positions)
