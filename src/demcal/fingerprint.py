@@ -47,7 +47,11 @@ DRUM_PACKAGES = ("dem", "bulk", "materials", "drum")
 #: under it is still found in the run cache and the workflow's rerun triggers stay quiet. An
 #: entry is added at the commit of the refactor, with the golden runs (tests/dem/test_golden.py)
 #: as the evidence; any later edit of that code gives a fingerprint not listed here.
-SAME_NUMBERS: dict[str, str] = {}
+SAME_NUMBERS: dict[str, str] = {
+    # issue 21: the bulk-test layer split out of heap/ (golden heap and drum unchanged)
+    "018def71bb1ab0d2": "e19e316abba14cab",  # heap: dem + bulk + heap + materials
+    "3955742d6ffbc429": "f614a930f790ee7e",  # drum: dem + bulk + materials + drum
+}
 
 
 def engine_hash() -> str:
