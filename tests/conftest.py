@@ -17,14 +17,30 @@ SHARED_RUNS = {
 }
 
 
+#: the longest groups, started first so that the other worker takes the rest meanwhile (the
+#: SLURM test alone ran 24 of the suite's 43 min at the end of a 2-worker run)
+LONGEST_FIRST = (
+    "tests/cluster/test_slurm.py",
+    "tiny_reference",
+    "tests/workflow/test_workflow_drum_full.py",
+    "tests/workflow/test_workflow_drum.py",
+)
+
+
+def _group(item) -> str:
+    used = [SHARED_RUNS[f] for f in getattr(item, "fixturenames", ()) if f in SHARED_RUNS]
+    return used[0] if used else item.nodeid.split("::")[0]
+
+
 def pytest_collection_modifyitems(items) -> None:
     """Worker groups for pytest-xdist (--dist loadgroup, see pyproject.toml): a test using a
     shared session run goes with the others that use it; every other test stays with its file,
-    so that module fixtures (a heap, a trained model) are built once."""
+    so that module fixtures (a heap, a trained model) are built once. The longest groups come
+    first (the order is otherwise the collection's)."""
     for item in items:
-        used = [SHARED_RUNS[f] for f in getattr(item, "fixturenames", ()) if f in SHARED_RUNS]
-        group = used[0] if used else item.nodeid.split("::")[0]
-        item.add_marker(pytest.mark.xdist_group(group))
+        item.add_marker(pytest.mark.xdist_group(_group(item)))
+    rank = {group: i for i, group in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(_group(item), len(rank)))
 
 
 @pytest.fixture(scope="session")

@@ -51,7 +51,11 @@ def test_workflow_on_slurm_reproduces_the_local_tables(slurm_cluster: str, tmp_p
     _assert_ok(proc, "local run")
 
     start = time.monotonic()
-    proc = run_snakemake(cluster, "--workflow-profile", str(SLURM_PROFILE), *TEST_CLUSTER_ARGS)
+    # ~20 min through sbatch on 2 loaded cores (19.6 min measured beside another test worker):
+    # the default 1,200 s limit of run_snakemake is too close
+    proc = run_snakemake(
+        cluster, "--workflow-profile", str(SLURM_PROFILE), *TEST_CLUSTER_ARGS, timeout=2400
+    )
     slurm_seconds = time.monotonic() - start
     _assert_ok(proc, "SLURM run")
     print(f"tiny workflow wall time: local {local_seconds:.0f} s, SLURM {slurm_seconds:.0f} s")
