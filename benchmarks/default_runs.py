@@ -1,9 +1,10 @@
 """The default run's figures over several master seeds: median and range per figure.
 
-    python benchmarks/default_runs.py CLONE [CLONE ...]
+    python benchmarks/default_runs.py CLONE [CLONE ...] [--material NAME] [--time-file FILE]
 
 CLONE is a fresh clone in which `snakemake --cores 2 --config seed=N` ran under
-`/usr/bin/time -v ... 2> time_v.txt` (its `results/limestone` is read). Prints one row per run
+`/usr/bin/time -v ... 2> time_v.txt` (its `results/<material>` is read, limestone unless
+--material; --time-file names the time output, time_v.txt unless given). Prints one row per run
 and the median [min-max] of each figure: replicate-validated hit rate per method at the
 calibration scale, combinations valid at the reference scale (3 seeds each), reference rounds,
 the posterior's verdicts and the validated family's extent, and wall and CPU time.
@@ -11,6 +12,7 @@ the posterior's verdicts and the validated family's extent, and wall and CPU tim
 
 from __future__ import annotations
 
+import argparse
 import json
 import re
 import statistics
@@ -25,8 +27,8 @@ SYMBOL = {"restitution": "e", "sliding_friction": "mu_s", "rolling_friction": "m
           "bond_number": "Bo"}  # fmt: skip
 
 
-def _time(clone: Path) -> tuple[float | None, float | None]:
-    text = (clone / "time_v.txt").read_text() if (clone / "time_v.txt").is_file() else ""
+def _time(clone: Path, name: str = "time_v.txt") -> tuple[float | None, float | None]:
+    text = (clone / name).read_text() if (clone / name).is_file() else ""
     wall = re.search(r"Elapsed \(wall clock\) time.*: (?:(\d+):)?(\d+):([\d.]+)", text)
     user = re.search(r"User time \(seconds\): ([\d.]+)", text)
     minutes = None
@@ -36,12 +38,12 @@ def _time(clone: Path) -> tuple[float | None, float | None]:
     return minutes, float(user[1]) if user else None
 
 
-def run_figures(clone: Path) -> dict:
-    store = clone / "results" / "limestone"
+def run_figures(clone: Path, material: str = "limestone", time_file: str = "time_v.txt") -> dict:
+    store = clone / "results" / material
     comparison = pd.read_csv(store / "report" / "comparison.csv")
     calibrated = yaml.safe_load((store / "calibrated.yaml").read_text())
     rounds = sorted((store / "reference").glob("round_*.json"))
-    wall, user = _time(clone)
+    wall, user = _time(clone, time_file)
     figures = {"run": clone.name, "wall_min": wall, "user_cpu_s": user, "rounds": len(rounds)}
     for method in ("grainlearning", "nn", "rf"):
         rows = comparison[comparison["method"] == method]
@@ -74,7 +76,12 @@ def _stat(values) -> str:
 
 
 def main(argv: list[str]) -> int:
-    runs = [run_figures(Path(a)) for a in argv]
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("clones", nargs="+", type=Path)
+    parser.add_argument("--material", default="limestone")
+    parser.add_argument("--time-file", default="time_v.txt")
+    args = parser.parse_args(argv)
+    runs = [run_figures(c, args.material, args.time_file) for c in args.clones]
     for r in runs:
         print(json.dumps(r, indent=1, default=str))
     print(f"\n| figure | median [range] over {len(runs)} master seeds |\n|---|---|")
