@@ -1,7 +1,8 @@
 """Coverage of the reference-scale posterior, measured with twins (issue 19, docs/posterior.md).
 
 A twin is a parameter set drawn from the prior box whose "measurement" is made by the DEM
-itself: the heap test at the reference scale with 3 packing seeds, their mean. The posterior is
+itself: the heap test at the reference scale with 3 packing seeds, their mean (and, for a heap +
+drum twin, the drum test at its one scale with 3 packing seeds, their mean). The posterior is
 then computed from a finished workflow's run store (its cheap-scale tables and reference
 reruns; the training design does not depend on the truth, so one store serves every twin), and
 each parameter's truth is checked against the posterior's central 50 % and 90 % intervals.
@@ -14,6 +15,17 @@ so an interrupted measurement resumes):
     python benchmarks/bench_coverage.py measure --truths 20 --jobs 2 --out results/twins
     python benchmarks/bench_coverage.py analyse --store results/limestone --twins results/twins \\
         --json docs/data/coverage_heap.json
+
+Heap + drum twins add the drum measurement of the same truths (the first `--truths` of the
+twins' truths.csv) with the drum settings of the heap + drum store (config/heap_and_drum.yaml),
+and analyse against that store:
+
+    python benchmarks/bench_coverage.py measure --test drum --truths 20 --out results/twins \\
+        --material config/materials/limestone_drum.yaml \\
+        --test-options "--steady-tolerance 2.0 --measure-windows 5 --max-sim-time 10"
+    python benchmarks/bench_coverage.py analyse --store results/limestone_drum \\
+        --material config/materials/limestone_drum.yaml --observables heap_aor drum_aor \\
+        --twins results/twins --json docs/data/coverage_heap_drum.json
 
 `measure` calls the `demcal heap` command (`--demcal` picks which installation, so the twins
 can be run with the same engine as the store while the source tree changes).
@@ -34,6 +46,11 @@ from scipy.stats import qmc
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMETERS = ("restitution", "sliding_friction", "rolling_friction", "bond_number")
+#: test -> (demcal command, default size factor, result-file prefix, measurement table)
+TESTS = {
+    "heap": ("heap", 15.0, "", "measurements.csv"),
+    "drum": ("drum", 10.0, "drum_", "measurements_drum.csv"),
+}
 OPTIONS = {
     "restitution": "--restitution",
     "sliding_friction": "--sliding-friction",
@@ -49,7 +66,13 @@ def _parse() -> argparse.Namespace:
     m.add_argument("--material", type=Path, default=ROOT / "config/materials/limestone.yaml")
     m.add_argument("--truths", type=int, default=20)
     m.add_argument("--seeds", type=int, nargs="+", default=[9001, 9002, 9003])
-    m.add_argument("--scale", type=float, default=15.0, help="reference size factor")
+    m.add_argument("--test", choices=sorted(TESTS), default="heap", help="the bulk test to run")
+    m.add_argument(
+        "--scale", type=float, help="size factor (default: heap 15, the reference; drum 10)"
+    )
+    m.add_argument(
+        "--test-options", default="", help="more options of the test's command, verbatim"
+    )
     m.add_argument("--draw-seed", type=int, default=19, help="seed of the truths' design")
     m.add_argument("--jobs", type=int, default=2)
     m.add_argument("--demcal", default="demcal", help="the demcal command to run")
@@ -66,6 +89,7 @@ def _parse() -> argparse.Namespace:
     a.add_argument("--reference-scale", type=float, default=15.0)
     a.add_argument("--points", type=int, default=2**16)
     a.add_argument("--seeds", type=int, default=3, help="measurement runs a twin needs")
+    a.add_argument("--observables", nargs="+", default=["heap_aor"], help="heap_aor, and drum_aor")
     a.add_argument("--json", type=Path, help="write the per-twin results and the table here")
     return p.parse_args()
 
@@ -80,11 +104,25 @@ def draw_truths(material_path: Path, n: int, seed: int) -> pd.DataFrame:
     return pd.DataFrame(lo + unit * (hi - lo), columns=list(PARAMETERS))
 
 
+def twin_truths(args) -> pd.DataFrame:
+    """The twins' truths: the first args.truths of an existing truths.csv (so a second test
+    measures the same truths), else a new draw, written there."""
+    path = args.out / "truths.csv"
+    if not path.is_file():
+        truths = draw_truths(args.material, args.truths, args.draw_seed)
+        truths.to_csv(path, index_label="truth")
+        return truths
+    truths = pd.read_csv(path, index_col="truth")
+    if len(truths) < args.truths:
+        sys.exit(f"{path}: holds {len(truths)} truths, fewer than --truths {args.truths}")
+    return truths.iloc[: args.truths]
+
+
 def _run(args, truth: dict, seed: int, path: Path) -> dict:
     if not path.is_file():
         command = [
             *args.demcal.split(),
-            "heap",
+            TESTS[args.test][0],
             "--material",
             str(args.material),
             *[x for p in PARAMETERS for x in (OPTIONS[p], repr(float(truth[p])))],
@@ -99,6 +137,7 @@ def _run(args, truth: dict, seed: int, path: Path) -> dict:
             "--out",
             str(path),
             "--quiet",
+            *args.test_options.split(),
         ]
         subprocess.run(["nice", "-n", str(args.nice), *command], check=True)
     return json.loads(path.read_text())
@@ -106,10 +145,11 @@ def _run(args, truth: dict, seed: int, path: Path) -> dict:
 
 def measure(args) -> None:
     args.out.mkdir(parents=True, exist_ok=True)
-    truths = draw_truths(args.material, args.truths, args.draw_seed)
-    truths.to_csv(args.out / "truths.csv", index_label="truth")
+    _, default_scale, prefix, table_name = TESTS[args.test]
+    args.scale = default_scale if args.scale is None else args.scale
+    truths = twin_truths(args)
     jobs = [
-        (i, seed, args.out / "runs" / f"truth_{i}_seed_{seed}.json")
+        (i, seed, args.out / "runs" / f"{prefix}truth_{i}_seed_{seed}.json")
         for i in range(len(truths))
         for seed in args.seeds
     ]
@@ -122,7 +162,7 @@ def measure(args) -> None:
         for (i, seed, _), r in zip(jobs, results, strict=True)
     ]
     table = pd.DataFrame(rows)
-    table.to_csv(args.out / "measurements.csv", index=False)
+    table.to_csv(args.out / table_name, index=False)
     print(
         table.groupby("truth").agg(aor=("aor", "mean"), ok=("status", lambda s: (s == "ok").sum()))
     )

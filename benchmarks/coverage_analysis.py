@@ -1,17 +1,24 @@
 """The `analyse` step of bench_coverage.py: one posterior per twin, and the coverage table.
 
-Per twin: the measured value is the mean of its reference-scale seeds (all must be ok), the
-posterior is `demcal.posterior.store.material_posterior` on the store with that value,
-uncertainty 0 (the twin's measurement has no error but its seed noise) and n_meas = the
-number of seeds. GrainLearning's mixture "as it is today": the filter's update
-(`demcal.calibrate.grainlearning.run_iteration`, default settings) on every cheap-scale run
-of the store against the cheap-scale target the workflow derives from the measured value
-(`demcal.scale.prior_calibration_target`), and its mixture's draws.
+Per twin and observable (`--observables`: heap_aor, and drum_aor for heap + drum twins): the
+measured value is the mean of its seeds (all must be ok; the heap's at the reference scale, the
+drum's at its one scale), the posterior is `demcal.posterior.store.material_posterior` on the
+store with those values, uncertainty 0 (the twin's measurement has no error but its seed
+noise) and n_meas = the number of seeds. GrainLearning's mixture "as it is today": the filter's
+update (`demcal.calibrate.grainlearning.run_iteration`, default settings, the material's
+observation weights) on every cheap-scale run of the store against the targets the workflow
+derives from the measured values (the heap's by `demcal.scale.prior_calibration_target`, the
+drum's as measured), and its mixture's draws.
+
+A twin's runs must have been made with the settings of the store's runs of the same test
+(every setting that decides the numbers): `check_settings` stops otherwise.
 """
 
 from __future__ import annotations
 
 import json
+import re
+import sys
 import time
 from pathlib import Path
 
@@ -20,12 +27,22 @@ import pandas as pd
 
 from demcal import schemas
 from demcal.calibrate.grainlearning import FilterSettings, run_iteration
+from demcal.calibrate.tables import OBSERVABLE_COLUMNS
+from demcal.drum.config import NOT_PHYSICS as DRUM_NOT_PHYSICS
+from demcal.heap.config import NOT_PHYSICS as HEAP_NOT_PHYSICS
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
 from demcal.posterior.store import material_posterior, read_runs
 from demcal.scale import prior_calibration_target
 
 LEVELS = {"50": (25, 75), "90": (5, 95)}
+#: observable -> (result-file prefix of its twin runs, the store's run folder, config key,
+#: settings that do not decide the numbers)
+TWIN_RUNS = {
+    "heap_aor": ("", "runs", "heap_config", HEAP_NOT_PHYSICS),
+    "drum_aor": ("drum_", "drum_runs", "drum_config", DRUM_NOT_PHYSICS),
+}
+_NAME = re.compile(r"^(?:drum_)?truth_(\d+)_seed_(\d+)$")
 
 
 def store_tables(store: Path) -> tuple[list[Path], list[Path]]:
@@ -47,22 +64,63 @@ def _inside(truth: np.ndarray, quantiles: dict) -> dict:
     }
 
 
-def _measurements(twins: Path) -> pd.DataFrame:
-    """One row per finished measurement run (truth, seed, status, aor), read from its file."""
+def _twin_files(twins: Path, observable: str) -> list[Path]:
+    prefix = TWIN_RUNS[observable][0]
+    return sorted((twins / "runs").glob(f"{prefix}truth_*_seed_*.json"))
+
+
+def _measurements(twins: Path, observable: str = "heap_aor") -> pd.DataFrame:
+    """One row per finished measurement run of `observable` (truth, seed, status, aor)."""
     rows = []
-    for path in sorted((twins / "runs").glob("truth_*_seed_*.json")):
-        _, truth, _, seed = path.stem.split("_")
+    for path in _twin_files(twins, observable):
+        truth, seed = _NAME.match(path.stem).groups()
         result = json.loads(path.read_text())
         rows.append((int(truth), int(seed), result["status"], result["aor"]))
     return pd.DataFrame(rows, columns=["truth", "seed", "status", "aor"])
 
 
-def _gl_quantiles(runs: pd.DataFrame, material, target: float, seed: int) -> dict:
-    ok = runs["status"] == "ok"
+def _physics(result_path: Path, observable: str) -> dict:
+    _, _, key, not_physics = TWIN_RUNS[observable]
+    config = json.loads(result_path.read_text())[key]
+    return {k: v for k, v in config.items() if k not in not_physics}
+
+
+def check_settings(store: Path, twins: Path, observable: str, reference: bool) -> None:
+    """Stop unless the twins' runs of `observable` used the settings of the store's runs (the
+    heap's: its reference rounds; the drum's: any study), but for the size factor of a heap."""
+    folder = TWIN_RUNS[observable][1]
+    pattern = f"reference/{folder}/*/run_*.json" if reference else f"*/{folder}/*/run_*.json"
+    stored, twin = next(iter(sorted(store.glob(pattern))), None), _twin_files(twins, observable)
+    if stored is None or not twin:
+        sys.exit(f"{store} or {twins}: no {observable} runs to compare the settings of")
+    a, b = _physics(stored, observable), _physics(twin[0], observable)
+    if a != b:
+        diff = {k: (a.get(k), b.get(k)) for k in a.keys() | b.keys() if a.get(k) != b.get(k)}
+        sys.exit(f"{twin[0]}: settings differ from {stored}'s (store, twin): {diff}")
+
+
+def _gl_quantiles(runs: pd.DataFrame, material, targets: dict, seed: int) -> dict:
+    """GrainLearning's mixture on the store's cheap-scale runs for `targets` (observable ->
+    cheap-scale target), with the material's observation weights when there are several."""
     theta = runs[list(PARAMETERS)].to_numpy(float)
-    x = np.where(ok, runs["aor"].to_numpy(float), np.nan)
+    columns = []
+    for name in targets:
+        value, status = OBSERVABLE_COLUMNS[name]
+        ok = (runs[status] == "ok").to_numpy()
+        columns.append(np.where(ok, pd.to_numeric(runs[value], errors="coerce"), np.nan))
+    x = np.column_stack(columns) if len(columns) > 1 else columns[0]
+    weights = None
+    if len(targets) > 1:
+        weights = material.observables(tuple(targets)).inverse_weights.astype(float)
     result = run_iteration(
-        theta, x, np.array([target]), material.surrogate_ranges, FilterSettings(), 4000, seed
+        theta,
+        x,
+        np.array(list(targets.values()), dtype=float),
+        material.surrogate_ranges,
+        FilterSettings(),
+        4000,
+        seed,
+        observation_weights=weights,
     )
     q = np.percentile(result.next_samples, [5, 25, 50, 75, 95], axis=0)
     return {
@@ -74,7 +132,10 @@ def analyse(args) -> None:
     material = load_material(args.material)
     calibration, reference = store_tables(args.store)
     truths = pd.read_csv(args.twins / "truths.csv", index_col="truth")
-    measured = _measurements(args.twins)
+    observables = [n for n in OBSERVABLE_COLUMNS if n in args.observables]  # the heap first
+    for name in observables:
+        check_settings(args.store, args.twins, name, reference=name == "heap_aor")
+    measured = {name: _measurements(args.twins, name) for name in observables}
     settings = {
         **schemas.defaults("posterior"),
         "points": args.points,
@@ -87,38 +148,46 @@ def analyse(args) -> None:
     cal_runs = read_runs(calibration)
     rows = []
     for i, truth in truths.iterrows():
-        runs = measured[measured["truth"] == i]
-        if len(runs) < args.seeds:
+        runs = {name: m[m["truth"] == i] for name, m in measured.items()}
+        if any(len(r) < args.seeds for r in runs.values()):
             continue  # not measured (yet): left out of the table and counted as such
-        if not (runs["status"] == "ok").all():
+        if not all((r["status"] == "ok").all() for r in runs.values()):
             rows.append({"truth": int(i), "skipped": "a measurement run failed"})
             continue
-        value = float(runs["aor"].mean())
+        values = {name: float(r["aor"].mean()) for name, r in runs.items()}
         start = time.perf_counter()
         doc, _ = material_posterior(
             material,
             calibration,
             reference,
-            {**settings, "measurement_seeds": len(runs)},
-            measured={"heap_aor": value},
-            uncertainty={"heap_aor": 0.0},
+            {**settings, "measurement_seeds": args.seeds},
+            observables=observables,
+            measured=values,
+            uncertainty=dict.fromkeys(observables, 0.0),
             seed=int(i),
         )
         quantiles = {
             p: {q: doc["intervals"][p][f"p{q:02d}"] for q in (5, 25, 50, 75, 95)}
             for p in PARAMETERS
         }
-        target = prior_calibration_target(
-            value, args.calibration_scale, args.reference_scale, settings["scale_slope"]
-        )
-        gl = _gl_quantiles(cal_runs, material, target, int(i))
+        targets = {
+            **values,
+            "heap_aor": prior_calibration_target(
+                values["heap_aor"],
+                args.calibration_scale,
+                args.reference_scale,
+                settings["scale_slope"],
+            ),
+        }
+        gl = _gl_quantiles(cal_runs, material, targets, int(i))
         t = truth[list(PARAMETERS)].to_numpy(float)
         rows.append(
             {
                 "truth": int(i),
                 "parameters": dict(zip(PARAMETERS, map(float, t), strict=True)),
-                "measured_aor": value,
-                "seeds": len(runs),
+                "measured_aor": values["heap_aor"],
+                "measured": values,
+                "seeds": args.seeds,
                 "posterior": _inside(t, quantiles),
                 "grainlearning": _inside(t, gl),
                 "verdicts": {p: v["verdict"] for p, v in doc["verdicts"].items()},
@@ -126,7 +195,8 @@ def analyse(args) -> None:
                 "seconds": time.perf_counter() - start,
             }
         )
-        print(f"truth {i}: AoR {value:.2f}, inside 90 %: {rows[-1]['posterior']['90']}")
+        shown = ", ".join(f"{n} {v:.2f}" for n, v in values.items())
+        print(f"truth {i}: {shown}, inside 90 %: {rows[-1]['posterior']['90']}")
     used = [r for r in rows if "skipped" not in r]
     table = {
         method: {
@@ -140,6 +210,7 @@ def analyse(args) -> None:
         "skipped": len(rows) - len(used),
         "not_measured": len(truths) - len(rows),
         "store": str(args.store),
+        "observables": observables,
         "coverage": table,
     }
     print(json.dumps(summary, indent=1))
