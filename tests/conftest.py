@@ -18,7 +18,8 @@ SHARED_RUNS = {
 
 
 #: the longest groups, started first so that the other worker takes the rest meanwhile (the
-#: SLURM test alone ran 24 of the suite's 43 min at the end of a 2-worker run)
+#: SLURM file took 17 min on a loaded machine once its workflow run stopped at the tables;
+#: before, running the whole tiny workflow twice, 24 of the suite's 43 min)
 LONGEST_FIRST = (
     "tests/cluster/test_slurm.py",
     "tiny_reference",

@@ -17,12 +17,20 @@ import pandas as pd
 from tests.cluster.conftest import SLURM_PROFILE, TEST_CLUSTER_ARGS
 from tests.workflow.helpers import REPO, prepare_workdir, run_snakemake, subprocess_env
 
-# The tiny config, smaller still: both GrainLearning iterations (the checkpoint), a training
-# set large enough to be split into two bundles, one validation candidate per model.
+# The tiny config, smaller still: both GrainLearning iterations (the checkpoint) and a training
+# set large enough to be split into two bundles.
 OVERRIDES = {
     "grainlearning": {"samples_per_iteration": 4},
-    "surrogate": {"training_samples": 10, "candidates": 1, "active_learning_rounds": 0},
+    "surrogate": {"training_samples": 10},
 }
+# The runs' tables are what a cluster must reproduce: the workflow up to them (GrainLearning's
+# iterations through the checkpoint and its validation, the training design) and not beyond, so
+# that the test does not pay the training, the reference reruns and the reports a second time
+# through sbatch (the tiny workflow runs whole, locally, in tests/workflow).
+TARGETS = (
+    "results/limestone/gl_default/tables/validation.csv",
+    "results/limestone/surrogate/tables/train.csv",
+)
 # Measured on the machine running the job, so it differs between any two runs.
 VOLATILE_COLUMNS = ["wall_time"]
 
@@ -46,15 +54,13 @@ def test_workflow_on_slurm_reproduces_the_local_tables(slurm_cluster: str, tmp_p
     cluster = prepare_workdir(tmp_path / "slurm", OVERRIDES)
 
     start = time.monotonic()
-    proc = run_snakemake(local, "--workflow-profile", str(REPO / "profiles/default"))
+    proc = run_snakemake(local, "--workflow-profile", str(REPO / "profiles/default"), *TARGETS)
     local_seconds = time.monotonic() - start
     _assert_ok(proc, "local run")
 
     start = time.monotonic()
-    # ~20 min through sbatch on 2 loaded cores (19.6 min measured beside another test worker):
-    # the default 1,200 s limit of run_snakemake is too close
     proc = run_snakemake(
-        cluster, "--workflow-profile", str(SLURM_PROFILE), *TEST_CLUSTER_ARGS, timeout=2400
+        cluster, "--workflow-profile", str(SLURM_PROFILE), *TEST_CLUSTER_ARGS, *TARGETS
     )
     slurm_seconds = time.monotonic() - start
     _assert_ok(proc, "SLURM run")
@@ -68,7 +74,8 @@ def test_workflow_on_slurm_reproduces_the_local_tables(slurm_cluster: str, tmp_p
     submissions = re.findall(r"submitted with SLURM jobid \d+ \(log: (\S+)\)", log)
     bundles = [path for path in submissions if "/group_heaps_limestone_" in path]
     assert not [path for path in submissions if "/rule_heap_run/" in path]
-    assert 5 <= len(bundles) < n_runs, (len(bundles), n_runs)
+    # at least one bundle per sample file (iterations 0 and 1, validation, training design)
+    assert 4 <= len(bundles) < n_runs, (len(bundles), n_runs)
     queue = subprocess.run(
         ["squeue", "-h", "-t", "PD,R,CG", "-o", "%i"], capture_output=True, text=True
     )
@@ -78,9 +85,9 @@ def test_workflow_on_slurm_reproduces_the_local_tables(slurm_cluster: str, tmp_p
     expected = {
         "results/limestone/gl_default/tables/iter_0.csv",
         "results/limestone/gl_default/tables/iter_1.csv",
-        "results/limestone/surrogate/tables/train.csv",
+        *TARGETS,
     }
-    assert expected <= set(local_tables)
+    assert set(local_tables) == expected
     assert set(cluster_tables) == set(local_tables)
     for name, table in local_tables.items():
         pd.testing.assert_frame_equal(cluster_tables[name], table, obj=name)
