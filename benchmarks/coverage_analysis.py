@@ -85,15 +85,17 @@ def _physics(result_path: Path, observable: str) -> dict:
     return {k: v for k, v in config.items() if k not in not_physics}
 
 
-def check_settings(store: Path, twins: Path, observable: str, reference: bool) -> None:
-    """Stop unless the twins' runs of `observable` used the settings of the store's runs (the
-    heap's: its reference rounds; the drum's: any study), but for the size factor of a heap."""
+def check_settings(store: Path, twins: Path, observable: str) -> None:
+    """Stop unless the twins' runs of `observable` used the settings of the store's runs of the
+    same test (any study; a heap's size factor may differ: the twins' is the reference one)."""
     folder = TWIN_RUNS[observable][1]
-    pattern = f"reference/{folder}/*/run_*.json" if reference else f"*/{folder}/*/run_*.json"
-    stored, twin = next(iter(sorted(store.glob(pattern))), None), _twin_files(twins, observable)
+    stored = next(iter(sorted(store.glob(f"*/{folder}/*/run_*.json"))), None)
+    twin = _twin_files(twins, observable)
     if stored is None or not twin:
         sys.exit(f"{store} or {twins}: no {observable} runs to compare the settings of")
     a, b = _physics(stored, observable), _physics(twin[0], observable)
+    if observable == "heap_aor":
+        a.pop("size_factor"), b.pop("size_factor")
     if a != b:
         diff = {k: (a.get(k), b.get(k)) for k in a.keys() | b.keys() if a.get(k) != b.get(k)}
         sys.exit(f"{twin[0]}: settings differ from {stored}'s (store, twin): {diff}")
@@ -134,7 +136,7 @@ def analyse(args) -> None:
     truths = pd.read_csv(args.twins / "truths.csv", index_col="truth")
     observables = [n for n in OBSERVABLE_COLUMNS if n in args.observables]  # the heap first
     for name in observables:
-        check_settings(args.store, args.twins, name, reference=name == "heap_aor")
+        check_settings(args.store, args.twins, name)
     measured = {name: _measurements(args.twins, name) for name in observables}
     settings = {
         **schemas.defaults("posterior"),

@@ -36,7 +36,9 @@ def sobol_indices(
     y = np.asarray(mean(x), dtype=float)
     if np.var(y) <= 1e-12 * max(1.0, np.mean(y) ** 2):  # a flat response responds to nothing
         return {n: {"S1": 0.0, "ST": 0.0, "S1_conf": 0.0, "ST_conf": 0.0} for n in names}
-    result = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=seed)
+    # SALib seeds its bootstrap (the *_conf intervals) only for a truthy seed: 0 would leave
+    # them to chance, so the seed is shifted by one
+    result = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=seed + 1)
     return {
         n: {
             "S1": float(result["S1"][j]),
