@@ -23,6 +23,7 @@ STAGE_MODULES = (
     "validation",
     "scale",
     "posterior",
+    "design",
     "report",
 )
 
@@ -38,6 +39,7 @@ COMMAND_MODULES = {
     "validation-table": "validation",
     **dict.fromkeys(("reference-candidates", "reference-verdict"), "scale"),
     "posterior": "posterior",
+    "design": "design",
     **dict.fromkeys(("compare", "calibrated", "gl-plot", "surrogate-plot"), "report"),
 }
 

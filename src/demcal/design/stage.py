@@ -1,0 +1,232 @@
+"""The design stage of one material: its current posterior, each candidate test's emulator and
+the expected posterior after adding that test's measurement (`expected.expected_posterior`).
+
+The current posterior is rebuilt here from the same runs, settings and seed as the posterior
+stage's (`demcal.posterior`, the same public pieces in the same order), because the design
+needs its weighted points, not only the resampled draws: the reweighting keeps every point and
+multiplies its weight. Its intervals therefore equal posterior.json's.
+
+A candidate is the drum at one Froude number, run once per row of the training design; its
+emulator is the posterior's (`cheap_emulator`, a `ResponseGP` on the ok runs) and its term a
+one-scale term (`one_scale_term`: measurement uncertainty, the emulator's seed noise / n_meas,
+its latent std), as the drum's term would be once measured.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pandas as pd
+from scipy.stats import qmc
+
+from demcal.calibrate.tables import load_result
+from demcal.design.branches import find_branches, unit
+from demcal.design.expected import DEFAULTS, expected_posterior
+from demcal.materials.measurements import PRIMARY
+from demcal.parameters import PARAMETERS
+from demcal.posterior.likelihood import Term, heap_term, log_likelihood, one_scale_term
+from demcal.posterior.sampling import MAX_POINTS, MIN_ESS, importance_sample
+from demcal.posterior.sensitivity import N_BASE, sobol_indices
+from demcal.posterior.stage import (
+    COLUMNS,
+    DEFAULT_UNCERTAINTY,
+    cheap_emulator,
+    ok_runs,
+    reference_model,
+)
+from demcal.posterior.verdicts import NO_RESPONSE_ST
+
+FORMAT = "demcal-design/1"
+CANDIDATE_OBSERVABLE = "drum_aor"
+
+
+def candidate_name(froude: float) -> str:
+    """'drum_fr0.06': the candidate's name in the documents and the workflow's paths."""
+    return f"drum_fr{froude:g}"
+
+
+def read_drum_runs(paths) -> pd.DataFrame:
+    """Drum result files -> one row each: the parameters, seed, froude, drum_status,
+    drum_aor and wall_time (s)."""
+    rows = []
+    for path in paths:
+        data = load_result(path)
+        rows.append(
+            {
+                **{p: float(data["parameters"][p]) for p in PARAMETERS},
+                "seed": int(data["seed"]),
+                "froude": float(data["drum_config"]["froude"]),
+                "drum_status": data["status"],
+                "drum_aor": data["aor"] if data["status"] == "ok" else np.nan,
+                "wall_time": float(data.get("wall_time") or 0.0),
+            }
+        )
+    return pd.DataFrame(
+        rows, columns=[*PARAMETERS, "seed", "froude", "drum_status", "drum_aor", "wall_time"]
+    )
+
+
+def indices(mean, lo, hi, sobol_base: int, seed: int) -> dict:
+    """First-order and total Sobol indices of `mean` (`posterior.sensitivity`). Their bootstrap
+    confidence widths are left out: SALib's differ between two calls with the same seed, and
+    the document is to be reproducible."""
+    full = sobol_indices(mean, lo, hi, n_base=sobol_base, seed=seed)
+    return {p: {"S1": v["S1"], "ST": v["ST"]} for p, v in full.items()}
+
+
+def response_std(mean, lo, hi, seed: int, n: int = 4096) -> float:
+    """Std (deg) of `mean` over the box (scrambled Sobol points): how much the test responds
+    at all, which the normalised Sobol indices do not say."""
+    x = lo + qmc.Sobol(len(lo), scramble=True, rng=np.random.default_rng(seed)).random(n) * (
+        hi - lo
+    )
+    return float(np.std(mean(x)))
+
+
+def current_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed):
+    """The posterior stage's terms (`posterior.stage.reference_posterior`): per measurement
+    (name, value, uncertainty) the emulator of its column and, for the heap, the offset model."""
+    terms = []
+    for name, value, uncertainty in measurements:
+        sigma = DEFAULT_UNCERTAINTY if uncertainty is None else float(uncertainty)
+        cal = ok_runs(cal_runs, name)
+        gp, _ = cheap_emulator(cal, COLUMNS[name][0], lo, hi, seed, holdout=False)
+        if name == PRIMARY:
+            offset, s_ref, _, _ = reference_model(
+                cal, ok_runs(ref_runs, name), gp, lo, hi, scales, b_prior
+            )
+            terms.append(heap_term(name, value, gp.predict, offset, sigma, s_ref, n_meas))
+        else:
+            terms.append(one_scale_term(name, value, gp.predict, sigma, gp.seed_noise, n_meas))
+    return terms
+
+
+def candidate_term(runs: pd.DataFrame, lo, hi, sigma_meas, n_meas, seed) -> tuple[Term, dict]:
+    """The candidate's one-scale term (value unset: it is simulated) and its emulator's
+    summary with a hold-out check."""
+    cal = ok_runs(runs, CANDIDATE_OBSERVABLE)
+    gp, info = cheap_emulator(cal, CANDIDATE_OBSERVABLE, lo, hi, seed)
+    term = one_scale_term(
+        CANDIDATE_OBSERVABLE, np.nan, gp.predict, sigma_meas, gp.seed_noise, n_meas
+    )
+    return term, {**info, **term.info}
+
+
+def dem_cost(runs: pd.DataFrame) -> dict:
+    """Runs, their statuses and summed wall time (s; a result reused from the run cache counts
+    its original wall time)."""
+    return {
+        "runs": int(len(runs)),
+        "ok": int((runs["drum_status"] == "ok").sum()),
+        "statuses": {str(k): int(v) for k, v in runs["drum_status"].value_counts().items()},
+        "wall_time_s": float(runs["wall_time"].sum()),
+    }
+
+
+def material_design(
+    cal_runs,
+    ref_runs,
+    candidates: dict[float, pd.DataFrame],
+    lo,
+    hi,
+    scales,
+    measurements,
+    candidate_uncertainty: float,
+    *,
+    n_meas: int,
+    b_prior,
+    n_points: int,
+    seed: int,
+    truths: int = DEFAULTS["truths"],
+    branches: int = DEFAULTS["branches"],
+    separated: float = DEFAULTS["separated_mass"],
+    min_ess: float = MIN_ESS,
+    max_points: int = MAX_POINTS,
+    sobol_base: int = N_BASE,
+) -> dict:
+    """The design document (`demcal-design/1`, without the material's name): the current
+    posterior's widths, ESS and branches, and per candidate (Froude -> its drum runs) its
+    emulator, Sobol indices, DEM cost and expected posterior; `ranking` by expected volume
+    reduction (then information gain)."""
+    start = time.perf_counter()
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    terms = current_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed)
+    post = importance_sample(
+        lambda theta: log_likelihood(terms, theta),
+        lo,
+        hi,
+        n_points=n_points,
+        seed=seed,
+        min_ess=min_ess,
+        max_points=max_points,
+    )
+    sensitivity = {t.name: indices(t.mean, lo, hi, sobol_base, seed) for t in terms}
+    st = np.array([max(s[p]["ST"] for s in sensitivity.values()) for p in PARAMETERS])
+    u = unit(post.points, lo, hi)
+    labels, branch_info = find_branches(
+        post.points, post.weights, lo, hi, st >= NO_RESPONSE_ST, branches, PARAMETERS
+    )
+    results = {}
+    for froude, runs in sorted(candidates.items()):
+        term, emulator = candidate_term(runs, lo, hi, candidate_uncertainty, n_meas, seed)
+        expected = expected_posterior(
+            post.points,
+            post.weights,
+            term.predict,
+            u,
+            labels,
+            n_truths=truths,
+            separated=separated,
+            seed=seed + 1,
+            min_ess=min_ess,
+        )  # fmt: skip; one seed for every candidate: the same truths and noise (common random
+        # numbers), so the candidates differ by what they measure, not by the draws
+        results[candidate_name(froude)] = {
+            "test": "drum",
+            "froude": float(froude),
+            "emulator": emulator,
+            "sensitivity": indices(term.mean, lo, hi, sobol_base, seed),
+            "response_std": response_std(term.mean, lo, hi, seed),
+            "dem_cost": dem_cost(runs),
+            "expected": expected,
+        }
+    ranking = sorted(
+        results,
+        key=lambda n: (
+            -results[n]["expected"]["volume_reduction"],
+            -results[n]["expected"]["information_gain_bits"],
+        ),
+    )
+    cost = [c["dem_cost"] for c in results.values()]
+    return {
+        "format": FORMAT,
+        "box": {n: [float(a), float(b)] for n, a, b in zip(PARAMETERS, lo, hi, strict=True)},
+        "measurements": [
+            {"name": n, "value": float(v), "uncertainty": u_} for n, v, u_ in measurements
+        ],
+        "current": {
+            "ess": float(post.ess),
+            "n_points": int(post.n_points),
+            "mc_error_fraction": float(post.mc_error_fraction),
+            "sensitivity": sensitivity,
+            "branches": branch_info,
+        },
+        "settings": {
+            "truths": int(truths),
+            "branches": int(branches),
+            "separated_mass": float(separated),
+            "candidate_uncertainty": float(candidate_uncertainty),
+            "n_meas": int(n_meas),
+            "seed": int(seed),
+        },
+        "candidates": results,
+        "ranking": ranking,
+        "most_informative": ranking[0] if ranking else None,
+        "dem_cost": {
+            "runs": sum(c["runs"] for c in cost),
+            "ok": sum(c["ok"] for c in cost),
+            "wall_time_s": float(sum(c["wall_time_s"] for c in cost)),
+        },
+        "seconds": time.perf_counter() - start,
+    }
