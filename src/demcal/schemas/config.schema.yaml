@@ -570,3 +570,60 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 1.5
+  design:
+    description: >
+      Which measurement to make next (docs/design.md): for each candidate test, its runs on the
+      surrogates' training design, its emulator, and the expected posterior after adding its
+      measurement (interval widths, volume, branch separation), before anyone measures.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled:
+        description: >
+          Run the design stage (needs surrogate.enabled and posterior.enabled: the candidates
+          run on the surrogates' training design and are judged against the posterior).
+        type: boolean
+        default: false
+      candidates:
+        description: >
+          Froude numbers of the candidate drum tests (the drum: section's other settings):
+          0.06 is the drum's default; each candidate costs one drum run per row of the
+          training design (surrogate.training_samples), through the run cache.
+        type: array
+        items: {type: number, exclusiveMinimum: 0, maximum: 1}
+        minItems: 1
+        uniqueItems: true
+        default: [0.06, 0.03, 0.12, 0.24]
+      truths:
+        description: >
+          "True" parameter sets drawn from the current posterior per candidate; each gets one
+          simulated measurement and its reweighted posterior, averaged into the expected one.
+        type: integer
+        minimum: 20
+        default: 200
+      branches:
+        description: >
+          Branches the current solution set is cut into along its ridge (weighted 1-D k-means
+          on its first principal component, docs/design.md).
+        type: integer
+        minimum: 2
+        maximum: 6
+        default: 2
+      separated_mass:
+        description: >
+          A test separates the branches for a simulated truth when the posterior after it puts
+          at least this share of its mass on the truth's branch.
+        type: number
+        exclusiveMinimum: 0.5
+        maximum: 1
+        default: 0.9
+      uncertainty:
+        description: >
+          Standard uncertainty (deg) of the candidate drum measurement; null = the material's
+          measurements.drum_aor.uncertainty when it has one, else the material schema's
+          default (0.5).
+        type: [number, "null"]
+        minimum: 0
+        maximum: 30
+        default: null
