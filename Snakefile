@@ -1,6 +1,7 @@
 # demcal: calibrate DEM contact parameters against a measured static angle of repose.
 # Stages: samples -> heap runs -> AoR tables -> GrainLearning / surrogates -> replicate
-# validation -> reference-scale reruns -> calibrated answer and report.
+# validation -> reference-scale reruns -> posterior -> (opt-in) design of the next measurement
+# -> calibrated answer and report.
 from snakemake.utils import min_version
 
 min_version("9.0")
@@ -19,12 +20,14 @@ include: "workflow/rules/inputs/grainlearning.smk"
 include: "workflow/rules/inputs/surrogates.smk"
 include: "workflow/rules/inputs/reference.smk"
 include: "workflow/rules/inputs/posterior.smk"
+include: "workflow/rules/inputs/design.smk"
 include: "workflow/rules/inputs/report.smk"
 include: "workflow/rules/heap.smk"
 include: "workflow/rules/grainlearning.smk"
 include: "workflow/rules/surrogates.smk"
 include: "workflow/rules/reference.smk"
 include: "workflow/rules/posterior.smk"
+include: "workflow/rules/design.smk"
 include: "workflow/rules/report.smk"
 
 

@@ -156,3 +156,18 @@ def test_a_bad_setting_names_its_option(tmp_path, capsys) -> None:
     table, runs = _store(tmp_path)
     assert main(_args(tmp_path, table, runs, "--truths", "5")) == 2
     assert "key '--truths' has value 5; allowed: an integer >= 20" in capsys.readouterr().err
+
+
+def test_calibrated_reads_the_design_line_and_refuses_another_materials(written) -> None:
+    from demcal.cli.report import _next_measurement
+    from demcal.errors import ConfigError
+
+    material = load_material(LIMESTONE)
+    line = _next_measurement(written / "design.yaml", material)
+    assert line.startswith("Next measurement: the drum at Froude 0.03")
+    other = yaml.safe_load((written / "design.yaml").read_text())
+    other["material"] = "quartz_sand"
+    path = written / "other.yaml"
+    path.write_text(yaml.safe_dump(other))
+    with pytest.raises(ConfigError, match="key 'material' has value 'quartz_sand'"):
+        _next_measurement(path, material)

@@ -36,6 +36,7 @@ rule calibrated:
                 "references",
                 "posterior",
                 "posterior_draws",
+                "design",
             ),
         ),
     shell:

@@ -103,6 +103,24 @@ def _check_posterior(doc: dict, path, material, refs: list[dict]) -> None:
             )
 
 
+def _next_measurement(path, material) -> str:
+    """The design report's sentence naming the most informative next test (design.yaml)."""
+    import yaml
+
+    from demcal.design.report import next_measurement
+    from demcal.design.stage import FORMAT
+
+    _existing([path], "--design")
+    doc = yaml.safe_load(Path(path).read_text())
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ConfigError(path, "format", (doc or {}).get("format"), f"{FORMAT!r}")
+    if doc.get("material") != material.name:
+        raise ConfigError(path, "material", doc.get("material"), f"{material.name!r}")
+    if doc.get("status") is not None:
+        return f"Next measurement: not assessed ({doc.get('reason')})."
+    return next_measurement(doc)
+
+
 def cmd_calibrated(args) -> int:
     from demcal.calibrate import state as gl_state
     from demcal.io import write_bytes_atomic, write_text_atomic
@@ -164,6 +182,8 @@ def cmd_calibrated(args) -> int:
     doc = calibrated_document(
         material, states, draws, vals, refs, args.seed, summaries, posterior, post_draws
     )
+    if args.design is not None:  # the design stage's verdict: which test to buy next
+        doc["next_measurement"] = _next_measurement(args.design, material)
     text = to_yaml(doc)
     markdown = calibrated_markdown(doc, Path(args.out_figure).name)
     figure = corner_figure(doc, draws, post_draws)
@@ -249,6 +269,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--posterior-draws, or neither (then no verdicts)",
     )
     p.add_argument("--posterior-draws", help="its resampled draws (draws.csv)")
+    p.add_argument(
+        "--design", help="design.yaml of demcal design: calibrated.md names the next measurement"
+    )
     p.add_argument(
         "--draws", type=int, default=4000, help="draws of each GL study's filter ensemble"
     )

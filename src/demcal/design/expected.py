@@ -39,9 +39,6 @@ from demcal.posterior.sampling import MIN_ESS, systematic_resample
 from demcal.schemas import defaults
 
 DEFAULTS = defaults("design")
-#: points lighter than this fraction of the heaviest one are dropped before reweighting: a
-#: simulated y* is drawn where the posterior is, so it cannot lift them by 12 orders
-PRUNE = 1e-12
 ENDS = (0.05, 0.95)
 
 
@@ -82,7 +79,10 @@ def expected_posterior(
     do to the posterior given by `points` (n, d) and `weights`. `unit_points`: the points in
     the unit box; `labels`: each point's branch (`branches.find_branches`)."""
     w = np.asarray(weights, dtype=float)
-    keep = w > PRUNE * w.max()
+    # only points of weight 0 are dropped (as weighted_quantiles does): a point of tiny weight
+    # is still a node of the quantiles' interpolation, so keeping it keeps today's widths
+    # equal to posterior.json's
+    keep = w > 0
     points, u, labels = np.asarray(points)[keep], np.asarray(unit_points)[keep], labels[keep]
     w = w[keep] / w[keep].sum()
     log_w = np.log(w)

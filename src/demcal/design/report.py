@@ -29,8 +29,9 @@ def next_measurement(doc: dict) -> str:
     )
     text = (
         f"Next measurement: the drum at Froude {c['froude']:g} is expected to be the most "
-        f"informative of {len(doc['candidates'])} candidates: posterior volume "
-        f"-{_pct(e['volume_reduction'])}, {e['information_gain_bits']:.2f} bits, branches "
+        f"informative of {len(doc['candidates'])} candidates (expected information gain "
+        f"{e['information_gain_bits']:.2f} bits): posterior volume "
+        f"-{_pct(e['volume_reduction'])}, branches "
         f"separated in {_pct(e['separation_probability'])} of the simulated truths; 90 % "
         f"widths (fraction of the box) {widths} (design.md)."
     )
@@ -53,9 +54,9 @@ def design_markdown(doc: dict, material: str, figure: str | None = None) -> str:
         f"drawn from it, one simulated measurement each (emulator mean + N(0, sigma_meas^2 + "
         f"sigma_seed^2/{s['n_meas']} + s_emulator^2), sigma_meas = "
         f"{s['candidate_uncertainty']:g} deg), the posterior reweighted by its likelihood "
-        "(docs/design.md).",
+        "(docs/design.md). Ranked by the expected information gain.",
         "",
-        "| candidate | Froude | volume reduction | information gain (bits) | P(branches "
+        "| candidate | Froude | information gain (bits) | volume reduction | P(branches "
         "separated) | ESS after (median) | drum runs (ok) | DEM wall time (s) |",
         "|---|--:|--:|--:|--:|--:|--:|--:|",
     ]
@@ -64,8 +65,8 @@ def design_markdown(doc: dict, material: str, figure: str | None = None) -> str:
         e, cost = c["expected"], c["dem_cost"]
         flag = "" if e["ess_ok"] else " (low)"
         lines.append(
-            f"| {name} | {c['froude']:g} | {_pct(e['volume_reduction'])} | "
-            f"{e['information_gain_bits']:.2f} | {_pct(e['separation_probability'])} | "
+            f"| {name} | {c['froude']:g} | {e['information_gain_bits']:.2f} | "
+            f"{_pct(e['volume_reduction'])} | {_pct(e['separation_probability'])} | "
             f"{e['ess_after']['median']:.0f}{flag} | {cost['runs']} ({cost['ok']}) | "
             f"{cost['wall_time_s']:.0f} |"
         )

@@ -147,8 +147,8 @@ def material_design(
 ) -> dict:
     """The design document (`demcal-design/1`, without the material's name): the current
     posterior's widths, ESS and branches, and per candidate (Froude -> its drum runs) its
-    emulator, Sobol indices, DEM cost and expected posterior; `ranking` by expected volume
-    reduction (then information gain)."""
+    emulator, Sobol indices, DEM cost and expected posterior; `ranking` by expected information
+    gain (then volume reduction)."""
     start = time.perf_counter()
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     terms = current_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed)
@@ -191,11 +191,14 @@ def material_design(
             "dem_cost": dem_cost(runs),
             "expected": expected,
         }
+    # most informative = the largest expected information gain (the mutual information of the
+    # parameters and the measurement, Lindley's criterion); the volume can disagree when the
+    # posterior after is curved or split, which a covariance does not see
     ranking = sorted(
         results,
         key=lambda n: (
-            -results[n]["expected"]["volume_reduction"],
             -results[n]["expected"]["information_gain_bits"],
+            -results[n]["expected"]["volume_reduction"],
         ),
     )
     cost = [c["dem_cost"] for c in results.values()]

@@ -32,6 +32,10 @@ reference-scale posterior and what it identifies.
   target, converged, draws, seed, prior_ranges, intervals {parameter: {p05, p50, p95,
   width_fraction}}, dem_runs}]`.
 
+With `demcal calibrated --design design.yaml` (the design stage, docs/design.md) the document
+ends with `next_measurement`: one sentence naming the most informative candidate test and its
+expected effect, also a line of calibrated.md.
+
 Heap + drum (validations with a `drum_target`, `demcal.validation`): after `tolerance` come
 `observables` ([heap_aor, drum_aor]) and `drum_target` (the measured drum AoR the drum runs were
 validated against); the rule gets RULE_DRUM; each family member's `calibration_scale` gets

@@ -235,6 +235,8 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
             f"{runs['reference_scale']:g} at f = {_v(scales['reference'])} (DEM wall time "
             f"{_v(wall.get('calibration_scale'))} s and {_v(wall.get('reference_scale'))} s)."
         )
+    if doc.get("next_measurement"):
+        lines.append(doc["next_measurement"])
     lines += ["", "## Recommended combination", "", doc["recommendation"], ""]
     if doc["recommended"]:
         lines += ["| parameter | value |", "|---|---|"]

@@ -17,6 +17,7 @@ def report_inputs(wildcards):
         "references": ref_rounds(m),
         "posterior": posterior_outputs(m),
         "posterior_draws": posterior_draws(m),
+        "design": design_outputs(m),
     }
 
 
@@ -35,6 +36,8 @@ def final_outputs():
             f"results/{m}/report/comparison.md",
             f"results/{m}/calibrated.yaml",
         ]
+        if config["design"]["enabled"]:
+            outputs += [f"results/{m}/design.md"]
     return outputs
 
 
@@ -50,6 +53,7 @@ def report_arguments(input, keys):
         "references": "--references",
         "posterior": "--posterior",
         "posterior_draws": "--posterior-draws",
+        "design": "--design",
     }
     # before a checkpoint is resolved the named inputs do not exist yet
     given = {key: list(getattr(input, key, None) or []) for key in keys}
