@@ -33,7 +33,9 @@ def next_measurement(doc: dict) -> str:
         f"{e['information_gain_bits']:.2f} bits): posterior volume "
         f"-{_pct(e['volume_reduction'])}, branches "
         f"separated in {_pct(e['separation_probability'])} of the simulated truths; 90 % "
-        f"widths (fraction of the box) {widths} (design.md)."
+        f"widths (fraction of the box) {widths} (design.md; the stage's DEM cost: "
+        f"{doc['dem_cost']['runs']} drum runs, {doc['dem_cost']['wall_time_s']:.0f} s of DEM "
+        "wall time)."
     )
     if not e["ess_ok"]:
         text += " Rough: the reweighted posterior's ESS is below the minimum."
