@@ -146,3 +146,16 @@ def test_same_inputs_and_seed_same_numbers(ridge) -> None:
         expected(post, linear([1, -1, 0, 0], 0.1), labels, n_truths=30, seed=5) for _ in range(2)
     ]
     assert runs[0] == runs[1]
+
+
+def test_a_parameter_pinned_by_its_box_keeps_the_volume_finite() -> None:
+    lo, hi = np.array([0.0, 0.0, 0.0, 0.4]), np.array([1.0, 1.0, 1.0, 0.4])
+    terms = [linear([1, 1, 0, 0], 0.05, 1.0)]
+    post = importance_sample(lambda t: log_likelihood(terms, t), lo, hi, 2**12, seed=0)
+    u = unit(post.points, lo, hi)
+    out = expected_posterior(
+        post.points, post.weights, linear([1, -1, 0, 0], 0.05).predict, u,
+        np.zeros(len(u), dtype=int), n_truths=20, seed=0,
+    )  # fmt: skip
+    assert out["width90_fraction"]["bond_number"]["before"] == 0.0
+    assert 0.0 < out["volume_ratio"] < 0.5

@@ -55,8 +55,11 @@ def widths90(u: np.ndarray, weights: np.ndarray, orders: np.ndarray) -> np.ndarr
     return out
 
 
-def volume(u: np.ndarray, weights: np.ndarray) -> float:
-    """sqrt(det) of the weighted covariance (weights summing to 1) of unit-box points."""
+def volume(u: np.ndarray, weights: np.ndarray, active: np.ndarray) -> float:
+    """sqrt(det) of the weighted covariance (weights summing to 1) of unit-box points, over the
+    `active` columns (a parameter pinned by its box, hi == lo, has no extent and would make
+    every volume 0)."""
+    u = u[:, active]
     mean = weights @ u
     d = u - mean
     return float(np.sqrt(max(np.linalg.det((d * weights[:, None]).T @ d), 0.0)))
@@ -89,7 +92,8 @@ def expected_posterior(
     k = int(labels.max()) + 1
     mean, var = predict(points)
     orders = np.argsort(u, axis=0, kind="stable")
-    before = {"widths": widths90(u, w, orders), "volume": volume(u, w)}
+    active = np.ptp(u, axis=0) > 0
+    before = {"widths": widths90(u, w, orders), "volume": volume(u, w, active)}
     mass0 = np.bincount(labels, w, minlength=k)
 
     rng = np.random.default_rng(seed)
@@ -102,7 +106,7 @@ def expected_posterior(
         log_new -= logsumexp(log_new)
         new = np.exp(log_new)
         widths.append(widths90(u, new, orders))
-        ratios.append(volume(u, new) / before["volume"])
+        ratios.append(volume(u, new, active) / before["volume"])
         gains.append(float(np.sum(new * (log_new - log_w))) / np.log(2.0))
         ess.append(1.0 / float(np.sum(new**2)))
         hit.append(np.bincount(labels, new, minlength=k)[labels[t]] >= separated)
