@@ -68,9 +68,8 @@ def read_drum_runs(paths) -> pd.DataFrame:
 
 
 def indices(mean, lo, hi, sobol_base: int, seed: int) -> dict:
-    """First-order and total Sobol indices of `mean` (`posterior.sensitivity`). Their bootstrap
-    confidence widths are left out: SALib's differ between two calls with the same seed, and
-    the document is to be reproducible."""
+    """First-order and total Sobol indices of `mean` (`posterior.sensitivity`), without their
+    bootstrap confidence widths (the design report does not use them)."""
     full = sobol_indices(mean, lo, hi, n_base=sobol_base, seed=seed)
     return {p: {"S1": v["S1"], "ST": v["ST"]} for p, v in full.items()}
 
