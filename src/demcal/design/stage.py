@@ -23,18 +23,11 @@ from scipy.stats import qmc
 from demcal.calibrate.tables import load_result
 from demcal.design.branches import find_branches, unit
 from demcal.design.expected import DEFAULTS, expected_posterior
-from demcal.materials.measurements import PRIMARY
 from demcal.parameters import PARAMETERS
-from demcal.posterior.likelihood import Term, heap_term, log_likelihood, one_scale_term
+from demcal.posterior.likelihood import Term, log_likelihood, one_scale_term
 from demcal.posterior.sampling import MAX_POINTS, MIN_ESS, importance_sample
 from demcal.posterior.sensitivity import N_BASE, sobol_indices
-from demcal.posterior.stage import (
-    COLUMNS,
-    DEFAULT_UNCERTAINTY,
-    cheap_emulator,
-    ok_runs,
-    reference_model,
-)
+from demcal.posterior.stage import cheap_emulator, likelihood_terms, ok_runs
 from demcal.posterior.verdicts import NO_RESPONSE_ST
 
 FORMAT = "demcal-design/1"
@@ -84,20 +77,11 @@ def response_std(mean, lo, hi, seed: int, n: int = 4096) -> float:
 
 
 def current_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed):
-    """The posterior stage's terms (`posterior.stage.reference_posterior`): per measurement
-    (name, value, uncertainty) the emulator of its column and, for the heap, the offset model."""
-    terms = []
-    for name, value, uncertainty in measurements:
-        sigma = DEFAULT_UNCERTAINTY if uncertainty is None else float(uncertainty)
-        cal = ok_runs(cal_runs, name)
-        gp, _ = cheap_emulator(cal, COLUMNS[name][0], lo, hi, seed, holdout=False)
-        if name == PRIMARY:
-            offset, s_ref, _, _ = reference_model(
-                cal, ok_runs(ref_runs, name), gp, lo, hi, scales, b_prior
-            )
-            terms.append(heap_term(name, value, gp.predict, offset, sigma, s_ref, n_meas))
-        else:
-            terms.append(one_scale_term(name, value, gp.predict, sigma, gp.seed_noise, n_meas))
+    """The posterior stage's terms (`posterior.stage.likelihood_terms`), without hold-out
+    checks (the design needs the terms only)."""
+    terms, _, _ = likelihood_terms(
+        cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed, holdout=False
+    )
     return terms
 
 

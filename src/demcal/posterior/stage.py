@@ -219,6 +219,44 @@ def _heap(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior):
     return term, info, offset_info, offset
 
 
+def likelihood_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed,
+                     holdout: bool = True):  # fmt: skip
+    """The likelihood's terms, one per measurement ((name, value, uncertainty) or a
+    `Measurement`): the emulator of its column on the ok cheap runs and, for the heap, the
+    offset model of the reference runs. Returns (terms, the error model's observables /
+    emulators / offset parts, (heap emulator, offset) or None). `holdout`: whether the
+    emulators' summaries carry a hold-out check."""
+    parts = {"observables": {}, "emulators": {}}
+    terms, heap_parts = [], None
+    for item in measurements:
+        if isinstance(item, Measurement):
+            item = (item.name, item.value, item.uncertainty)
+        name, value, uncertainty = item
+        if name not in COLUMNS:
+            raise ValueError(f"unknown observable {name!r}: one of {', '.join(COLUMNS)}")
+        sigma_meas = DEFAULT_UNCERTAINTY if uncertainty is None else float(uncertainty)
+        cal = ok_runs(cal_runs, name)
+        gp, parts["emulators"][name] = cheap_emulator(
+            cal, COLUMNS[name][0], lo, hi, seed, holdout=holdout
+        )
+        if name == PRIMARY:
+            term, info, parts["offset"], offset = _heap(
+                cal, ok_runs(ref_runs, name), value, sigma_meas, n_meas, gp, lo, hi, scales,
+                b_prior,
+            )  # fmt: skip
+            heap_parts = (gp, offset)
+        else:  # the drum: one scale, no offset
+            term = one_scale_term(name, value, gp.predict, sigma_meas, gp.seed_noise, n_meas)
+            info = {
+                **term.info,
+                "value": float(value),
+                "sigma_seed_source": "the drum emulator's fitted seed noise",
+            }
+        terms.append(term)
+        parts["observables"][name] = info
+    return terms, parts, heap_parts
+
+
 def reference_posterior(
     cal_runs: pd.DataFrame,
     ref_runs: pd.DataFrame | None,
@@ -253,35 +291,12 @@ def reference_posterior(
         "g_ref = mu_cal - offset_mean; one-scale observables: N(mu, sigma_meas^2 + "
         "sigma_seed^2/n_meas + s^2); the terms' log-likelihoods add",
         "n_meas": n_meas,
-        "observables": {},
-        "emulators": {},
     }
-    terms, heap_parts = [], None
-    for item in measurements:
-        # (name, value, uncertainty) tuples or demcal.materials.Measurement objects
-        if isinstance(item, Measurement):
-            item = (item.name, item.value, item.uncertainty)
-        name, value, uncertainty = item
-        if name not in COLUMNS:
-            raise ValueError(f"unknown observable {name!r}: one of {', '.join(COLUMNS)}")
-        sigma_meas = DEFAULT_UNCERTAINTY if uncertainty is None else float(uncertainty)
-        cal = ok_runs(cal_runs, name)
-        gp, error_model["emulators"][name] = cheap_emulator(cal, COLUMNS[name][0], lo, hi, seed)
-        if name == PRIMARY:
-            term, info, error_model["offset"], offset = _heap(
-                cal, ok_runs(ref_runs, name), value, sigma_meas, n_meas, gp, lo, hi,
-                (calibration_scale, reference_scale), (b_mean, b_std),
-            )  # fmt: skip
-            heap_parts = (gp, offset)
-        else:  # the drum: one scale, no offset
-            term = one_scale_term(name, value, gp.predict, sigma_meas, gp.seed_noise, n_meas)
-            info = {
-                **term.info,
-                "value": float(value),
-                "sigma_seed_source": "the drum emulator's fitted seed noise",
-            }
-        terms.append(term)
-        error_model["observables"][name] = info
+    terms, parts, heap_parts = likelihood_terms(
+        cal_runs, ref_runs, lo, hi, (calibration_scale, reference_scale), measurements,
+        n_meas, (b_mean, b_std), seed,
+    )  # fmt: skip
+    error_model.update(parts)
     if not terms:
         raise ValueError("no measurements: give at least heap_aor")
 
