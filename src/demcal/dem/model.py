@@ -98,3 +98,111 @@ class ContactModel:
             ],
             dtype=np.float64,
         )
+
+
+# Slots of HertzModel.packed(): effective Young's and shear moduli of a like pair, the damping
+# ratio, the friction coefficients, the cohesion energy density.
+H_YEFF, H_GEFF, H_BETA, H_MU_S, H_MU_R, H_COHESION = range(6)
+
+#: t_c = HERTZ_TIME * delta_max / v for an undamped Hertz impact at speed v:
+#: 2 int_0^1 (1 - x^(5/2))^(-1/2) dx = (4/5) B(2/5, 1/2).
+HERTZ_TIME = 0.8 * math.gamma(0.4) * math.gamma(0.5) / math.gamma(0.9)
+
+
+@dataclass(frozen=True)
+class HertzModel:
+    """Hertz-Mindlin with LIGGGHTS 3.8's definitions (`pair_style granular model hertz
+    tangential history rolling_friction epsd2 cohesion sjkr`), one material for all particles
+    and walls (see docs/contact_laws.md):
+
+        Y* = Y / (2 (1 - nu^2)),  G* = Y / (4 (2 - nu)(1 + nu)),
+        beta = ln e / sqrt(ln^2 e + pi^2)     (beta = -1 for e = 0),
+        per contact: R* = r_i r_j/(r_i + r_j) (wall: r_i), m* = m_i m_j/(m_i + m_j) (wall: m_i),
+        S_n = 2 Y* sqrt(R* delta), S_t = 8 G* sqrt(R* delta), k_n = 4/3 Y* sqrt(R* delta),
+        k_t = S_t, gamma_{n,t} = -2 sqrt(5/6) beta sqrt(S_{n,t} m*);
+        F_n = k_n delta - gamma_n v_n; Coulomb cap mu_s |F_n|; epsd2 rolling: k_r = k_t R*^2,
+        torque cap mu_r R* |F_n|; sjkr: F_c = -c A (A the overlap's contact area, pairs only).
+
+    >>> m = HertzModel(youngs_modulus=1e5, poisson_ratio=0.25, restitution=0.5)
+    >>> round(m.effective_youngs_modulus, 3), round(m.beta, 4)
+    (53333.333, -0.2155)
+    """
+
+    youngs_modulus: float
+    poisson_ratio: float
+    restitution: float
+    sliding_friction: float = 0.0
+    rolling_friction: float = 0.0
+    cohesion_energy_density: float = 0.0
+
+    def __post_init__(self) -> None:
+        _check("youngs_modulus", self.youngs_modulus, self.youngs_modulus > 0, "a number > 0")
+        nu = self.poisson_ratio
+        _check("poisson_ratio", nu, -1.0 < nu < 0.5, "-1 < nu < 0.5")
+        e = self.restitution
+        _check("restitution", e, 0 <= e <= 1, "0 <= e <= 1")
+        for key in ("sliding_friction", "rolling_friction", "cohesion_energy_density"):
+            value = getattr(self, key)
+            _check(key, value, value >= 0, "a number >= 0")
+
+    @property
+    def effective_youngs_modulus(self) -> float:
+        return self.youngs_modulus / (2.0 * (1.0 - self.poisson_ratio**2))
+
+    @property
+    def effective_shear_modulus(self) -> float:
+        nu = self.poisson_ratio
+        return self.youngs_modulus / (4.0 * (2.0 - nu) * (1.0 + nu))
+
+    @property
+    def beta(self) -> float:
+        if self.restitution == 0.0:
+            return -1.0
+        ln_e = math.log(self.restitution)
+        return ln_e / math.sqrt(ln_e**2 + math.pi**2)
+
+    def contact_time(self, effective_mass: float, effective_radius: float, speed: float) -> float:
+        """Duration of an undamped Hertz impact of a pair (m*, R*) at normal speed `speed`."""
+        y = self.effective_youngs_modulus
+        delta_max = 15.0 * effective_mass * speed**2 / (16.0 * y * math.sqrt(effective_radius))
+        return HERTZ_TIME * delta_max**0.4 / speed
+
+    @classmethod
+    def youngs_modulus_for(
+        cls,
+        contact_time: float,
+        effective_mass: float,
+        effective_radius: float,
+        speed: float,
+        poisson_ratio: float,
+    ) -> float:
+        """The Young's modulus Y for which the pair (m*, R*) hitting at `speed` stays in
+        contact for `contact_time` (undamped): t_c ~ Y*^(-2/5)."""
+        unit = cls(1.0, poisson_ratio, 1.0).contact_time(effective_mass, effective_radius, speed)
+        return (unit / contact_time) ** 2.5
+
+    def pull_off_force(self, effective_radius: float) -> float:
+        """Largest tensile force a pair (R*) resists quasi-statically under sjkr + Hertz: the
+        maximum over delta of c 2 pi R* delta - 4/3 Y* sqrt(R*) delta^(3/2), i.e.
+        (2/3) pi^3 c^3 R*^2 / Y*^2 (small overlaps: contact area 2 pi R* delta)."""
+        c, y = self.cohesion_energy_density, self.effective_youngs_modulus
+        return 2.0 / 3.0 * math.pi**3 * c**3 * effective_radius**2 / y**2
+
+    def cohesion_for_pull_off(self, force: float, effective_radius: float) -> float:
+        """The sjkr cohesion energy density c whose pull-off force (above) is `force`."""
+        y = self.effective_youngs_modulus
+        return (1.5 * force * y**2 / (math.pi**3 * effective_radius**2)) ** (1.0 / 3.0)
+
+    def packed(self) -> np.ndarray:
+        """The constants as one float64 vector, indexed by the H_* slot names."""
+        return np.array(
+            [
+                self.effective_youngs_modulus,
+                self.effective_shear_modulus,
+                self.beta,
+                self.sliding_friction,
+                self.rolling_friction,
+                self.cohesion_energy_density,
+            ],
+            dtype=np.float64,
+        )
