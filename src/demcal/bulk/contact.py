@@ -10,6 +10,9 @@ if TYPE_CHECKING:
     from demcal.materials import Material
 
 GRAVITY = 9.81
+#: The contact laws of the engine (docs/contact_laws.md): MercuryDPM's linear spring-dashpot and
+#: LIGGGHTS' Hertz-Mindlin (`hertz tangential history rolling_friction epsd2 cohesion sjkr`).
+CONTACT_LAWS = ("linear", "hertz")
 
 
 def adhesion_reference_mass(adhesion_mass: str, density: float, d50: float) -> float:
@@ -38,3 +41,60 @@ def contact_model(material: Material, parameters: dict, config):
         * GRAVITY
         * config.adhesion_reference_mass(material.density, psd.d50),
     )
+
+
+def hertz_youngs_modulus(
+    density: float, d_min: float, collision_time: float, impact_velocity: float, poisson: float
+) -> float:
+    """The Young's modulus matched to the material's collision time: two d_min particles hitting
+    at `impact_velocity` stay in contact for `collision_time` (undamped Hertz), so the `hertz`
+    law's time step and cost equal the `linear` law's."""
+    from demcal.dem.model import HertzModel
+
+    mass = density * np.pi * d_min**3 / 6.0
+    return HertzModel.youngs_modulus_for(
+        collision_time, 0.5 * mass, 0.25 * d_min, impact_velocity, poisson
+    )
+
+
+def hertz_model(
+    parameters: dict,
+    *,
+    youngs_modulus: float,
+    poisson_ratio: float,
+    adhesion_force: float,
+    d50: float,
+):
+    """The `HertzModel` of the four parameters: e, mu_s, mu_r as LIGGGHTS' coefficients, and the
+    sjkr cohesion energy density whose quasi-static pull-off force for a pair of d50 particles
+    (R* = d50 / 4) is the adhesion force Bo g m_a, the force the `linear` law's F_max is."""
+    from demcal.dem.model import HertzModel
+
+    law = HertzModel(
+        youngs_modulus=youngs_modulus,
+        poisson_ratio=poisson_ratio,
+        restitution=parameters["restitution"],
+        sliding_friction=parameters["sliding_friction"],
+        rolling_friction=parameters["rolling_friction"],
+    )
+    cohesion = law.cohesion_for_pull_off(adhesion_force, 0.25 * d50) if adhesion_force else 0.0
+    return HertzModel(
+        youngs_modulus=youngs_modulus,
+        poisson_ratio=poisson_ratio,
+        restitution=law.restitution,
+        sliding_friction=law.sliding_friction,
+        rolling_friction=law.rolling_friction,
+        cohesion_energy_density=cohesion,
+    )
+
+
+def hertz_collision_time(
+    density: float, d_min: float, youngs_modulus: float, poisson: float, impact_velocity: float
+) -> float:
+    """The shortest Hertz contact time of the material's tests: two d_min particles at the
+    largest expected impact velocity (the time step is dt_fraction of it)."""
+    from demcal.dem.model import HertzModel
+
+    mass = density * np.pi * d_min**3 / 6.0
+    unit = HertzModel(youngs_modulus, poisson, 1.0)
+    return unit.contact_time(0.5 * mass, 0.25 * d_min, impact_velocity)
