@@ -190,18 +190,25 @@ run {steps}
 """
 
 
-def liggghts_data(geometry, packing, density: float) -> str:
+def liggghts_data(
+    geometry, packing, density: float, types: int = TYPES, half_width=None, zlo=None
+) -> str:
+    """LIGGGHTS data file of the packing (grains of type 1); the box is +-half_width (default
+    1.05 R) across and from zlo (default -0.1 R) to 1.1 x the top of the packing (also used by
+    bench_liggghts_heap.py)."""
     r = geometry.radius
+    half = 1.05 * r if half_width is None else half_width
+    zlo = -0.1 * r if zlo is None else zlo
     top = max(packing.height, float(packing.positions[:, 2].max() + packing.radii.max())) * 1.1
     lines = [
         "demcal heap packing",
         "",
         f"{len(packing.radii)} atoms",
-        f"{TYPES} atom types",
+        f"{types} atom types",
         "",
-        f"{-1.05 * r:.17g} {1.05 * r:.17g} xlo xhi",
-        f"{-1.05 * r:.17g} {1.05 * r:.17g} ylo yhi",
-        f"{-0.1 * r:.17g} {top:.17g} zlo zhi",
+        f"{-half:.17g} {half:.17g} xlo xhi",
+        f"{-half:.17g} {half:.17g} ylo yhi",
+        f"{zlo:.17g} {top:.17g} zlo zhi",
         "",
         "Atoms",
         "",
