@@ -54,6 +54,7 @@ from scipy.spatial import cKDTree  # noqa: E402
 
 from demcal.bulk.contact import (  # noqa: E402
     GRAVITY,
+    contact_model,
     hertz_collision_time,
     hertz_model,
     hertz_youngs_modulus,
@@ -65,7 +66,10 @@ from demcal.heap.measure import aor_center_of_mass, aor_profile  # noqa: E402
 from demcal.materials import load_material  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-TEMPLATE = Path(__file__).resolve().parent / "liggghts" / "heap_hertz.in"
+TEMPLATES = {
+    "hertz": Path(__file__).resolve().parent / "liggghts" / "heap_hertz.in",
+    "linear": Path(__file__).resolve().parent / "liggghts" / "heap_linear.in",
+}
 LIBRARY = "libliggghts.so.3"
 #: The hertz law's Poisson ratio and the impact speed at which two d_min particles collide in the
 #: material's collision time (bulk.contact.hertz_youngs_modulus).
@@ -90,6 +94,8 @@ class Setup:
     cohesion: float
     dt: float
     impact_speed: float
+    law: str = "hertz"
+    linear: object = None  # the linear law's ContactModel (law "linear")
 
 
 def build(args, params: dict, seed: int) -> Setup:
@@ -122,13 +128,23 @@ def build(args, params: dict, seed: int) -> Setup:
     dt = config.dt_fraction * hertz_collision_time(
         material.density, psd.d_min, youngs, POISSON, speed
     )
+    if getattr(args, "law", "hertz") == "linear":
+        # The check of the harness: demcal's linear law (contact_model: k, gamma from t_c and e
+        # for two d_min particles), dt = dt_fraction t_c, as `demcal heap` runs today; Bo = 0.
+        if params["bond_number"]:
+            raise SystemExit("--law linear: Bo = 0 only (no adhesion model in this input)")
+        model = contact_model(material, params, config)
+        dt = config.dt_fraction * material.collision_time
+        return Setup(
+            material, geometry, packing, config, params, 0.0, 0.0, dt, 0.0, "linear", model
+        )
     return Setup(
         material, geometry, packing, config, params, youngs, law.cohesion_energy_density, dt, speed
     )
 
 
-def _matrix(grain, pedestal, casing) -> str:
-    m = np.zeros((TYPES, TYPES))
+def _matrix(grain, pedestal, casing, walls_walls: float = 0.0) -> str:
+    m = np.full((TYPES, TYPES), walls_walls)
     m[0, 0] = grain
     m[0, 1] = m[1, 0] = pedestal
     m[0, 2] = m[2, 0] = casing
@@ -169,7 +185,8 @@ def pedestal_stl(radius: float, segments: int = SEGMENTS, depth: float = SIDE_DE
 def liggghts_input(s: Setup, data_file: str, stl_file: str, seed: int) -> str:
     p = s.params
     mu_s, mu_r = p["sliding_friction"], p["rolling_friction"]
-    values = {
+    values = _linear_values(s) if s.law == "linear" else {}
+    values |= {
         "title": f"{s.material.name}, f = {s.config.size_factor:g}, seed {seed}, "
         f"e {p['restitution']}, mu_s {mu_s}, mu_r {mu_r}, Bo {p['bond_number']} "
         f"({s.config.adhesion_mass})",
@@ -181,19 +198,35 @@ def liggghts_input(s: Setup, data_file: str, stl_file: str, seed: int) -> str:
         # every pair the same e (LIGGGHTS checks 0 < e <= 1 on all entries, walls too)
         "restitution": " ".join([f"{p['restitution']:.17g}"] * TYPES * TYPES),
         "friction": _matrix(mu_s, max(1.0, mu_s), 0.0),
-        "rolling": _matrix(mu_r, max(1.0, mu_r), 0.0),
+        "rolling": values.get("rolling", _matrix(mu_r, max(1.0, mu_r), 0.0)),
         "cohesion": _matrix(s.cohesion, 0.0, 0.0),
         "dt": f"{s.dt:.17g}",
         "gravity": f"{GRAVITY:.17g}",
         "radius": f"{s.geometry.radius:.17g}",
         "thermo": str(10 * s.config.check_interval),
     }
-    text = TEMPLATE.read_text()
+    template = TEMPLATES[s.law]
+    text = template.read_text()
     for key, value in values.items():
         text = text.replace("{{" + key + "}}", value)
     if "{{" in text:
-        raise SystemExit(f"unfilled placeholder in {TEMPLATE}: {text[text.index('{{') :][:40]}")
+        raise SystemExit(f"unfilled placeholder in {template}: {text[text.index('{{') :][:40]}")
     return text
+
+
+def _linear_values(s: Setup) -> dict:
+    """heap_linear.in's constants, the mapping of bench_vs_liggghts.py: k_t = 2/7 k, gamma_t =
+    2/7 gamma for every pair and wall; EPSD2's torque cap mu r_eff |F_n| against demcal's
+    mu_r 2 r_eff |F_n| between grains (so 2 mu_r) and mu_r r_i |F_n| at walls."""
+    k, gamma = s.linear.stiffness, s.linear.damping
+    mu_r = s.params["rolling_friction"]
+    return {
+        "kn": _matrix(k, k, k, k),
+        "kt": _matrix(2 / 7 * k, 2 / 7 * k, 2 / 7 * k, k),
+        "gamman": _matrix(gamma, gamma, gamma, gamma),
+        "gammat": _matrix(2 / 7 * gamma, 2 / 7 * gamma, 2 / 7 * gamma, gamma),
+        "rolling": _matrix(2 * mu_r, max(1.0, mu_r), 0.0),
+    }
 
 
 # -- LIGGGHTS through its library --------------------------------------------------------------
@@ -257,13 +290,22 @@ class Liggghts:
         self.lib.lammps_close(self.ptr)
 
 
-def energies(x, v, r, m, youngs: float, radius: float, casing: bool) -> tuple[float, float, float]:
+def energies(
+    x, v, r, m, youngs: float, radius: float, casing: bool, stiffness: float | None = None
+) -> tuple[float, float, float]:
     """(E_kin, E_ela, largest overlap / smaller radius): translational kinetic energy and the Hertz
     normal elastic energy 8/15 Y* sqrt(R*) delta^(5/2) of every grain pair, pedestal (the solid
-    cylinder: top face, rim edge, side) and casing contact (R* = r_i at walls)."""
+    cylinder: top face, rim edge, side) and casing contact (R* = r_i at walls); with
+    `stiffness` (the linear law) k delta^2 / 2 instead."""
     if len(r) == 0:
         return 0.0, 0.0, 0.0
     y_eff = youngs / (2.0 * (1.0 - POISSON**2))
+
+    def normal(r_eff, delta):
+        if stiffness is not None:
+            return float(np.sum(0.5 * stiffness * delta**2))
+        return float(np.sum(8.0 / 15.0 * y_eff * np.sqrt(r_eff) * delta**2.5))
+
     e_kin = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", v, v)))
     pairs = cKDTree(x).query_pairs(2.0 * float(r.max()), output_type="ndarray")
     e_ela, worst = 0.0, 0.0
@@ -273,7 +315,7 @@ def energies(x, v, r, m, youngs: float, radius: float, casing: bool) -> tuple[fl
         on = delta > 0
         i, j, delta = i[on], j[on], delta[on]
         r_eff = r[i] * r[j] / (r[i] + r[j])
-        e_ela += float(np.sum(8.0 / 15.0 * y_eff * np.sqrt(r_eff) * delta**2.5))
+        e_ela += normal(r_eff, delta)
         if len(delta):
             worst = float(np.max(delta / np.minimum(r[i], r[j])))
     rho = np.hypot(x[:, 0], x[:, 1])
@@ -288,7 +330,7 @@ def energies(x, v, r, m, youngs: float, radius: float, casing: bool) -> tuple[fl
         walls.append(r - (radius - rho))
     for delta in walls:
         on = delta > 0
-        e_ela += float(np.sum(8.0 / 15.0 * y_eff * np.sqrt(r[on]) * delta[on] ** 2.5))
+        e_ela += normal(r[on], delta[on])
         if on.any():
             worst = max(worst, float(np.max(delta[on] / r[on])))
     return e_kin, e_ela, worst
@@ -305,7 +347,9 @@ def run_liggghts_heap(args, params: dict, seed: int) -> dict:
     wall_start = time.perf_counter()
     cpu_start = time.process_time()
     s = build(args, params, seed)
-    folder = Path(args.keep) / run_name(params, seed, args.size_factor) if args.keep else None
+    folder = (
+        Path(args.keep) / run_name(params, seed, args.size_factor, s.law) if args.keep else None
+    )
     if folder is None:
         import tempfile
 
@@ -329,7 +373,7 @@ def run_liggghts_heap(args, params: dict, seed: int) -> dict:
     rest_time = math.sqrt(2.0 * s.packing.height / GRAVITY)
     row = {
         "code": "liggghts",
-        "law": "hertz",
+        "law": s.law,
         "material": s.material.name,
         "size_factor": cfg.size_factor,
         "seed": int(seed),
@@ -379,7 +423,8 @@ def run_liggghts_heap(args, params: dict, seed: int) -> dict:
         if state["delete"]:
             lg.command("delete_atoms region below compress no")
         x, v, r, m = lg.state()
-        e_kin, e_ela, worst = energies(x, v, r, m, s.youngs, r_ped, state["casing"])
+        k = s.linear.stiffness if s.law == "linear" else None
+        e_kin, e_ela, worst = energies(x, v, r, m, s.youngs, r_ped, state["casing"], k)
         clock["checks"] += time.perf_counter() - w1
         ratio = e_kin / e_ela if e_ela > 0 else math.inf
         if not (math.isfinite(e_kin) and math.isfinite(e_ela)):
@@ -452,11 +497,15 @@ def _cpu() -> float:
 
 # -- demcal's side (waiting for the engine) ----------------------------------------------------
 def run_demcal_heap(args, params: dict, seed: int) -> dict:
-    """The same point in demcal: run_heap_test with HeapConfig(contact_law="hertz")."""
+    """The same point in demcal: run_heap_test with HeapConfig(contact_law=args.law). The hertz
+    law WAITS FOR THE ENGINE (issue 22 part 1); the linear law runs today (the harness check)."""
     from demcal.heap import run_heap_test
 
     names = {f.name for f in dataclasses.fields(HeapConfig)}
-    if "contact_law" not in names:
+    law = {}
+    if "contact_law" in names:
+        law = {"contact_law": args.law}
+    elif args.law != "linear":
         raise SystemExit(
             "demcal's heap has no `contact_law` setting yet: WAITING FOR THE ENGINE (issue 22 part "
             "1, /work/wt22a); rerun --code demcal once it is merged into main"
@@ -467,12 +516,14 @@ def run_demcal_heap(args, params: dict, seed: int) -> dict:
         dt_fraction=args.dt_fraction,
         check_interval=args.check_interval,
         max_sim_time=args.max_sim_time,
-        contact_law="hertz",
+        **law,
     )
+    cpu = time.process_time()
     result = run_heap_test(material, params, seed, config)
+    cpu = time.process_time() - cpu
     return {
         "code": "demcal",
-        "law": "hertz",
+        "law": args.law,
         "material": material.name,
         "size_factor": config.size_factor,
         "seed": int(seed),
@@ -490,13 +541,14 @@ def run_demcal_heap(args, params: dict, seed: int) -> dict:
         "dt": result["time_step"],
         "pts_wall": result["particle_timesteps_per_second"],
         "wall": result["wall_time"],
+        "cpu": cpu,
         "engine_hash": result["engine_hash"],
     }
 
 
 # -- driver ----------------------------------------------------------------------------------
-def run_name(params: dict, seed: int, f: float) -> str:
-    return (
+def run_name(params: dict, seed: int, f: float, law: str = "hertz") -> str:
+    return ("" if law == "hertz" else f"{law}_") + (
         f"f{f:g}_e{params['restitution']:g}_mus{params['sliding_friction']:g}"
         f"_mur{params['rolling_friction']:g}_bo{params['bond_number']:g}_s{seed}"
     )
@@ -506,8 +558,14 @@ def _parse(argv=None) -> argparse.Namespace:
     d = HeapConfig()
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--code", choices=("liggghts", "demcal"), default="liggghts")
+    p.add_argument(
+        "--law",
+        choices=("hertz", "linear"),
+        default="hertz",
+        help="contact law (linear: the harness check against today's `demcal heap`, Bo = 0)",
+    )
     p.add_argument("--material", default=str(ROOT / "config/materials/limestone.yaml"))
-    p.add_argument("--size-factor", type=float, default=4.0)
+    p.add_argument("--size-factor", type=float, default=8.0)
     p.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     p.add_argument("--restitution", type=float, nargs="+", default=[0.5])
     p.add_argument("--sliding-friction", type=float, nargs="+", default=[0.3, 0.6])
@@ -531,6 +589,7 @@ def summary(paths) -> None:
         p = r["parameters"]
         key = (
             r["code"],
+            r.get("law", "hertz"),
             r["size_factor"],
             p["restitution"],
             p["sliding_friction"],
@@ -539,10 +598,10 @@ def summary(paths) -> None:
         )
         groups.setdefault(key, []).append(r)
     print(
-        "| code | f | e | mu_s | mu_r | Bo | seeds | N | kept | AoR mean +- std (deg) | "
-        "profile mean +- std | sim s | wall s/run | loop CPU s/run | M pts/s CPU |"
+        "| code | law | f | e | mu_s | mu_r | Bo | seeds | N | kept | AoR mean +- std (deg) | "
+        "profile mean +- std | sim s | wall s/run | CPU s/run (LIGGGHTS: loop) | M pts/s CPU |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for key, rs in sorted(groups.items()):
         ok = [r for r in rs if r["status"] == "ok"]
         a = np.array([r["aor"] for r in ok])
@@ -556,13 +615,14 @@ def summary(paths) -> None:
         seeds = ",".join(str(r["seed"]) for r in ok)
         bad = len(rs) - len(ok)
         print(
-            f"| {key[0]} | {key[1]:g} | {key[2]:g} | {key[3]:g} | {key[4]:g} | {key[5]:g} | "
+            f"| {key[0]} | {key[1]} | {key[2]:g} | {key[3]:g} | {key[4]:g} | {key[5]:g} | "
+            f"{key[6]:g} | "
             f"{seeds}{f' ({bad} failed)' if bad else ''} | "
             f"{np.mean([r['n'] for r in rs]):.0f} | "
             f"{np.mean([r['kept'] or 0 for r in ok] or [0]):.0f} | "
             f"{ms(a)} | {ms(pr)} | {np.mean([r['sim_time']['total'] for r in ok] or [0]):.3f} | "
             f"{np.mean([r['wall'] for r in rs]):.1f} | "
-            f"{np.mean([r.get('loop_cpu', 0) for r in rs]):.1f} | "
+            f"{np.mean([r.get('loop_cpu', r.get('cpu', 0)) for r in rs]):.1f} | "
             f"{np.mean([r.get('pts_cpu', 0) for r in rs]) / 1e6:.2f} |"
         )
 
@@ -610,7 +670,7 @@ def main(argv=None) -> None:
 def _child(args, params: dict, seed: int) -> dict:
     """One LIGGGHTS run in a child process (a LIGGGHTS error ends that process only)."""
     argv = [sys.executable, __file__, "--single", json.dumps({"parameters": params, "seed": seed})]
-    for name in ("material", "size_factor", "dt_fraction", "check_interval", "max_sim_time"):
+    for name in ("material", "law", "size_factor", "dt_fraction", "check_interval", "max_sim_time"):
         argv += [f"--{name.replace('_', '-')}", str(getattr(args, name))]
     if args.keep:
         argv += ["--keep", str(Path(args.keep).resolve())]
