@@ -154,8 +154,8 @@ def _matrix(grain, pedestal, casing, walls_walls: float = 0.0) -> str:
 def pedestal_stl(radius: float, segments: int = SEGMENTS, depth: float = SIDE_DEPTH) -> str:
     """ASCII STL of the pedestal: the top disc (z = 0; a fan of `segments` triangles from the
     centre to a regular polygon inscribed in R) and the cylinder side down to z = -depth R (one
-    row of quads, two triangles each). Few facets: LIGGGHTS' mesh wall costs per facet (6,000
-    facets made the walls 80 % of the run time at f = 4)."""
+    row of quads, two triangles each): 3 x segments facets. Few facets: LIGGGHTS' mesh wall
+    costs per facet (with 2,976 facets its "Other" time was 80 % of the loop at f = 4)."""
     ring = [
         np.array([radius * math.cos(a), radius * math.sin(a)])
         for a in 2 * math.pi * np.arange(segments) / segments
