@@ -12,7 +12,7 @@ into the phase; fill -> `unfix casing` -> settle (particles below z = 0 deleted 
 check) -> measure window (AoR at every check at rest, the last one is `aor`). The AoRs are
 demcal's functions (`heap.measure.aor_center_of_mass`, `aor_profile`) on LIGGGHTS' final state.
 
-    python benchmarks/bench_liggghts_heap.py [--size-factor 4] [--seeds 1 2 3]
+    python benchmarks/bench_liggghts_heap.py [--size-factor 8] [--seeds 1 2 3] [--law hertz|linear]
         [--restitution 0.5] [--sliding-friction 0.3 0.6] [--rolling-friction 0.05 0.2 0.5]
         [--bond-number 0] [--out docs/data/liggghts_heap_hertz.jsonl] [--keep DIR]
         [--code liggghts|demcal]
