@@ -99,6 +99,7 @@ def test_cli_takes_a_row_of_a_sample_file(tmp_path):
         (["--measure-window", "-1"], "--measure-window"),
         (["--threads", "0"], "--threads"),
         (["--adhesion-mass", "grams"], "--adhesion-mass"),
+        (["--contact-law", "jkr"], "--contact-law"),
         (["--rest-criterion", "sleepy"], "--rest-criterion"),
         (["--solid-fraction", "0.9"], "--solid-fraction"),
         (["--size-factor", "big"], "--size-factor"),

@@ -23,6 +23,7 @@ TOP_KEYS = [
     "measured_aor",
     "tolerance",
     "scales",
+    "contact",
     "calibration_target",
     "correction",
     "dem_runs",
@@ -38,10 +39,10 @@ TOP_KEYS = [
 ]
 
 
-def calibrated(world, out, references=True, posterior=None):
+def calibrated(world, out, references=True, posterior=None, extra=()):
     """Run `demcal calibrated` on the world; `posterior` = posterior_files(...) or None."""
     vals = [world["gl_validation"], *world["validations"].values()]
-    args = ["calibrated", "--material", str(MATERIAL_FILE)]
+    args = ["calibrated", "--material", str(MATERIAL_FILE), *extra]
     args += ["--gl-summaries", str(world["gl"]["summary"])]
     args += ["--gl-states", *map(str, world["gl"]["states"])]
     args += ["--validations", *map(str, vals)]
@@ -100,6 +101,21 @@ def test_file_holds_every_field(world, doc):
     for p in PARAMETERS:
         q, (lo, hi) = post["intervals"][p], post["prior_ranges"][p]
         assert lo <= q["p05"] <= q["p50"] <= q["p95"] <= hi
+
+
+def test_contact_block_names_the_law_and_the_constants(world, doc, tmp_path):
+    """What `demcal export` reads: the law and the material constants the parameters are for."""
+    assert doc["contact"] == {
+        "law": "linear",
+        "adhesion_mass": "mercurydpm",
+        "density": 2761.0,
+        "d_min": pytest.approx(86.75e-6),
+        "d50": pytest.approx(138e-6),
+        "collision_time": 6.8e-5,
+    }
+    hertz = calibrated(world, tmp_path, extra=["--contact-law", "hertz"])["contact"]
+    assert hertz["law"] == "hertz" and hertz["poisson_ratio"] == 0.25
+    assert hertz["youngs_modulus"] == pytest.approx(9.818e4, rel=1e-3)
 
 
 def test_recommendation_is_the_closest_valid_never_a_failed_seed(world, doc):

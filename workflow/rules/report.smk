@@ -27,6 +27,8 @@ rule calibrated:
     params:
         material=material_file,
         depends=material_part("target", "name"),
+        contact_law=HEAP["contact_law"],
+        adhesion_mass=HEAP["adhesion_mass"],
         args=lambda w, input: report_arguments(
             input,
             (
@@ -41,6 +43,7 @@ rule calibrated:
         ),
     shell:
         "demcal calibrated --material {params.material} {params.args}"
+        " --contact-law {params.contact_law} --adhesion-mass {params.adhesion_mass}"
         " --out-yaml {output.yaml} --out-md {output.md} --out-figure {output.figure}"
         " > {log} 2>&1"
 

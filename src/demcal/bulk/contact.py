@@ -22,25 +22,63 @@ def adhesion_reference_mass(adhesion_mass: str, density: float, d50: float) -> f
     return density * 4.0 / 3.0 * np.pi * radius**3
 
 
+def contact_law(material: Material, config) -> str:
+    """The law a test runs with: the material file's `contact_law` where it gives one, else the
+    test config's."""
+    return material.contact_law or config.contact_law
+
+
+def collision_time(material: Material, config) -> float:
+    """The collision time the test's time step is a fraction of: the material's t_c (linear),
+    or the Hertz contact time of two d_min particles at the material's impact velocity."""
+    if contact_law(material, config) == "linear":
+        return material.collision_time
+    return hertz_collision_time(
+        material.density,
+        material.psd.d_min,
+        material.youngs_modulus,
+        material.poisson_ratio,
+        material.impact_velocity,
+    )
+
+
 def contact_model(material: Material, parameters: dict, config):
-    """The bulk tests' `ContactModel`: k and gamma from the collision time and e for two
-    particles of the smallest PSD diameter (m_ref = rho pi d_min^3 / 6); adhesion limit
-    F_max = Bo g m_a with m_a from the test config's `adhesion_reference_mass` (its
-    `adhesion_mass`: rho 4/3 pi d50^3 for "mercurydpm", 8x rho pi d50^3 / 6 of
-    "d50_particle")."""
+    """The bulk tests' contact law: for `linear` a `ContactModel` (k and gamma from the
+    collision time and e for two particles of the smallest PSD diameter, m_ref = rho pi
+    d_min^3 / 6; adhesion limit F_max = Bo g m_a with m_a from the test config's
+    `adhesion_reference_mass`: rho 4/3 pi d50^3 for "mercurydpm", 8x rho pi d50^3 / 6 of
+    "d50_particle"); for `hertz` a `HertzModel` (`hertz_model`, the same Bo g m_a as the
+    pull-off force of a d50 pair)."""
     from demcal.dem import ContactModel
 
     psd = material.psd
+    adhesion_force = (
+        parameters["bond_number"]
+        * GRAVITY
+        * config.adhesion_reference_mass(material.density, psd.d50)
+    )
+    if contact_law(material, config) == "hertz":
+        return hertz_model(
+            parameters,
+            youngs_modulus=material.youngs_modulus,
+            poisson_ratio=material.poisson_ratio,
+            adhesion_force=adhesion_force,
+            d50=psd.d50,
+        )
     return ContactModel.from_collision(
         collision_time=material.collision_time,
         restitution=parameters["restitution"],
         reference_mass=material.particle_mass(psd.d_min),
         sliding_friction=parameters["sliding_friction"],
         rolling_friction=parameters["rolling_friction"],
-        adhesion_force=parameters["bond_number"]
-        * GRAVITY
-        * config.adhesion_reference_mass(material.density, psd.d50),
+        adhesion_force=adhesion_force,
     )
+
+
+def keyed_settings(settings: dict) -> dict:
+    """A test's settings as the run cache keys them: the default law `linear` left out, so the
+    keys of runs stored before the hertz law existed still match."""
+    return {k: v for k, v in settings.items() if not (k == "contact_law" and v == "linear")}
 
 
 def hertz_youngs_modulus(
@@ -98,3 +136,26 @@ def hertz_collision_time(
     mass = density * np.pi * d_min**3 / 6.0
     unit = HertzModel(youngs_modulus, poisson, 1.0)
     return unit.contact_time(0.5 * mass, 0.25 * d_min, impact_velocity)
+
+
+def contact_record(material: Material, config) -> dict:
+    """What the contact constants of `material`'s runs under `config` were computed from (the
+    `contact` block of calibrated.yaml, which `demcal export` reads): the law, the adhesion
+    mass definition, density, d_min, d50 and collision time, and for `hertz` the Young's
+    modulus (the file's or the matched one), Poisson ratio and impact velocity."""
+    law = contact_law(material, config)
+    record = {
+        "law": law,
+        "adhesion_mass": config.adhesion_mass,
+        "density": float(material.density),
+        "d_min": float(material.psd.d_min),
+        "d50": float(material.psd.d50),
+        "collision_time": float(material.collision_time),
+    }
+    if law == "hertz":
+        record |= {
+            "youngs_modulus": float(material.youngs_modulus),
+            "poisson_ratio": float(material.poisson_ratio),
+            "impact_velocity": float(material.impact_velocity),
+        }
+    return record

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from demcal import schemas
+from demcal.bulk.contact import CONTACT_LAWS
 from demcal.cli import add_engine_target_argument
 from demcal.errors import ConfigError
 from demcal.heap.config import ADHESION_MASSES, REST_CRITERIA, defaults
@@ -66,6 +67,13 @@ SETTINGS = {
         "--max-overlap-fraction",
         "X",
         "overlap / smaller radius beyond which the run is unstable (dimensionless)",
+    ),
+    "contact_law": (
+        "--contact-law",
+        "{" + ",".join(CONTACT_LAWS) + "}",
+        "contact law: linear (MercuryDPM's linear spring-dashpot, rolling resistance, reversible "
+        "adhesion) or hertz (LIGGGHTS' hertz, tangential history, rolling_friction epsd2, "
+        "cohesion sjkr); a material file's contact_law takes precedence (docs/contact_laws.md)",
     ),
     "adhesion_mass": (
         "--adhesion-mass",

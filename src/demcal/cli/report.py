@@ -10,6 +10,7 @@ import argparse
 from pathlib import Path
 
 from demcal.errors import ConfigError
+from demcal.heap.config import HeapConfig
 
 CLI = "<command line>"
 
@@ -122,6 +123,7 @@ def _next_measurement(path, material) -> str:
 
 
 def cmd_calibrated(args) -> int:
+    from demcal.bulk.contact import contact_record
     from demcal.calibrate import state as gl_state
     from demcal.io import write_bytes_atomic, write_text_atomic
     from demcal.report.calibrated import calibrated_document, to_yaml
@@ -179,8 +181,20 @@ def cmd_calibrated(args) -> int:
         if not_computed(posterior) is None:
             post_draws = read_posterior_draws(args.posterior_draws)
             _check_posterior(posterior, args.posterior, material, refs)
+    heap = HeapConfig.from_mapping(
+        {"contact_law": args.contact_law, "adhesion_mass": args.adhesion_mass}, CLI
+    )
     doc = calibrated_document(
-        material, states, draws, vals, refs, args.seed, summaries, posterior, post_draws
+        material,
+        states,
+        draws,
+        vals,
+        refs,
+        args.seed,
+        summaries,
+        posterior,
+        post_draws,
+        contact_record(material, heap),
     )
     if args.design is not None:  # the design stage's verdict: which test to buy next
         doc["next_measurement"] = _next_measurement(args.design, material)
@@ -276,6 +290,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--draws", type=int, default=4000, help="draws of each GL study's filter ensemble"
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the filter-ensemble draws")
+    heap = HeapConfig()
+    p.add_argument(
+        "--contact-law",
+        default=heap.contact_law,
+        help="the heap runs' contact law (heap.contact_law), recorded in the contact block",
+    )
+    p.add_argument(
+        "--adhesion-mass",
+        default=heap.adhesion_mass,
+        help="the heap runs' adhesion mass definition (heap.adhesion_mass)",
+    )
     p.add_argument("--out-yaml", required=True)
     p.add_argument("--out-md", required=True)
     p.add_argument("--out-figure", required=True, help="corner plot (PNG)")

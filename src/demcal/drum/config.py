@@ -11,7 +11,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 
 from demcal import schemas
-from demcal.bulk.contact import adhesion_reference_mass
+from demcal.bulk.contact import adhesion_reference_mass, keyed_settings
 from demcal.errors import ConfigError
 
 #: Setting -> its JSON-schema property (type, range, default, description).
@@ -62,6 +62,7 @@ class DrumConfig:
     max_sim_time: float = SPEC["max_sim_time"]["default"]
     max_wall_time: float = SPEC["max_wall_time"]["default"]
     max_overlap_fraction: float = SPEC["max_overlap_fraction"]["default"]
+    contact_law: str = SPEC["contact_law"]["default"]
     adhesion_mass: str = SPEC["adhesion_mass"]["default"]
     threads: int = SPEC["threads"]["default"]
     snapshot: bool = False
@@ -86,8 +87,9 @@ class DrumConfig:
         return asdict(self)
 
     def physics_dict(self) -> dict:
-        """The settings that decide what a run computes: the run cache keys on these."""
-        return {k: v for k, v in asdict(self).items() if k not in NOT_PHYSICS}
+        """The settings that decide what a run computes: the run cache keys on these
+        (`bulk.contact.keyed_settings`)."""
+        return keyed_settings({k: v for k, v in asdict(self).items() if k not in NOT_PHYSICS})
 
     def adhesion_reference_mass(self, density: float, d50: float) -> float:
         """m_a of F_max = Bo g m_a (kg) of this config's `adhesion_mass` (`bulk.contact`)."""

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from demcal import __version__, fingerprint
-from demcal.bulk.contact import GRAVITY, contact_model
+from demcal.bulk.contact import GRAVITY, collision_time, contact_law, contact_model
 from demcal.bulk.insertion import Cylinder, insert_particles
 from demcal.bulk.parameters import validate_parameters
 from demcal.bulk.phases import PhaseRunner, Stop, error_reason, finish, warm_up_engine
@@ -113,7 +113,7 @@ def run_drum_test(
     psd = material.psd
     geometry = DrumGeometry.from_psd(psd, config.size_factor)
     omega = geometry.angular_velocity(config.froude)
-    dt = material.collision_time * config.dt_fraction
+    dt = collision_time(material, config) * config.dt_fraction
     wall_start = time.perf_counter()
     result = {
         "format": FORMAT,
@@ -137,6 +137,7 @@ def run_drum_test(
         "startup_time": 0.0,
         "steps": 0,
         "time_step": dt,
+        "contact_law": contact_law(material, config),
         "geometry": {
             "drum_radius": geometry.radius,
             "drum_depth": geometry.depth,

@@ -7,7 +7,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, fields
 
 from demcal import schemas
-from demcal.bulk.contact import adhesion_reference_mass
+from demcal.bulk.contact import adhesion_reference_mass, keyed_settings
 from demcal.errors import ConfigError
 
 #: The `heap:` section of the workflow config schema (src/demcal/schemas/config.schema.yaml) is
@@ -55,6 +55,7 @@ class HeapConfig:
     max_sim_time     limit (s) on the simulated time of the whole run -> status timeout
     max_wall_time    limit (s) on the wall time of the whole run -> status timeout
     max_overlap_fraction  overlap / smaller radius beyond which the run is `unstable`
+    contact_law      "linear" or "hertz" (docs/contact_laws.md; a material's own law wins)
     adhesion_mass    m_a of F_max = Bo g m_a: "mercurydpm" (rho 4/3 pi d50^3, the reference
                      code's, 8x) or "d50_particle" (rho pi d50^3 / 6)
     threads          numba threads of the DEM engine
@@ -74,6 +75,7 @@ class HeapConfig:
     max_sim_time: float = float(_DEFAULTS["max_sim_time"])
     max_wall_time: float = float(_DEFAULTS["max_wall_time"])
     max_overlap_fraction: float = float(_DEFAULTS["max_overlap_fraction"])
+    contact_law: str = _DEFAULTS["contact_law"]
     adhesion_mass: str = _DEFAULTS["adhesion_mass"]
     threads: int = int(_DEFAULTS["threads"])
     snapshot: bool = False
@@ -107,8 +109,8 @@ class HeapConfig:
 
     def physics_dict(self) -> dict:
         """The settings that decide what a run computes (all but NOT_PHYSICS): the run cache
-        keys on these."""
-        return {k: v for k, v in asdict(self).items() if k not in NOT_PHYSICS}
+        keys on these (`bulk.contact.keyed_settings`)."""
+        return keyed_settings({k: v for k, v in asdict(self).items() if k not in NOT_PHYSICS})
 
     def adhesion_reference_mass(self, density: float, d50: float) -> float:
         """m_a of F_max = Bo g m_a for this config's `adhesion_mass` definition (kg).

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from demcal import __version__, fingerprint
-from demcal.bulk.contact import GRAVITY, contact_model
+from demcal.bulk.contact import GRAVITY, collision_time, contact_law, contact_model
 from demcal.bulk.insertion import insert_particles
 from demcal.bulk.parameters import validate_parameters
 from demcal.bulk.phases import PhaseRunner, Stop, error_reason, finish, warm_up_engine
@@ -93,7 +93,8 @@ def run_heap_test(
             "d_min": psd.d_min,
             "d_max": psd.d_max,
         },
-        "time_step": material.collision_time * config.dt_fraction,
+        "time_step": collision_time(material, config) * config.dt_fraction,
+        "contact_law": contact_law(material, config),
         "material": {"name": material.name, "path": material.path},
         "heap_config": config.as_dict(),
         "demcal_version": __version__,

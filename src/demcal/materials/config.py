@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +21,15 @@ from demcal.materials.measurements import (
 )
 from demcal.materials.psd import PSD, LogNormalPSD, TablePSD
 from demcal.parameters import ParameterRanges
+
+#: Optional keys of a material file about its contact law (material.schema.yaml), and the
+#: schema's defaults of those that have one.
+ELASTIC_KEYS = ("contact_law", "youngs_modulus", "poisson_ratio", "impact_velocity")
+_ELASTIC_DEFAULTS = {
+    key: spec["default"]
+    for key, spec in schemas.load("material")["properties"].items()
+    if key in ELASTIC_KEYS and "default" in spec
+}
 
 
 @dataclass(frozen=True)
@@ -43,16 +52,52 @@ class Material:
     description: str = ""
     psd_spec: dict | None = None  # the file's `psd:` mapping, numbers as floats
     measurements: tuple[Measurement, ...] = ()
+    #: The file's optional contact keys (`ELASTIC_KEYS`) as given; absent keys are not stored.
+    elastic: dict = field(default_factory=dict)
 
     def physics(self) -> dict:
         """What a heap run's numbers depend on from this file (not the name, description,
-        targets, measurements or ranges): density, collision time and the PSD as given. It is
-        the material's part of the run-cache key, so editing a measured value reruns no DEM."""
-        return {
+        targets, measurements or ranges): density, collision time and the PSD as given, and the
+        contact keys where the file gives any. It is the material's part of the run-cache key,
+        so editing a measured value reruns no DEM (and a file without contact keys keeps the
+        keys it had before the hertz law existed)."""
+        physics = {
             "density": self.density,
             "collision_time": self.collision_time,
             "psd": self.psd_spec,
         }
+        return (
+            {**physics, "elastic": dict(sorted(self.elastic.items()))} if self.elastic else physics
+        )
+
+    @property
+    def contact_law(self) -> str | None:
+        """The file's contact law, or None (the test config's applies)."""
+        return self.elastic.get("contact_law")
+
+    @property
+    def poisson_ratio(self) -> float:
+        return self.elastic.get("poisson_ratio", _ELASTIC_DEFAULTS["poisson_ratio"])
+
+    @property
+    def impact_velocity(self) -> float:
+        return self.elastic.get("impact_velocity", _ELASTIC_DEFAULTS["impact_velocity"])
+
+    @property
+    def youngs_modulus(self) -> float:
+        """Young's modulus of the hertz law (Pa): the file's, else the one matched to the
+        collision time (`bulk.contact.hertz_youngs_modulus`)."""
+        if "youngs_modulus" in self.elastic:
+            return self.elastic["youngs_modulus"]
+        from demcal.bulk.contact import hertz_youngs_modulus
+
+        return hertz_youngs_modulus(
+            self.density,
+            self.psd.d_min,
+            self.collision_time,
+            self.impact_velocity,
+            self.poisson_ratio,
+        )
 
     def observables(self, names: Sequence[str] | None = None) -> Observables:
         """Names, values and weights of `names` (default: all measured), in OBSERVABLES order."""
@@ -163,6 +208,7 @@ def load_material(path: str | Path) -> Material:
         description=data.get("description", ""),
         psd_spec=_canonical(data["psd"]),
         measurements=measurements,
+        elastic={key: _canonical(data[key]) for key in ELASTIC_KEYS if key in data},
     )
 
 

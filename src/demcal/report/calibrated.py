@@ -5,7 +5,9 @@ reference-scale posterior and what it identifies.
 
 - `format` ("demcal-calibrated/2"; /1 had the GrainLearning intervals as `posterior` and a
   family/mixture-based `identification`), `material`, `measured_aor`, `tolerance`,
-  `scales {calibration, reference}` (size factors; null when unknown),
+  `scales {calibration, reference}` (size factors; null when unknown), `contact` (when the
+  caller gives it: `bulk.contact.contact_record`, the law and the material constants the
+  contact parameters are for, which `demcal export` reads),
   `calibration_target` and `correction {method, value_deg, round}` of the last reference round
   (null without one), `dem_runs` and `wall_time_dem` `{calibration_scale, reference_scale}`
   summed over reference rounds (each round records the runs it spent).
@@ -115,6 +117,7 @@ def calibrated_document(
     summaries: dict | None = None,
     posterior: dict | None = None,
     posterior_draws: np.ndarray | None = None,
+    contact: dict | None = None,
 ) -> dict:
     """The calibrated.yaml content (module docstring); `draws[i]` are draws of the filter
     ensemble of `states[i]` (physical units), `validations` the calibration-scale validation
@@ -172,6 +175,7 @@ def calibrated_document(
             else {"observables": ["heap_aor", "drum_aor"], "drum_target": r2(drum_target)}
         ),
         "scales": scales,
+        **({} if contact is None else {"contact": contact}),
         "calibration_target": r2(last["calibration_target"]) if last else None,
         "correction": None
         if last is None

@@ -51,6 +51,15 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 15
+      contact_law:
+        description: >
+          Contact law of the DEM engine (docs/contact_laws.md): 'linear' (MercuryDPM's linear
+          spring-dashpot with rolling resistance and reversible adhesion) or 'hertz' (LIGGGHTS'
+          hertz + tangential history + rolling_friction epsd2 + cohesion sjkr). A material file's
+          own contact_law takes precedence.
+        type: string
+        enum: [linear, hertz]
+        default: linear
       adhesion_mass:
         description: >
           m_a of the adhesion limit F_max = Bo g m_a: 'mercurydpm' (rho 4/3 pi d50^3, as in

@@ -77,6 +77,14 @@ properties:
     type: number
     exclusiveMinimum: 0.0
     default: 0.5
+  contact_law:
+    description: contact law of the engine, 'linear' or 'hertz' (as the heap; a material file's own
+      contact_law takes precedence)
+    type: string
+    enum:
+    - linear
+    - hertz
+    default: linear
   adhesion_mass:
     description: m_a of F_max = Bo g m_a (as the heap)
     type: string

@@ -27,6 +27,37 @@ properties:
       stiffness and damping with the restitution e (choose it well below sqrt(d / g)).
     type: number
     exclusiveMinimum: 0
+  contact_law:
+    description: >
+      Optional: the contact law this material is calibrated with, 'linear' or 'hertz'
+      (docs/contact_laws.md); it takes precedence over the config's heap.contact_law and
+      drum.contact_law. Absent: the config's.
+    type: string
+    enum: [linear, hertz]
+  youngs_modulus:
+    description: >
+      Optional, hertz law only: Young's modulus Y in Pa (LIGGGHTS' youngsModulus). Absent: the
+      modulus for which two particles of the smallest diameter hitting at impact_velocity
+      collide in collision_time, so that the hertz law's time step equals the linear law's
+      (DEM practice softens Y far below the solid's; the AoR does not depend on Y while
+      overlaps stay small).
+    type: number
+    exclusiveMinimum: 0
+  poisson_ratio:
+    description: Optional, hertz law only (LIGGGHTS' poissonsRatio).
+    type: number
+    exclusiveMinimum: -1
+    exclusiveMaximum: 0.5
+    default: 0.25
+  impact_velocity:
+    description: >
+      Optional, hertz law only: the largest impact speed (m/s) expected in the material's tests;
+      the time step is dt_fraction of the Hertz contact time of two smallest particles at this
+      speed (Hertz contacts are shortest at the fastest impact). The default 0.5 covers the
+      heap's free fall from its fill height H = 3R (0.3-0.35 m/s at f = 8-15 for limestone).
+    type: number
+    exclusiveMinimum: 0
+    default: 0.5
   measured_aor:
     description: >
       Measured static angle of repose (degrees), the calibration target; required unless

@@ -37,12 +37,7 @@ def design_drum_options(wildcards):
     from demcal.cli.drum import SETTING_OPTIONS
 
     values = {**DRUM, "froude": DESIGN_CANDIDATES[wildcards.candidate]}
-    options = [
-        f"{SETTING_OPTIONS[key]} {value}"
-        for key, value in values.items()
-        if key in SETTING_OPTIONS and key != "threads"
-    ]
-    return " ".join([*options, ENGINE_TARGET])
+    return setting_options(values, SETTING_OPTIONS)
 
 
 def design_drum_runs(wildcards):

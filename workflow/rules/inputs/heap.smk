@@ -14,18 +14,27 @@ def run_scale(wildcards):
     )
 
 
+def setting_options(values, option_of):
+    """`demcal heap` / `demcal drum` options of test settings, in `option_of`'s order (the
+    threads come from the rule, so `--set-threads` reaches numba). The default law `linear` is
+    left out, so that the runs of a store made before the hertz law existed keep their rerun
+    triggers (their option strings are unchanged)."""
+    options = [
+        f"{option} {values[key]}"
+        for key, option in option_of.items()
+        if key in values
+        and key != "threads"
+        and not (key == "contact_law" and values[key] == "linear")
+    ]
+    return " ".join([*options, ENGINE_TARGET])
+
+
 def heap_options(wildcards):
-    """Every heap setting of the config as `demcal heap` options, at the study's scale (the
-    threads come from the rule, so `--set-threads` reaches numba)."""
+    """Every heap setting of the config as `demcal heap` options, at the study's scale."""
     from demcal.cli.heap import SETTINGS
 
     values = {**HEAP, "size_factor": run_scale(wildcards)}
-    options = [
-        f"{option} {values[key]}"
-        for key, (option, _, _) in SETTINGS.items()
-        if key != "threads"
-    ]
-    return " ".join([*options, ENGINE_TARGET])
+    return setting_options(values, {key: spec[0] for key, spec in SETTINGS.items()})
 
 
 def heap_physics(wildcards):
@@ -42,15 +51,10 @@ def heap_physics(wildcards):
 
 def drum_options(wildcards):
     """Every drum setting of the config (drum section + drum schema defaults) as `demcal drum`
-    options (the threads come from the rule)."""
+    options."""
     from demcal.cli.drum import SETTING_OPTIONS
 
-    options = [
-        f"{SETTING_OPTIONS[key]} {value}"
-        for key, value in DRUM.items()
-        if key in SETTING_OPTIONS and key != "threads"
-    ]
-    return " ".join([*options, ENGINE_TARGET])
+    return setting_options(DRUM, SETTING_OPTIONS)
 
 
 def drum_physics(wildcards):
