@@ -25,6 +25,7 @@ STAGE_MODULES = (
     "posterior",
     "design",
     "report",
+    "export",
 )
 
 #: Which stage module defines each subcommand: a run imports only that module, so a heap job
@@ -41,6 +42,7 @@ COMMAND_MODULES = {
     "posterior": "posterior",
     "design": "design",
     **dict.fromkeys(("compare", "calibrated", "gl-plot", "surrogate-plot"), "report"),
+    "export": "export",
 }
 
 

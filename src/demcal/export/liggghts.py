@@ -1,0 +1,138 @@
+"""LIGGGHTS 3.8 input fragment: the material properties and the granular pair style.
+
+Three atom types: 1 grains, 2 the rough pedestal, 3 the frictionless casing (walls take their
+friction from `fix wall/gran ... primitive type 2|3`), so every property is a 3 x 3 matrix.
+`hertz` is exact (demcal's hertz law is LIGGGHTS' `hertz tangential history cohesion sjkr
+rolling_friction epsd2`). `linear` maps onto `hooke/stiffness` with absolute damping: the normal
+force is exact, the rest is not (see `LINEAR_NOT_EXACT` and docs/export.md).
+"""
+
+from __future__ import annotations
+
+from demcal.export.constants import Constants
+
+TYPES = 3
+#: LIGGGHTS' keyword order is fixed: model, tangential, cohesion, rolling_friction
+HERTZ_PAIR = "model hertz tangential history cohesion sjkr rolling_friction epsd2"
+HERTZ_WALL = "model hertz tangential history rolling_friction epsd2"
+LINEAR_PAIR = "model hooke/stiffness tangential history rolling_friction epsd2 absolute_damping on"
+LINEAR_WALL = LINEAR_PAIR
+#: LIGGGHTS' range checks of youngsModulus in SI units (global_properties.cpp)
+SOFT_LIMIT, HARD_LIMIT = 5e6, 1e9
+
+LINEAR_NOT_EXACT = (
+    "NOT EXACT for law linear (MercuryDPM's LinearViscoelasticFrictionReversibleAdhesive):",
+    "- sliding: LIGGGHTS caps the tangential spring alone at mu |F_n| and drops the dashpot",
+    "  while sliding; demcal/MercuryDPM cap spring + dashpot together (same k_t, gamma_t).",
+    "- rolling: epsd2's torque cap mu R* |F_n| equals the linear law's mu_r (2 R*) |F_n| with",
+    "  coefficientRollingFriction = 2 mu_r (walls: mu_r,w, lever r_i in both); but its torque",
+    "  spring is k_t R*^2 = 5/28 of the linear law's k_r (2 R*)^2 (walls 5/7), without dashpot.",
+    "- adhesion: LIGGGHTS-PUBLIC has no reversible linear adhesion with a gap; cohesion sjkr and",
+    "  sjkr2 act only inside the overlap and, with a Hooke spring, have no finite pull-off force.",
+    "  Not exported; for adhesive materials calibrate with law hertz (sjkr matched to Bo g m_a).",
+)
+
+
+def _matrix(grains: float, pedestal: float, casing: float) -> str:
+    """peratomtypepair values, row-major and symmetric; the wall-wall entries, never used,
+    repeat the grain value (LIGGGHTS range-checks every entry, e.g. e > 0.05)."""
+    m = [[grains] * TYPES for _ in range(TYPES)]
+    m[0][0] = grains
+    m[0][1] = m[1][0] = pedestal
+    m[0][2] = m[2][0] = casing
+    return " ".join(repr(float(v)) for row in m for v in row)
+
+
+def _pair_matrix(name: str, fix: str, grains: float, pedestal: float, casing: float) -> str:
+    values = _matrix(grains, pedestal, casing)
+    return f"fix {fix} all property/global {name} peratomtypepair {TYPES} {values}"
+
+
+def _header(c: Constants) -> list[str]:
+    m, k = c.member, c.member.contact
+    p = ", ".join(f"{name} {value!r}" for name, value in m.parameters.items())
+    lines = [
+        f"# demcal export: material {m.material}, member {m.id} of {m.path}",
+        f"# law {k.law}; constants from {k.source}",
+        f"# parameters: {p}",
+        f"# density {k.density!r} kg/m^3 (set it on the atoms), d_min {k.d_min!r} m, d50 "
+        f"{k.d50!r} m, collision time {k.collision_time!r} s, adhesion_mass {k.adhesion_mass}",
+        f"# adhesion force Bo g m_a = {c.adhesion_force!r} N (m_a = {c.adhesion_mass!r} kg)",
+    ]
+    if k.law == "hertz":
+        lines.append(f"# Young's modulus {k.youngs_modulus!r} Pa, Poisson ratio {k.poisson_ratio!r}")
+    lines += [
+        "# atom types: 1 grains, 2 pedestal walls (mu_s,w = max(1, mu_s), mu_r,w = max(1, mu_r)),",
+        "# 3 casing walls (frictionless): create the box with 3 atom types; walls take their",
+        "# type from fix wall/gran ... primitive type 2|3 (or mesh ... type 2|3).",
+        f"# demcal's default time step: collision time / 20 = {k.collision_time / 20.0!r} s",
+    ]
+    return lines
+
+
+def _hertz_lines(c: Constants) -> list[str]:
+    h, (pedestal, casing) = c.hertz, c.walls
+    y, nu = c.member.contact.youngs_modulus, c.member.contact.poisson_ratio
+    lines = ["# EXACT: demcal's hertz law is this LIGGGHTS model (walls: no cohesion)."]
+    if y < SOFT_LIMIT:
+        lines.append("soft_particles yes")
+    if y > HARD_LIMIT:
+        lines.append("hard_particles yes")
+    lines += [
+        f"fix demcal_Y all property/global youngsModulus peratomtype {' '.join([repr(y)] * TYPES)}",
+        f"fix demcal_nu all property/global poissonsRatio peratomtype {' '.join([repr(nu)] * TYPES)}",
+        _pair_matrix("coefficientRestitution", "demcal_e", *[h.restitution] * 3),
+        _pair_matrix(
+            "coefficientFriction", "demcal_mu_s", h.sliding_friction, pedestal.sliding_friction,
+            casing.sliding_friction,
+        ),  # fmt: skip
+        _pair_matrix(
+            "coefficientRollingFriction", "demcal_mu_r", h.rolling_friction,
+            pedestal.rolling_friction, casing.rolling_friction,
+        ),  # fmt: skip
+        _pair_matrix("cohesionEnergyDensity", "demcal_c", h.cohesion_energy_density, 0.0, 0.0),
+        f"pair_style gran {HERTZ_PAIR}",
+        "pair_coeff * *",
+        "# walls, e.g.:",
+        f"# fix pedestal all wall/gran {HERTZ_WALL} primitive type 2 zplane 0.0",
+        f"# fix casing all wall/gran {HERTZ_WALL} primitive type 3 zcylinder R 0.0 0.0",
+    ]
+    return lines
+
+
+def _linear_lines(c: Constants) -> list[str]:
+    s, law, (pedestal, casing) = c.linear_slots(), c.linear, c.walls
+    lines = [f"# {line}" for line in LINEAR_NOT_EXACT]
+    if c.adhesion_force > 0:
+        lines.append(f"# WARNING: Bo = {c.member.parameters['bond_number']!r} > 0 is NOT exported.")
+    lines += [
+        "# EXACT: normal spring-dashpot k, gamma; tangential k_t = 2/7 k, gamma_t = 2/7 gamma.",
+        _pair_matrix("kn", "demcal_kn", *[s["k"]] * 3),
+        _pair_matrix("kt", "demcal_kt", *[s["k_t"]] * 3),
+        _pair_matrix("gamman_abs", "demcal_gn", *[s["gamma"]] * 3),
+        _pair_matrix("gammat_abs", "demcal_gt", *[s["gamma_t"]] * 3),
+        _pair_matrix(
+            "coefficientFriction", "demcal_mu_s", law.sliding_friction,
+            pedestal.sliding_friction, casing.sliding_friction,
+        ),  # fmt: skip
+        _pair_matrix(
+            "coefficientRollingFriction", "demcal_mu_r", 2.0 * law.rolling_friction,
+            pedestal.rolling_friction, casing.rolling_friction,
+        ),  # fmt: skip
+        f"pair_style gran {LINEAR_PAIR}",
+        "pair_coeff * *",
+        "# walls, e.g.:",
+        f"# fix pedestal all wall/gran {LINEAR_WALL} primitive type 2 zplane 0.0",
+        f"# fix casing all wall/gran {LINEAR_WALL} primitive type 3 zcylinder R 0.0 0.0",
+    ]
+    return lines
+
+
+def wall_model(law: str) -> str:
+    """The `fix wall/gran` model arguments that go with the fragment of `law`."""
+    return HERTZ_WALL if law == "hertz" else LINEAR_WALL
+
+
+def liggghts_fragment(c: Constants) -> str:
+    body = _hertz_lines(c) if c.law == "hertz" else _linear_lines(c)
+    return "\n".join(_header(c) + body) + "\n"
