@@ -5,7 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-CHOICES = {"both": ("mercurydpm", "liggghts"), "mercurydpm": ("mercurydpm",), "liggghts": ("liggghts",)}
+CHOICES = {
+    "both": ("mercurydpm", "liggghts"),
+    "mercurydpm": ("mercurydpm",),
+    "liggghts": ("liggghts",),
+}
 
 
 def cmd_export(args) -> int:
@@ -24,7 +28,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="write a calibrated parameter set as MercuryDPM C++ and a LIGGGHTS input fragment",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("--calibrated", required=True, type=Path, help="results/<material>/calibrated.yaml")
+    p.add_argument(
+        "--calibrated", required=True, type=Path, help="results/<material>/calibrated.yaml"
+    )
     p.add_argument("--member", help="family member id (default: the recommended member)")
     p.add_argument("--format", choices=tuple(CHOICES), default="both")
     p.add_argument("--out", required=True, type=Path, help="output folder")

@@ -100,9 +100,8 @@ def _contact_from_material(material_path, adhesion_mass: str | None, name: str) 
         raise ConfigError(material_path, "name", material.name, f"the calibrated material {name!r}")
     adhesion_mass = adhesion_mass or "mercurydpm"
     if adhesion_mass not in ADHESION_MASSES:
-        raise ConfigError(
-            "<command line>", "--adhesion-mass", adhesion_mass, f"one of {', '.join(ADHESION_MASSES)}"
-        )
+        allowed = f"one of {', '.join(ADHESION_MASSES)}"
+        raise ConfigError("<command line>", "--adhesion-mass", adhesion_mass, allowed)
     return Contact(
         law="linear",
         adhesion_mass=adhesion_mass,
@@ -139,7 +138,8 @@ def read_member(
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except OSError as exc:
-        raise ConfigError(path, "<file>", str(path), f"a readable calibrated.yaml ({exc})") from None
+        allowed = f"a readable calibrated.yaml ({exc})"
+        raise ConfigError(path, "<file>", str(path), allowed) from None
     except yaml.YAMLError as exc:
         reason = str(exc).replace("\n", " ")
         raise ConfigError(path, "<file>", str(path), f"valid YAML ({reason})") from None

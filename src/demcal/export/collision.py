@@ -142,5 +142,6 @@ def run_collision(
     log_path = folder / "log.collision"
     log = log_path.read_text() if log_path.exists() else ""
     if proc.returncode != 0 or "ERROR" in log:
-        raise RuntimeError(f"LIGGGHTS failed ({proc.returncode}): {log[-2000:]}{proc.stderr[-500:]}")
+        tail = f"{log[-2000:]}{proc.stderr[-500:]}"
+        raise RuntimeError(f"LIGGGHTS failed ({proc.returncode}): {tail}")
     return measure(log, diameter=diameter, speed=speed, dt=dt, wall=wall is not None)

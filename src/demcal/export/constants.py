@@ -70,7 +70,9 @@ def constants(member: Member) -> Constants:
     m_a = adhesion_reference_mass(c.adhesion_mass, c.density, c.d50)
     force = p["bond_number"] * GRAVITY * m_a
     walls = (
-        Wall("pedestal", wall_friction(p["sliding_friction"]), wall_friction(p["rolling_friction"])),
+        Wall(
+            "pedestal", wall_friction(p["sliding_friction"]), wall_friction(p["rolling_friction"])
+        ),
         Wall("casing", 0.0, 0.0),
     )
     common = dict(

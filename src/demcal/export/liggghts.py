@@ -48,6 +48,10 @@ def _pair_matrix(name: str, fix: str, grains: float, pedestal: float, casing: fl
     return f"fix {fix} all property/global {name} peratomtypepair {TYPES} {values}"
 
 
+def _per_type(name: str, fix: str, value: float) -> str:
+    return f"fix {fix} all property/global {name} peratomtype {' '.join([repr(value)] * TYPES)}"
+
+
 def _header(c: Constants) -> list[str]:
     m, k = c.member, c.member.contact
     p = ", ".join(f"{name} {value!r}" for name, value in m.parameters.items())
@@ -60,7 +64,8 @@ def _header(c: Constants) -> list[str]:
         f"# adhesion force Bo g m_a = {c.adhesion_force!r} N (m_a = {c.adhesion_mass!r} kg)",
     ]
     if k.law == "hertz":
-        lines.append(f"# Young's modulus {k.youngs_modulus!r} Pa, Poisson ratio {k.poisson_ratio!r}")
+        y, nu = k.youngs_modulus, k.poisson_ratio
+        lines.append(f"# Young's modulus {y!r} Pa, Poisson ratio {nu!r}")
     lines += [
         "# atom types: 1 grains, 2 pedestal walls (mu_s,w = max(1, mu_s), mu_r,w = max(1, mu_r)),",
         "# 3 casing walls (frictionless): create the box with 3 atom types; walls take their",
@@ -79,16 +84,22 @@ def _hertz_lines(c: Constants) -> list[str]:
     if y > HARD_LIMIT:
         lines.append("hard_particles yes")
     lines += [
-        f"fix demcal_Y all property/global youngsModulus peratomtype {' '.join([repr(y)] * TYPES)}",
-        f"fix demcal_nu all property/global poissonsRatio peratomtype {' '.join([repr(nu)] * TYPES)}",
+        _per_type("youngsModulus", "demcal_Y", y),
+        _per_type("poissonsRatio", "demcal_nu", nu),
         _pair_matrix("coefficientRestitution", "demcal_e", *[h.restitution] * 3),
         _pair_matrix(
-            "coefficientFriction", "demcal_mu_s", h.sliding_friction, pedestal.sliding_friction,
+            "coefficientFriction",
+            "demcal_mu_s",
+            h.sliding_friction,
+            pedestal.sliding_friction,
             casing.sliding_friction,
         ),  # fmt: skip
         _pair_matrix(
-            "coefficientRollingFriction", "demcal_mu_r", h.rolling_friction,
-            pedestal.rolling_friction, casing.rolling_friction,
+            "coefficientRollingFriction",
+            "demcal_mu_r",
+            h.rolling_friction,
+            pedestal.rolling_friction,
+            casing.rolling_friction,
         ),  # fmt: skip
         _pair_matrix("cohesionEnergyDensity", "demcal_c", h.cohesion_energy_density, 0.0, 0.0),
         f"pair_style gran {HERTZ_PAIR}",
@@ -112,12 +123,18 @@ def _linear_lines(c: Constants) -> list[str]:
         _pair_matrix("gamman_abs", "demcal_gn", *[s["gamma"]] * 3),
         _pair_matrix("gammat_abs", "demcal_gt", *[s["gamma_t"]] * 3),
         _pair_matrix(
-            "coefficientFriction", "demcal_mu_s", law.sliding_friction,
-            pedestal.sliding_friction, casing.sliding_friction,
+            "coefficientFriction",
+            "demcal_mu_s",
+            law.sliding_friction,
+            pedestal.sliding_friction,
+            casing.sliding_friction,
         ),  # fmt: skip
         _pair_matrix(
-            "coefficientRollingFriction", "demcal_mu_r", 2.0 * law.rolling_friction,
-            pedestal.rolling_friction, casing.rolling_friction,
+            "coefficientRollingFriction",
+            "demcal_mu_r",
+            2.0 * law.rolling_friction,
+            pedestal.rolling_friction,
+            casing.rolling_friction,
         ),  # fmt: skip
         f"pair_style gran {LINEAR_PAIR}",
         "pair_coeff * *",

@@ -23,7 +23,10 @@ def function_name(material: str, member: str) -> str:
 
 
 def _calls(target: str, calls: list[tuple[str, float, str]]) -> list[str]:
-    return [f"    {target}{name}({value!r});{'  // ' + note if note else ''}" for name, value, note in calls]
+    return [
+        f"    {target}{name}({value!r});" + (f"  // {note}" if note else "")
+        for name, value, note in calls
+    ]
 
 
 def _linear_calls(c: Constants) -> tuple[list, list]:
@@ -119,7 +122,8 @@ def mercurydpm_source(c: Constants) -> str:
         *_calls("particle.", calls),
         "    auto* grains = handler.copyAndAddObject(particle);",
     ]
-    mixed = [call for call in calls if call[0] not in wall_setters and call[0] != "setAdhesionForceMax"]
+    wall_setters += ("setAdhesionForceMax",)
+    mixed = [call for call in calls if call[0] not in wall_setters]
     for index, wall in enumerate(c.walls, start=1):
         lines += [
             f"    auto* {wall.name} = handler.copyAndAddObject(particle);  // species {index}",
@@ -136,4 +140,3 @@ def mercurydpm_source(c: Constants) -> str:
         ]
     lines += ["    return grains;", "}", ""]
     return "\n".join(lines)
-
