@@ -27,8 +27,7 @@ sys.path.insert(0, str(HERE.parent / "export"))
 
 from hertz_ode import hertz_collision  # noqa: E402
 
-from demcal.export.collision import APPROACH_STEPS, AFTER_STEPS, collision_input  # noqa: E402
-from demcal.export.collision import run_collision  # noqa: E402
+from demcal.export.collision import APPROACH_STEPS, run_collision  # noqa: E402
 
 OUT = HERE / "liggghts_hertz_pairs.json"
 SPEEDS = (0.01, 0.1, 1.0, 10.0)
@@ -98,11 +97,10 @@ def main() -> None:
                     e, SETUP["youngs_modulus"], SETUP["poisson_ratio"], SETUP["density"],
                     0.5 * SETUP["diameter"], v, wall=kind == "wall",
                 )  # fmt: skip
-                steps = APPROACH_STEPS + int(3.0 * estimate / dt) + AFTER_STEPS
                 cases.append(
                     {
                         "kind": kind, "restitution_input": e, "speed": v, "dt": dt,
-                        "steps": steps, "restitution": run.restitution,
+                        "steps": run.steps, "restitution": run.restitution,
                         "contact_time": run.contact_time, "steps_in_contact": run.steps_in_contact,
                         "ode_restitution": float(ode_e), "ode_contact_time": ode_t,
                     }

@@ -26,6 +26,7 @@ class Collision:
     restitution: float
     contact_time: float
     steps_in_contact: int
+    steps: int  # of the run
     version: str
 
 
@@ -118,6 +119,7 @@ def measure(log: str, *, diameter: float, speed: float, dt: float, wall: bool) -
         restitution=-normal_speed[-1] / speed,
         contact_time=t_out - t_in,
         steps_in_contact=len(inside),
+        steps=int(rows[-1][0]),
         version=version.group(1) if version else "unknown",
     )
 
