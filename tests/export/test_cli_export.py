@@ -1,0 +1,78 @@
+"""`demcal export` from the command line: files written, one-line errors, nothing written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from demcal.cli import main
+from tests.export.helpers import write_calibrated
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("law", ["linear", "hertz"])
+def test_export_writes_both_files(tmp_path, law, capsys) -> None:
+    cal = write_calibrated(tmp_path / "calibrated.yaml", law)
+    out = tmp_path / "out"
+    assert main(["export", "--calibrated", str(cal), "--out", str(out)]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["limestone_F1_liggghts.in", "limestone_F1_mercurydpm.h"]
+    fragment = (out / "limestone_F1_liggghts.in").read_text()
+    assert "pair_coeff * *" in fragment and "member F1" in fragment
+    source = (out / "limestone_F1_mercurydpm.h").read_text()
+    assert "addLimestoneF1Species(SpeciesHandler& handler)" in source
+    assert str(out / "limestone_F1_liggghts.in") in capsys.readouterr().out
+
+
+def test_export_one_format_of_another_member(tmp_path) -> None:
+    cal = write_calibrated(tmp_path / "calibrated.yaml", "hertz")
+    out = tmp_path / "out"
+    args = ["export", "--calibrated", str(cal), "--member", "F2", "--format", "liggghts"]
+    assert main([*args, "--out", str(out)]) == 0
+    assert [p.name for p in out.iterdir()] == ["limestone_F2_liggghts.in"]
+
+
+def _one_line_error(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def test_unknown_member_is_one_line_and_writes_nothing(tmp_path, capsys) -> None:
+    cal = write_calibrated(tmp_path / "calibrated.yaml", "linear")
+    out = tmp_path / "out"
+    args = ["export", "--calibrated", str(cal), "--member", "F9", "--out", str(out)]
+    assert main(args) == 2
+    err = _one_line_error(capsys)
+    assert "family.id" in err and "'F9'" in err and "F1, F2" in err and str(cal) in err
+    assert not out.exists()
+
+
+def test_missing_contact_block_asks_for_the_material(tmp_path, capsys) -> None:
+    cal = write_calibrated(tmp_path / "calibrated.yaml", None)
+    out = tmp_path / "out"
+    assert main(["export", "--calibrated", str(cal), "--out", str(out)]) == 2
+    err = _one_line_error(capsys)
+    assert "'contact'" in err and "--material config/materials/limestone.yaml" in err
+    assert not out.exists()
+
+
+def test_missing_contact_block_with_the_material_file(tmp_path) -> None:
+    cal = write_calibrated(tmp_path / "calibrated.yaml", None)
+    out = tmp_path / "out"
+    material = ROOT / "config" / "materials" / "limestone.yaml"
+    args = ["export", "--calibrated", str(cal), "--material", str(material)]
+    assert main([*args, "--adhesion-mass", "d50_particle", "--out", str(out)]) == 0
+    fragment = (out / "limestone_F1_liggghts.in").read_text()
+    assert "law linear; constants from" in fragment and str(material) in fragment
+    assert "adhesion_mass d50_particle" in fragment
+
+
+def test_bad_contact_value_names_the_key(tmp_path, capsys) -> None:
+    cal = write_calibrated(tmp_path / "calibrated.yaml", "hertz")
+    cal.write_text(cal.read_text().replace("poisson_ratio: 0.25", "poisson_ratio: 0.7"))
+    assert main(["export", "--calibrated", str(cal), "--out", str(tmp_path / "o")]) == 2
+    err = _one_line_error(capsys)
+    assert "contact.poisson_ratio" in err and "0.7" in err and "0 <= nu < 0.5" in err

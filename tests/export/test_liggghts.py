@@ -1,0 +1,88 @@
+"""The exported LIGGGHTS fragment, run: a head-on collision of two d_min particles.
+
+hertz: LIGGGHTS' rebound against the damped Hertz ODE with LIGGGHTS' definitions
+(tests/export/hertz_ode.py, scipy), for e alone (Bo = 0) and with the sjkr cohesion (Bo > 0).
+linear: hooke/stiffness with absolute damping, against the collision time and restitution the
+linear law is defined by. Skipped where `liggghts` is not on PATH (CI installs it).
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from demcal.export import constants, export_texts, read_member, wall_model
+from demcal.export.collision import run_collision
+from tests.export.helpers import CONTACT, MEMBERS, write_calibrated
+from tests.export.hertz_ode import hertz_collision
+
+LIGGGHTS = shutil.which("liggghts")
+pytestmark = pytest.mark.skipif(
+    LIGGGHTS is None, reason="liggghts not on PATH (Debian: apt-get install liggghts)"
+)
+SPEED = 0.01  # m/s: small overlaps with the soft example modulus (57 kPa)
+#: the cohesive member sticks below ~0.02 m/s (sjkr's pull ~ delta beats Hertz ~ delta^1.5)
+COHESIVE_SPEED = 0.1
+STEPS_PER_CONTACT = 1000
+
+
+def _fragment(tmp_path, law: str, member: str):
+    m = read_member(write_calibrated(tmp_path / "calibrated.yaml", law), member)
+    return m, export_texts(m, ("liggghts",))[f"limestone_{member}_liggghts.in"]
+
+
+@pytest.mark.parametrize("member", ["F2", "F1"])  # F2: Bo = 0; F1: Bo = 0.2069 (sjkr)
+def test_hertz_fragment_rebounds_with_the_model_restitution(tmp_path, member) -> None:
+    m, fragment = _fragment(tmp_path, "hertz", member)
+    c = constants(m)
+    p = MEMBERS[member]
+    d, speed = CONTACT["d_min"], SPEED if p["bond_number"] == 0 else COHESIVE_SPEED
+    e_model, t_model = hertz_collision(
+        p["restitution"], CONTACT["youngs_modulus"], CONTACT["poisson_ratio"],
+        CONTACT["density"], 0.5 * d, speed, cohesion=c.hertz.cohesion_energy_density,
+    )  # fmt: skip
+    run = run_collision(
+        fragment, tmp_path, diameter=d, density=CONTACT["density"], speed=speed,
+        dt=t_model / STEPS_PER_CONTACT, contact_time=t_model, executable=LIGGGHTS,
+    )  # fmt: skip
+    print(
+        f"{member}: e input {p['restitution']}, model (ODE) {e_model:.6f}, LIGGGHTS "
+        f"{run.restitution:.6f}; t_c ODE {t_model:.6e} s, LIGGGHTS {run.contact_time:.6e} s"
+    )
+    assert run.restitution == pytest.approx(e_model, rel=0.01)
+    assert run.contact_time == pytest.approx(t_model, rel=0.01)
+    if p["bond_number"] == 0:  # without cohesion the model's e is the input e (to 1e-9)
+        assert e_model == pytest.approx(p["restitution"], rel=1e-6)
+    else:  # the sjkr pull lowers the rebound
+        assert e_model < p["restitution"] - 0.01
+
+
+def test_linear_fragment_normal_force_is_exact(tmp_path) -> None:
+    m, fragment = _fragment(tmp_path, "linear", "F2")
+    t_c = CONTACT["collision_time"]
+    run = run_collision(
+        fragment, tmp_path, diameter=CONTACT["d_min"], density=CONTACT["density"], speed=SPEED,
+        dt=t_c / STEPS_PER_CONTACT, contact_time=t_c, executable=LIGGGHTS,
+    )  # fmt: skip
+    print(f"linear F2: LIGGGHTS e {run.restitution:.6f}, t_c {run.contact_time:.6e} s")
+    assert run.restitution == pytest.approx(MEMBERS["F2"]["restitution"], rel=0.01)
+    assert run.contact_time == pytest.approx(t_c, rel=0.01)
+    assert "Bo =" not in fragment  # no adhesion warning for Bo = 0
+
+
+def test_hertz_fragment_wall_model_rebounds_with_the_input_restitution(tmp_path) -> None:
+    """The pedestal (type 2) wall with the exported wall model: no cohesion on walls."""
+    m, fragment = _fragment(tmp_path, "hertz", "F1")
+    p, d = MEMBERS["F1"], CONTACT["d_min"]
+    e_model, t_model = hertz_collision(
+        p["restitution"], CONTACT["youngs_modulus"], CONTACT["poisson_ratio"],
+        CONTACT["density"], 0.5 * d, SPEED, wall=True,
+    )  # fmt: skip
+    run = run_collision(
+        fragment, tmp_path, diameter=d, density=CONTACT["density"], speed=SPEED,
+        dt=t_model / STEPS_PER_CONTACT, contact_time=t_model, wall=wall_model("hertz"),
+        executable=LIGGGHTS,
+    )  # fmt: skip
+    assert run.restitution == pytest.approx(e_model, rel=0.01)
+    assert run.contact_time == pytest.approx(t_model, rel=0.01)
