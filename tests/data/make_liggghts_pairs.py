@@ -27,7 +27,13 @@ sys.path.insert(0, str(HERE.parent / "export"))
 
 from hertz_ode import hertz_collision  # noqa: E402
 
-from demcal.export.collision import APPROACH_STEPS, run_collision  # noqa: E402
+from demcal.export.collision import (  # noqa: E402
+    APPROACH_STEPS,
+    WALL_GEOMETRY,
+    WALL_ID,
+    WALL_TYPE,
+    run_collision,
+)
 
 OUT = HERE / "liggghts_hertz_pairs.json"
 SPEEDS = (0.01, 0.1, 1.0, 10.0)
@@ -36,6 +42,7 @@ SETUP = {"diameter": 2e-3, "density": 2500.0, "youngs_modulus": 1e9, "poisson_ra
 STEPS_PER_CONTACT = 2000  # dt = (undamped Hertz contact time) / this
 PAIR_MODEL = "model hertz tangential history cohesion sjkr rolling_friction epsd2"
 WALL_MODEL = "model hertz tangential history rolling_friction epsd2"
+WALL_FIX = f"fix {WALL_ID} all wall/gran {WALL_MODEL} primitive type {WALL_TYPE} {WALL_GEOMETRY}"
 
 
 def fragment(restitution: float) -> str:
@@ -79,7 +86,7 @@ def main() -> None:
         raise SystemExit(f"{args.liggghts} not found (apt-get install liggghts)")
     cases, version, example = [], None, None
     for kind in ("pair", "wall"):
-        wall = WALL_MODEL if kind == "wall" else None
+        wall = WALL_FIX if kind == "wall" else None
         for e in RESTITUTIONS:
             for v in SPEEDS:
                 estimate = undamped_contact_time(v, kind == "wall")
@@ -121,8 +128,8 @@ def main() -> None:
             "mass": SETUP["density"] * 4.0 / 3.0 * math.pi * r**3,
             "pair": "two equal spheres (atom type 1) moving head-on along x, each at speed v/2 "
             "towards the other; effective mass m/2, effective radius r/2",
-            "wall": "one sphere (type 1) moving at speed v along -x onto `fix wall/gran "
-            f"{WALL_MODEL} primitive type 2 xplane 0.0` (the wall's Y and nu are the sphere's); "
+            "wall": f"one sphere (type 1) moving at speed v along -x onto `{WALL_FIX}` (the "
+            "wall's Y and nu are the sphere's); "
             "effective mass m, effective radius r",
             "start": f"the surfaces {APPROACH_STEPS} steps of flight (v dt each) apart, no "
             "rotation, no gravity, no friction, no cohesion",

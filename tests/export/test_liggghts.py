@@ -8,12 +8,13 @@ linear law is defined by. Skipped where `liggghts` is not on PATH (CI installs i
 
 from __future__ import annotations
 
+import math
 import shutil
 
 import pytest
 
-from demcal.export import constants, export_texts, read_member, wall_model
-from demcal.export.collision import run_collision
+from demcal.export import constants, export_texts, read_member, wall_fix
+from demcal.export.collision import WALL_GEOMETRY, WALL_ID, WALL_TYPE, run_collision
 from tests.export.helpers import CONTACT, MEMBERS, write_calibrated
 from tests.export.hertz_ode import hertz_collision
 
@@ -79,10 +80,31 @@ def test_hertz_fragment_wall_model_rebounds_with_the_input_restitution(tmp_path)
         p["restitution"], CONTACT["youngs_modulus"], CONTACT["poisson_ratio"],
         CONTACT["density"], 0.5 * d, SPEED, wall=True,
     )  # fmt: skip
+    wall = wall_fix("hertz", WALL_ID, WALL_TYPE, WALL_GEOMETRY)
     run = run_collision(
         fragment, tmp_path, diameter=d, density=CONTACT["density"], speed=SPEED,
-        dt=t_model / STEPS_PER_CONTACT, contact_time=t_model, wall=wall_model("hertz"),
-        executable=LIGGGHTS,
+        dt=t_model / STEPS_PER_CONTACT, contact_time=t_model, wall=wall, executable=LIGGGHTS,
     )  # fmt: skip
     assert run.restitution == pytest.approx(e_model, rel=0.01)
     assert run.contact_time == pytest.approx(t_model, rel=0.01)
+
+
+def _first_value(fragment: str, name: str) -> float:
+    line = next(x for x in fragment.splitlines() if f"property/global {name} " in x)
+    return float(line.split()[7])  # fix ID all property/global NAME peratomtypepair 3 v11 ...
+
+
+def test_linear_fragment_wall_is_the_damped_oscillator_of_the_particle_mass(tmp_path) -> None:
+    """A grain on the pedestal (m* = m): t_c = pi / w, e = exp(-gamma t_c / (2 m)) with
+    w^2 = k / m - (gamma / 2m)^2, k and gamma read from the fragment."""
+    m, fragment = _fragment(tmp_path, "linear", "F2")
+    k, gamma = _first_value(fragment, "kn"), _first_value(fragment, "gamman_abs")
+    mass = CONTACT["density"] * math.pi * CONTACT["d_min"] ** 3 / 6.0
+    t_c = math.pi / math.sqrt(k / mass - (gamma / (2.0 * mass)) ** 2)
+    wall = wall_fix("linear", WALL_ID, WALL_TYPE, WALL_GEOMETRY)
+    run = run_collision(
+        fragment, tmp_path, diameter=CONTACT["d_min"], density=CONTACT["density"], speed=SPEED,
+        dt=t_c / STEPS_PER_CONTACT, contact_time=t_c, wall=wall, executable=LIGGGHTS,
+    )  # fmt: skip
+    assert run.contact_time == pytest.approx(t_c, rel=0.01)
+    assert run.restitution == pytest.approx(math.exp(-gamma * t_c / (2.0 * mass)), rel=0.01)

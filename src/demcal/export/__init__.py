@@ -14,7 +14,7 @@ from pathlib import Path
 from demcal.errors import ConfigError
 from demcal.export.calibrated import Contact, Member, read_member
 from demcal.export.constants import Constants, constants
-from demcal.export.liggghts import liggghts_fragment, wall_model
+from demcal.export.liggghts import liggghts_fragment, wall_fix
 from demcal.export.mercurydpm import mercurydpm_source
 
 FORMATS = ("mercurydpm", "liggghts")
@@ -31,7 +31,7 @@ __all__ = [
     "liggghts_fragment",
     "mercurydpm_source",
     "read_member",
-    "wall_model",
+    "wall_fix",
 ]
 
 

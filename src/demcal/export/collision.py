@@ -1,8 +1,8 @@
 """Run a head-on binary collision in LIGGGHTS around an exported fragment; measure e and t_c.
 
 Two equal spheres (type 1) approach along x at relative normal speed v (each at v/2), or one
-sphere hits a `fix wall/gran` plane x = 0 of atom type 2 at speed v. No gravity, no rotation at
-the start. Positions and velocities are written every step. Measured:
+sphere hits a `fix wall/gran ... primitive type 2 xplane 0.0` at speed v. No gravity, no
+rotation at the start. Positions and velocities are written every step. Measured:
   - contact time t_c: between the two times at which the overlap delta = r_i + r_j - |x_i - x_j|
     (wall: r_i - x_i) crosses zero, each linearly interpolated between the steps around it;
   - restitution e: -(normal relative velocity after) / (before), after separation.
@@ -19,6 +19,7 @@ from pathlib import Path
 
 APPROACH_STEPS = 20  # steps of free flight before the contact
 AFTER_STEPS = 20  # steps of free flight checked after the contact
+WALL_ID, WALL_TYPE, WALL_GEOMETRY = "demcal_wall", 2, "xplane 0.0"
 
 
 @dataclass(frozen=True)
@@ -34,8 +35,8 @@ def collision_input(
     fragment: str, *, diameter: float, density: float, speed: float, dt: float, steps: int,
     wall: str | None = None,
 ) -> str:  # fmt: skip
-    """The LIGGGHTS input: box of 3 atom types, the fragment, two atoms (or one and the wall
-    `fix wall/gran <wall> primitive type 2 xplane 0.0`), every step printed."""
+    """The LIGGGHTS input: box of 3 atom types, the fragment, two atoms (or one and `wall`, a
+    `fix WALL_ID all wall/gran ... primitive type 2 xplane 0.0` line), every step printed."""
     r, gap = 0.5 * diameter, speed * APPROACH_STEPS * dt
     size = 10.0 * diameter
     if wall is None:
@@ -43,7 +44,7 @@ def collision_input(
         walls = []
     else:
         atoms = [(r + gap, -speed)]
-        walls = [f"fix demcal_wall all wall/gran {wall} primitive type 2 xplane 0.0"]
+        walls = [wall]
     lines = [
         "atom_style granular",
         "atom_modify map array",

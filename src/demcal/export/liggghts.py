@@ -15,8 +15,10 @@ TYPES = 3
 #: LIGGGHTS' keyword order is fixed: model, tangential, cohesion, rolling_friction
 HERTZ_PAIR = "model hertz tangential history cohesion sjkr rolling_friction epsd2"
 HERTZ_WALL = "model hertz tangential history rolling_friction epsd2"
-LINEAR_PAIR = "model hooke/stiffness tangential history rolling_friction epsd2 absolute_damping on"
-LINEAR_WALL = LINEAR_PAIR
+LINEAR_WALL = "model hooke/stiffness tangential history rolling_friction epsd2"
+#: model settings come last: after the models (pair_style) or after the wall geometry
+LINEAR_SETTINGS = "absolute_damping on"
+LINEAR_PAIR = f"{LINEAR_WALL} {LINEAR_SETTINGS}"
 #: LIGGGHTS' range checks of youngsModulus in SI units (global_properties.cpp)
 SOFT_LIMIT, HARD_LIMIT = 5e6, 1e9
 
@@ -105,8 +107,8 @@ def _hertz_lines(c: Constants) -> list[str]:
         f"pair_style gran {HERTZ_PAIR}",
         "pair_coeff * *",
         "# walls, e.g.:",
-        f"# fix pedestal all wall/gran {HERTZ_WALL} primitive type 2 zplane 0.0",
-        f"# fix casing all wall/gran {HERTZ_WALL} primitive type 3 zcylinder R 0.0 0.0",
+        "# " + wall_fix("hertz", "pedestal", 2, "zplane 0.0"),
+        "# " + wall_fix("hertz", "casing", 3, "zcylinder R 0.0 0.0"),
     ]
     return lines
 
@@ -139,15 +141,18 @@ def _linear_lines(c: Constants) -> list[str]:
         f"pair_style gran {LINEAR_PAIR}",
         "pair_coeff * *",
         "# walls, e.g.:",
-        f"# fix pedestal all wall/gran {LINEAR_WALL} primitive type 2 zplane 0.0",
-        f"# fix casing all wall/gran {LINEAR_WALL} primitive type 3 zcylinder R 0.0 0.0",
+        "# " + wall_fix("linear", "pedestal", 2, "zplane 0.0"),
+        "# " + wall_fix("linear", "casing", 3, "zcylinder R 0.0 0.0"),
     ]
     return lines
 
 
-def wall_model(law: str) -> str:
-    """The `fix wall/gran` model arguments that go with the fragment of `law`."""
-    return HERTZ_WALL if law == "hertz" else LINEAR_WALL
+def wall_fix(law: str, fix_id: str, atom_type: int, geometry: str) -> str:
+    """The `fix wall/gran` primitive wall that goes with the fragment of `law` (LIGGGHTS wants
+    the model settings after the geometry)."""
+    model, settings = (HERTZ_WALL, "") if law == "hertz" else (LINEAR_WALL, LINEAR_SETTINGS)
+    line = f"fix {fix_id} all wall/gran {model} primitive type {atom_type} {geometry}"
+    return f"{line} {settings}".rstrip()
 
 
 def liggghts_fragment(c: Constants) -> str:
