@@ -95,7 +95,7 @@ def _header(c: Constants, species: str) -> list[str]:
             "// inside the overlap only). See docs/export.md.",
         ]
     else:
-        lines.append("// EXACT: demcal's linear law is this species (docs/physics.md).")
+        lines.append("// EXACT: demcal's linear law is this species (physics.md).")
     return lines
 
 
