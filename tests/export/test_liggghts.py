@@ -108,3 +108,20 @@ def test_linear_fragment_wall_is_the_damped_oscillator_of_the_particle_mass(tmp_
     )  # fmt: skip
     assert run.contact_time == pytest.approx(t_c, rel=0.01)
     assert run.restitution == pytest.approx(math.exp(-gamma * t_c / (2.0 * mass)), rel=0.01)
+
+
+def test_linear_fragment_commented_epsd3_alternative_runs(tmp_path) -> None:
+    """The commented epsd3 lines, uncommented in place of the epsd2 pair style, are valid."""
+    m, fragment = _fragment(tmp_path, "linear", "F2")  # mu_r = 0.1: rollingStiffness 40 >= 1
+    lines = fragment.splitlines()
+    epsd3 = next(x[2:] for x in lines if x.startswith("# pair_style"))
+    lines = [epsd3 if x.startswith("pair_style") else x for x in lines]
+    commented = ("# fix demcal_kr ", "# fix demcal_eta_r ")
+    lines = [x[2:] if x.startswith(commented) else x for x in lines]
+    assert sum("epsd3" in x for x in lines if not x.startswith("#")) == 1
+    t_c = CONTACT["collision_time"]
+    run = run_collision(
+        "\n".join(lines), tmp_path, diameter=CONTACT["d_min"], density=CONTACT["density"],
+        speed=SPEED, dt=t_c / STEPS_PER_CONTACT, contact_time=t_c, executable=LIGGGHTS,
+    )  # fmt: skip
+    assert run.contact_time == pytest.approx(t_c, rel=0.01)

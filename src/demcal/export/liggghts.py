@@ -9,6 +9,8 @@ force is exact, the rest is not (see `LINEAR_NOT_EXACT` and docs/export.md).
 
 from __future__ import annotations
 
+import math
+
 from demcal.export.constants import Constants
 
 TYPES = 3
@@ -144,7 +146,38 @@ def _linear_lines(c: Constants) -> list[str]:
         "# " + wall_fix("linear", "pedestal", 2, "zplane 0.0"),
         "# " + wall_fix("linear", "casing", 3, "zcylinder R 0.0 0.0"),
     ]
-    return lines
+    return lines + _epsd3_alternative(c)
+
+
+def _epsd3_alternative(c: Constants) -> list[str]:
+    """Commented lines of the closest documented alternative rolling model, epsd3: torque
+    stiffness rollingStiffness k_n mu^2 R*^2 (mu = 2 mu_r for pairs) equal to the linear law's
+    k_r (2 R*)^2 for every grain pair, and the viscous coefficient eta_r 2 sqrt(I_r k_r) equal
+    to its gamma_r (2 R*)^2 for a d_min pair (I_r = 1.4 m r^2 / 2)."""
+    s, mu_r = c.linear_slots(), c.linear.rolling_friction
+    if mu_r == 0:
+        return []
+    r = 0.5 * c.member.contact.d_min
+    lever = r  # 2 R* of a like pair
+    torque_stiffness, torque_damping = s["k_r"] * lever**2, s["gamma_r"] * lever**2
+    prefactor = torque_stiffness / (s["k"] * (2.0 * mu_r) ** 2 * (0.5 * r) ** 2)
+    inertia = 1.4 * c.reference_mass * r**2 / 2.0
+    eta = torque_damping / (2.0 * math.sqrt(inertia * torque_stiffness))
+    lines = [
+        "# Closest documented alternative for rolling, epsd3 (instead of epsd2 above): the grain",
+        "# pairs' torque spring exact, its dashpot exact for d_min pairs only and off at the cap,",
+        "# wall springs (mu_r,w / mu_r)^2 times the linear law's.",
+    ]
+    if prefactor < 1.0:
+        return lines + [
+            f"# Not possible here: rollingStiffness would be {prefactor!r} < 1, which LIGGGHTS "
+            "refuses (mu_r > 0.632)."
+        ]
+    return lines + [
+        f"# fix demcal_kr all property/global rollingStiffness scalar {prefactor!r}",
+        "# " + _pair_matrix("coefficientRollingViscousDamping", "demcal_eta_r", eta, eta, 0.0),
+        f"# pair_style gran {LINEAR_WALL.replace('epsd2', 'epsd3')} {LINEAR_SETTINGS}",
+    ]
 
 
 def wall_fix(law: str, fix_id: str, atom_type: int, geometry: str) -> str:
