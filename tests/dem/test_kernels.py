@@ -185,8 +185,9 @@ def test_kernels_match_plain_reference_on_a_dense_bed():
     live = np.ones(m, dtype=np.uint8)
     flat = [a.reshape(-1) for a in (x, v, w, vp, wp, f, tq)]
     wall_worst, _ = integrate.wall_pass(
-        0, n, flat[0], flat[0].copy(), np.inf, *flat[1:], r, sim._kind, sim._geo, sim._mu,
-        kwt.reshape(-1), kwr.reshape(-1), np.ones(n, dtype=np.uint8), sim._cp, dt,
+        0, n, flat[0], flat[0].copy(), np.inf, *flat[1:], r, sim._m, sim._kind, sim._geo,
+        sim._mu, kwt.reshape(-1), kwr.reshape(-1), np.ones(n, dtype=np.uint8), sim._law,
+        sim._cp, dt,
     )  # fmt: skip
     pair_worst, _ = pairs.pair_rows(
         0, n, sim._offsets, sim._nbr, *flat[:5], r, kt.reshape(-1), kr.reshape(-1), live,

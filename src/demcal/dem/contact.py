@@ -16,6 +16,10 @@ Springs advance with the half-step velocities v, w (their integral is the displa
 use the velocities p, q predicted at the force time (second-order restitution). Walls use the
 distance to the nearest wall point as lever arm a, l = r_i and no adhesion.
 `consts` is the tuple of ModelContact.packed() (slots named in demcal.dem.model).
+
+The Hertz law (`demcal.dem.hertz`, docs/contact_laws.md) has its wall law `hertz_wall_law`, its
+contact energy `hertz_energy` and `evaluate_hertz_pairs` here; it reads HertzModel.packed()
+as an array.
 """
 
 from __future__ import annotations
@@ -25,7 +29,8 @@ import math
 import numpy as np
 from numba import njit
 
-from demcal.dem.model import GAMMA, GAMMA_R, GAMMA_T, K_R, K_T, K
+from demcal.dem.hertz import hertz_rows
+from demcal.dem.model import GAMMA, GAMMA_R, GAMMA_T, H_DAMP, H_GEFF, H_YEFF, K_R, K_T, K
 from demcal.dem.pairs import pair_rows
 from demcal.dem.walls import CASING, DRUM, PLANE
 
@@ -136,32 +141,88 @@ def wall_law(dist, n, ri, vi, wi, pi, qi, ht, hr, c, mu_s, mu_r, dt):
 
 
 @njit(cache=True, inline="always")
+def hertz_wall_law(dist, n, ri, mi, vi, wi, pi, qi, ht, hr, cp, mu_s, mu_r, dt):
+    """The Hertz law (demcal.dem.hertz) of a particle against a resting wall at `dist` along n:
+    R* = r_i, m* = m_i, lever arm dist, no cohesion. Returns (touching, force, torque, new
+    shear, new rolling torque M, delta / r)."""
+    delta = ri - dist
+    if delta <= 0.0:
+        return False, ZERO3, ZERO3, ZERO3, ZERO3, 0.0
+    sqrtval = math.sqrt(ri * delta)
+    k_t = 8.0 * cp[H_GEFF] * sqrtval
+    cp_ = _cross(qi, n)
+    pv = (pi[0] - dist * cp_[0], pi[1] - dist * cp_[1], pi[2] - dist * cp_[2])
+    pn = _dot(pv, n)
+    gamma_n = cp[H_DAMP] * math.sqrt(2.0 * cp[H_YEFF] * sqrtval * mi)
+    fn = 4.0 / 3.0 * cp[H_YEFF] * sqrtval * delta - gamma_n * pn
+    cap = abs(fn)
+    ft = ZERO3
+    torque = ZERO3
+    if mu_s > 0.0:
+        cu = _cross(wi, n)
+        uv = (vi[0] - dist * cu[0], vi[1] - dist * cu[1], vi[2] - dist * cu[2])
+        ht = _tangential(_axpy(dt, _tangential(uv, n), ht), n)
+        h2 = _dot(ht, ht)
+        if k_t * k_t * h2 > (mu_s * cap) ** 2:  # slip: no dashpot, shear = -F_t / k_t
+            c = mu_s * cap / (k_t * math.sqrt(h2))
+            ht = (ht[0] * c, ht[1] * c, ht[2] * c)
+            ft = (-k_t * ht[0], -k_t * ht[1], -k_t * ht[2])
+        else:
+            gamma_t = cp[H_DAMP] * math.sqrt(k_t * mi)
+            ft = _axpy(-gamma_t, _tangential(pv, n), (-k_t * ht[0], -k_t * ht[1], -k_t * ht[2]))
+        q = _cross(n, ft)
+        torque = (-dist * q[0], -dist * q[1], -dist * q[2])
+    if mu_r > 0.0:
+        hr = _axpy(k_t * ri * ri * dt, _tangential(wi, n), hr)
+        m2 = _dot(hr, hr)
+        cap_r = mu_r * ri * cap
+        if m2 > cap_r * cap_r:
+            c = cap_r / math.sqrt(m2)
+            hr = (hr[0] * c, hr[1] * c, hr[2] * c)
+        torque = (torque[0] - hr[0], torque[1] - hr[1], torque[2] - hr[2])
+    return True, _axpy(fn, n, ft), torque, ht, hr, delta / ri
+
+
+@njit(cache=True, inline="always")
+def hertz_energy(delta, r_eff, ht2, hr2, cp):
+    """Elastic energy of a Hertz contact (delta > 0) whose shear and rolling torque have the
+    squared lengths ht2, hr2: 2/5 k_n delta^2 = 8/15 Y* sqrt(R*) delta^(5/2) (the integral of
+    the Hertz force), k_t |shear|^2 / 2 and |M|^2 / (2 k_r) with k_t, k_r of the current
+    overlap. The sjkr cohesion's work is not included."""
+    sqrtval = math.sqrt(r_eff * delta)
+    k_t = 8.0 * cp[H_GEFF] * sqrtval
+    e = 8.0 / 15.0 * cp[H_YEFF] * sqrtval * delta * delta + 0.5 * k_t * ht2
+    return e + 0.5 * hr2 / (k_t * r_eff * r_eff) if hr2 > 0.0 else e
+
+
+@njit(cache=True, inline="always")
 def consts(cp):
     """The packed model vector as a tuple (kept in registers by the kernels)."""
     return (cp[0], cp[1], cp[2], cp[3], cp[4], cp[5], cp[6], cp[7], cp[8], cp[9], cp[10])
 
 
-def evaluate_pairs(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
-    """Evaluate P independent pairs (arrays of shape (P, 3) / (P,)) with the engine's pair
-    kernel (`demcal.dem.pairs.pair_rows`); for tests and tools.
-
-    One velocity serves springs and dashpots, as between steps. Returns (force on i, torque on
-    i, torque on j) as (P, 3) arrays; xt, xr are updated in place.
-    """
+def _pair_arrays(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr):
+    """The engine's flat arrays for P independent pairs: particle p against particle P + p."""
     n = xi.shape[0]
-    x = np.ascontiguousarray(np.concatenate([xi, xj]), dtype=np.float64)
-    v = np.ascontiguousarray(np.concatenate([vi, vj]), dtype=np.float64)
-    w = np.ascontiguousarray(np.concatenate([wi, wj]), dtype=np.float64)
-    r = np.ascontiguousarray(np.concatenate([ri, rj]), dtype=np.float64)
+    state = [
+        np.ascontiguousarray(np.concatenate(pair), dtype=np.float64)
+        for pair in ((xi, xj), (vi, vj), (wi, wj), (ri, rj))
+    ]
     offsets = np.concatenate([np.arange(n + 1), np.full(n, n)]).astype(np.int64)
     nbr = np.arange(n, 2 * n, dtype=np.int64)
+    springs = [np.ascontiguousarray(h, dtype=np.float64) for h in (xt, xr)]
+    return state, offsets, nbr, springs
+
+
+def _evaluate(kernel, extra, xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
+    (x, v, w, r), offsets, nbr, (springs_t, springs_r) = _pair_arrays(
+        xi, xj, vi, vj, wi, wj, ri, rj, xt, xr
+    )
+    n = xi.shape[0]
     f = np.zeros((2 * n, 3))
     tq = np.zeros((2 * n, 3))
-    springs_t = np.ascontiguousarray(xt, dtype=np.float64)
-    springs_r = np.ascontiguousarray(xr, dtype=np.float64)
-    live = np.ones(n, dtype=np.uint8)
     flat_f, flat_tq = f.reshape(-1), tq.reshape(-1)
-    pair_rows(
+    kernel(
         0,
         2 * n,
         offsets,
@@ -172,9 +233,10 @@ def evaluate_pairs(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
         v.reshape(-1).copy(),  # the dashpots' velocities: the same, in their own arrays
         w.reshape(-1).copy(),
         r,
+        *extra,
         springs_t.reshape(-1),
         springs_r.reshape(-1),
-        live,
+        np.ones(n, dtype=np.uint8),
         np.asarray(cp, dtype=np.float64),
         dt,
         flat_f,
@@ -185,3 +247,21 @@ def evaluate_pairs(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
     xt[...] = springs_t
     xr[...] = springs_r
     return f[:n].copy(), tq[:n].copy(), tq[n:].copy()
+
+
+def evaluate_pairs(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
+    """Evaluate P independent pairs (arrays of shape (P, 3) / (P,)) with the engine's pair
+    kernel (`demcal.dem.pairs.pair_rows`); for tests and tools.
+
+    One velocity serves springs and dashpots, as between steps. Returns (force on i, torque on
+    i, torque on j) as (P, 3) arrays; xt, xr are updated in place.
+    """
+    return _evaluate(pair_rows, (), xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt)
+
+
+def evaluate_hertz_pairs(xi, xj, vi, vj, wi, wj, ri, rj, mi, mj, xt, xr, cp, dt):
+    """`evaluate_pairs` for the Hertz law (`demcal.dem.hertz.hertz_rows`; masses mi, mj of
+    shape (P,), cp = HertzModel.packed()): xt holds the shear histories, xr the rolling
+    torques M."""
+    mass = np.ascontiguousarray(np.concatenate([mi, mj]), dtype=np.float64)
+    return _evaluate(hertz_rows, (mass,), xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt)

@@ -17,6 +17,9 @@ Threaded variants split the particles (rows of the half list) into a fixed numbe
 `threads` setting), each writing its own spill buffer for forces on later chunks' particles;
 buffers are added in chunk order, so results depend on the setting only, not on how many threads
 actually run, and differ from serial only by round-off.
+
+`law` (demcal.dem.model.LINEAR or HERTZ) selects the contact law per pass; `cp` is then the
+packed vector of that law's model, and `m` (the masses) serves the Hertz law.
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from demcal.dem.contact import consts, wall_contact, wall_law
-from demcal.dem.model import K_R, K_T, K
+from demcal.dem.contact import consts, hertz_energy, hertz_wall_law, wall_contact, wall_law
+from demcal.dem.hertz import hertz_rows
+from demcal.dem.model import HERTZ, K_R, K_T, K
 from demcal.dem.pairs import NoAliasCompiler, pair_rows
 from demcal.dem.walls import CASING, DRUM, PEDESTAL
 
@@ -53,10 +57,10 @@ def _surely_apart(px, py, pz, ri, kind, g0, g1, g2):
 
 
 @njit(cache=True, inline="always")
-def _walls_of(i, px, py, pz, ri, vi, wi, pi, qi, kind, geo, mu, wxt, wxr, c, dt):
-    """Wall contacts of particle i at (px, py, pz) with velocities vi, wi (half step) and pi, qi
-    (predicted); wall springs flat at (i * W + wall) * 3. Returns (force, torque, largest
-    overlap ratio)."""
+def _walls_of(i, px, py, pz, ri, mi, vi, wi, pi, qi, kind, geo, mu, wxt, wxr, law, cp, dt):
+    """Wall contacts of particle i (mass mi) at (px, py, pz) with velocities vi, wi (half step)
+    and pi, qi (predicted); wall springs flat at (i * W + wall) * 3. Returns (force, torque,
+    largest overlap ratio)."""
     worst = 0.0
     fx = fy = fz = tx = ty = tz = 0.0
     n_walls = np.uint64(kind.shape[0])
@@ -98,21 +102,16 @@ def _walls_of(i, px, py, pz, ri, vi, wi, pi, qi, kind, geo, mu, wxt, wxr, c, dt)
             pr = (pi[0] - ux, pi[1], pi[2] - uz)
             wr = (wi[0], wi[1] - om, wi[2])
             qr = (qi[0], qi[1] - om, qi[2])
-        _, force, ti, ht, hr, ratio = wall_law(
-            dist,
-            n,
-            ri,
-            vr,
-            wr,
-            pr,
-            qr,
-            (wxt[b], wxt[b + U1], wxt[b + U2]),
-            (wxr[b], wxr[b + U1], wxr[b + U2]),
-            c,
-            mu[wall, 0],
-            mu[wall, 1],
-            dt,
-        )
+        ht = (wxt[b], wxt[b + U1], wxt[b + U2])
+        hr = (wxr[b], wxr[b + U1], wxr[b + U2])
+        if law == HERTZ:
+            _, force, ti, ht, hr, ratio = hertz_wall_law(
+                dist, n, ri, mi, vr, wr, pr, qr, ht, hr, cp, mu[wall, 0], mu[wall, 1], dt
+            )
+        else:
+            _, force, ti, ht, hr, ratio = wall_law(
+                dist, n, ri, vr, wr, pr, qr, ht, hr, consts(cp), mu[wall, 0], mu[wall, 1], dt
+            )
         wxt[b], wxt[b + U1], wxt[b + U2] = ht
         wxr[b], wxr[b + U1], wxr[b + U2] = hr
         fx += force[0]
@@ -161,14 +160,14 @@ def kick_pass(lo, hi, finish, start, x, v, w, vp, wp, f, tq, body, im3, ii3, dt)
 
 @njit(cache=True, error_model="numpy")
 def wall_pass(
-    lo, hi, x, x0, half_skin2, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt
-):
+    lo, hi, x, x0, half_skin2, v, w, vp, wp, f, tq, r, m, kind, geo, mu, wxt, wxr, wlive, law, cp,
+    dt,
+):  # fmt: skip
     """Wall contacts of particles lo..hi added to f, tq (flat arrays; springs advance by dt,
     dt = 0 re-evaluates), and the skin check. Returns (largest wall overlap ratio, whether some
     particle moved more than half the skin from x0). Most particles are rejected by a test
     without square roots; wlive[i] != 0 marks particles whose wall springs may be non-zero
     (cleared once when the particle is surely apart from every wall)."""
-    c = consts(cp)
     worst = 0.0
     moved = 0
     n_walls = kind.shape[0]
@@ -198,6 +197,7 @@ def wall_pass(
             py,
             pz,
             ri,
+            m[i],
             (v[a], v[a1], v[a2]),
             (w[a], w[a1], w[a2]),
             (vp[a], vp[a1], vp[a2]),
@@ -207,7 +207,8 @@ def wall_pass(
             mu,
             wxt,
             wxr,
-            c,
+            law,
+            cp,
             dt,
         )
         f[a] += fx
@@ -248,6 +249,19 @@ def final_kick(lo, hi, x, v, w, f, tq, im3, ii3, dt):
 
 
 @njit(cache=True)
+def _pair_pass(
+    law, lo, hi, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, dt, f, tq, sf, st
+):
+    """The pair forces of list rows lo..hi with the law `law` (pairs.pair_rows or
+    hertz.hertz_rows, same returns)."""
+    if law == HERTZ:
+        return hertz_rows(
+            lo, hi, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, dt, f, tq, sf, st
+        )
+    return pair_rows(lo, hi, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, f, tq, sf, st)
+
+
+@njit(cache=True)
 def _advance(
     finish,
     x,
@@ -258,6 +272,7 @@ def _advance(
     f,
     tq,
     r,
+    m,
     body,
     im3,
     ii3,
@@ -269,6 +284,7 @@ def _advance(
     wxt,
     wxr,
     wlive,
+    law,
     cp,
     dt,
 ):
@@ -278,8 +294,9 @@ def _advance(
     broken = kick_pass(0, n, finish, True, x, v, w, vp, wp, f, tq, body, im3, ii3, dt)
     bad = first_broken(0, n, x, v, w) if broken else -1
     worst, moved = wall_pass(
-        0, n, x, x0, half_skin2, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, dt
-    )
+        0, n, x, x0, half_skin2, v, w, vp, wp, f, tq, r, m, kind, geo, mu, wxt, wxr, wlive, law,
+        cp, dt,
+    )  # fmt: skip
     return moved, bad, worst
 
 
@@ -295,6 +312,7 @@ def run_serial(
     f,
     tq,
     r,
+    m,
     body,
     im3,
     ii3,
@@ -305,6 +323,7 @@ def run_serial(
     xt,
     xr,
     live,
+    law,
     cp,
     kind,
     geo,
@@ -326,15 +345,15 @@ def run_serial(
     NONFINITE (value = particle index).
     """
     n = r.shape[0]
-    state = (x, v, w, vp, wp, f, tq, r, body, im3, ii3, x0, half_skin2)
-    walls = (kind, geo, mu, wxt, wxr, wlive, cp, dt)
+    state = (x, v, w, vp, wp, f, tq, r, m, body, im3, ii3, x0, half_skin2)
+    walls = (kind, geo, mu, wxt, wxr, wlive, law, cp, dt)
     if not pending:
         moved, _, wall_worst = _advance(False, *state, *walls)
         if moved:
             return 0, REBUILD, 0.0, wall_worst
     for s in range(n_steps):
-        worst, _ = pair_rows(
-            0, n, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, f, tq, f, tq
+        worst, _ = _pair_pass(
+            law, 0, n, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, dt, f, tq, f, tq
         )
         worst = max(worst, wall_worst)
         if worst > max_ratio or not math.isfinite(worst):
@@ -363,6 +382,7 @@ def refresh_serial(
     f,
     tq,
     r,
+    m,
     body,
     im3,
     ii3,
@@ -372,6 +392,7 @@ def refresh_serial(
     xt,
     xr,
     live,
+    law,
     cp,
     kind,
     geo,
@@ -387,9 +408,12 @@ def refresh_serial(
     n = r.shape[0]
     kick_pass(0, n, False, False, x, v, w, vp, wp, f, tq, body, im3, ii3, 0.0)
     a, _ = wall_pass(
-        0, n, x, x0, np.inf, v, w, vp, wp, f, tq, r, kind, geo, mu, wxt, wxr, wlive, cp, 0.0
+        0, n, x, x0, np.inf, v, w, vp, wp, f, tq, r, m, kind, geo, mu, wxt, wxr, wlive, law, cp,
+        0.0,
+    )  # fmt: skip
+    b, _ = _pair_pass(
+        law, 0, n, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, 0.0, f, tq, f, tq
     )
-    b, _ = pair_rows(0, n, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, 0.0, f, tq, f, tq)
     return max(a, b)
 
 
@@ -406,6 +430,7 @@ def _advance_chunks(
     f,
     tq,
     r,
+    m,
     body,
     im3,
     ii3,
@@ -417,6 +442,7 @@ def _advance_chunks(
     wxt,
     wxr,
     wlive,
+    law,
     cp,
     dt,
 ):
@@ -442,12 +468,14 @@ def _advance_chunks(
             f,
             tq,
             r,
+            m,
             kind,
             geo,
             mu,
             wxt,
             wxr,
             wlive,
+            law,
             cp,
             dt,
         )
@@ -460,8 +488,10 @@ def _advance_chunks(
 
 
 @njit(cache=True, parallel=True)
-def _pairs_chunks(rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, f, tq, fb, tb):
-    """pair_rows over the chunks rows[c]..rows[c + 1], one per thread, then the spills.
+def _pairs_chunks(
+    rows, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, law, cp, dt, f, tq, fb, tb
+):
+    """_pair_pass over the chunks rows[c]..rows[c + 1], one per thread, then the spills.
 
     Chunk c owns the forces of its particles; forces on later particles go to its spill buffers
     fb[c], tb[c] (flat, zero outside the spilled range), which are added to the owners' forces
@@ -472,7 +502,8 @@ def _pairs_chunks(rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, 
     worst = np.zeros(n_chunks)
     spill = np.empty(n_chunks, dtype=np.int64)
     for c in prange(n_chunks):
-        worst[c], spill[c] = pair_rows(
+        worst[c], spill[c] = _pair_pass(
+            law,
             rows[c],
             rows[c + 1],
             offsets,
@@ -483,6 +514,7 @@ def _pairs_chunks(rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, 
             vp,
             wp,
             r,
+            m,
             xt,
             xr,
             live,
@@ -528,6 +560,7 @@ def run_chunked(
     f,
     tq,
     r,
+    m,
     body,
     im3,
     ii3,
@@ -538,6 +571,7 @@ def run_chunked(
     xt,
     xr,
     live,
+    law,
     cp,
     kind,
     geo,
@@ -553,15 +587,15 @@ def run_chunked(
     tb,
 ):
     """run_serial over fixed chunks with numba threads (same returns)."""
-    state = (x, v, w, vp, wp, f, tq, r, body, im3, ii3, x0, half_skin2)
-    walls = (kind, geo, mu, wxt, wxr, wlive, cp, dt)
+    state = (x, v, w, vp, wp, f, tq, r, m, body, im3, ii3, x0, half_skin2)
+    walls = (kind, geo, mu, wxt, wxr, wlive, law, cp, dt)
     if not pending:
         moved, _, wall_worst = _advance_chunks(rows, False, True, *state, *walls)
         if moved:
             return 0, REBUILD, 0.0, wall_worst
     for s in range(n_steps):
         worst = _pairs_chunks(
-            rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, f, tq, fb, tb
+            rows, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, law, cp, dt, f, tq, fb, tb
         )
         worst = max(worst, wall_worst)
         if worst > max_ratio or not math.isfinite(worst):
@@ -590,6 +624,7 @@ def refresh_chunked(
     f,
     tq,
     r,
+    m,
     body,
     im3,
     ii3,
@@ -599,6 +634,7 @@ def refresh_chunked(
     xt,
     xr,
     live,
+    law,
     cp,
     kind,
     geo,
@@ -625,6 +661,7 @@ def refresh_chunked(
         f,
         tq,
         r,
+        m,
         body,
         im3,
         ii3,
@@ -636,18 +673,21 @@ def refresh_chunked(
         wxt,
         wxr,
         wlive,
+        law,
         cp,
         0.0,
     )
-    b = _pairs_chunks(rows, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, 0.0, f, tq, fb, tb)
+    b = _pairs_chunks(
+        rows, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, law, cp, 0.0, f, tq, fb, tb
+    )
     return max(a, b)
 
 
 @njit(cache=True)
-def energies(x, v, w, r, m, inertia, g, offsets, nbr, xt, xr, cp, kind, geo, wxt, wxr):
+def energies(x, v, w, r, m, inertia, g, offsets, nbr, xt, xr, law, cp, kind, geo, wxt, wxr):
     """(E_kin, E_rot, E_ela, E_pot): sum m v^2/2, sum I w^2/2,
-    sum over contacts k delta^2/2 + k_t |xi_t|^2/2 + k_r |xi_r|^2/2, and -sum m g.x
-    (= sum m |g| z for gravity along -z, z from the pedestal top)."""
+    sum over contacts k delta^2/2 + k_t |xi_t|^2/2 + k_r |xi_r|^2/2 (Hertz: contact.hertz_energy),
+    and -sum m g.x (= sum m |g| z for gravity along -z, z from the pedestal top)."""
     e_kin = e_rot = e_ela = e_pot = 0.0
     n = x.shape[0]
     for i in range(n):
@@ -665,7 +705,10 @@ def energies(x, v, w, r, m, inertia, g, offsets, nbr, xt, xr, cp, kind, geo, wxt
                 (x[i, 0] - x[j, 0]) ** 2 + (x[i, 1] - x[j, 1]) ** 2 + (x[i, 2] - x[j, 2]) ** 2
             )
             delta = r[i] + r[j] - d
-            if delta > 0.0:
+            if delta > 0.0 and law == HERTZ:
+                r_eff = r[i] * r[j] / (r[i] + r[j])
+                e_ela += hertz_energy(delta, r_eff, (xt[s] ** 2).sum(), (xr[s] ** 2).sum(), cp)
+            elif delta > 0.0:
                 e_ela += 0.5 * (
                     cp[K] * delta**2 + cp[K_T] * (xt[s] ** 2).sum() + cp[K_R] * (xr[s] ** 2).sum()
                 )
@@ -683,7 +726,11 @@ def energies(x, v, w, r, m, inertia, g, offsets, nbr, xt, xr, cp, kind, geo, wxt
                 geo[wall, 5],
             )
             delta = r[i] - dist
-            if delta > 0.0:
+            if delta > 0.0 and law == HERTZ:
+                e_ela += hertz_energy(
+                    delta, r[i], (wxt[i, wall] ** 2).sum(), (wxr[i, wall] ** 2).sum(), cp
+                )
+            elif delta > 0.0:
                 e_ela += 0.5 * (
                     cp[K] * delta**2
                     + cp[K_T] * (wxt[i, wall] ** 2).sum()

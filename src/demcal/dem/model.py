@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from demcal.errors import ConfigError
+
+#: The contact laws, as the kernels tell them apart (`Simulation` passes `model.law`).
+LINEAR, HERTZ = 0, 1
 
 # Slots of the packed parameter vector the kernels receive (see ContactModel.packed).
 K, GAMMA, K_T, GAMMA_T, K_R, GAMMA_R, MU_S, MU_R, F_MAX, K_C, GAP = range(11)
@@ -31,6 +35,8 @@ class ContactModel:
     >>> round(m.stiffness * 6.8e-5**2 / 5e-10, 6) == round(math.pi**2 + math.log(0.5)**2, 6)
     True
     """
+
+    law: ClassVar[int] = LINEAR
 
     stiffness: float
     damping: float
@@ -101,8 +107,9 @@ class ContactModel:
 
 
 # Slots of HertzModel.packed(): effective Young's and shear moduli of a like pair, the damping
-# ratio, the friction coefficients, the cohesion energy density.
-H_YEFF, H_GEFF, H_BETA, H_MU_S, H_MU_R, H_COHESION = range(6)
+# ratio, the friction coefficients, the cohesion energy density; then the damping factor
+# -2 sqrt(5/6) beta (>= 0) that both dashpots share, precomputed for the kernels.
+H_YEFF, H_GEFF, H_BETA, H_MU_S, H_MU_R, H_COHESION, H_DAMP = range(7)
 
 #: t_c = HERTZ_TIME * delta_max / v for an undamped Hertz impact at speed v:
 #: 2 int_0^1 (1 - x^(5/2))^(-1/2) dx = (4/5) B(2/5, 1/2).
@@ -127,6 +134,8 @@ class HertzModel:
     >>> round(m.effective_youngs_modulus, 3), round(m.beta, 4)
     (53333.333, -0.2155)
     """
+
+    law: ClassVar[int] = HERTZ
 
     youngs_modulus: float
     poisson_ratio: float
@@ -160,6 +169,17 @@ class HertzModel:
             return -1.0
         ln_e = math.log(self.restitution)
         return ln_e / math.sqrt(ln_e**2 + math.pi**2)
+
+    @property
+    def adhesion_range(self) -> float:
+        """Largest gap with a force: 0 (sjkr acts only while the particles overlap), so the
+        contact detection gap is 0."""
+        return 0.0
+
+    @property
+    def damping_factor(self) -> float:
+        """-2 sqrt(5/6) beta: gamma_{n,t} = damping_factor * sqrt(S_{n,t} m*)."""
+        return -2.0 * math.sqrt(5.0 / 6.0) * self.beta
 
     def contact_time(self, effective_mass: float, effective_radius: float, speed: float) -> float:
         """Duration of an undamped Hertz impact of a pair (m*, R*) at normal speed `speed`."""
@@ -203,6 +223,7 @@ class HertzModel:
                 self.sliding_friction,
                 self.rolling_friction,
                 self.cohesion_energy_density,
+                self.damping_factor,
             ],
             dtype=np.float64,
         )

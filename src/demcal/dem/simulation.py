@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from demcal.dem import integrate, neighbours
-from demcal.dem.model import ContactModel
+from demcal.dem.model import ContactModel, HertzModel
 from demcal.dem.walls import Casing, Drum, Pedestal, Walls, pack_walls
 from demcal.errors import ConfigError
 
@@ -65,7 +65,9 @@ def _array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
 
 
 class Simulation:
-    """Soft-sphere DEM of spheres with the contact law of `model` between `walls`.
+    """Soft-sphere DEM of spheres with the contact law of `model` between `walls`: a
+    ContactModel (the linear law of physics.md) or a HertzModel (Hertz-Mindlin as LIGGGHTS 3.8
+    computes it, docs/contact_laws.md).
 
     Args:
         positions, radii: (N, 3) and (N,) in metres; density: kg/m^3 (scalar or (N,)).
@@ -85,7 +87,7 @@ class Simulation:
         positions,
         radii,
         density,
-        model: ContactModel,
+        model: ContactModel | HertzModel,
         walls: Walls,
         dt: float,
         gravity=(0.0, 0.0, -9.81),
@@ -137,7 +139,12 @@ class Simulation:
         self._tq = np.zeros((n, 3))
         self._vp = np.zeros((n, 3))  # predicted velocities of the step in progress
         self._wp = np.zeros((n, 3))
+        if not isinstance(model, ContactModel | HertzModel):
+            raise ConfigError(
+                "<Simulation>", "model", type(model).__name__, "a ContactModel or HertzModel"
+            )
         self.model = model
+        self._law = model.law
         self._cp = model.packed()
         self.dt = float(dt)
         self.gravity = gravity
@@ -366,7 +373,7 @@ class Simulation:
         body = (self._m[:, None] * self._g + self._ext).reshape(-1)
         im3 = np.repeat(self._inv_m, 3)
         ii3 = np.repeat(self._inv_i, 3)
-        return (*flat, self._r, body, im3, ii3, self._x0.reshape(-1))
+        return (*flat, self._r, self._m, body, im3, ii3, self._x0.reshape(-1))
 
     def _list_args(self) -> tuple:
         """Neighbour list, springs (flat), model constants and walls as the kernels take them."""
@@ -376,6 +383,7 @@ class Simulation:
             self._xt.reshape(-1),
             self._xr.reshape(-1),
             self._live,
+            self._law,
             self._cp,
             self._kind,
             self._geo,
@@ -467,6 +475,7 @@ class Simulation:
             self._nbr,
             self._xt,
             self._xr,
+            self._law,
             self._cp,
             self._kind,
             self._geo,
