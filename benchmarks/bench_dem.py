@@ -6,6 +6,13 @@ second, contacts per particle, neighbour rebuilds. Also measures the first JIT c
 numba cache) and the start-up of a second process with a warm cache.
 
     python benchmarks/bench_dem.py --sizes 2000 8000 18000 --threads 1 2
+    python benchmarks/bench_dem.py --sizes 4000 --threads 1 --contact-law linear hertz
+
+`--contact-law hertz` runs the same settled bed (settled under the linear law) with the Hertz law
+of `demcal.bulk.contact`: Young's modulus matched to the collision time of two d_min particles at
+`--impact-velocity`, e, mu_s, mu_r as LIGGGHTS coefficients, sjkr cohesion with the linear law's
+pull-off force Bo g m_50 for a d50 pair; the same time step. It relaxes for `--relax` steps (the
+overlaps of the two laws differ) before the timed steps. Laws alternate per measurement.
 
 PSD: log-normal fit by volume of d10/d50/d90 = 97/138/194 um (sigma = ln(194/97)/2.563),
 sampled by number (median d50 exp(-3 sigma^2)), truncated to d50 exp(+-2.5 sigma) by volume.
@@ -33,6 +40,10 @@ def _parse() -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--cache-dir", type=Path, default=Path(tempfile.gettempdir()) / "demcal-bench")
     p.add_argument("--skip-compile", action="store_true", help="skip the JIT/start-up timing")
+    p.add_argument("--contact-law", nargs="+", choices=("linear", "hertz"), default=["linear"])
+    p.add_argument("--impact-velocity", type=float, default=0.5, help="hertz: m/s of the Y match")
+    p.add_argument("--relax", type=int, default=2000, help="hertz: untimed steps first")
+    p.add_argument("--repeat", type=int, default=1, help="measurements per size, threads, law")
     p.add_argument("--startup-probe", action="store_true", help=argparse.SUPPRESS)
     return p.parse_args()
 
@@ -43,6 +54,7 @@ os.environ.setdefault(THREADS_ENV, str(max(ARGS.threads)))
 import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 
+from demcal.bulk.contact import hertz_model, hertz_youngs_modulus  # noqa: E402
 from demcal.dem import Casing, ContactModel, Pedestal, Simulation, Walls  # noqa: E402
 
 RHO, T_C, G = 2761.0, 6.8e-5, 9.81
@@ -140,16 +152,28 @@ def settled_bed(n: int, seed: int, cache_dir: Path):
     return x, radii, big_r
 
 
-def _simulation(x, radii, big_r, threads, stiffer=1.0):
+def hertz_for(impact_velocity: float):
+    """The `hertz` law with the linear law's time scale and pull-off force (see the docstring)."""
+    youngs = hertz_youngs_modulus(RHO, D_MIN, T_C, impact_velocity, 0.25)
+    parameters = {"restitution": E, "sliding_friction": MU_S, "rolling_friction": MU_R}
+    adhesion = BO * G * RHO * math.pi / 6 * D50**3
+    return hertz_model(
+        parameters, youngs_modulus=youngs, poisson_ratio=0.25, adhesion_force=adhesion, d50=D50
+    )
+
+
+def _simulation(x, radii, big_r, threads, stiffer=1.0, law="linear"):
     walls = Walls(pedestal=Pedestal(big_r, max(1.0, MU_S), max(1.0, MU_R)), casing=Casing(big_r))
     model = model_for(D_MIN / 2, T_C / stiffer)
+    if law == "hertz":
+        model = hertz_for(ARGS.impact_velocity)
     return Simulation(x, radii, RHO, model, walls, T_C / stiffer / 20, threads=threads)
 
 
-def measure(n: int, threads: int) -> dict:
+def measure(n: int, threads: int, law: str = "linear") -> dict:
     x, radii, big_r = settled_bed(n, ARGS.seed, ARGS.cache_dir)
-    sim = _simulation(x, radii, big_r, threads)
-    assert sim.run(20).ok  # warm-up: compile, first neighbour build
+    sim = _simulation(x, radii, big_r, threads, law=law)
+    assert sim.run(20 + (ARGS.relax if law == "hertz" else 0)).ok  # compile, first list, relax
     before = sim.rebuilds
     start, cpu = time.perf_counter(), time.process_time()
     assert sim.run(ARGS.steps).ok
@@ -157,6 +181,7 @@ def measure(n: int, threads: int) -> dict:
     return {
         "n": n,
         "threads": threads,
+        "law": law,
         "pts": n * ARGS.steps / wall,
         "cpu": n * ARGS.steps / cpu,
         "contacts": 2 * sim.contacts() / n,
@@ -190,20 +215,37 @@ def main() -> None:
         return
     load = os.getloadavg()
     print(f"load average before: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
-    rows = [measure(n, t) for n in ARGS.sizes for t in ARGS.threads]
+    rows = [
+        measure(n, t, law)
+        for n in ARGS.sizes
+        for t in ARGS.threads
+        for _ in range(ARGS.repeat)
+        for law in ARGS.contact_law
+    ]
     print(
-        "\n| N | threads | particle-timesteps/s | per CPU-s | speed-up | contacts/particle "
-        "| rebuilds |"
+        "\n| N | threads | law | particle-timesteps/s | per CPU-s | speed-up | "
+        "contacts/particle | rebuilds |"
     )
-    print("|---:|---:|---:|---:|---:|---:|---:|")
-    serial = {r["n"]: r["pts"] for r in rows if r["threads"] == 1}
+    print("|---:|---:|---|---:|---:|---:|---:|---:|")
+    serial = {(r["n"], r["law"]): r["pts"] for r in rows if r["threads"] == 1}
     for r in rows:
-        up = f"{r['pts'] / serial[r['n']]:.2f}" if r["n"] in serial else "-"
+        key = (r["n"], r["law"])
+        up = f"{r['pts'] / serial[key]:.2f}" if key in serial else "-"
         print(
-            f"| {r['n']} | {r['threads']} | {r['pts']:.3g} | {r['cpu']:.3g} | {up} | "
+            f"| {r['n']} | {r['threads']} | {r['law']} | {r['pts']:.3g} | {r['cpu']:.3g} | {up} | "
             f"{r['contacts']:.2f} | "
             f"{r['rebuilds']} / {ARGS.steps} steps |"
         )
+    if set(ARGS.contact_law) == {"linear", "hertz"}:
+        for n in ARGS.sizes:
+            for t in ARGS.threads:
+                cpu = {
+                    law: np.median([r["cpu"] for r in rows if (r["n"], r["threads"], r["law"])
+                                    == (n, t, law)])
+                    for law in ARGS.contact_law
+                }  # fmt: skip
+                print(f"N = {n}, {t} thread(s): hertz / linear per CPU-s = "
+                      f"{cpu['hertz'] / cpu['linear']:.3f} (medians of {ARGS.repeat})")  # fmt: skip
     if not ARGS.skip_compile:
         cold, warm = compile_times()
         print(

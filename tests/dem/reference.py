@@ -60,3 +60,48 @@ def pair_reference(xi_, xj, vi, vj, wi, wj, ri, rj, xt, xr, model, dt):
     xt_new = np.where(touching[:, None], xt_new, 0.0)
     xr_new = np.where(touching[:, None], xr_new, 0.0)
     return force, t_i, t_j, xt_new, xr_new
+
+
+def hertz_pair_reference(xi_, xj, vi, vj, wi, wj, ri, rj, mi, mj, xt, xr, model, dt):
+    """The Hertz law of demcal.dem.hertz (model = HertzModel), every pair overlapping: force on
+    i, torques on i and j, new shear histories and rolling torques, and which pairs slid and
+    which rolling torques were capped."""
+    y, g, damp = model.effective_youngs_modulus, model.effective_shear_modulus, model.damping_factor
+    d_vec = xi_ - xj
+    d = np.linalg.norm(d_vec, axis=1)
+    n = d_vec / d[:, None]
+    delta = ri + rj - d
+    r_eff, m_eff = ri * rj / (ri + rj), mi * mj / (mi + mj)
+    sqrtval = np.sqrt(r_eff * delta)
+    k_n, k_t = 4 / 3 * y * sqrtval, 8 * g * sqrtval
+    gamma_n, gamma_t = damp * np.sqrt(2 * y * sqrtval * m_eff), damp * np.sqrt(k_t * m_eff)
+    ai, aj = ri - delta / 2, rj - delta / 2
+    v_rel = (vi + np.cross(wi, -ai[:, None] * n)) - (vj + np.cross(wj, aj[:, None] * n))
+    v_n = _dot(v_rel, n)
+    v_t = v_rel - v_n[:, None] * n
+    f_n = k_n * delta - gamma_n * v_n
+    shear = xt + v_t * dt
+    shear -= _dot(shear, n)[:, None] * n
+    elastic = -k_t[:, None] * shear
+    cap = model.sliding_friction * np.abs(f_n)
+    mag = np.linalg.norm(elastic, axis=1)
+    slip = mag > cap
+    ratio = np.divide(cap, mag, out=np.ones_like(mag), where=slip)
+    f_t = np.where(slip[:, None], elastic * ratio[:, None], elastic - gamma_t[:, None] * v_t)
+    shear = np.where(slip[:, None], -f_t / k_t[:, None], shear)
+    w_rel = wi - wj
+    w_rel -= _dot(w_rel, n)[:, None] * n
+    torque = xr + (k_t * r_eff**2 * dt)[:, None] * w_rel
+    cap_r = model.rolling_friction * r_eff * np.abs(f_n)
+    mag = np.linalg.norm(torque, axis=1)
+    rolled = mag > cap_r
+    torque *= np.divide(cap_r, mag, out=np.ones_like(mag), where=rolled)[:, None]
+    if model.sliding_friction == 0:
+        f_t, shear = np.zeros_like(f_t), np.zeros_like(xt)
+    if model.rolling_friction == 0:
+        torque = np.zeros_like(xr)
+    area = -np.pi / 4 * (d - ri - rj) * (d + ri - rj) * (d - ri + rj) * (d + ri + rj) / d**2
+    force = (f_n - model.cohesion_energy_density * area)[:, None] * n + f_t
+    t_i = np.cross(-ai[:, None] * n, f_t) - torque
+    t_j = np.cross(aj[:, None] * n, -f_t) + torque
+    return (force, t_i, t_j, shear, torque), (slip, rolled)
