@@ -178,7 +178,9 @@ def measure(n: int, threads: int, law: str = "linear") -> dict:
     start, cpu = time.perf_counter(), time.process_time()
     assert sim.run(ARGS.steps).ok
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    pair_ns = _pair_pass_ns(sim)
     return {
+        "pair_ns": pair_ns,
         "n": n,
         "threads": threads,
         "law": law,
@@ -187,6 +189,23 @@ def measure(n: int, threads: int, law: str = "linear") -> dict:
         "contacts": 2 * sim.contacts() / n,
         "rebuilds": sim.rebuilds - before,
     }
+
+
+def _pair_pass_ns(sim, reps: int = 200) -> float:
+    """CPU ns per neighbour-list entry of the pair pass alone (the law's kernel with its
+    compaction and scatter) on the simulation's current list, on copies of its arrays."""
+    from demcal.dem import integrate
+
+    x, v, w, vp, wp, f, tq, r, m = (a.copy() for a in sim._state_args()[:9])
+    offsets, nbr, xt, xr, live, law, cp = sim._list_args()[:7]
+    xt, xr, live = xt.copy(), xr.copy(), live.copy()
+    n = sim.n_particles
+    start = time.process_time()
+    for _ in range(reps):
+        integrate._pair_pass(
+            law, 0, n, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, sim.dt, f, tq, f, tq
+        )
+    return 1e9 * (time.process_time() - start) / (reps * max(nbr.size, 1))
 
 
 def startup_probe() -> None:
@@ -224,9 +243,9 @@ def main() -> None:
     ]
     print(
         "\n| N | threads | law | particle-timesteps/s | per CPU-s | speed-up | "
-        "contacts/particle | rebuilds |"
+        "contacts/particle | rebuilds | pair pass, CPU ns per list entry |"
     )
-    print("|---:|---:|---|---:|---:|---:|---:|---:|")
+    print("|---:|---:|---|---:|---:|---:|---:|---:|---:|")
     serial = {(r["n"], r["law"]): r["pts"] for r in rows if r["threads"] == 1}
     for r in rows:
         key = (r["n"], r["law"])
@@ -234,7 +253,7 @@ def main() -> None:
         print(
             f"| {r['n']} | {r['threads']} | {r['law']} | {r['pts']:.3g} | {r['cpu']:.3g} | {up} | "
             f"{r['contacts']:.2f} | "
-            f"{r['rebuilds']} / {ARGS.steps} steps |"
+            f"{r['rebuilds']} / {ARGS.steps} steps | {r['pair_ns']:.2f} |"
         )
     if set(ARGS.contact_law) == {"linear", "hertz"}:
         for n in ARGS.sizes:
@@ -244,8 +263,15 @@ def main() -> None:
                                     == (n, t, law)])
                     for law in ARGS.contact_law
                 }  # fmt: skip
-                print(f"N = {n}, {t} thread(s): hertz / linear per CPU-s = "
-                      f"{cpu['hertz'] / cpu['linear']:.3f} (medians of {ARGS.repeat})")  # fmt: skip
+                ns = {
+                    law: np.median([r["pair_ns"] for r in rows if (r["n"], r["threads"], r["law"])
+                                    == (n, t, law)])
+                    for law in ARGS.contact_law
+                }  # fmt: skip
+                print(f"N = {n}, {t} thread(s): hertz / linear particle-timesteps per CPU-s = "
+                      f"{cpu['hertz'] / cpu['linear']:.3f}; pair pass per list entry "
+                      f"hertz / linear = {ns['hertz'] / ns['linear']:.3f} "
+                      f"(medians of {ARGS.repeat})")  # fmt: skip
     if not ARGS.skip_compile:
         cold, warm = compile_times()
         print(

@@ -71,7 +71,12 @@ from demcal.dem.pairs import (
 def hertz_lanes(buf, m, li, lj, ls, mass, v, w, vp, wp, xt, xr, cp, dt):
     """The Hertz law for lanes 0..m-1 of the block (as `pairs.law_lanes`, plus the particle
     masses `mass`), branch-free. Every lane overlaps (contact detection gap 0) except, by
-    round-off, one at delta = 0 exactly: it gets no force, no torques, zero springs."""
+    round-off, one at delta = 0 exactly: it gets no force, no torques, zero springs.
+
+    The order of the terms matters for speed: each value is computed close to its use and the
+    springs are stored as soon as they are final. With the predicted and half-step velocities
+    all loaded first and the stores at the end (as law_lanes does), LLVM's cost model found the
+    loop not worth vectorising (too many live values) and it ran scalar, ~2.5x slower."""
     y_eff, g_eff, damp = cp[H_YEFF], cp[H_GEFF], cp[H_DAMP]
     mu_s, mu_r, coh = cp[H_MU_S], cp[H_MU_R], cp[H_COHESION]
     use_s = mu_s > 0.0
@@ -98,27 +103,48 @@ def hertz_lanes(buf, m, li, lj, ls, mass, v, w, vp, wp, xt, xr, cp, dt):
         r_eff = ri * rj / rs
         m_eff = mi * mj / (mi + mj)
         sqrtval = math.sqrt(r_eff * max(delta, 0.0))
-        k_n = 4.0 / 3.0 * y_eff * sqrtval
         k_t = 8.0 * g_eff * sqrtval
-        gamma_n = damp * math.sqrt(2.0 * y_eff * sqrtval * m_eff)
-        gamma_t = damp * math.sqrt(k_t * m_eff)
 
-        # contact point velocity of i relative to j, predicted (dashpots) and half-step (springs)
+        # -- normal force, with the predicted contact point velocity of i relative to j -----
         qix, qiy, qiz, qjx, qjy, qjz = wp[a], wp[a1], wp[a2], wp[b], wp[b1], wp[b2]
         sx, sy, sz = ai * qix + aj * qjx, ai * qiy + aj * qjy, ai * qiz + aj * qjz
         pvx = vp[a] - vp[b] - (sy * nz - sz * ny)
         pvy = vp[a1] - vp[b1] - (sz * nx - sx * nz)
         pvz = vp[a2] - vp[b2] - (sx * ny - sy * nx)
         pn = pvx * nx + pvy * ny + pvz * nz
-        fn = k_n * delta - gamma_n * pn
+        ptx, pty, ptz = pvx - pn * nx, pvy - pn * ny, pvz - pn * nz
+        gamma_n = damp * math.sqrt(2.0 * y_eff * sqrtval * m_eff)
+        fn = 4.0 / 3.0 * y_eff * sqrtval * delta - gamma_n * pn
         cap = abs(fn)
+
+        # -- epsd2 rolling torque: M += k_r dt (w_i - w_j) without its torsion part -------
         wix, wiy, wiz, wjx, wjy, wjz = w[a], w[a1], w[a2], w[b], w[b1], w[b2]
+        ex, ey, ez = wix - wjx, wiy - wjy, wiz - wjz
+        en = ex * nx + ey * ny + ez * nz
+        k_r_dt = k_t * r_eff * r_eff * dt
+        gx0, gy0, gz0 = xr[s], xr[s1], xr[s2]
+        gx = gx0 + k_r_dt * (ex - en * nx)
+        gy = gy0 + k_r_dt * (ey - en * ny)
+        gz = gz0 + k_r_dt * (ez - en * nz)
+        g2 = gx * gx + gy * gy + gz * gz
+        cap_r = mu_r * r_eff * cap
+        c = cap_r / math.sqrt(g2) if g2 > cap_r * cap_r else 1.0
+        on_r = contact and use_r
+        gx = gx * c if on_r else (gx0 if contact else 0.0)
+        gy = gy * c if on_r else (gy0 if contact else 0.0)
+        gz = gz * c if on_r else (gz0 if contact else 0.0)
+        buf[HRX * BLOCK + p] = gx
+        buf[HRY * BLOCK + p] = gy
+        buf[HRZ * BLOCK + p] = gz
+        mx = gx if on_r else 0.0
+        my = gy if on_r else 0.0
+        mz = gz if on_r else 0.0
+
+        # -- shear history: add v_t dt, then drop the normal part (LIGGGHTS' order) ------
         sx, sy, sz = ai * wix + aj * wjx, ai * wiy + aj * wjy, ai * wiz + aj * wjz
         uvx = v[a] - v[b] - (sy * nz - sz * ny)
         uvy = v[a1] - v[b1] - (sz * nx - sx * nz)
         uvz = v[a2] - v[b2] - (sx * ny - sy * nx)
-
-        # -- shear history: add v_t dt, then drop the normal part (LIGGGHTS' order) ------
         un = uvx * nx + uvy * ny + uvz * nz
         hx0, hy0, hz0 = xt[s], xt[s1], xt[s2]
         hx = hx0 + dt * (uvx - un * nx)
@@ -131,37 +157,19 @@ def hertz_lanes(buf, m, li, lj, ls, mass, v, w, vp, wp, xt, xr, cp, dt):
         slip = k_t * k_t * h2 > cap_t * cap_t
         # slipping: F_t = -k_t shear scaled to the cap, shear = -F_t/k_t (= shear * c)
         c = cap_t / (k_t * math.sqrt(h2)) if slip else 1.0
-        hx, hy, hz = hx * c, hy * c, hz * c
-        ptx, pty, ptz = pvx - pn * nx, pvy - pn * ny, pvz - pn * nz
-        g_t = 0.0 if slip else gamma_t
-        ftx = -k_t * hx - g_t * ptx
-        fty = -k_t * hy - g_t * pty
-        ftz = -k_t * hz - g_t * ptz
-        if not (contact and use_s):
-            ftx = fty = ftz = 0.0
-            hx = hx0 if contact else 0.0
-            hy = hy0 if contact else 0.0
-            hz = hz0 if contact else 0.0
+        g_t = 0.0 if slip else damp * math.sqrt(k_t * m_eff)
+        on_s = contact and use_s
+        hx = hx * c if on_s else (hx0 if contact else 0.0)
+        hy = hy * c if on_s else (hy0 if contact else 0.0)
+        hz = hz * c if on_s else (hz0 if contact else 0.0)
+        buf[HTX * BLOCK + p] = hx
+        buf[HTY * BLOCK + p] = hy
+        buf[HTZ * BLOCK + p] = hz
+        ftx = -k_t * hx - g_t * ptx if on_s else 0.0
+        fty = -k_t * hy - g_t * pty if on_s else 0.0
+        ftz = -k_t * hz - g_t * ptz if on_s else 0.0
 
-        # -- epsd2 rolling torque: M += k_r dt (w_i - w_j) without its torsion part -------
-        ex, ey, ez = wix - wjx, wiy - wjy, wiz - wjz
-        en = ex * nx + ey * ny + ez * nz
-        k_r_dt = k_t * r_eff * r_eff * dt
-        gx0, gy0, gz0 = xr[s], xr[s1], xr[s2]
-        gx = gx0 + k_r_dt * (ex - en * nx)
-        gy = gy0 + k_r_dt * (ey - en * ny)
-        gz = gz0 + k_r_dt * (ez - en * nz)
-        g2 = gx * gx + gy * gy + gz * gz
-        cap_r = mu_r * r_eff * cap
-        c = cap_r / math.sqrt(g2) if g2 > cap_r * cap_r else 1.0
-        gx, gy, gz = gx * c, gy * c, gz * c
-        if not (contact and use_r):
-            gx = gx0 if contact else 0.0
-            gy = gy0 if contact else 0.0
-            gz = gz0 if contact else 0.0
-        mx, my, mz = (gx, gy, gz) if contact and use_r else (0.0, 0.0, 0.0)
-
-        # -- sjkr: the lens's contact circle area (zero at delta = 0) ------------------------
+        # -- sjkr: the lens's contact circle area (zero at delta = 0); force and torques ----
         area = (
             -0.25
             * math.pi
@@ -181,12 +189,6 @@ def hertz_lanes(buf, m, li, lj, ls, mass, v, w, vp, wp, xt, xr, cp, dt):
         buf[TJX * BLOCK + p] = mx - aj * qx if contact else 0.0
         buf[TJY * BLOCK + p] = my - aj * qy if contact else 0.0
         buf[TJZ * BLOCK + p] = mz - aj * qz if contact else 0.0
-        buf[HTX * BLOCK + p] = hx
-        buf[HTY * BLOCK + p] = hy
-        buf[HTZ * BLOCK + p] = hz
-        buf[HRX * BLOCK + p] = gx
-        buf[HRY * BLOCK + p] = gy
-        buf[HRZ * BLOCK + p] = gz
         buf[RATIO * BLOCK + p] = delta / min(ri, rj) if contact else 0.0
 
 
