@@ -193,19 +193,22 @@ def measure(n: int, threads: int, law: str = "linear") -> dict:
 
 def _pair_pass_ns(sim, reps: int = 200) -> float:
     """CPU ns per neighbour-list entry of the pair pass alone (the law's kernel with its
-    compaction and scatter) on the simulation's current list, on copies of its arrays."""
+    compaction and scatter) on the simulation's current list, on copies of its arrays: the
+    fastest of `reps` passes (the least disturbed by other processes)."""
     from demcal.dem import integrate
 
     x, v, w, vp, wp, f, tq, r, m = (a.copy() for a in sim._state_args()[:9])
     offsets, nbr, xt, xr, live, law, cp = sim._list_args()[:7]
     xt, xr, live = xt.copy(), xr.copy(), live.copy()
     n = sim.n_particles
-    start = time.process_time()
+    best = math.inf
     for _ in range(reps):
+        start = time.perf_counter()
         integrate._pair_pass(
             law, 0, n, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, sim.dt, f, tq, f, tq
         )
-    return 1e9 * (time.process_time() - start) / (reps * max(nbr.size, 1))
+        best = min(best, time.perf_counter() - start)
+    return 1e9 * best / max(nbr.size, 1)
 
 
 def startup_probe() -> None:
@@ -243,7 +246,7 @@ def main() -> None:
     ]
     print(
         "\n| N | threads | law | particle-timesteps/s | per CPU-s | speed-up | "
-        "contacts/particle | rebuilds | pair pass, CPU ns per list entry |"
+        "contacts/particle | rebuilds | pair pass, ns per list entry (fastest) |"
     )
     print("|---:|---:|---|---:|---:|---:|---:|---:|---:|")
     serial = {(r["n"], r["law"]): r["pts"] for r in rows if r["threads"] == 1}
@@ -258,20 +261,16 @@ def main() -> None:
     if set(ARGS.contact_law) == {"linear", "hertz"}:
         for n in ARGS.sizes:
             for t in ARGS.threads:
-                cpu = {
-                    law: np.median([r["cpu"] for r in rows if (r["n"], r["threads"], r["law"])
-                                    == (n, t, law)])
-                    for law in ARGS.contact_law
-                }  # fmt: skip
-                ns = {
-                    law: np.median([r["pair_ns"] for r in rows if (r["n"], r["threads"], r["law"])
-                                    == (n, t, law)])
-                    for law in ARGS.contact_law
-                }  # fmt: skip
-                print(f"N = {n}, {t} thread(s): hertz / linear particle-timesteps per CPU-s = "
-                      f"{cpu['hertz'] / cpu['linear']:.3f}; pair pass per list entry "
-                      f"hertz / linear = {ns['hertz'] / ns['linear']:.3f} "
-                      f"(medians of {ARGS.repeat})")  # fmt: skip
+
+                def best(key, pick, n=n, t=t):
+                    return {law: pick([r[key] for r in rows if (r["n"], r["threads"], r["law"])
+                                       == (n, t, law)]) for law in ARGS.contact_law}  # fmt: skip
+
+                pts, ns = best("pts", max), best("pair_ns", min)
+                print(f"N = {n}, {t} thread(s), best of {ARGS.repeat}: hertz / linear "
+                      f"particle-timesteps/s = {pts['hertz'] / pts['linear']:.3f}; pair pass "
+                      f"{ns['hertz']:.2f} / {ns['linear']:.2f} ns per list entry = "
+                      f"{ns['hertz'] / ns['linear']:.3f}")  # fmt: skip
     if not ARGS.skip_compile:
         cold, warm = compile_times()
         print(
