@@ -192,7 +192,7 @@ def measure(n: int, threads: int, law: str = "linear") -> dict:
 
 
 def _pair_pass_ns(sim, reps: int = 200) -> float:
-    """CPU ns per neighbour-list entry of the pair pass alone (the law's kernel with its
+    """Wall-clock ns per neighbour-list entry of the pair pass alone (the law's kernel with its
     compaction and scatter) on the simulation's current list, on copies of its arrays: the
     fastest of `reps` passes (the least disturbed by other processes)."""
     from demcal.dem import integrate
