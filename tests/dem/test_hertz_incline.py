@@ -14,7 +14,7 @@ force F_t = m g sin(theta) acts at the contact point (lever arm a = r - delta ab
 epsd2 has no rolling dashpot and pure rolling about the contact point does not move the contact
 point, so the tangential dashpot does not damp it either: a sudden change of load leaves the
 sphere rocking. Gravity is therefore tilted slowly and smoothly (over ~50 rocking periods); the
-sphere then moves < 1e-11 r during the hold below the thresholds (measured), > 4e-2 r above.
+sphere then moves < 1e-8 r during the hold below the thresholds (measured), > 4e-2 r above.
 """
 
 import math

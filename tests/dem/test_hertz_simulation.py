@@ -1,9 +1,11 @@
 """Whole simulations under the Hertz law: energy, momentum, angular momentum, threads."""
 
 import numpy as np
+import pytest
 
 from demcal.dem import Simulation, Walls
-from demcal.dem.model import HertzModel
+from demcal.dem.model import HERTZ, LINEAR, ContactModel, HertzModel
+from demcal.errors import ConfigError
 from tests.dem.conftest import RHO, T_C, lattice_packing, sphere_mass
 from tests.dem.test_simulation import _box
 
@@ -81,3 +83,10 @@ def test_threads_agree_with_serial(rng):
         a, b = getattr(serial, name), getattr(threaded, name)
         np.testing.assert_allclose(b, a, rtol=0, atol=1e-9 * np.abs(a).max())
     np.testing.assert_array_equal(serial.ids, threaded.ids)
+
+
+def test_the_model_picks_the_law():
+    assert HertzModel(1e7, 0.25, 0.5).law == HERTZ and ContactModel(1.0, 0.0).law == LINEAR
+    assert HertzModel(1e7, 0.25, 0.5).adhesion_range == 0.0  # sjkr: contact detection gap 0
+    with pytest.raises(ConfigError, match="HertzModel"):
+        Simulation([[0, 0, 0]], [1e-4], RHO, object(), Walls(), 1e-6)
