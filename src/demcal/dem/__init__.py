@@ -1,4 +1,4 @@
-"""The numba DEM engine: contact law, analytic walls, neighbour search, velocity Verlet.
+"""The numba DEM engine: contact laws (linear, hertz), walls, neighbour search, velocity Verlet.
 
 Compiled kernels are cached by numba (`cache=True`) in a folder named after a hash of this
 package's source (`demcal.fingerprint.source_hash("dem")`): numba's own check looks only at the

@@ -364,8 +364,8 @@ class Simulation:
 
     # -- time loop -------------------------------------------------------------------------
     def _state_args(self) -> tuple:
-        """Particle state as the kernels take it: (N, 3) arrays as flat views, the body force
-        m g + external force and 1/m, 1/I per component."""
+        """Particle state as the kernels take it: (N, 3) arrays as flat views, radii, masses (the
+        Hertz law's m*), the body force m g + external force and 1/m, 1/I per component."""
         flat = [
             a.reshape(-1)
             for a in (self._x, self._v, self._w, self._vp, self._wp, self._f, self._tq)
