@@ -51,6 +51,10 @@ SAME_NUMBERS: dict[str, str] = {
     # issue 21: the bulk-test layer split out of heap/ (golden heap and drum unchanged)
     "018def71bb1ab0d2": "e19e316abba14cab",  # heap: dem + bulk + heap + materials
     "3955742d6ffbc429": "f614a930f790ee7e",  # drum: dem + bulk + materials + drum
+    # issue 22: the hertz law beside the linear one, the law chosen per test (golden heap and
+    # drum unchanged under the linear law; linear run keys pinned by tests/bulk)
+    "ebd12c5a21f38657": "e19e316abba14cab",  # heap
+    "36f9422d97649a26": "f614a930f790ee7e",  # drum
 }
 
 
