@@ -16,7 +16,7 @@ from scipy.optimize import minimize_scalar
 from demcal import fingerprint
 from demcal.bulk import cache
 from demcal.bulk.contact import collision_time, contact_law, contact_model, contact_record
-from demcal.dem.model import ContactModel, HertzModel
+from demcal.dem.model import H_BETA, H_DAMP, H_YEFF, ContactModel, HertzModel
 from demcal.drum.config import DrumConfig
 from demcal.errors import ConfigError
 from demcal.heap.config import HeapConfig
@@ -104,7 +104,9 @@ def test_hertz_constants_follow_liggghts_definitions():
     assert m.effective_shear_modulus == pytest.approx(2e6 / (4 * 1.7 * 1.3))
     assert m.beta == pytest.approx(math.log(0.4) / math.hypot(math.log(0.4), math.pi))
     assert HertzModel(1.0, 0.3, 0.0).beta == -1.0 and HertzModel(1.0, 0.3, 1.0).beta == 0.0
-    assert m.packed().shape == (6,)
+    packed = m.packed()
+    assert packed[H_YEFF] == m.effective_youngs_modulus and packed[H_BETA] == m.beta
+    assert packed[H_DAMP] == pytest.approx(-2 * math.sqrt(5 / 6) * m.beta)
     with pytest.raises(ConfigError, match="poisson_ratio"):
         HertzModel(youngs_modulus=1e6, poisson_ratio=0.5, restitution=0.5)
 

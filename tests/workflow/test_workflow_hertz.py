@@ -1,0 +1,68 @@
+"""Rule-level test of the hertz law through the workflow (issue 22): the tiny heap + drum
+calibration with `heap.contact_law: hertz` and `drum.contact_law: hertz` runs every job of its
+DAG under the Hertz-Mindlin law, and calibrated.yaml names the law and its constants (what
+`demcal export` reads). Surrogates and the reference scale off: the linear workflow tests run
+those stages, and they do not depend on the law."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from demcal.bulk.contact import contact_record
+from demcal.heap.config import HeapConfig
+from demcal.materials import load_material
+from tests.workflow.helpers import REPO, prepare_workdir, run_snakemake
+from tests.workflow.test_workflow_drum import TINY_DRUM
+
+MATERIAL = "limestone_drum"
+GL_DIR = Path("results") / MATERIAL / "gl_default"
+OVERRIDES = {
+    "materials": [MATERIAL],
+    "observables": ["heap_aor", "drum_aor"],
+    "heap": {"contact_law": "hertz"},
+    "drum": {**TINY_DRUM, "contact_law": "hertz"},
+    "grainlearning": {
+        "samples_per_iteration": 4,
+        "iterations": 1,
+        "min_iterations": 1,
+        "validation_candidates": 1,
+        "validation_replicates": 2,
+    },
+    "surrogate": {"enabled": False},
+    "reference": {"enabled": False},
+}
+
+
+@pytest.fixture(scope="module")
+def hertz_run(tmp_path_factory) -> Path:
+    workdir = prepare_workdir(tmp_path_factory.mktemp("hertz"), OVERRIDES)
+    proc = run_snakemake(workdir)
+    assert proc.returncode == 0, f"snakemake failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}"
+    return workdir
+
+
+def test_every_run_of_the_dag_used_the_hertz_law(hertz_run: Path) -> None:
+    material = load_material(REPO / "config" / "materials" / f"{MATERIAL}.yaml")
+    runs = sorted((hertz_run / GL_DIR).glob("*runs/*/run_*.json"))
+    assert len(runs) >= 2 * (4 + 2)  # heap + drum of every sample and validation run
+    for path in runs:
+        result = json.loads(path.read_text())
+        config = result.get("heap_config") or result["drum_config"]
+        assert result["contact_law"] == config["contact_law"] == "hertz", path
+        # the time step: dt_fraction of the Hertz contact time of two d_min particles at the
+        # impact velocity, equal to the material's collision time with the matched modulus
+        assert result["time_step"] == pytest.approx(
+            material.collision_time * config["dt_fraction"], rel=1e-9
+        )
+    assert any(json.loads(p.read_text())["status"] == "ok" for p in runs)
+
+
+def test_calibrated_yaml_names_the_law_and_its_constants(hertz_run: Path) -> None:
+    doc = yaml.safe_load((hertz_run / "results" / MATERIAL / "calibrated.yaml").read_text())
+    material = load_material(hertz_run / "config" / "materials" / f"{MATERIAL}.yaml")
+    expected = contact_record(material, HeapConfig(contact_law="hertz"))
+    assert doc["contact"] == pytest.approx(expected) and doc["contact"]["law"] == "hertz"
