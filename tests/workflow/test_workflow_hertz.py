@@ -15,26 +15,16 @@ import yaml
 from demcal.bulk.contact import contact_record
 from demcal.heap.config import HeapConfig
 from demcal.materials import load_material
-from tests.workflow.helpers import REPO, prepare_workdir, run_snakemake
-from tests.workflow.test_workflow_drum import TINY_DRUM
+from tests.workflow import test_workflow_drum as drum_workflow
+from tests.workflow.helpers import REPO, deep_update, prepare_workdir, run_snakemake
+from tests.workflow.test_workflow_drum import MATERIAL, TINY_DRUM
 
-MATERIAL = "limestone_drum"
 GL_DIR = Path("results") / MATERIAL / "gl_default"
-OVERRIDES = {
-    "materials": [MATERIAL],
-    "observables": ["heap_aor", "drum_aor"],
-    "heap": {"contact_law": "hertz"},
-    "drum": {**TINY_DRUM, "contact_law": "hertz"},
-    "grainlearning": {
-        "samples_per_iteration": 4,
-        "iterations": 1,
-        "min_iterations": 1,
-        "validation_candidates": 1,
-        "validation_replicates": 2,
-    },
-    "surrogate": {"enabled": False},
-    "reference": {"enabled": False},
-}
+#: test_workflow_drum.py's tiny heap + drum calibration, both tests under the hertz law
+OVERRIDES = deep_update(
+    drum_workflow.OVERRIDES,
+    {"heap": {"contact_law": "hertz"}, "drum": {**TINY_DRUM, "contact_law": "hertz"}},
+)
 
 
 @pytest.fixture(scope="module")
