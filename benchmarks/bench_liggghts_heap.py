@@ -109,9 +109,15 @@ def build(args, params: dict, seed: int) -> Setup:
     )
     geometry = HeapGeometry.from_psd(psd, config.size_factor)
     packing = insert_particles(psd, geometry, config.solid_fraction, int(seed))
-    youngs = hertz_youngs_modulus(
-        material.density, psd.d_min, material.collision_time, MATCH_SPEED, POISSON
+    # The material's hertz constants where the material has them (main after issue 22 part 1:
+    # Material.youngs_modulus, poisson_ratio, impact_velocity), else the matched defaults.
+    poisson = getattr(material, "poisson_ratio", POISSON)
+    match = getattr(material, "impact_velocity", MATCH_SPEED)
+    youngs = getattr(material, "youngs_modulus", None) or hertz_youngs_modulus(
+        material.density, psd.d_min, material.collision_time, match, poisson
     )
+    if (poisson, match) != (POISSON, MATCH_SPEED):
+        raise SystemExit(f"material Poisson {poisson} / impact velocity {match}: not this input's")
     adhesion = (
         params["bond_number"] * GRAVITY * config.adhesion_reference_mass(material.density, psd.d50)
     )
@@ -122,9 +128,9 @@ def build(args, params: dict, seed: int) -> Setup:
         adhesion_force=adhesion,
         d50=psd.d50,
     )
-    # Time step: dt_fraction of the shortest Hertz contact time of two d_min particles, at the
-    # larger of the matching speed and the free-fall speed from the fill height.
-    speed = max(MATCH_SPEED, math.sqrt(2.0 * GRAVITY * packing.height))
+    # Time step: dt_fraction of the Hertz contact time of two d_min particles at the impact
+    # velocity, as demcal's heap (bulk.contact.collision_time).
+    speed = match
     dt = config.dt_fraction * hertz_collision_time(
         material.density, psd.d_min, youngs, POISSON, speed
     )
