@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
 
 from demcal.cli import main
-from tests.export.helpers import write_calibrated
+from tests.export.helpers import CONTACT, write_calibrated
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -76,3 +77,51 @@ def test_bad_contact_value_names_the_key(tmp_path, capsys) -> None:
     assert main(["export", "--calibrated", str(cal), "--out", str(tmp_path / "o")]) == 2
     err = _one_line_error(capsys)
     assert "contact.poisson_ratio" in err and "0.7" in err and "0 <= nu < 0.5" in err
+
+
+def _time_step_line(out: Path) -> str:
+    fragment = (out / "limestone_F1_liggghts.in").read_text()
+    return next(x for x in fragment.splitlines() if "default time step" in x)
+
+
+@pytest.mark.parametrize("speed", [None, 10.0])  # None: the material default, 0.5 m/s
+def test_hertz_time_step_comes_from_the_hertz_contact_time(tmp_path, speed) -> None:
+    """The fragment's time step for a hertz file with its own Young's modulus is 1/20 of the
+    analytic Hertz contact time of two d_min grains, 2.8683 (m*^2 / (R* E*^2 v))^(1/5) with
+    E* = Y / (2 (1 - nu^2)), not of the linear collision time the file also carries."""
+    cal = write_calibrated(tmp_path / "calibrated.yaml", "hertz")
+    if speed is not None:
+        cal.write_text(
+            cal.read_text().replace(
+                "poisson_ratio: 0.25", f"poisson_ratio: 0.25\n  impact_velocity: {speed}"
+            )
+        )
+    out = tmp_path / "out"
+    assert main(["export", "--calibrated", str(cal), "--out", str(out)]) == 0
+    v = 0.5 if speed is None else speed
+    d, rho = CONTACT["d_min"], CONTACT["density"]
+    m_star, r_star = rho * math.pi * d**3 / 12.0, d / 4.0
+    e_star = CONTACT["youngs_modulus"] / (2.0 * (1.0 - CONTACT["poisson_ratio"] ** 2))
+    t_hertz = 2.8683 * (m_star**2 / (r_star * e_star**2 * v)) ** 0.2
+    line = _time_step_line(out)
+    assert f"at {v!r} m/s" in line
+    assert float(line.split("=")[-1].split()[0]) == pytest.approx(t_hertz / 20.0, rel=1e-3)
+    assert abs(t_hertz - CONTACT["collision_time"]) > 0.1 * CONTACT["collision_time"]
+
+
+def test_linear_time_step_is_the_collision_time_over_20(tmp_path) -> None:
+    out = tmp_path / "out"
+    main(["export", "--calibrated", str(write_calibrated(tmp_path / "c.yaml")), "--out", str(out)])
+    line = _time_step_line(out)
+    assert float(line.split("=")[-1].split()[0]) == pytest.approx(CONTACT["collision_time"] / 20)
+
+
+def test_bad_impact_velocity_names_the_key(tmp_path, capsys) -> None:
+    cal = write_calibrated(tmp_path / "calibrated.yaml", "hertz")
+    cal.write_text(
+        cal.read_text().replace("poisson_ratio: 0.25", "poisson_ratio: 0.25\n  impact_velocity: -1")
+    )
+    assert main(["export", "--calibrated", str(cal), "--out", str(tmp_path / "o")]) == 2
+    err = _one_line_error(capsys)
+    assert "contact.impact_velocity" in err and "-1" in err and "> 0" in err
+    assert not (tmp_path / "o").exists()

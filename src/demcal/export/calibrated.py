@@ -13,9 +13,10 @@ from pathlib import Path
 
 import yaml
 
-from demcal.bulk.contact import CONTACT_LAWS
+from demcal.bulk.contact import CONTACT_LAWS, hertz_collision_time
 from demcal.errors import ConfigError
 from demcal.heap.config import ADHESION_MASSES
+from demcal.materials.config import ELASTIC_DEFAULTS
 
 PARAMETERS = ("restitution", "sliding_friction", "rolling_friction", "bond_number")
 #: allowed range of each parameter: (test, text for the error)
@@ -41,7 +42,20 @@ class Contact:
     collision_time: float
     youngs_modulus: float | None = None
     poisson_ratio: float | None = None
+    impact_velocity: float | None = None
     source: str = ""  # where these numbers were read: the calibrated file or the material file
+
+    @property
+    def step_collision_time(self) -> float:
+        """The collision time demcal's time step is a fraction of: the linear law's t_c; for
+        hertz the Hertz contact time of two d_min grains at the impact velocity (equal to
+        t_c only for the matched Young's modulus)."""
+        if self.law == "linear":
+            return self.collision_time
+        return hertz_collision_time(
+            self.density, self.d_min, self.youngs_modulus, self.poisson_ratio,
+            self.impact_velocity,
+        )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -88,6 +102,11 @@ def _contact_block(file, block) -> Contact:
         numbers["poisson_ratio"] = _number(
             file, "contact.poisson_ratio", block.get("poisson_ratio"), lambda v: 0 <= v < 0.5,
             "0 <= nu < 0.5 (law hertz; LIGGGHTS requires nu >= 0)",
+        )  # fmt: skip
+        numbers["impact_velocity"] = _number(
+            file, "contact.impact_velocity",
+            block.get("impact_velocity", ELASTIC_DEFAULTS["impact_velocity"]), lambda v: v > 0,
+            "a number > 0 (law hertz)",
         )  # fmt: skip
     return Contact(law=law, adhesion_mass=adhesion_mass, source=str(file), **numbers)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from demcal.export.constants import Constants
+from demcal.heap.config import HeapConfig
 
 TYPES = 3
 #: LIGGGHTS' keyword order is fixed: model, tangential, cohesion, rolling_friction
@@ -74,8 +75,15 @@ def _header(c: Constants) -> list[str]:
         "# atom types: 1 grains, 2 pedestal walls (mu_s,w = max(1, mu_s), mu_r,w = max(1, mu_r)),",
         "# 3 casing walls (frictionless): create the box with 3 atom types; walls take their",
         "# type from fix wall/gran ... primitive type 2|3 (or mesh ... type 2|3).",
-        f"# demcal's default time step: collision time / 20 = {k.collision_time / 20.0!r} s",
     ]
+    basis = "collision time"
+    if k.law == "hertz":
+        basis = f"Hertz contact time of two d_min grains at {k.impact_velocity!r} m/s"
+    dt_fraction = HeapConfig().dt_fraction
+    lines.append(
+        f"# demcal's default time step: {basis} x {dt_fraction!r} = "
+        f"{k.step_collision_time * dt_fraction!r} s"
+    )
     return lines
 
 

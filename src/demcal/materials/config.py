@@ -25,7 +25,7 @@ from demcal.parameters import ParameterRanges
 #: Optional keys of a material file about its contact law (material.schema.yaml), and the
 #: schema's defaults of those that have one.
 ELASTIC_KEYS = ("contact_law", "youngs_modulus", "poisson_ratio", "impact_velocity")
-_ELASTIC_DEFAULTS = {
+ELASTIC_DEFAULTS = {
     key: spec["default"]
     for key, spec in schemas.load("material")["properties"].items()
     if key in ELASTIC_KEYS and "default" in spec
@@ -77,11 +77,11 @@ class Material:
 
     @property
     def poisson_ratio(self) -> float:
-        return self.elastic.get("poisson_ratio", _ELASTIC_DEFAULTS["poisson_ratio"])
+        return self.elastic.get("poisson_ratio", ELASTIC_DEFAULTS["poisson_ratio"])
 
     @property
     def impact_velocity(self) -> float:
-        return self.elastic.get("impact_velocity", _ELASTIC_DEFAULTS["impact_velocity"])
+        return self.elastic.get("impact_velocity", ELASTIC_DEFAULTS["impact_velocity"])
 
     @property
     def youngs_modulus(self) -> float:
