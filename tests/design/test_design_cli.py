@@ -105,6 +105,12 @@ def test_the_test_across_the_ridge_ranks_first_and_the_inert_one_last(written) -
     assert doc["format"] == "demcal-design/1" and doc["material"] == "limestone"
     assert doc["ranking"] == ["drum_fr0.03", "drum_fr0.06", "drum_fr0.24"]
     across, along, inert = (doc["candidates"][n]["expected"] for n in doc["ranking"])
+    # the lead is clear: the paired gain differences are many standard errors
+    assert doc["equally_informative"] == ["drum_fr0.03"]
+    for name in ("drum_fr0.06", "drum_fr0.24"):
+        margin = doc["gain_below_leader"][name]
+        assert margin["bits"] > 2 * margin["se"] > 0
+    assert across["information_gain_se"] > 0
     mu_s, bo = "sliding_friction", "bond_number"
     for p in (mu_s, bo):
         assert (
@@ -171,3 +177,30 @@ def test_calibrated_reads_the_design_line_and_refuses_another_materials(written)
     path.write_text(yaml.safe_dump(other))
     with pytest.raises(ConfigError, match="key 'material' has value 'quartz_sand'"):
         _next_measurement(path, material)
+
+
+def test_two_candidates_that_measure_the_same_are_told_apart_by_nothing(tmp_path) -> None:
+    """A second candidate with exactly the first one's drum results (relabelled Froude 0.12):
+    the same emulator, the same gains on the common truths, so a margin of 0 +- 0 and both
+    reported as equally informative; the inert candidate is not."""
+    table, runs = _store(tmp_path, froudes=(0.03, 0.24))
+    copies = []
+    for path in runs:
+        data = json.loads(path.read_text())
+        if data["drum_config"]["froude"] == 0.03:
+            data["drum_config"]["froude"] = 0.12
+            copy = path.with_name(path.name.replace("fr0.03", "fr0.12"))
+            copy.write_text(json.dumps(data))
+            copies.append(copy)
+    args = _args(tmp_path, table, runs + copies)
+    at = args.index("--candidates") + 1
+    args[at : at + len(RESPONSES)] = ["0.03", "0.12", "0.24"]
+    assert main(args) == 0
+    doc = yaml.safe_load((tmp_path / "design.yaml").read_text())
+    assert sorted(doc["equally_informative"]) == ["drum_fr0.03", "drum_fr0.12"]
+    tied = next(n for n in doc["equally_informative"] if n != doc["most_informative"])
+    assert doc["gain_below_leader"][tied] == {"bits": 0.0, "se": 0.0}
+    assert doc["gain_below_leader"]["drum_fr0.24"]["bits"] > 0.5
+    text = (tmp_path / "design.md").read_text()
+    assert "Not told apart from it on 40 simulated truths" in text
+    assert "0.00 +- 0.00 bits less" in text

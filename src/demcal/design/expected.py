@@ -21,7 +21,7 @@ so every parameter counts alike):
   generalised standard deviation; unlike the product of widths it shrinks when a test cuts a
   ridge diagonally); volume_reduction = 1 - E[V' / V];
 - information gain: E[KL(post' || post)] = E[sum w'_i log(w'_i / w_i)] in bits (the mutual
-  information of theta and y);
+  information of theta and y), with its Monte Carlo standard error over the truths;
 - branch separation: the posterior after puts >= `separated` of its mass on the branch of
   theta* (`branches.find_branches`); its probability is the share of truths for which it does.
 
@@ -128,6 +128,9 @@ def expected_posterior(
         "volume_ratio": float(np.mean(ratios)),
         "volume_reduction": float(1.0 - np.mean(ratios)),
         "information_gain_bits": float(np.mean(gains)),
+        "information_gain_se": float(np.std(gains, ddof=1) / np.sqrt(n_truths)),
+        # per truth, for paired comparisons of candidates on the same truths (not written)
+        "information_gain_by_truth": list(gains),
         "separation_probability": float(np.mean(hit)),
         # the same event without the new test: the truth's branch already holds `separated`
         "separation_probability_before": float(np.sum(mass0 * (mass0 >= separated))),

@@ -37,6 +37,18 @@ def next_measurement(doc: dict) -> str:
         f"{doc['dem_cost']['runs']} drum runs, {doc['dem_cost']['wall_time_s']:.0f} s of DEM "
         "wall time)."
     )
+    tied = doc.get("equally_informative", [name])[1:]
+    if tied:
+        margins = doc["gain_below_leader"]
+        others = "; ".join(
+            f"the drum at Froude {doc['candidates'][n]['froude']:g} "
+            f"({margins[n]['bits']:.2f} +- {margins[n]['se']:.2f} bits less)"
+            for n in tied
+        )
+        text += (
+            f" Not told apart from it on {e['truths']} simulated truths (gain difference within "
+            f"2 standard errors): {others}; any of these is as good a next test."
+        )
     if not e["ess_ok"]:
         text += " Rough: the reweighted posterior's ESS is below the minimum."
     return text
@@ -56,18 +68,26 @@ def design_markdown(doc: dict, material: str, figure: str | None = None) -> str:
         f"drawn from it, one simulated measurement each (emulator mean + N(0, sigma_meas^2 + "
         f"sigma_seed^2/{s['n_meas']} + s_emulator^2), sigma_meas = "
         f"{s['candidate_uncertainty']:g} deg), the posterior reweighted by its likelihood "
-        "(docs/design.md). Ranked by the expected information gain.",
+        "(docs/design.md). Ranked by the expected information gain (+- its Monte Carlo "
+        "standard error over the truths; below the first: the paired difference on the same "
+        "truths).",
         "",
-        "| candidate | Froude | information gain (bits) | volume reduction | P(branches "
-        "separated) | ESS after (median) | drum runs (ok) | DEM wall time (s) |",
-        "|---|--:|--:|--:|--:|--:|--:|--:|",
+        "| candidate | Froude | information gain (bits) | below the first (bits) | volume "
+        "reduction | P(branches separated) | ESS after (median) | drum runs (ok) | DEM wall "
+        "time (s) |",
+        "|---|--:|--:|--:|--:|--:|--:|--:|--:|",
     ]
+    margins = doc.get("gain_below_leader", {})
     for name in doc["ranking"]:
         c = doc["candidates"][name]
         e, cost = c["expected"], c["dem_cost"]
         flag = "" if e["ess_ok"] else " (low)"
+        below = (
+            f"{margins[name]['bits']:.2f} +- {margins[name]['se']:.2f}" if name in margins else "-"
+        )
         lines.append(
-            f"| {name} | {c['froude']:g} | {e['information_gain_bits']:.2f} | "
+            f"| {name} | {c['froude']:g} | {e['information_gain_bits']:.2f} +- "
+            f"{e['information_gain_se']:.2f} | {below} | "
             f"{_pct(e['volume_reduction'])} | {_pct(e['separation_probability'])} | "
             f"{e['ess_after']['median']:.0f}{flag} | {cost['runs']} ({cost['ok']}) | "
             f"{cost['wall_time_s']:.0f} |"

@@ -32,6 +32,9 @@ from demcal.posterior.verdicts import NO_RESPONSE_ST
 
 FORMAT = "demcal-design/1"
 CANDIDATE_OBSERVABLE = "drum_aor"
+#: A candidate whose expected gain is within this many standard errors of the leader's (paired
+#: over the common truths) is reported as equally informative.
+TIED_SE = 2.0
 
 
 def candidate_name(froude: float) -> str:
@@ -105,6 +108,25 @@ def dem_cost(runs: pd.DataFrame) -> dict:
         "statuses": {str(k): int(v) for k, v in runs["drum_status"].value_counts().items()},
         "wall_time_s": float(runs["wall_time"].sum()),
     }
+
+
+def leader_margins(ranking: list[str], gains: dict) -> tuple[dict, list[str]]:
+    """How far each candidate's expected information gain is below the leader's: the mean and
+    standard error of the paired differences over the common truths ({name: {bits, se}}), and
+    the candidates within TIED_SE standard errors of it (the leader first): on the simulated
+    truths these are not told apart, and the ranking among them is noise."""
+    if not ranking:
+        return {}, []
+    lead = gains[ranking[0]]
+    margins = {}
+    for name in ranking[1:]:
+        diff = lead - gains[name]
+        se = float(np.std(diff, ddof=1) / np.sqrt(len(diff)))
+        margins[name] = {"bits": float(np.mean(diff)), "se": se}
+    tied = [ranking[0]] + [
+        n for n in ranking[1:] if margins[n]["bits"] <= TIED_SE * margins[n]["se"]
+    ]
+    return margins, tied
 
 
 def material_design(
@@ -184,6 +206,10 @@ def material_design(
             -results[n]["expected"]["volume_reduction"],
         ),
     )
+    gains = {
+        n: np.array(r["expected"].pop("information_gain_by_truth")) for n, r in results.items()
+    }
+    margins, tied = leader_margins(ranking, gains)
     cost = [c["dem_cost"] for c in results.values()]
     return {
         "format": FORMAT,
@@ -209,6 +235,8 @@ def material_design(
         "candidates": results,
         "ranking": ranking,
         "most_informative": ranking[0] if ranking else None,
+        "gain_below_leader": margins,
+        "equally_informative": tied,
         "dem_cost": {
             "runs": sum(c["runs"] for c in cost),
             "ok": sum(c["ok"] for c in cost),
