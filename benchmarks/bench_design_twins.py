@@ -1,9 +1,11 @@
 """The design stage's prediction checked against reality with twins (issue 23, docs/design.md).
 
 For each twin truth (benchmarks/bench_coverage.py: a parameter set "measured" by 3 heap runs at
-the reference scale and 3 drum runs at the drum's scale), on one heap + drum store
+the reference scale and 3 drum runs at the drum's scale), on one store: a heap + drum run's
 (`snakemake --cores 2 --configfile config/heap_and_drum.yaml`, whose training design also ran
-the drum):
+the drum), or a heap-only run with the design stage (`--config design='{enabled: true}'`;
+`--drum-runs` its Fr 0.06 runs, joined to the training rows by seed, so prediction and
+realised posterior use the same drum runs):
 
 - **predicted**: `demcal.design.stage.material_design` for the material calibrated on the
   twin's heap AoR alone, with one candidate, the drum at the store's Froude number, whose
@@ -16,6 +18,8 @@ Both use measurement uncertainty 0 and 3 seeds (the twins' measurements are seed
 
     python benchmarks/bench_design_twins.py --store results/limestone_drum \\
         --twins results/twins --truths 10 --json docs/data/design_twins.json
+    python benchmarks/bench_design_twins.py --store results/limestone \\
+        --drum-runs results/limestone/design/drum_fr0.06/runs --twins results/twins --truths 20
 """
 
 from __future__ import annotations
@@ -23,10 +27,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from demcal import schemas
 from demcal.design.branches import unit
@@ -46,6 +52,13 @@ def _parse() -> argparse.Namespace:
         "--store", type=Path, required=True, help="results/<material> of a heap + drum run"
     )
     p.add_argument("--twins", type=Path, required=True)
+    p.add_argument(
+        "--drum-runs",
+        type=Path,
+        help="the drum results on the training design (default <store>/surrogate/drum_runs/"
+        "train, a heap + drum run's; for a heap-only store with the design stage: "
+        "<store>/design/drum_fr0.06/runs, joined to the training table by seed)",
+    )
     p.add_argument("--material", type=Path, default=ROOT / "config/materials/limestone_drum.yaml")
     p.add_argument("--truths", type=int, default=10, help="the first N twins measured in both")
     p.add_argument("--points", type=int, default=2**16)
@@ -54,6 +67,28 @@ def _parse() -> argparse.Namespace:
     p.add_argument("--reference-scale", type=float, default=15.0)
     p.add_argument("--json", type=Path)
     return p.parse_args()
+
+
+def _join_drum(tables: list[Path], drum, folder: Path) -> list[Path]:
+    """A heap-only store's tables with the drum results joined to their runs by seed (the
+    design stage runs the drum with each training row's parameters and seed), as the heap +
+    drum workflow's tables hold them; rows without a drum run get none."""
+    columns = ["seed", *PARAMETERS, "drum_status", "drum_aor"]
+    out = []
+    for i, table in enumerate(tables):
+        runs = pd.read_csv(table)
+        joined = runs.merge(drum[columns], on="seed", how="left", suffixes=("", "_d"))
+        has = joined["drum_status"].notna()
+        for p in PARAMETERS:
+            if not np.allclose(joined.loc[has, p], joined.loc[has, p + "_d"], rtol=1e-12):
+                sys.exit(f"{table}: a drum run's {p} differs from its heap run's (same seed)")
+        path = folder / f"{i}_{table.name}"
+        joined.drop(columns=[p + "_d" for p in PARAMETERS]).to_csv(path, index=False)
+        out.append(path)
+    joined_rows = sum(int(pd.read_csv(t)["drum_status"].notna().sum()) for t in out)
+    if joined_rows != len(drum):
+        sys.exit(f"{len(drum)} drum results, {joined_rows} joined to the store's runs by seed")
+    return out
 
 
 def _twin_values(twins: Path, n: int) -> list[tuple[int, dict]]:
@@ -77,7 +112,12 @@ def main() -> int:
     lo, hi = material.surrogate_ranges.lower_array, material.surrogate_ranges.upper_array
     calibration, reference = store_tables(args.store)
     cal_runs, ref_runs = read_runs(calibration), read_runs(reference)
-    drum = read_drum_runs(sorted((args.store / "surrogate/drum_runs/train").glob("run_*.json")))
+    drum_dir = args.drum_runs or args.store / "surrogate/drum_runs/train"
+    drum = read_drum_runs(sorted(drum_dir.glob("run_*.json")))
+    if not len(drum):
+        sys.exit(f"{drum_dir}: no drum results")
+    if "drum_aor" not in cal_runs.columns:
+        calibration = _join_drum(calibration, drum, Path(tempfile.mkdtemp()))
     froude = float(drum["froude"].iloc[0])
     post_defaults = schemas.defaults("posterior")
     slope = schemas.defaults("reference")["scale_slope"]
