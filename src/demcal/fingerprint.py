@@ -55,10 +55,9 @@ SAME_NUMBERS: dict[str, str] = {
     # drum unchanged under the linear law; linear run keys pinned by tests/bulk)
     "ebd12c5a21f38657": "e19e316abba14cab",  # heap
     "36f9422d97649a26": "f614a930f790ee7e",  # drum
-    # one pair pass for both laws (dem/rows.py; golden heap and drum unchanged, the hertz heap
-    # and drum of the golden set bit for bit as before) and the export's Hertz time step
-    "ef71cb043294b191": "e19e316abba14cab",  # heap
-    "74c26da8bca4f0b9": "f614a930f790ee7e",  # drum
+    # materials.config's ELASTIC_DEFAULTS made public for the export (a rename; dem/ unchanged)
+    "6cba72a461279fb2": "e19e316abba14cab",  # heap
+    "05e4c97a1fc8b3f8": "f614a930f790ee7e",  # drum
 }
 
 

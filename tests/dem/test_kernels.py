@@ -16,7 +16,6 @@ import demcal
 import demcal.dem
 from demcal.dem import Casing, ContactModel, Pedestal, Simulation, Walls, integrate, pairs
 from demcal.dem import neighbours as nb
-from demcal.dem.rows import pair_rows
 from demcal.fingerprint import source_hash
 from tests.dem.conftest import RHO, T_C, sphere_mass
 
@@ -190,9 +189,8 @@ def test_kernels_match_plain_reference_on_a_dense_bed():
         sim._mu, kwt.reshape(-1), kwr.reshape(-1), np.ones(n, dtype=np.uint8), sim._law,
         sim._cp, dt,
     )  # fmt: skip
-    pair_worst, _ = pair_rows(
-        sim._law, 0, n, sim._offsets, sim._nbr, *flat[:5], r, sim._m, kt.reshape(-1),
-        kr.reshape(-1), live,
+    pair_worst, _ = pairs.pair_rows(
+        0, n, sim._offsets, sim._nbr, *flat[:5], r, kt.reshape(-1), kr.reshape(-1), live,
         sim._cp, dt, f.reshape(-1), tq.reshape(-1), f.reshape(-1), tq.reshape(-1),
     )  # fmt: skip
 
@@ -336,7 +334,7 @@ def test_cache_folder_is_named_by_the_source_hash():
     assert demcal.dem.numba_cache_dir("/b", "aaaa") == demcal.dem.numba_cache_dir("/b", "aaaa")
     folder = demcal.dem.cache_dir()
     assert source_hash("dem") in Path(folder).name
-    for kernel in (pairs.law_lanes, pair_rows, integrate.run_serial, nb.ordered_half_list):
+    for kernel in (pairs.law_lanes, pairs.pair_rows, integrate.run_serial, nb.ordered_half_list):
         assert Path(kernel._cache._cache_path).is_relative_to(folder)
 
 

@@ -96,7 +96,7 @@ def cache_dir() -> str:
 _previous = numba.config.CACHE_DIR
 numba.config.CACHE_DIR = _CACHE_DIR
 try:
-    from demcal.dem import contact, hertz, integrate, neighbours, pairs, rows  # noqa: E402, F401
+    from demcal.dem import contact, hertz, integrate, neighbours, pairs  # noqa: E402, F401
     from demcal.dem.model import ContactModel, HertzModel  # noqa: E402
     from demcal.dem.simulation import Energies, Simulation, StepOutcome, warm_up  # noqa: E402
     from demcal.dem.walls import Casing, Drum, Pedestal, Plane, Walls  # noqa: E402

@@ -29,20 +29,9 @@ import math
 import numpy as np
 from numba import njit
 
-from demcal.dem.model import (
-    GAMMA,
-    GAMMA_R,
-    GAMMA_T,
-    H_DAMP,
-    H_GEFF,
-    H_YEFF,
-    HERTZ,
-    K_R,
-    K_T,
-    LINEAR,
-    K,
-)
-from demcal.dem.rows import pair_rows
+from demcal.dem.hertz import hertz_rows
+from demcal.dem.model import GAMMA, GAMMA_R, GAMMA_T, H_DAMP, H_GEFF, H_YEFF, K_R, K_T, K
+from demcal.dem.pairs import pair_rows
 from demcal.dem.walls import CASING, DRUM, PLANE
 
 ZERO3 = (0.0, 0.0, 0.0)
@@ -225,7 +214,7 @@ def _pair_arrays(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr):
     return state, offsets, nbr, springs
 
 
-def _evaluate(law, mass, xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
+def _evaluate(kernel, extra, xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
     (x, v, w, r), offsets, nbr, (springs_t, springs_r) = _pair_arrays(
         xi, xj, vi, vj, wi, wj, ri, rj, xt, xr
     )
@@ -233,8 +222,7 @@ def _evaluate(law, mass, xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
     f = np.zeros((2 * n, 3))
     tq = np.zeros((2 * n, 3))
     flat_f, flat_tq = f.reshape(-1), tq.reshape(-1)
-    pair_rows(
-        law,
+    kernel(
         0,
         2 * n,
         offsets,
@@ -245,7 +233,7 @@ def _evaluate(law, mass, xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
         v.reshape(-1).copy(),  # the dashpots' velocities: the same, in their own arrays
         w.reshape(-1).copy(),
         r,
-        mass,
+        *extra,
         springs_t.reshape(-1),
         springs_r.reshape(-1),
         np.ones(n, dtype=np.uint8),
@@ -263,18 +251,17 @@ def _evaluate(law, mass, xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
 
 def evaluate_pairs(xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt):
     """Evaluate P independent pairs (arrays of shape (P, 3) / (P,)) with the engine's pair
-    kernel (`demcal.dem.rows.pair_rows`, law linear); for tests and tools.
+    kernel (`demcal.dem.pairs.pair_rows`); for tests and tools.
 
     One velocity serves springs and dashpots, as between steps. Returns (force on i, torque on
     i, torque on j) as (P, 3) arrays; xt, xr are updated in place.
     """
-    mass = np.ones(2 * xi.shape[0])  # the linear law does not use the masses
-    return _evaluate(LINEAR, mass, xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt)
+    return _evaluate(pair_rows, (), xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt)
 
 
 def evaluate_hertz_pairs(xi, xj, vi, vj, wi, wj, ri, rj, mi, mj, xt, xr, cp, dt):
-    """`evaluate_pairs` for the Hertz law (law hertz; masses mi, mj of
+    """`evaluate_pairs` for the Hertz law (`demcal.dem.hertz.hertz_rows`; masses mi, mj of
     shape (P,), cp = HertzModel.packed()): xt holds the shear histories, xr the rolling
     torques M."""
     mass = np.ascontiguousarray(np.concatenate([mi, mj]), dtype=np.float64)
-    return _evaluate(HERTZ, mass, xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt)
+    return _evaluate(hertz_rows, (mass,), xi, xj, vi, vj, wi, wj, ri, rj, xt, xr, cp, dt)

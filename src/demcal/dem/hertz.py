@@ -1,7 +1,6 @@
 """The Hertz-Mindlin pair law of LIGGGHTS 3.8 (`model hertz tangential history rolling_friction
-epsd2 cohesion sjkr`; docs/contact_laws.md) over a block of lanes, with the block layout and
-conventions of `demcal.dem.pairs`; `demcal.dem.rows.pair_rows` fills the blocks and scatters
-them. Its wall law and contact energy are in `demcal.dem.contact`.
+epsd2 cohesion sjkr`; docs/contact_laws.md) in blocks, with the block layout, conventions and
+scatter of `demcal.dem.pairs`. Its wall law and contact energy are in `demcal.dem.contact`.
 
 Per contact (forces on i, j gets the opposite; R* = r_i r_j/(r_i + r_j), m* = m_i m_j/(m_i + m_j),
 walls R* = r_i, m* = m_i; Y*, G*, the damping factor -2 sqrt(5/6) beta from HertzModel.packed):
@@ -25,10 +24,17 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from demcal.dem.model import H_COHESION, H_DAMP, H_GEFF, H_MU_R, H_MU_S, H_YEFF
 from demcal.dem.pairs import (
+    _BLOCK,
+    _DX,
+    _DY,
+    _DZ,
+    _RI,
+    _RJ,
     BLOCK,
     DX,
     DY,
@@ -46,6 +52,7 @@ from demcal.dem.pairs import (
     RATIO,
     RI,
     RJ,
+    ROWS,
     TIX,
     TIY,
     TIZ,
@@ -56,6 +63,7 @@ from demcal.dem.pairs import (
     U2,
     U3,
     NoAliasCompiler,
+    _scatter,
 )
 
 
@@ -182,3 +190,58 @@ def hertz_lanes(buf, m, li, lj, ls, mass, v, w, vp, wp, xt, xr, cp, dt):
         buf[TJY * BLOCK + p] = my - aj * qy if contact else 0.0
         buf[TJZ * BLOCK + p] = mz - aj * qz if contact else 0.0
         buf[RATIO * BLOCK + p] = delta / min(ri, rj) if contact else 0.0
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def hertz_rows(lo, hi, offsets, nbr, x, v, w, vp, wp, r, mass, xt, xr, live, cp, dt, f, tq, sf, st):
+    """`pairs.pair_rows` for the Hertz law (masses `mass`, contact detection gap 0): pair forces
+    of list rows lo..hi added to f, tq; returns (largest overlap ratio, highest particle index
+    spilled). A pair found apart gets its springs cleared once."""
+    buf = np.empty(ROWS * BLOCK)
+    li = np.empty(BLOCK, dtype=np.uint64)
+    lj = np.empty(BLOCK, dtype=np.uint64)
+    ls = np.empty(BLOCK, dtype=np.uint64)
+    uhi = np.uint64(hi)
+    worst = 0.0
+    spill = -1
+    m = np.uint64(0)
+    for t in range(lo, hi):
+        i = np.uint64(t)
+        x0, x1, x2, ri = x[U3 * i], x[U3 * i + U1], x[U3 * i + U2], r[i]
+        for q in range(offsets[i], offsets[i + U1]):
+            s = np.uint64(q)
+            j = np.uint64(nbr[s])
+            b = U3 * j
+            dx = x0 - x[b]
+            dy = x1 - x[b + U1]
+            dz = x2 - x[b + U2]
+            rj = r[j]
+            reach = ri + rj
+            d2 = dx * dx + dy * dy + dz * dz
+            near = np.uint8((d2 < reach * reach) & (d2 > 0.0))
+            # Branch-free compaction: always write the lane, advance only if overlapping.
+            buf[_DX + m] = dx
+            buf[_DY + m] = dy
+            buf[_DZ + m] = dz
+            buf[_RI + m] = ri
+            buf[_RJ + m] = rj
+            li[m] = i
+            lj[m] = j
+            ls[m] = s
+            if live[s] > near:  # apart now: clear the springs once
+                xt[U3 * s] = xt[U3 * s + U1] = xt[U3 * s + U2] = 0.0
+                xr[U3 * s] = xr[U3 * s + U1] = xr[U3 * s + U2] = 0.0
+            live[s] = near
+            m += np.uint64(near)
+            if m == _BLOCK:
+                hertz_lanes(buf, BLOCK, li, lj, ls, mass, v, w, vp, wp, xt, xr, cp, dt)
+                worst, spill = _scatter(
+                    buf, BLOCK, li, lj, ls, uhi, xt, xr, f, tq, sf, st, worst, spill
+                )
+                m = np.uint64(0)
+    if m > np.uint64(0):
+        hertz_lanes(buf, np.int64(m), li, lj, ls, mass, v, w, vp, wp, xt, xr, cp, dt)
+        worst, spill = _scatter(
+            buf, np.int64(m), li, lj, ls, uhi, xt, xr, f, tq, sf, st, worst, spill
+        )
+    return worst, spill

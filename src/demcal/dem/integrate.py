@@ -8,7 +8,7 @@ velocities predicted at the force time, vp = v_half + dt/2 F(t)/m.
 Per step: `kick_pass` (the second half kick of the previous step with its non-finite check, the
 first half kick and the drift of this step, the predicted velocities, the skin check, the force
 reset to gravity and external force: one vectorised sweep), `wall_pass` (a cheap test per
-particle, the wall law for the few near a wall) and `rows.pair_rows` (the pair forces). The
+particle, the wall law for the few near a wall) and `pairs.pair_rows` (the pair forces). The
 loops run many steps per call and return early when the neighbour list must be rebuilt (some
 particle moved more than half the skin; the step is then finished after the rebuild: its drift
 and wall forces are done, the pair forces are due) or on a blow-up.
@@ -30,9 +30,9 @@ import numpy as np
 from numba import njit, prange
 
 from demcal.dem.contact import consts, hertz_energy, hertz_wall_law, wall_contact, wall_law
+from demcal.dem.hertz import hertz_rows
 from demcal.dem.model import HERTZ, K_R, K_T, K
-from demcal.dem.pairs import NoAliasCompiler
-from demcal.dem.rows import pair_rows
+from demcal.dem.pairs import NoAliasCompiler, pair_rows
 from demcal.dem.walls import CASING, DRUM, PEDESTAL
 
 DONE, REBUILD, OVERLAP, NONFINITE = 0, 1, 2, 3
@@ -249,6 +249,19 @@ def final_kick(lo, hi, x, v, w, f, tq, im3, ii3, dt):
 
 
 @njit(cache=True)
+def _pair_pass(
+    law, lo, hi, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, dt, f, tq, sf, st
+):
+    """The pair forces of list rows lo..hi with the law `law` (pairs.pair_rows or
+    hertz.hertz_rows, same returns)."""
+    if law == HERTZ:
+        return hertz_rows(
+            lo, hi, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, dt, f, tq, sf, st
+        )
+    return pair_rows(lo, hi, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, f, tq, sf, st)
+
+
+@njit(cache=True)
 def _advance(
     finish,
     x,
@@ -339,7 +352,7 @@ def run_serial(
         if moved:
             return 0, REBUILD, 0.0, wall_worst
     for s in range(n_steps):
-        worst, _ = pair_rows(
+        worst, _ = _pair_pass(
             law, 0, n, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, dt, f, tq, f, tq
         )
         worst = max(worst, wall_worst)
@@ -398,7 +411,7 @@ def refresh_serial(
         0, n, x, x0, np.inf, v, w, vp, wp, f, tq, r, m, kind, geo, mu, wxt, wxr, wlive, law, cp,
         0.0,
     )  # fmt: skip
-    b, _ = pair_rows(
+    b, _ = _pair_pass(
         law, 0, n, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, 0.0, f, tq, f, tq
     )
     return max(a, b)
@@ -478,7 +491,7 @@ def _advance_chunks(
 def _pairs_chunks(
     rows, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, law, cp, dt, f, tq, fb, tb
 ):
-    """rows.pair_rows over the chunks rows[c]..rows[c + 1], one per thread, then the spills.
+    """_pair_pass over the chunks rows[c]..rows[c + 1], one per thread, then the spills.
 
     Chunk c owns the forces of its particles; forces on later particles go to its spill buffers
     fb[c], tb[c] (flat, zero outside the spilled range), which are added to the owners' forces
@@ -489,7 +502,7 @@ def _pairs_chunks(
     worst = np.zeros(n_chunks)
     spill = np.empty(n_chunks, dtype=np.int64)
     for c in prange(n_chunks):
-        worst[c], spill[c] = pair_rows(
+        worst[c], spill[c] = _pair_pass(
             law,
             rows[c],
             rows[c + 1],

@@ -36,7 +36,7 @@ from numba.core.compiler_machinery import register_pass
 from numba.core.lowering import Lower
 from numba.core.typed_passes import NativeLowering
 
-from demcal.dem.model import F_MAX, GAMMA, GAMMA_R, GAMMA_T, K_C, K_R, K_T, MU_R, MU_S, K
+from demcal.dem.model import F_MAX, GAMMA, GAMMA_R, GAMMA_T, GAP, K_C, K_R, K_T, MU_R, MU_S, K
 
 #: Fast-math flags of the pair kernels: only `nsz` (the sign of a zero may differ). `contract`
 #: (fused multiply-add) and `arcp` (reciprocal multiplication) keep results within round-off and
@@ -273,4 +273,65 @@ def _scatter(buf, m, li, lj, ls, hi, xt, xr, f, tq, sf, st, worst, spill):
         xr[s + U1] = buf[HRY * BLOCK + p]
         xr[s + U2] = buf[HRZ * BLOCK + p]
         worst = max(worst, buf[RATIO * BLOCK + p])
+    return worst, spill
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
+def pair_rows(lo, hi, offsets, nbr, x, v, w, vp, wp, r, xt, xr, live, cp, dt, f, tq, sf, st):
+    """Pair forces of list rows lo..hi added to f, tq; returns (largest overlap ratio, highest
+    particle index spilled). Forces on particles j >= hi go to the spill buffers sf, st
+    (threads: each chunk owns the particles of its rows; serial: hi = N, nothing spills).
+    State arrays, springs and buffers are flat (see the module docstring).
+
+    live[s] != 0 marks list entries whose springs may be non-zero; a pair found out of reach
+    gets its springs cleared once.
+    """
+    buf = np.empty(ROWS * BLOCK)
+    li = np.empty(BLOCK, dtype=np.uint64)
+    lj = np.empty(BLOCK, dtype=np.uint64)
+    ls = np.empty(BLOCK, dtype=np.uint64)
+    gap = cp[GAP]
+    uhi = np.uint64(hi)
+    worst = 0.0
+    spill = -1
+    m = np.uint64(0)
+    for t in range(lo, hi):
+        i = np.uint64(t)
+        x0, x1, x2, ri = x[U3 * i], x[U3 * i + U1], x[U3 * i + U2], r[i]
+        for q in range(offsets[i], offsets[i + U1]):
+            s = np.uint64(q)
+            j = np.uint64(nbr[s])
+            b = U3 * j
+            dx = x0 - x[b]
+            dy = x1 - x[b + U1]
+            dz = x2 - x[b + U2]
+            rj = r[j]
+            reach = ri + rj + gap
+            d2 = dx * dx + dy * dy + dz * dz
+            near = np.uint8((d2 < reach * reach) & (d2 > 0.0))
+            # Branch-free compaction: always write the lane, advance only if within reach.
+            buf[_DX + m] = dx
+            buf[_DY + m] = dy
+            buf[_DZ + m] = dz
+            buf[_RI + m] = ri
+            buf[_RJ + m] = rj
+            li[m] = i
+            lj[m] = j
+            ls[m] = s
+            if live[s] > near:  # out of reach now: clear the springs once
+                xt[U3 * s] = xt[U3 * s + U1] = xt[U3 * s + U2] = 0.0
+                xr[U3 * s] = xr[U3 * s + U1] = xr[U3 * s + U2] = 0.0
+            live[s] = near
+            m += np.uint64(near)
+            if m == _BLOCK:
+                law_lanes(buf, BLOCK, li, lj, ls, v, w, vp, wp, xt, xr, cp, dt)
+                worst, spill = _scatter(
+                    buf, BLOCK, li, lj, ls, uhi, xt, xr, f, tq, sf, st, worst, spill
+                )
+                m = np.uint64(0)
+    if m > np.uint64(0):
+        law_lanes(buf, np.int64(m), li, lj, ls, v, w, vp, wp, xt, xr, cp, dt)
+        worst, spill = _scatter(
+            buf, np.int64(m), li, lj, ls, uhi, xt, xr, f, tq, sf, st, worst, spill
+        )
     return worst, spill
