@@ -52,13 +52,7 @@ from bench_vs_liggghts import liggghts_data  # noqa: E402
 from machine import cpu_label, cpu_record  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
-from demcal.bulk.contact import (  # noqa: E402
-    GRAVITY,
-    contact_model,
-    hertz_collision_time,
-    hertz_model,
-    hertz_youngs_modulus,
-)
+from demcal.bulk.contact import GRAVITY, collision_time, contact_model  # noqa: E402
 from demcal.bulk.insertion import insert_particles  # noqa: E402
 from demcal.heap.config import HeapConfig  # noqa: E402
 from demcal.heap.geometry import HeapGeometry  # noqa: E402
@@ -71,10 +65,6 @@ TEMPLATES = {
     "linear": Path(__file__).resolve().parent / "liggghts" / "heap_linear.in",
 }
 LIBRARY = "libliggghts.so.3"
-#: The hertz law's Poisson ratio and the impact speed at which two d_min particles collide in the
-#: material's collision time (bulk.contact.hertz_youngs_modulus).
-POISSON = 0.25
-MATCH_SPEED = 0.5
 #: Pedestal mesh: polygon of this many sides (inscribed in R: 0.05 % of R short between
 #: vertices), side wall down to z = -SIDE_DEPTH * R.
 SEGMENTS = 96
@@ -91,6 +81,7 @@ class Setup:
     config: HeapConfig
     params: dict
     youngs: float
+    poisson: float
     cohesion: float
     dt: float
     impact_speed: float
@@ -109,44 +100,26 @@ def build(args, params: dict, seed: int) -> Setup:
     )
     geometry = HeapGeometry.from_psd(psd, config.size_factor)
     packing = insert_particles(psd, geometry, config.solid_fraction, int(seed))
-    # The material's hertz constants where the material has them (main after issue 22 part 1:
-    # Material.youngs_modulus, poisson_ratio, impact_velocity), else the matched defaults.
-    poisson = getattr(material, "poisson_ratio", POISSON)
-    match = getattr(material, "impact_velocity", MATCH_SPEED)
-    youngs = getattr(material, "youngs_modulus", None) or hertz_youngs_modulus(
-        material.density, psd.d_min, material.collision_time, match, poisson
-    )
-    if (poisson, match) != (POISSON, MATCH_SPEED):
-        raise SystemExit(f"material Poisson {poisson} / impact velocity {match}: not this input's")
-    adhesion = (
-        params["bond_number"] * GRAVITY * config.adhesion_reference_mass(material.density, psd.d50)
-    )
-    law = hertz_model(
-        params,
-        youngs_modulus=youngs,
-        poisson_ratio=POISSON,
-        adhesion_force=adhesion,
-        d50=psd.d50,
-    )
-    # Time step: dt_fraction of the Hertz contact time of two d_min particles at the impact
-    # velocity, as demcal's heap (bulk.contact.collision_time).
-    speed = match
-    dt = config.dt_fraction * hertz_collision_time(
-        material.density, psd.d_min, youngs, POISSON, speed
-    )
     if getattr(args, "law", "hertz") == "linear":
         # The check of the harness: demcal's linear law (contact_model: k, gamma from t_c and e
         # for two d_min particles), dt = dt_fraction t_c, as `demcal heap` runs today; Bo = 0.
         if params["bond_number"]:
             raise SystemExit("--law linear: Bo = 0 only (no adhesion model in this input)")
         model = contact_model(material, params, config)
-        dt = config.dt_fraction * material.collision_time
+        dt = config.dt_fraction * collision_time(material, config)
         return Setup(
-            material, geometry, packing, config, params, 0.0, 0.0, dt, 0.0, "linear", model
+            material, geometry, packing, config, params, 0.0, 0.0, 0.0, dt, 0.0, "linear", model
         )
+    # The bulk layer's own hertz constants and time step (bulk.contact: the material's Young's
+    # modulus or the matched one, its Poisson ratio, dt_fraction of the Hertz contact time of
+    # two d_min particles at its impact velocity), so both codes run the same input.
+    hertz = dataclasses.replace(config, contact_law="hertz")
+    law = contact_model(material, params, hertz)
     return Setup(
-        material, geometry, packing, config, params, youngs, law.cohesion_energy_density, dt, speed
-    )
+        material, geometry, packing, config, params, material.youngs_modulus,
+        material.poisson_ratio, law.cohesion_energy_density,
+        config.dt_fraction * collision_time(material, hertz), material.impact_velocity,
+    )  # fmt: skip
 
 
 def _matrix(grain, pedestal, casing, walls_walls: float = 0.0) -> str:
@@ -200,7 +173,7 @@ def liggghts_input(s: Setup, data_file: str, stl_file: str, seed: int) -> str:
         "stl_file": stl_file,
         "skin": f"{0.9 * float(s.packing.radii.min()):.17g}",
         "youngs": " ".join([f"{s.youngs:.17g}"] * TYPES),
-        "poisson": " ".join([f"{POISSON:.17g}"] * TYPES),
+        "poisson": " ".join([f"{s.poisson:.17g}"] * TYPES),
         # every pair the same e (LIGGGHTS checks 0 < e <= 1 on all entries, walls too)
         "restitution": " ".join([f"{p['restitution']:.17g}"] * TYPES * TYPES),
         "friction": _matrix(mu_s, max(1.0, mu_s), 0.0),
@@ -297,7 +270,15 @@ class Liggghts:
 
 
 def energies(
-    x, v, r, m, youngs: float, radius: float, casing: bool, stiffness: float | None = None
+    x,
+    v,
+    r,
+    m,
+    youngs: float,
+    poisson: float,
+    radius: float,
+    casing: bool,
+    stiffness: float | None = None,
 ) -> tuple[float, float, float]:
     """(E_kin, E_ela, largest overlap / smaller radius): translational kinetic energy and the Hertz
     normal elastic energy 8/15 Y* sqrt(R*) delta^(5/2) of every grain pair, pedestal (the solid
@@ -305,7 +286,7 @@ def energies(
     `stiffness` (the linear law) k delta^2 / 2 instead."""
     if len(r) == 0:
         return 0.0, 0.0, 0.0
-    y_eff = youngs / (2.0 * (1.0 - POISSON**2))
+    y_eff = youngs / (2.0 * (1.0 - poisson**2))
 
     def normal(r_eff, delta):
         if stiffness is not None:
@@ -396,7 +377,7 @@ def run_liggghts_heap(args, params: dict, seed: int) -> dict:
         "steps": 0,
         "dt": s.dt,
         "youngs_modulus": s.youngs,
-        "poisson_ratio": POISSON,
+        "poisson_ratio": s.poisson,
         "cohesion_energy_density": s.cohesion,
         "impact_speed": s.impact_speed,
         "pedestal_radius": r_ped,
@@ -430,7 +411,7 @@ def run_liggghts_heap(args, params: dict, seed: int) -> dict:
             lg.command("delete_atoms region below compress no")
         x, v, r, m = lg.state()
         k = s.linear.stiffness if s.law == "linear" else None
-        e_kin, e_ela, worst = energies(x, v, r, m, s.youngs, r_ped, state["casing"], k)
+        e_kin, e_ela, worst = energies(x, v, r, m, s.youngs, s.poisson, r_ped, state["casing"], k)
         clock["checks"] += time.perf_counter() - w1
         ratio = e_kin / e_ela if e_ela > 0 else math.inf
         if not (math.isfinite(e_kin) and math.isfinite(e_ela)):
