@@ -22,9 +22,8 @@ The grid is every combination of the listed values x every seed, run one after t
 LIGGGHTS run in a child process (a LIGGGHTS error exits its process; the grid goes on). One JSON
 line per run on stdout and, with --out, appended to the file.
 
-`--code demcal` runs `demcal.heap.run_heap_test` on the same points with
-`HeapConfig(contact_law="hertz")`: WAITING FOR THE ENGINE (issue 22 part 1); until HeapConfig
-has a `contact_law` field it stops with a message.
+`--code demcal` runs `demcal.heap.run_heap_test` on the same points with the same `HeapConfig`
+and `contact_law` = `--law`.
 
 Needs Debian's `liggghts` + `libliggghts3` (3.8.0). A benchmark, not a test.
 """
@@ -89,15 +88,20 @@ class Setup:
     linear: object = None  # the linear law's ContactModel (law "linear")
 
 
-def build(args, params: dict, seed: int) -> Setup:
-    material = load_material(args.material)
-    psd = material.psd
-    config = HeapConfig(
+def heap_config(args) -> HeapConfig:
+    """The heap settings of both codes' runs (the linear law's; `build` switches to hertz)."""
+    return HeapConfig(
         size_factor=args.size_factor,
         dt_fraction=args.dt_fraction,
         check_interval=args.check_interval,
         max_sim_time=args.max_sim_time,
     )
+
+
+def build(args, params: dict, seed: int) -> Setup:
+    material = load_material(args.material)
+    psd = material.psd
+    config = heap_config(args)
     geometry = HeapGeometry.from_psd(psd, config.size_factor)
     packing = insert_particles(psd, geometry, config.solid_fraction, int(seed))
     if getattr(args, "law", "hertz") == "linear":
@@ -484,27 +488,11 @@ def _cpu() -> float:
 
 # -- demcal's side (waiting for the engine) ----------------------------------------------------
 def run_demcal_heap(args, params: dict, seed: int) -> dict:
-    """The same point in demcal: run_heap_test with HeapConfig(contact_law=args.law). The hertz
-    law WAITS FOR THE ENGINE (issue 22 part 1); the linear law runs today (the harness check)."""
+    """The same point in demcal: run_heap_test with the same HeapConfig, law args.law."""
     from demcal.heap import run_heap_test
 
-    names = {f.name for f in dataclasses.fields(HeapConfig)}
-    law = {}
-    if "contact_law" in names:
-        law = {"contact_law": args.law}
-    elif args.law != "linear":
-        raise SystemExit(
-            "demcal's heap has no `contact_law` setting yet: WAITING FOR THE ENGINE (issue 22 part "
-            "1, /work/wt22a); rerun --code demcal once it is merged into main"
-        )
     material = load_material(args.material)
-    config = HeapConfig(
-        size_factor=args.size_factor,
-        dt_fraction=args.dt_fraction,
-        check_interval=args.check_interval,
-        max_sim_time=args.max_sim_time,
-        **law,
-    )
+    config = dataclasses.replace(heap_config(args), contact_law=args.law)
     cpu = time.process_time()
     result = run_heap_test(material, params, seed, config)
     cpu = time.process_time() - cpu
