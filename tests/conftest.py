@@ -1,4 +1,5 @@
-"""Fixtures shared by the workflow, reliability and cluster tests."""
+"""The two test tiers, the xdist worker groups, and the fixtures shared by the workflow,
+reliability and cluster tests."""
 
 from __future__ import annotations
 
@@ -6,7 +7,30 @@ from pathlib import Path
 
 import pytest
 
+from tests.workflow.helpers import REPO as ROOT
 from tests.workflow.helpers import prepare_workdir, run_snakemake
+
+#: The full tier (`pytest -m full`; docs/testing.md): every test under these paths (a folder ends
+#: in "/") gets the `full` mark, besides the tests in other files marked `pytest.mark.full`
+#: themselves. The default `pytest` runs the rest, the fast tier (addopts: -m "not full").
+FULL_PATHS = (
+    "tests/workflow/",  # real runs of the tiny workflow (and its dry runs)
+    "tests/cluster/",  # a one-node SLURM
+    "tests/reliability/test_faults.py",  # the fault matrix: killed and rerun workflows
+    "tests/dem/test_golden.py",  # golden runs in a fresh process per code-generation target
+    "tests/export/test_liggghts.py",  # LIGGGHTS runs of the exported fragments
+)
+
+
+def _relative(item) -> str:
+    return Path(item.path).relative_to(ROOT).as_posix()
+
+
+def in_full_tier(item) -> bool:
+    """True for a test of the full tier: under FULL_PATHS, or marked `full` itself."""
+    path = _relative(item)
+    return path.startswith(FULL_PATHS) or item.get_closest_marker("full") is not None
+
 
 #: session fixtures built once per worker: the tests that use one are kept on one worker
 SHARED_RUNS = {
@@ -33,12 +57,16 @@ def _group(item) -> str:
     return used[0] if used else item.nodeid.split("::")[0]
 
 
+@pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(items) -> None:
-    """Worker groups for pytest-xdist (--dist loadgroup, see pyproject.toml): a test using a
-    shared session run goes with the others that use it; every other test stays with its file,
-    so that module fixtures (a heap, a trained model) are built once. The longest groups come
-    first (the order is otherwise the collection's)."""
+    """The tier marks, before `-m` deselects by them (tryfirst). Worker groups for
+    pytest-xdist (--dist loadgroup, see pyproject.toml): a test using a shared session run goes
+    with the others that use it; every other test stays with its file, so that module fixtures
+    (a heap, a trained model) are built once. The longest groups come first (the order is
+    otherwise the collection's)."""
     for item in items:
+        if _relative(item).startswith(FULL_PATHS):
+            item.add_marker(pytest.mark.full)
         item.add_marker(pytest.mark.xdist_group(_group(item)))
     rank = {group: i for i, group in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(_group(item), len(rank)))

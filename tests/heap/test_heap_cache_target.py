@@ -124,6 +124,7 @@ def _cli_heap(out: Path, store: Path, target: str) -> subprocess.CompletedProces
     return proc
 
 
+@pytest.mark.full  # fresh processes per target: compiles the kernels for host tuning
 @pytest.mark.skipif(
     platform.machine().lower() not in ("x86_64", "amd64"), reason="portable is x86-64-v3"
 )

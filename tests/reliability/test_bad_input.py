@@ -1,15 +1,18 @@
 """Bad input always gets one clear error naming the file and the key, a non-zero exit code, and
-nothing written: a table of config, material-file and CLI mistakes."""
+nothing written: a table of config, material-file and CLI mistakes.
+
+The tables run in this process (the workflow's checks through the Snakemake API, the CLI through
+`demcal.cli.main`); the unparsable material file goes through a real `snakemake` process."""
 
 from __future__ import annotations
 
-import subprocess
 from pathlib import Path
 
 import pytest
 import yaml
 
-from tests.workflow.helpers import prepare_workdir, run_snakemake, subprocess_env
+from demcal.cli import main
+from tests.workflow.helpers import dry_run_in_process, prepare_workdir, run_snakemake
 
 CONFIG = "config/config.yaml"
 LIMESTONE = "config/materials/limestone.yaml"
@@ -130,9 +133,8 @@ def test_bad_workflow_input_stops_before_any_job(tmp_path: Path, file, key, valu
     tree = yaml.safe_load(path.read_text())
     _set(tree, key, value)
     path.write_text(yaml.safe_dump(tree, sort_keys=False))
-    proc = run_snakemake(workdir, "--dry-run")
-    message = proc.stdout + proc.stderr
-    assert proc.returncode != 0
+    code, message = dry_run_in_process(workdir)
+    assert code != 0
     assert expected in message
     assert Path(file).name in message or (key == "material_dir" and "no/such/dir" in message)
     assert not (workdir / "results").exists()
@@ -176,29 +178,29 @@ CLI_CASES = [
 @pytest.mark.parametrize(
     ("override", "expected"), [c[1:] for c in CLI_CASES], ids=[c[0] for c in CLI_CASES]
 )
-def test_bad_cli_input_writes_nothing(tmp_path: Path, override, expected):
+def test_bad_cli_input_writes_nothing(tmp_path: Path, monkeypatch, capsys, override, expected):
     workdir = prepare_workdir(tmp_path)
+    monkeypatch.chdir(workdir)
     args = dict(zip(HEAP_ARGS[::2], HEAP_ARGS[1::2], strict=True))
     args["--material"] = LIMESTONE
     args.update(dict(zip(override[::2], override[1::2], strict=True)))
     out = workdir / "results" / "run.json"
-    cmd = ["demcal", "heap", *[x for kv in args.items() for x in kv], "--out", str(out)]
-    proc = subprocess.run(cmd, cwd=workdir, env=subprocess_env(), capture_output=True, text=True)
-    assert proc.returncode != 0
-    assert expected in proc.stderr.lower()
+    code = main(["heap", *[x for kv in args.items() for x in kv], "--out", str(out)])
+    assert code != 0
+    assert expected in capsys.readouterr().err.lower()
     assert not out.exists() and not (workdir / "results").exists()
 
 
-def test_sample_row_out_of_range(tmp_path: Path) -> None:
+def test_sample_row_out_of_range(tmp_path: Path, monkeypatch, capsys) -> None:
     workdir = prepare_workdir(tmp_path)
+    monkeypatch.chdir(workdir)
     samples = workdir / "samples.csv"
     samples.write_text(
         "run,restitution,sliding_friction,rolling_friction,bond_number,seed\n0,0.5,0.5,0.1,0.1,1\n"
     )
     out = workdir / "results" / "run.json"
-    proc = subprocess.run(
+    code = main(
         [
-            "demcal",
             "heap",
             "--material",
             LIMESTONE,
@@ -210,12 +212,9 @@ def test_sample_row_out_of_range(tmp_path: Path) -> None:
             "3",
             "--out",
             str(out),
-        ],
-        cwd=workdir,
-        env=subprocess_env(),
-        capture_output=True,
-        text=True,
+        ]
     )
-    assert proc.returncode != 0
-    assert "samples.csv" in proc.stderr and "run" in proc.stderr
+    err = capsys.readouterr().err
+    assert code != 0
+    assert "samples.csv" in err and "run" in err
     assert not out.exists()

@@ -3,6 +3,8 @@ and cluster tests)."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import shutil
 import subprocess
@@ -77,3 +79,32 @@ def run_snakemake(
         text=True,
         timeout=timeout,
     )
+
+
+def dry_run_in_process(workdir: Path) -> tuple[int, str]:
+    """`snakemake --dry-run` of the repository's Snakefile in `workdir`, in this process (the
+    Snakemake API, no new interpreter): the exit code and everything printed (stdout, stderr and
+    the message of an exception). For the config and material checks, which stop at parse time;
+    the working directory is restored afterwards."""
+    from snakemake.api import SnakemakeApi
+    from snakemake.settings.types import ConfigSettings, OutputSettings, ResourceSettings
+
+    configfile = Path(workdir) / "config" / "config.yaml"
+    printed = io.StringIO()
+    code = 0
+    with contextlib.redirect_stdout(printed), contextlib.redirect_stderr(printed):
+        try:
+            with SnakemakeApi(OutputSettings()) as api:
+                workflow = api.workflow(
+                    ResourceSettings(cores=1),
+                    ConfigSettings(configfiles=[configfile]),
+                    snakefile=REPO / "Snakefile",
+                    workdir=Path(workdir),
+                )
+                workflow.dag().execute_workflow(executor="dryrun")
+        except SystemExit as exc:  # the workflow's fail(): one line on stderr, then exit 1
+            code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+        except Exception as exc:  # noqa: BLE001 - Snakemake's own errors, reported as its CLI does
+            code = 1
+            printed.write(f"{type(exc).__name__}: {exc}\n")
+    return code, printed.getvalue()
