@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 import yaml
 
+from demcal.cli import main
 from tests.workflow.helpers import (
     REPO,
     prepare_workdir,
@@ -164,15 +165,16 @@ def test_interrupted_run_resumes_without_recomputing(tiny_run: Path, tmp_path: P
         )
 
 
-def test_forced_failing_run_gets_zero_weight(tmp_path: Path) -> None:
+def test_forced_failing_run_gets_zero_weight(tmp_path: Path, monkeypatch) -> None:
     workdir = prepare_workdir(tmp_path, {"surrogate": {"enabled": False}})
     samples = GL_DIR / "samples" / "iter_0.csv"
     _assert_ok(run_snakemake(workdir, str(samples)))
     failing = workdir / GL_DIR / "runs" / "iter_0" / "run_2.json"
-    # The same run as the workflow would do, but with an absurd simulated-time limit.
-    subprocess.run(
+    # The same run as the workflow would do, but with an absurd simulated-time limit (in this
+    # process: `demcal heap` as the entry point runs it).
+    monkeypatch.chdir(workdir)
+    code = main(
         [
-            "demcal",
             "heap",
             "--material",
             "config/materials/limestone.yaml",
@@ -186,12 +188,9 @@ def test_forced_failing_run_gets_zero_weight(tmp_path: Path) -> None:
             "1e-4",
             "--out",
             str(failing),
-        ],
-        cwd=workdir,
-        env=subprocess_env(),
-        check=True,
-        capture_output=True,
+        ]
     )
+    assert code == 0
     _assert_ok(run_snakemake(workdir))
     table = pd.read_csv(workdir / GL_DIR / "tables" / "iter_0.csv")
     assert table.loc[2, "status"] == "timeout"

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +13,8 @@ import pandas as pd
 import pytest
 import yaml
 
-from tests.workflow.helpers import prepare_workdir, run_snakemake, subprocess_env
+from demcal.cli import main
+from tests.workflow.helpers import prepare_workdir, run_snakemake
 
 MATERIAL = "limestone_drum"
 GL_DIR = Path("results") / MATERIAL / "gl_default"
@@ -59,17 +59,17 @@ def two_test_run(tmp_path_factory) -> Path:
     path.write_text(yaml.safe_dump(material, sort_keys=False))
     samples = GL_DIR / "samples" / "iter_0.csv"
     _assert_ok(run_snakemake(workdir, str(samples)))
-    # The workflow's drum run of one sample, but with an absurd simulated-time limit: a timeout.
+    # The workflow's drum run of one sample, but with an absurd simulated-time limit: a timeout
+    # (in this process: `demcal drum` as the entry point runs it).
     options = [f"--{key.replace('_', '-')}={value}" for key, value in TINY_DRUM.items()]
-    subprocess.run(
-        ["demcal", "drum", "--material", str(path), "--samples", str(samples)]
-        + ["--run", str(FAILED_DRUM), *options, "--max-sim-time=1e-4", "--quiet"]
-        + ["--out", str(GL_DIR / "drum_runs" / "iter_0" / f"run_{FAILED_DRUM}.json")],
-        cwd=workdir,
-        env=subprocess_env(),
-        check=True,
-        capture_output=True,
-    )
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(workdir)
+        code = main(
+            ["drum", "--material", str(path), "--samples", str(samples)]
+            + ["--run", str(FAILED_DRUM), *options, "--max-sim-time=1e-4", "--quiet"]
+            + ["--out", str(GL_DIR / "drum_runs" / "iter_0" / f"run_{FAILED_DRUM}.json")]
+        )
+    assert code == 0
     _assert_ok(run_snakemake(workdir))
     return workdir
 
