@@ -19,7 +19,7 @@ SYMBOLS = {
     "bond_number": "Bo",
 }
 
-#: Physically meaningful limits: (lowest allowed, highest allowed, lower limit exclusive?).
+#: Physically meaningful limits: (lowest allowed, highest allowed).
 PHYSICAL_LIMITS = {
     "restitution": (0.0, 1.0),
     "sliding_friction": (0.0, np.inf),
@@ -90,4 +90,5 @@ class ParameterRanges:
         )
 
     def as_dict(self) -> dict[str, list[float]]:
-        return {n: [lo, hi] for n, lo, hi in zip(PARAMETERS, self.lower, self.upper, strict=True)}
+        bounds = zip(PARAMETERS, self.lower, self.upper, strict=True)
+        return {name: [lo, hi] for name, lo, hi in bounds}

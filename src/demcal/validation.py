@@ -86,14 +86,14 @@ def select_distinct(
         distance, _ = cKDTree(np.asarray(exclude_unit, dtype=float)).query(unit, k=1)
         eligible &= distance >= min_distance
     order = np.lexsort((np.arange(len(error)), np.where(np.isfinite(error), error, np.inf)))
-    tol, widenings = float(tolerance), 0
+    widened, widenings = float(tolerance), 0
     largest = float(np.max(error[eligible], initial=0.0))
     while True:
-        pool = order[(eligible & (error <= tol))[order]]  # best first
+        pool = order[(eligible & (error <= widened))[order]]  # best first
         chosen = farthest_point(unit[pool], k, min_distance)
-        if len(chosen) >= k or tol >= largest:
+        if len(chosen) >= k or widened >= largest:
             break
-        tol *= widen_factor
+        widened *= widen_factor
         widenings += 1
     distinct = len(chosen) >= k
     if not distinct and fill:
@@ -102,7 +102,7 @@ def select_distinct(
         chosen = farthest_point(unit[pool], k, 0.0)
     return DistinctSelection(
         np.asarray(pool[chosen], dtype=np.int64),
-        tol,
+        widened,
         float(tolerance),
         widenings,
         len(pool),
@@ -118,10 +118,10 @@ def validation_samples(
     rows = [
         {
             "run": c * replicates + r,
-            **{p: float(cand[p]) for p in PARAMETERS},
+            **{p: float(candidate[p]) for p in PARAMETERS},
             "seed": packing_seed + r,
         }
-        for c, (_, cand) in enumerate(candidates.iterrows())
+        for c, (_, candidate) in enumerate(candidates.iterrows())
         for r in range(replicates)
     ]
     return pd.DataFrame(rows, columns=["run", *PARAMETERS, "seed"])
@@ -157,8 +157,10 @@ def _replicates(values: pd.Series, statuses: pd.Series, target: float) -> dict:
     ok = (statuses == "ok").to_numpy() & np.isfinite(aor)
     mean = float(aor[ok].mean()) if ok.any() else np.nan
     return {
-        "replicates": ";".join("" if not o else f"{a:.4f}" for a, o in zip(aor, ok, strict=True)),
-        "statuses": ";".join(str(s) for s in statuses),
+        "replicates": ";".join(
+            f"{angle:.4f}" if finished else "" for angle, finished in zip(aor, ok, strict=True)
+        ),
+        "statuses": ";".join(str(status) for status in statuses),
         "n_ok": int(ok.sum()),
         "n_failed": int((~ok).sum()),
         "mean": mean,
@@ -209,14 +211,21 @@ def validation_table(
         )
     extra = [c for c in candidates.columns if c not in CANDIDATE_COLUMNS]
     rows = []
-    for c, (_, cand) in enumerate(candidates.iterrows()):
+    for c, (_, candidate) in enumerate(candidates.iterrows()):
         runs = table[owner == c]
         heap = _replicates(runs["aor"], runs["status"], target)
         row = {
-            "candidate": int(cand["candidate"]),
-            **{p: float(cand[p]) for p in PARAMETERS},
-            **{col: cand[col].item() if hasattr(cand[col], "item") else cand[col] for col in extra},
-            "seeds": ";".join(str(int(s)) for s in runs["seed"]),
+            "candidate": int(candidate["candidate"]),
+            **{p: float(candidate[p]) for p in PARAMETERS},
+            **{
+                column: (
+                    candidate[column].item()
+                    if hasattr(candidate[column], "item")
+                    else candidate[column]
+                )
+                for column in extra
+            },
+            "seeds": ";".join(str(int(seed)) for seed in runs["seed"]),
             "aor_replicates": heap["replicates"],
             "statuses": heap["statuses"],
             "n_ok": heap["n_ok"],
@@ -282,6 +291,6 @@ def validation_table(
             }
         ),
         "wall_time_dem": float(wall.sum(skipna=True)),
-        "rows": [{key: _finite_or_none(v) for key, v in r.items()} for r in rows],
+        "rows": [{key: _finite_or_none(value) for key, value in row.items()} for row in rows],
     }
     return frame, summary

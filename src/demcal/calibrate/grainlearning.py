@@ -294,10 +294,10 @@ def run_iteration(
         r, settings.ess_target, settings.sigma_min, upper, log_q, settings.sigma_rtol
     )
     y = np.asarray(y, dtype=float).reshape(-1)
-    w_obs = normalised_observation_weights(
+    normalised_weights = normalised_observation_weights(
         np.ones(len(y)) if observation_weights is None else observation_weights
     )
-    floor = settings.sigma_floor(y, w_obs)
+    floor = settings.sigma_floor(y, normalised_weights)
     sigma_used = max(solution.sigma, floor)
     weights = posterior_weights(r, sigma_used, log_q)
     mixture = fit_mixture(unit, weights, settings.max_components, seed, settings.copies_factor)
@@ -343,8 +343,8 @@ def posterior_moments(theta: np.ndarray, weights: np.ndarray) -> tuple[dict, dic
     """Posterior mean and coefficient of variation (std / |mean|, None if mean is 0) by name."""
     mean = weights @ theta
     std = np.sqrt(weights @ (theta - mean) ** 2)
-    cov = [float(s / abs(m)) if m != 0 else None for s, m in zip(std, mean, strict=True)]
+    variation = [float(s / abs(m)) if m != 0 else None for s, m in zip(std, mean, strict=True)]
     return (
         dict(zip(PARAMETERS, mean.tolist(), strict=True)),
-        dict(zip(PARAMETERS, cov, strict=True)),
+        dict(zip(PARAMETERS, variation, strict=True)),
     )

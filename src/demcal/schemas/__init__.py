@@ -153,8 +153,8 @@ def check_properties(
     with the defaults of the rest filled in."""
     subset = {"type": "object", "additionalProperties": False, "properties": dict(properties)}
     check(dict(values), subset, source, key_name)
-    defaults = {key: spec["default"] for key, spec in properties.items() if "default" in spec}
-    return {**defaults, **values}
+    filled = {key: spec["default"] for key, spec in properties.items() if "default" in spec}
+    return {**filled, **values}
 
 
 def check_section(

@@ -25,7 +25,7 @@ properties:
       Measured observables the GrainLearning studies calibrate on, each taken from the
       material file's measurements: [heap_aor] (the heap test alone) or [heap_aor, drum_aor]
       (one heap and one drum run per sample, weighted by the material's weights; needs
-      surrogate.enabled and reference.enabled false for now, see config/heap_and_drum.yaml).
+      surrogate.enabled and reference.enabled false, see config/heap_and_drum.yaml).
     type: array
     items: {type: string, enum: [heap_aor, drum_aor]}
     minItems: 1
@@ -303,7 +303,7 @@ properties:
         default: 32
       nn_learning_rate:
         description: >
-          Adam step size (0.01: on ~100 rows of a steep AoR response 0.001 left most nets
+          Adam step size (0.01: on ~100 rows of a steep AoR response 0.001 leaves most nets
           under-fitted after 400 epochs, docs/benchmarks.md).
         type: number
         exclusiveMinimum: 0
@@ -313,7 +313,7 @@ properties:
         description: >
           Polynomial trend fitted by least squares before the MLPs, which then model the
           residuals: 'quadratic' (15 terms, the forest's), 'linear' or 'none' (the default: the
-          MLPs model the AoR itself; a quadratic trend did not validate more candidates).
+          MLPs model the AoR itself; a quadratic trend validates no more candidates).
         type: string
         enum: [none, linear, quadratic]
         default: none
@@ -331,7 +331,7 @@ properties:
           ensemble mean by a Gaussian process fitted to its residuals on the training rows and
           adds the GP's spread to the members' (small only where several rows agree);
           'ensemble': the members' mean and spread alone (members trained on the same rows can
-          agree and be wrong: round-1 candidates missed by 1-3 deg where the spread read
+          agree and be wrong: candidates then miss by 1-3 deg where the spread reads
           0.2-0.4 deg).
         type: string
         enum: [residual_gp, ensemble]
@@ -413,7 +413,7 @@ properties:
           succeeds (every replicate ok, replicate mean within validation_tolerance), from the
           model's mean and uncertainty, the seed noise and the failure classifier, among points
           near successful training runs; 'tolerance': |prediction - target| within
-          tolerance_fraction * target (widened if needed), the rule before uncertainty.
+          tolerance_fraction * target (widened if needed), without the uncertainty.
         type: string
         enum: [probability, tolerance]
         default: probability

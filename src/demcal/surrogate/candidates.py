@@ -24,8 +24,8 @@
    lowered (the allowed shortfall 1 - p grows x 1.25 per step), so the candidates come from the
    best pool that holds K distinct points; if even all eligible points do not, the support
    criterion is dropped, and last the pool is filled in plain farthest-point order so the
-   validation fan-out keeps its fixed size K x R. Rule `tolerance` (the rule before
-   uncertainty): the pool is |m - T| <= tolerance_fraction * T, doubled until K distinct points
+   validation fan-out keeps its fixed size K x R. Rule `tolerance` (the model's uncertainty
+   left out): the pool is |m - T| <= tolerance_fraction * T, doubled until K distinct points
    exist, failure filter only.
 
 Two observables (heap + drum, `DrumModel`): a second model predicts the drum AoR with its own
@@ -359,7 +359,8 @@ def find_candidates(
         # the kept set holds every grid point whose screen prediction is this close
         "kept_complete_below": _finite(grid.complete_below),
         "screen_counts": {
-            f"{t:g}": int(c) for t, c in zip(grid.tolerances, grid.counts, strict=True)
+            f"{tolerance:g}": int(count)
+            for tolerance, count in zip(grid.tolerances, grid.counts, strict=True)
         },
         "kept_mean_within_validation_tolerance": int(within.sum()),
         "kept_std_median": float(np.median(points.std)) if len(points.std) else None,

@@ -73,9 +73,9 @@ def deviation(predicted: np.ndarray, target) -> np.ndarray:
     return error if error.ndim == 1 else error.max(axis=1)
 
 
-def _merge(index: np.ndarray, pred: np.ndarray, target, keep: int):
-    order = np.lexsort((index, deviation(pred, target)))[:keep]
-    return index[order], pred[order]
+def _merge(index: np.ndarray, predicted: np.ndarray, target, keep: int):
+    order = np.lexsort((index, deviation(predicted, target)))[:keep]
+    return index[order], predicted[order]
 
 
 def evaluate_grid(
@@ -99,24 +99,24 @@ def evaluate_grid(
     observables = np.ndim(target)  # 0: one AoR per point, 1: one column per target
     shape = (0,) if observables == 0 else (0, len(target))
     kept_index = np.empty(0, dtype=np.int64)
-    kept_pred = np.empty(shape, dtype=np.float64)
+    kept_predicted = np.empty(shape, dtype=np.float64)
     pred_min, pred_max = np.full(shape[1:], np.inf), np.full(shape[1:], -np.inf)
     for start in range(0, size, chunk):
         stop = min(start + chunk, size)
-        pred = np.asarray(predict(grid_points(n, start, stop)), dtype=np.float64)
-        err = deviation(pred, target)
-        counts += (err[:, None] <= ladder[None, :]).sum(axis=0)
-        pred_min = np.minimum(pred_min, pred.min(axis=0))
-        pred_max = np.maximum(pred_max, pred.max(axis=0))
+        predicted = np.asarray(predict(grid_points(n, start, stop)), dtype=np.float64)
+        error = deviation(predicted, target)
+        counts += (error[:, None] <= ladder[None, :]).sum(axis=0)
+        pred_min = np.minimum(pred_min, predicted.min(axis=0))
+        pred_max = np.maximum(pred_max, predicted.max(axis=0))
         # only points that can enter the kept set are merged
         if len(kept_index) == keep:
-            mask = err <= deviation(kept_pred[-1:], target)[0]
+            may_enter = error <= deviation(kept_predicted[-1:], target)[0]
         else:
-            mask = np.ones(len(err), dtype=bool)
-        index = np.arange(start, stop, dtype=np.int64)[mask]
-        kept_index, kept_pred = _merge(
+            may_enter = np.ones(len(error), dtype=bool)
+        index = np.arange(start, stop, dtype=np.int64)[may_enter]
+        kept_index, kept_predicted = _merge(
             np.concatenate([kept_index, index]),
-            np.concatenate([kept_pred, pred[mask]]),
+            np.concatenate([kept_predicted, predicted[may_enter]]),
             target,
             keep,
         )
@@ -125,7 +125,7 @@ def evaluate_grid(
         n,
         size,
         kept_index,
-        kept_pred,
+        kept_predicted,
         float(target) if single else np.asarray(target, dtype=np.float64),
         ladder,
         counts,

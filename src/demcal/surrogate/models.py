@@ -44,7 +44,7 @@ def load_surrogate(kind: str, path: str | Path, threads: int = 1):
             from demcal.surrogate.nn import load_nn
 
             # one intra-op thread: for these tiny nets more threads only add contention
-            # (measured 5x slower grid with 2 threads on a loaded 2-core machine)
+            # (2 threads make the grid 5x slower on a loaded 2-core machine)
             torch.set_num_threads(1)
             model, saved = load_nn(path)
         else:

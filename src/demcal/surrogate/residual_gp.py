@@ -38,7 +38,7 @@ MIN_NOISE = 1e-6
 
 
 # The matrices are at most a few hundred rows: one BLAS thread (more threads on a loaded 2-core
-# machine made the fit of the hyperparameter grid 13x slower, 14 s against 1.1 s).
+# machine make the fit of the hyperparameter grid 13x slower, 14 s against 1.1 s).
 
 
 def _gp(amplitude: float, length: float, noise: float, x, residual) -> GaussianProcessRegressor:

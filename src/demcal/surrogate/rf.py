@@ -5,7 +5,7 @@ none, linear, or quadratic = all 15 monomials of degree <= 2 of the 4 unit input
 of T regression trees fitted to the residuals y - trend(x). A forest alone is piecewise
 constant: where the AoR is steep (sliding friction near 0) it averages runs across the slope and
 is biased by several degrees exactly where the target ridge runs; the trend carries the slope,
-the forest the rest (a design deviation, see docs/benchmarks.md). The spread of the trees'
+the forest the rest (docs/benchmarks.md). The spread of the trees'
 predictions (standard deviation over trees) is the RF's uncertainty: the trees are fitted on
 different bootstrap samples, so they agree where many runs pin the AoR down and disagree where
 few do. `feature_importances` are permutation importances of the whole model on the test part
@@ -76,15 +76,15 @@ class RFSurrogate:
 
     def _tree_moments(self, x: np.ndarray) -> np.ndarray:
         x32 = np.ascontiguousarray(x, dtype=np.float32)
-        out = np.empty((len(x32), 2))
+        moments = np.empty((len(x32), 2))
         for start in range(0, len(x32), TREE_BLOCK):
             block = x32[start : start + TREE_BLOCK]
-            preds = np.stack(
-                [t.predict(block, check_input=False) for t in self.forest.estimators_]
+            per_tree = np.stack(
+                [tree.predict(block, check_input=False) for tree in self.forest.estimators_]
             ).astype(np.float64)
-            out[start : start + len(block), 0] = preds.mean(axis=0)
-            out[start : start + len(block), 1] = preds.std(axis=0, ddof=1)
-        return out
+            moments[start : start + len(block), 0] = per_tree.mean(axis=0)
+            moments[start : start + len(block), 1] = per_tree.std(axis=0, ddof=1)
+        return moments
 
     def predict_with_std(self, x_unit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Mean and standard deviation (ddof 1) of the trees' predictions."""
@@ -128,15 +128,15 @@ def permutation_importances(model, x: np.ndarray, y: np.ndarray, seed: int, repe
         return dict.fromkeys(PARAMETERS, None)
     rng = np.random.default_rng(seed)
     base = np.mean(np.abs(model.predict(x) - y))
-    out = {}
-    for i, name in enumerate(PARAMETERS):
+    importances = {}
+    for column, name in enumerate(PARAMETERS):
         increase = []
         for _ in range(repeats):
             shuffled = np.array(x, dtype=np.float64, copy=True)
-            shuffled[:, i] = rng.permutation(shuffled[:, i])
+            shuffled[:, column] = rng.permutation(shuffled[:, column])
             increase.append(np.mean(np.abs(model.predict(shuffled) - y)) - base)
-        out[name] = float(np.mean(increase))
-    return out
+        importances[name] = float(np.mean(increase))
+    return importances
 
 
 def _forest(n_trees: int, max_depth: int, min_samples_leaf: int, seed: int, threads: int):

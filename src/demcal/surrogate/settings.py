@@ -53,9 +53,13 @@ class _Settings:
         keys = cls.schema_keys(**context)
         field_of = {key: field for field, key in keys.items()}
         name = key_name or option_name
-        given = {keys[f]: v for f, v in (values or {}).items() if f in keys and v is not None}
+        given = {
+            keys[field]: value
+            for field, value in (values or {}).items()
+            if field in keys and value is not None
+        }
         checked = check_section(SECTION, given, source, lambda key: name(field_of.get(key, key)))
-        settings = cls(**context, **{f: checked[k] for f, k in keys.items()})
+        settings = cls(**context, **{field: checked[key] for field, key in keys.items()})
         settings.check(source, name)
         return settings
 
@@ -76,7 +80,7 @@ class _Settings:
         """Checks involving more than one field (ConfigError)."""
 
     def as_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return {setting.name: getattr(self, setting.name) for setting in fields(self)}
 
 
 def _check_split(settings, source, name) -> None:

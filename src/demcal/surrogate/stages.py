@@ -69,7 +69,7 @@ def train(
     metrics |= {
         "material": str(material.name),
         "threads": threads,
-        "train_only_tables": [str(t) for t in train_only_tables],
+        "train_only_tables": [str(table) for table in train_only_tables],
         **data.summary(),
     }
     extra = {
@@ -77,8 +77,8 @@ def train(
         "upper": list(ranges.upper),
         "parameters": list(PARAMETERS),
         "material": str(material.name),
-        "tables": [str(t) for t in tables],
-        "train_only_tables": [str(t) for t in train_only_tables],
+        "tables": [str(table) for table in tables],
+        "train_only_tables": [str(table) for table in train_only_tables],
         "observable": observable,
     }
     return Trained(model, metrics, extra, label)
@@ -160,7 +160,7 @@ def _load_checked(material, kind: str, path, threads: int, observable: str, key=
             ranges.as_dict(),
             f"the surrogate_ranges of {material.name}: {box.as_dict()} (retrain the model)",
         )
-    trained_on = saved.get("observable", "heap_aor")  # older model files: the heap
+    trained_on = saved.get("observable", "heap_aor")  # a file without the key: the heap
     if trained_on != observable:
         raise ConfigError(path, key, f"a model of {trained_on}", f"a model trained on {observable}")
     return model, ranges
