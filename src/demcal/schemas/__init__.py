@@ -48,15 +48,15 @@ def defaults(name: str) -> dict:
 
 def _bounds(spec: dict) -> str:
     lo, hi = spec.get("minimum"), spec.get("maximum")
-    xlo, xhi = spec.get("exclusiveMinimum"), spec.get("exclusiveMaximum")
-    left = f"[{lo}" if lo is not None else (f"({xlo}" if xlo is not None else None)
-    right = f"{hi}]" if hi is not None else (f"{xhi})" if xhi is not None else None)
+    open_lo, open_hi = spec.get("exclusiveMinimum"), spec.get("exclusiveMaximum")
+    left = f"[{lo}" if lo is not None else (f"({open_lo}" if open_lo is not None else None)
+    right = f"{hi}]" if hi is not None else (f"{open_hi})" if open_hi is not None else None)
     if left and right:
         return f" in {left}, {right}"
     if left:
-        return f" >= {lo}" if lo is not None else f" > {xlo}"
+        return f" >= {lo}" if lo is not None else f" > {open_lo}"
     if right:
-        return f" <= {hi}" if hi is not None else f" < {xhi}"
+        return f" <= {hi}" if hi is not None else f" < {open_hi}"
     return ""
 
 
