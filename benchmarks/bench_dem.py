@@ -5,8 +5,8 @@ then times `--steps` steps per thread count and prints a Markdown table: particl
 second, contacts per particle, neighbour rebuilds. Also measures the first JIT compile (empty
 numba cache) and the start-up of a second process with a warm cache.
 
-    python benchmarks/bench_dem.py --sizes 2000 8000 18000 --threads 1 2
-    python benchmarks/bench_dem.py --sizes 4000 --threads 1 --contact-law linear hertz
+    python -m benchmarks.bench_dem --sizes 2000 8000 18000 --threads 1 2
+    python -m benchmarks.bench_dem --sizes 4000 --threads 1 --contact-law linear hertz
 
 `--contact-law hertz` runs the same settled bed (settled under the linear law) with the Hertz law
 of `demcal.bulk.contact`: Young's modulus matched to the collision time of two d_min particles at

@@ -7,7 +7,7 @@ the model) and tracemalloc peak (NumPy buffers) belong to the grid alone. The gr
 with the cheap prediction (NN: best ensemble member; RF: forest mean); the uncertainty (NN:
 ensemble spread; RF: spread of the trees) is then computed on the kept points only.
 
-    python benchmarks/bench_surrogate.py --rows 100 600 --search-size 12 --threads 1
+    python -m benchmarks.bench_surrogate --rows 100 600 --search-size 12 --threads 1
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ ratio within one invocation: both targets see the same load, interleaved. Both t
 the same numbers (portable numerics), which the script checks: the same particles, steps and
 AoR, so a time ratio is a speed ratio.
 
-    nice -n 5 python benchmarks/bench_target.py [--repeats 6] [--size-factor 8] [--set A] \
+    nice -n 5 python -m benchmarks.bench_target [--repeats 6] [--size-factor 8] [--set A] \
         [--out results/bench_target.jsonl]
 
 Prints one row per heap test (and with --out appends it as a JSON line, with the CPU model and
@@ -31,20 +31,13 @@ import sys
 import time
 from pathlib import Path
 
-from machine import cpu_label, cpu_record
+from studies.machine import cpu_label, cpu_record
+from studies.parameter_sets import PARAMETER_SETS
 
 ROOT = Path(__file__).resolve().parents[1]
-HERE = Path(__file__).resolve()
-#: Parameter sets of benchmarks/bench_heap.py (A: frictional, no adhesion; C: the default run's).
-SETS = {
-    "A": {"restitution": 0.5, "sliding_friction": 0.5, "rolling_friction": 0.1, "bond_number": 0.0},
-    "C": {
-        "restitution": 0.91,
-        "sliding_friction": 0.1,
-        "rolling_friction": 0.87,
-        "bond_number": 0.075,
-    },
-}
+#: The parameter sets offered (A: frictional, no adhesion; C: low sliding, high rolling friction,
+#: adhesive, whose AoR moved with numpy's AVX-512 power).
+SETS = {name: PARAMETER_SETS[name] for name in ("A", "C")}
 TARGETS = ("portable", "host")
 #: Inherited variables that would override the target under test.
 CLEARED = ("DEMCAL_ENGINE_TARGET", "NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES")
@@ -104,9 +97,25 @@ def child(args) -> None:
 def _spawn(args, target: str, *extra: str) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in CLEARED}
     env.update(DEMCAL_ENGINE_TARGET=target, NUMBA_NUM_THREADS="1")
-    command = [sys.executable, str(HERE), "--child", target, "--size-factor", str(args.size_factor)]
-    command += ["--set", args.set, "--seed", str(args.seed), "--material", args.material, *extra]
-    proc = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
+    command = [
+        sys.executable,
+        "-m",
+        "benchmarks.bench_target",
+        "--child",
+        target,
+        "--size-factor",
+        str(args.size_factor),
+    ]
+    command += [
+        "--set",
+        args.set,
+        "--seed",
+        str(args.seed),
+        "--material",
+        str(Path(args.material).resolve()),
+    ]
+    command += extra
+    proc = subprocess.run(command, env=env, cwd=ROOT, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise SystemExit(f"{target}: exit {proc.returncode}\n{proc.stderr[-4000:]}")
     return json.loads(proc.stdout.strip().splitlines()[-1])

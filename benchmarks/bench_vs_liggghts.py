@@ -6,18 +6,20 @@ number of time steps of the fill phase (particles fall into the casing onto the 
 up) with the same contact constants: k and gamma from t_c and e for two d_min particles
 (physics.md), k_t = 2/7 k, gamma_t = 2/7 gamma, dt = t_c / 20, sliding friction mu_s between
 grains and max(1, mu_s) on the rough pedestal, a frictionless casing, and the rolling cap mapped to
-LIGGGHTS' `rolling_friction epsd2` (see docs/benchmarks.md for what differs). Parameter set A of
-docs/heap_test.md (e 0.5, mu_s 0.5, mu_r 0.1, Bo 0): no adhesion, so no cohesion model is needed.
+LIGGGHTS' `rolling_friction epsd2` (see docs/benchmarks.md for what differs). Parameter set A
+(`studies.parameter_sets`: e 0.5, mu_s 0.5, mu_r 0.1, Bo 0): no adhesion, so no cohesion model
+is needed. Both codes' constants come from `demcal.export.constants`; the LIGGGHTS input is the
+export's (`demcal.export.heap_input` around the `demcal export` fragment).
 
 Counted: demcal, the CPU and wall time of `Simulation.run` only (after the kernels are compiled
 or loaded and the first neighbour list is built); LIGGGHTS, its "Loop time" (wall) and the CPU
 time of the process minus that of the same input with `run 0` (set-up, reading the data file).
 Prints particle-timesteps per second of both and the ratio demcal / LIGGGHTS.
 
-    python benchmarks/bench_vs_liggghts.py [--size-factor 10.5] [--steps 20000] [--liggghts-skin M]
-        [--out results/bench_vs_liggghts.jsonl]
+    python -m benchmarks.bench_vs_liggghts [--size-factor 10.5] [--steps 20000] \
+        [--liggghts-skin M] [--out results/bench_vs_liggghts.jsonl]
 
-Every row it prints names the CPU (model, LLVM name, main vector extensions; benchmarks/machine.py)
+Every row it prints names the CPU (model, LLVM name, main vector extensions; studies/machine.py)
 and, with --out, one JSON line per invocation holds both codes' numbers with the CPU model and its
 full list of vector extensions (/proc/cpuinfo flags: avx2, fma, avx512f, ...).
 
@@ -41,20 +43,20 @@ from pathlib import Path
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from machine import cpu_label, cpu_record  # noqa: E402
 
 import demcal.dem  # noqa: E402
 from demcal import fingerprint  # noqa: E402
 from demcal.bulk.insertion import insert_particles  # noqa: E402
-from demcal.dem import Casing, ContactModel, Pedestal, Simulation, Walls  # noqa: E402
+from demcal.dem import Casing, Pedestal, Simulation, Walls  # noqa: E402
+from demcal.export import constants, heap_input, liggghts_data, run_member  # noqa: E402
+from demcal.heap import HeapConfig  # noqa: E402
 from demcal.heap.geometry import HeapGeometry  # noqa: E402
 from demcal.materials import load_material  # noqa: E402
+from studies.machine import cpu_label, cpu_record  # noqa: E402
+from studies.parameter_sets import PARAMETER_SETS  # noqa: E402
 
-GRAVITY = 9.81
 ROOT = Path(__file__).resolve().parents[1]
-SET_A = {"restitution": 0.5, "sliding_friction": 0.5, "rolling_friction": 0.1}
-# LIGGGHTS atom types: 1 grains, 2 pedestal (rough), 3 casing (frictionless).
-TYPES = 3
+SET_A = PARAMETER_SETS["A"]
 
 
 def _parse() -> argparse.Namespace:
@@ -79,26 +81,23 @@ def _parse() -> argparse.Namespace:
 
 
 def heap_setup(args):
-    """Material, packing and the demcal contact model and walls of the heap test (set A)."""
+    """Material, packing, the export's constants of set A under the linear law (`constants`:
+    demcal's `ContactModel` and the LIGGGHTS fragment come from the same numbers), the walls
+    and the time step of the heap test."""
     material = load_material(args.material)
     psd = material.psd
     geometry = HeapGeometry.from_psd(psd, args.size_factor)
     packing = insert_particles(psd, geometry, 0.3, args.seed)
+    c = constants(run_member(material, SET_A, HeapConfig(size_factor=args.size_factor)))
+    if c.law != "linear":
+        raise SystemExit(f"{args.material}: the material's contact law is {c.law}, not linear")
     mu_s, mu_r = SET_A["sliding_friction"], SET_A["rolling_friction"]
-    model = ContactModel.from_collision(
-        collision_time=material.collision_time,
-        restitution=SET_A["restitution"],
-        reference_mass=material.particle_mass(psd.d_min),
-        sliding_friction=mu_s,
-        rolling_friction=mu_r,
-        adhesion_force=0.0,
-    )
     walls = Walls(
         pedestal=Pedestal(geometry.radius, max(1.0, mu_s), max(1.0, mu_r)),
         casing=Casing(geometry.radius),
     )
     dt = material.collision_time * args.dt_fraction
-    return material, geometry, packing, model, walls, dt
+    return material, geometry, packing, c, walls, dt
 
 
 def run_demcal(args, material, packing, model, walls, dt) -> dict:
@@ -137,85 +136,25 @@ def run_demcal(args, material, packing, model, walls, dt) -> dict:
     }
 
 
-def liggghts_input(args, geometry, packing, model, dt, skin: float, steps: int) -> str:
-    """LIGGGHTS input (units si) for the same fill: grains type 1, pedestal top face (z = 0
-    plane, type 2) and casing (z cylinder of radius R, type 3)."""
-    k, gamma = model.stiffness, model.damping
-    mu_s, mu_r = SET_A["sliding_friction"], SET_A["rolling_friction"]
-
-    def matrix(grain_grain, grain_pedestal, grain_casing, walls_walls=0.0):
-        # peratomtypepair: row-major TYPES x TYPES, symmetric
-        m = np.full((TYPES, TYPES), walls_walls)
-        m[0, 0] = grain_grain
-        m[0, 1] = m[1, 0] = grain_pedestal
-        m[0, 2] = m[2, 0] = grain_casing
-        return " ".join(f"{v:.17g}" for v in m.ravel())
-
-    model_args = "model hooke/stiffness tangential history rolling_friction epsd2"
-    settings = "absolute_damping on"  # gamma in kg/s, not per unit effective mass
-    # epsd2: torque cap mu r_eff |F_n| with r_eff = r_i r_j / (r_i + r_j) (walls: r_i); demcal
-    # caps the rolling couple at mu_r l |F_n| with l = 2 r_eff (walls: l = r_i).
-    return f"""# demcal bench_vs_liggghts: heap fill, f = {args.size_factor}, seed {args.seed}
-atom_style granular
-atom_modify map array
-boundary f f f
-newton off
-communicate single vel yes
-units si
-processors 1 1 1
-read_data data.heap
-neighbor {skin:.17g} bin
-neigh_modify delay 0
-fix m1 all property/global kn peratomtypepair {TYPES} {matrix(k, k, k, k)}
-fix m2 all property/global kt peratomtypepair {TYPES} {matrix(2 / 7 * k, 2 / 7 * k, 2 / 7 * k, k)}
-fix m3 all property/global gamman_abs peratomtypepair {TYPES} {matrix(gamma, gamma, gamma, gamma)}
-fix m4 all property/global gammat_abs peratomtypepair {TYPES} \
-{matrix(2 / 7 * gamma, 2 / 7 * gamma, 2 / 7 * gamma, gamma)}
-fix m5 all property/global coefficientFriction peratomtypepair {TYPES} \
-{matrix(mu_s, max(1.0, mu_s), 0.0)}
-fix m6 all property/global coefficientRollingFriction peratomtypepair {TYPES} \
-{matrix(2 * mu_r, max(1.0, mu_r), 0.0)}
-pair_style gran {model_args} {settings}
-pair_coeff * *
-timestep {dt:.17g}
-fix gravi all gravity {GRAVITY} vector 0.0 0.0 -1.0
-fix pedestal all wall/gran {model_args} primitive type 2 zplane 0.0 {settings}
-fix casing all wall/gran {model_args} primitive type 3 zcylinder {geometry.radius:.17g} 0.0 0.0 \
-{settings}
-fix integr all nve/sphere
-compute cm all com
-thermo_style custom step atoms ke c_cm[3]
-thermo 1000
-run {steps}
-"""
+def liggghts_input(args, geometry, c, dt, skin: float, steps: int) -> str:
+    """The export's heap input (`demcal.export.heap_input`, units si) for the same fill: grains
+    type 1, the pedestal's top face (the plane z = 0, type 2), the casing (type 3)."""
+    return heap_input(
+        c, data_file="data.heap", dt=dt, skin=skin, radius=geometry.radius, thermo=1000,
+        thermo_columns="step atoms ke c_cm[3]", extra=("compute cm all com",), run=steps,
+        title=f"demcal bench_vs_liggghts: heap fill, f = {args.size_factor}, seed {args.seed}",
+    )  # fmt: skip
 
 
-def liggghts_data(
-    geometry, packing, density: float, types: int = TYPES, half_width=None, zlo=None
-) -> str:
-    """LIGGGHTS data file of the packing (grains of type 1); the box is +-half_width (default
-    1.05 R) across and from zlo (default -0.1 R) to 1.1 x the top of the packing (also used by
-    bench_liggghts_heap.py)."""
-    r = geometry.radius
-    half = 1.05 * r if half_width is None else half_width
-    zlo = -0.1 * r if zlo is None else zlo
-    top = max(packing.height, float(packing.positions[:, 2].max() + packing.radii.max())) * 1.1
-    lines = [
-        "demcal heap packing",
-        "",
-        f"{len(packing.radii)} atoms",
-        f"{types} atom types",
-        "",
-        f"{-half:.17g} {half:.17g} xlo xhi",
-        f"{-half:.17g} {half:.17g} ylo yhi",
-        f"{zlo:.17g} {top:.17g} zlo zhi",
-        "",
-        "Atoms",
-        "",
-    ]
-    for i, ((x, y, z), radius) in enumerate(zip(packing.positions, packing.radii, strict=True)):
-        lines.append(f"{i + 1} 1 {2 * radius:.17g} {density:.17g} {x:.17g} {y:.17g} {z:.17g}")
-    return "\n".join(lines) + "\n"
+def packing_data(geometry, packing, density: float) -> str:
+    """The LIGGGHTS data file of the packing: the box 1.05 R across, from z = -0.1 R to 1.1 x
+    the top of the packing."""
+    half, top = (
+        1.05 * geometry.radius,
+        1.1 * max(packing.height, float(packing.positions[:, 2].max() + packing.radii.max())),
+    )
+    box = ((-half, half), (-half, half), (-0.1 * geometry.radius, top))
+    return liggghts_data(packing.positions, packing.radii, density, box)
 
 
 def _run_liggghts(exe: str, folder: Path, name: str) -> tuple[float, str]:
@@ -236,20 +175,16 @@ def _run_liggghts(exe: str, folder: Path, name: str) -> tuple[float, str]:
     return cpu, log
 
 
-def run_liggghts(args, material, geometry, packing, model, dt, skin: float) -> dict:
+def run_liggghts(args, material, geometry, packing, c, dt, skin: float) -> dict:
     exe = shutil.which(args.liggghts)
     if exe is None:
         raise SystemExit(f"{args.liggghts} not found: apt-get install liggghts")
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.keep or Path(tmp)
         folder.mkdir(parents=True, exist_ok=True)
-        (folder / "data.heap").write_text(liggghts_data(geometry, packing, material.density))
-        (folder / "in.setup").write_text(
-            liggghts_input(args, geometry, packing, model, dt, skin, 0)
-        )
-        (folder / "in.heap").write_text(
-            liggghts_input(args, geometry, packing, model, dt, skin, args.steps)
-        )
+        (folder / "data.heap").write_text(packing_data(geometry, packing, material.density))
+        (folder / "in.setup").write_text(liggghts_input(args, geometry, c, dt, skin, 0))
+        (folder / "in.heap").write_text(liggghts_input(args, geometry, c, dt, skin, args.steps))
         setup_cpu, _ = _run_liggghts(exe, folder, "in.setup")
         load = os.getloadavg()[0]
         cpu, log = _run_liggghts(exe, folder, "in.heap")
@@ -285,7 +220,8 @@ def run_liggghts(args, material, geometry, packing, model, dt, skin: float) -> d
 
 def main() -> None:
     args = _parse()
-    material, geometry, packing, model, walls, dt = heap_setup(args)
+    material, geometry, packing, c, walls, dt = heap_setup(args)
+    model = c.linear
     n = len(packing.radii)
     cpu = cpu_label()
     print(
@@ -325,7 +261,7 @@ def main() -> None:
     skin = (
         args.liggghts_skin if args.liggghts_skin is not None else 0.9 * float(packing.radii.min())
     )
-    lg = run_liggghts(args, material, geometry, packing, model, dt, skin)
+    lg = run_liggghts(args, material, geometry, packing, c, dt, skin)
     parts = ", ".join(f"{k} {v:.2f} s" for k, v in lg["breakdown"].items())
     print(
         f"LIGGGHTS: {lg['pts_wall'] / 1e6:6.2f} M particle-timesteps/s wall, "

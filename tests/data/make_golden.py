@@ -24,7 +24,7 @@ HERE = Path(__file__).resolve().parent
 MATERIAL = HERE.parents[1] / "config" / "materials" / "limestone.yaml"
 GOLDEN = {"heap": HERE / "golden_heap.json", "drum": HERE / "golden_drum.json"}
 
-#: Set C of benchmarks/bench_heap.py (low sliding, high rolling friction, adhesive): the set
+#: Set C of studies/parameter_sets.py (low sliding, high rolling friction, adhesive): the set
 #: whose AoR moved with numpy's AVX-512 power (docs/benchmarks.md, "Portable numerics").
 PARAMETERS = {
     "restitution": 0.91,

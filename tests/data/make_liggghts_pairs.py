@@ -1,6 +1,6 @@
 """LIGGGHTS reference collisions of the `hertz` law: tests/data/liggghts_hertz_pairs.json.
 
-    python tests/data/make_liggghts_pairs.py [--out tests/data/liggghts_hertz_pairs.json]
+    python -m tests.data.make_liggghts_pairs [--out tests/data/liggghts_hertz_pairs.json]
 
 Head-on collisions of two equal spheres (`pair`) and of one sphere with a `fix wall/gran` plane
 (`wall`), at impact speeds 0.01, 0.1, 1 and 10 m/s and input restitutions 0.3, 0.5, 0.7, 0.9,
@@ -18,23 +18,19 @@ import argparse
 import json
 import math
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "export"))
-
-from hertz_ode import hertz_collision  # noqa: E402
-
-from demcal.export.collision import (  # noqa: E402
+from demcal.export.collision import (
     APPROACH_STEPS,
     WALL_GEOMETRY,
     WALL_ID,
     WALL_TYPE,
     run_collision,
 )
+from tests.export.hertz_ode import hertz_collision
 
+HERE = Path(__file__).resolve().parent
 OUT = HERE / "liggghts_hertz_pairs.json"
 SPEEDS = (0.01, 0.1, 1.0, 10.0)
 RESTITUTIONS = (0.3, 0.5, 0.7, 0.9)

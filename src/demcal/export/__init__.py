@@ -12,9 +12,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from demcal.errors import ConfigError
-from demcal.export.calibrated import Contact, Member, read_member
+from demcal.export.calibrated import Contact, Member, read_member, run_member
 from demcal.export.constants import Constants, constants
-from demcal.export.liggghts import liggghts_fragment, wall_fix
+from demcal.export.liggghts import (
+    heap_input,
+    liggghts_data,
+    liggghts_fragment,
+    mesh_wall_fix,
+    wall_fix,
+)
 from demcal.export.mercurydpm import mercurydpm_source
 
 FORMATS = ("mercurydpm", "liggghts")
@@ -28,9 +34,13 @@ __all__ = [
     "Member",
     "constants",
     "export_texts",
+    "heap_input",
+    "liggghts_data",
     "liggghts_fragment",
     "mercurydpm_source",
+    "mesh_wall_fix",
     "read_member",
+    "run_member",
     "wall_fix",
 ]
 

@@ -200,3 +200,19 @@ def read_member(
         parameters=_parameters(path, f"{key}.parameters", chosen.get("parameters")),
         contact=contact,
     )
+
+
+def run_member(material, parameters: dict, config, member_id: str = "run") -> Member:
+    """The `Member` of `parameters` as a bulk test of `material` under the test config `config`
+    runs them (its contact law, adhesion mass and the constants of `bulk.contact`): what a
+    calibration on those runs would export."""
+    from demcal.bulk.contact import contact_record
+
+    contact = Contact(**contact_record(material, config), source=str(material.path))
+    return Member(
+        path=str(material.path),
+        material=material.name,
+        id=member_id,
+        parameters={name: float(parameters[name]) for name in PARAMETERS},
+        contact=contact,
+    )

@@ -5,12 +5,15 @@ friction from `fix wall/gran ... primitive type 2|3`), so every property is a 3 
 `hertz` is exact (demcal's hertz law is LIGGGHTS' `hertz tangential history cohesion sjkr
 rolling_friction epsd2`). `linear` maps onto `hooke/stiffness` with absolute damping: the normal
 force is exact, the rest is not (see `LINEAR_NOT_EXACT` and docs/export.md).
+`heap_input` and `liggghts_data` write a whole heap test around the fragment (its data file
+and input), the one LIGGGHTS input the benchmarks and studies run.
 """
 
 from __future__ import annotations
 
 import math
 
+from demcal.bulk.contact import GRAVITY
 from demcal.export.constants import Constants
 from demcal.heap.config import HeapConfig
 
@@ -199,3 +202,80 @@ def wall_fix(law: str, fix_id: str, atom_type: int, geometry: str) -> str:
 def liggghts_fragment(c: Constants) -> str:
     body = _hertz_lines(c) if c.law == "hertz" else _linear_lines(c)
     return "\n".join(_header(c) + body) + "\n"
+
+
+def mesh_wall_fix(law: str, fix_id: str, mesh_ids: list[str]) -> str:
+    """The `fix wall/gran` mesh wall of `law` on the `fix mesh/surface` meshes `mesh_ids` (the
+    meshes carry the atom type)."""
+    model, settings = (HERTZ_WALL, "") if law == "hertz" else (LINEAR_WALL, LINEAR_SETTINGS)
+    meshes = f"mesh n_meshes {len(mesh_ids)} meshes {' '.join(mesh_ids)}"
+    return f"fix {fix_id} all wall/gran {model} {meshes} {settings}".rstrip()
+
+
+def liggghts_data(positions, radii, density: float, box, types: int = TYPES) -> str:
+    """A LIGGGHTS data file (atom_style granular) of grains of type 1, one line per grain (id,
+    type, diameter, density, x, y, z); `box` is ((xlo, xhi), (ylo, yhi), (zlo, zhi)) in m."""
+    (xlo, xhi), (ylo, yhi), (zlo, zhi) = box
+    lines = [
+        "demcal heap packing",
+        "",
+        f"{len(radii)} atoms",
+        f"{types} atom types",
+        "",
+        f"{xlo:.17g} {xhi:.17g} xlo xhi",
+        f"{ylo:.17g} {yhi:.17g} ylo yhi",
+        f"{zlo:.17g} {zhi:.17g} zlo zhi",
+        "",
+        "Atoms",
+        "",
+    ]
+    for i, ((x, y, z), radius) in enumerate(zip(positions, radii, strict=True)):
+        lines.append(f"{i + 1} 1 {2 * radius:.17g} {density:.17g} {x:.17g} {y:.17g} {z:.17g}")
+    return "\n".join(lines) + "\n"
+
+
+def heap_input(
+    c: Constants, *, data_file: str, dt: float, skin: float, radius: float,
+    pedestal_stl: str | None = None, thermo: int = 1000, thermo_columns: str = "step atoms ke",
+    extra: tuple[str, ...] = (), run: int = 0, title: str = "",
+) -> str:  # fmt: skip
+    """A LIGGGHTS input of demcal's heap test around `liggghts_fragment(c)`: the grains of
+    `data_file` (type 1), gravity along -z, the rough pedestal of radius `radius` with its top
+    face at z = 0 (type 2: the solid cylinder of the STL mesh `pedestal_stl`, or without one the
+    infinite plane z = 0), the frictionless casing cylinder of that radius (type 3, fix id
+    `casing`: `unfix casing` releases the heap), velocity Verlet, the region `below` (z <= 0)
+    for deleting fallen grains, grains that leave the box dropped; `extra` lines before the
+    thermo output, then `run` steps."""
+    law = c.law
+    lines = [
+        f"# {title}" if title else "# demcal heap test",
+        "atom_style granular",
+        "atom_modify map array",
+        "boundary f f f",
+        "newton off",
+        "communicate single vel yes",
+        "units si",
+        "processors 1 1 1",
+        f"read_data {data_file}",
+        f"neighbor {skin!r} bin",
+        "neigh_modify delay 0",
+        liggghts_fragment(c).rstrip("\n"),
+        f"timestep {dt!r}",
+        f"fix gravi all gravity {GRAVITY!r} vector 0.0 0.0 -1.0",
+    ]
+    if pedestal_stl is None:
+        lines.append(wall_fix(law, "pedestal", 2, "zplane 0.0"))
+    else:
+        lines.append(f"fix pedmesh all mesh/surface file {pedestal_stl} type 2")
+        lines.append(mesh_wall_fix(law, "pedestal", ["pedmesh"]))
+    lines += [
+        wall_fix(law, "casing", 3, f"zcylinder {radius!r} 0.0 0.0"),
+        "fix integr all nve/sphere",
+        "region below block INF INF INF INF INF 0.0 units box",
+        *extra,
+        f"thermo_style custom {thermo_columns}",
+        "thermo_modify lost ignore norm no",
+        f"thermo {thermo}",
+        f"run {run}",
+    ]
+    return "\n".join(lines) + "\n"

@@ -1,14 +1,14 @@
-"""The `analyse` step of bench_coverage.py: one posterior per twin, and the coverage table.
+"""The `analyse` step of `studies.coverage`: one posterior per twin, and the coverage table.
 
 Per twin and observable (`--observables`: heap_aor, and drum_aor for heap + drum twins): the
 measured value is the mean of its seeds (all must be ok; the heap's at the reference scale, the
 drum's at its one scale), the posterior is `demcal.posterior.store.material_posterior` on the
 store with those values, uncertainty 0 (the twin's measurement has no error but its seed
-noise) and n_meas = the number of seeds. GrainLearning's mixture "as it is today": the filter's
-update (`demcal.calibrate.grainlearning.run_iteration`, default settings, the material's
-observation weights) on every cheap-scale run of the store against the targets the workflow
-derives from the measured values (the heap's by `demcal.scale.prior_calibration_target`, the
-drum's as measured), and its mixture's draws.
+noise) and n_meas = the number of seeds. GrainLearning's mixture as the workflow builds it:
+the filter's update (`demcal.calibrate.grainlearning.run_iteration`, default settings, the
+material's observation weights) on every cheap-scale run of the store against the targets the
+workflow derives from the measured values (the heap's by `demcal.scale.prior_calibration_target`,
+the drum's as measured), and its mixture's draws.
 
 A twin's runs must have been made with the settings of the store's runs of the same test
 (every setting that decides the numbers): `check_settings` stops otherwise.

@@ -8,7 +8,7 @@ DEM (replicate means of every `surrogate/validation/*.csv`, none of them in the 
 set): MAE, the fraction within 1 deg, and the RMS of the z-scores (error / sqrt(s^2 + noise^2 /
 R)), which is 1 for a calibrated uncertainty. No DEM runs: a minute per variant.
 
-    python benchmarks/bench_nn_variants.py --run results/limestone \
+    python -m studies.nn_variants --run results/limestone \
         --variant '{"inputs": "linear", "uncertainty": "ensemble"}' --variant '{}'
 """
 

@@ -1,6 +1,7 @@
-"""The design stage's prediction checked against reality with twins (issue 23, docs/design.md).
+"""The design stage's prediction checked against reality with twins (docs/design.md, "Checked
+against reality").
 
-For each twin truth (benchmarks/bench_coverage.py: a parameter set "measured" by 3 heap runs at
+For each twin truth (`studies.coverage`: a parameter set "measured" by 3 heap runs at
 the reference scale and 3 drum runs at the drum's scale), on one store: a heap + drum run's
 (`snakemake --cores 2 --configfile config/heap_and_drum.yaml`, whose training design also ran
 the drum), or a heap-only run with the design stage (`--config design='{enabled: true}'`;
@@ -16,9 +17,9 @@ realised posterior use the same drum runs):
 
 Both use measurement uncertainty 0 and 3 seeds (the twins' measurements are seed means).
 
-    python benchmarks/bench_design_twins.py --store results/limestone_drum \\
+    python -m studies.design_twins --store results/limestone_drum \\
         --twins results/twins --truths 10 --json docs/data/design_twins.json
-    python benchmarks/bench_design_twins.py --store results/limestone \\
+    python -m studies.design_twins --store results/limestone \\
         --drum-runs results/limestone/design/drum_fr0.06/runs --twins results/twins --truths 20
 """
 
@@ -65,7 +66,13 @@ def _parse() -> argparse.Namespace:
     p.add_argument("--design-truths", type=int, default=schemas.defaults("design")["truths"])
     p.add_argument("--calibration-scale", type=float, default=8.0)
     p.add_argument("--reference-scale", type=float, default=15.0)
-    p.add_argument("--json", type=Path)
+    p.add_argument(
+        "--out",
+        "--json",
+        dest="json",
+        type=Path,
+        help="write the per-twin results and the summary here (docs/data/design_twins*.json)",
+    )
     return p.parse_args()
 
 
@@ -93,7 +100,7 @@ def _join_drum(tables: list[Path], drum, folder: Path) -> list[Path]:
 
 def _twin_values(twins: Path, n: int) -> list[tuple[int, dict]]:
     """(truth, {observable: seed mean}) of the first n truths measured, all seeds ok, in both."""
-    from coverage_analysis import _measurements  # benchmarks/coverage_analysis.py
+    from studies.coverage_analysis import _measurements
 
     tables = {name: _measurements(twins, name) for name in OBSERVABLES}
     out = []
@@ -106,7 +113,7 @@ def _twin_values(twins: Path, n: int) -> list[tuple[int, dict]]:
 
 def main() -> int:
     args = _parse()
-    from coverage_analysis import store_tables
+    from studies.coverage_analysis import store_tables
 
     material = load_material(args.material)
     lo, hi = material.surrogate_ranges.lower_array, material.surrogate_ranges.upper_array
@@ -236,5 +243,4 @@ def _markdown(summary: dict) -> None:
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, str(Path(__file__).parent))
     sys.exit(main())

@@ -1,7 +1,7 @@
-"""The CPU a benchmark ran on: model and vector extensions (from /proc/cpuinfo), for every row a
-benchmark writes (issue 20: numbers are quoted with the CPU that produced them).
+"""The CPU a benchmark or study ran on: model and vector extensions (from /proc/cpuinfo), for
+every row it writes, because speeds (and round-off) are only comparable on the same CPU.
 
-    >>> from machine import cpu_record, cpu_label  # doctest: +SKIP
+    >>> from studies.machine import cpu_record, cpu_label  # doctest: +SKIP
     >>> cpu_label()  # doctest: +SKIP
     'AMD EPYC (znver4; avx2 fma avx512f avx512dq avx512bw avx512vl ...)'
 """

@@ -1,4 +1,4 @@
-"""Coverage of the reference-scale posterior, measured with twins (issue 19, docs/posterior.md).
+"""Coverage of the reference-scale posterior, measured with twins (docs/posterior.md, "Coverage").
 
 A twin is a parameter set drawn from the prior box whose "measurement" is made by the DEM
 itself: the heap test at the reference scale with 3 packing seeds, their mean (and, for a heap +
@@ -6,24 +6,26 @@ drum twin, the drum test at its one scale with 3 packing seeds, their mean). The
 then computed from a finished workflow's run store (its cheap-scale tables and reference
 reruns; the training design does not depend on the truth, so one store serves every twin), and
 each parameter's truth is checked against the posterior's central 50 % and 90 % intervals.
-For comparison the same is done for GrainLearning's mixture as the workflow builds it today: the
+For comparison the same is done for GrainLearning's mixture as the workflow builds it: the
 filter's likelihood and mixture (`demcal.calibrate`) applied to the store's runs, one update.
+A posterior whose 90 % intervals hold the truth about 90 % of the time is calibrated; that is
+what the docs quote.
 
 Two steps, the first one costly (3 reference-scale heap runs per truth, through the run cache,
 so an interrupted measurement resumes):
 
-    python benchmarks/bench_coverage.py measure --truths 20 --jobs 2 --out results/twins
-    python benchmarks/bench_coverage.py analyse --store results/limestone --twins results/twins \\
+    python -m studies.coverage measure --truths 20 --jobs 2 --out results/twins
+    python -m studies.coverage analyse --store results/limestone --twins results/twins \\
         --json docs/data/coverage_heap.json
 
 Heap + drum twins add the drum measurement of the same truths (the first `--truths` of the
 twins' truths.csv) with the drum settings of the heap + drum store (config/heap_and_drum.yaml),
 and analyse against that store:
 
-    python benchmarks/bench_coverage.py measure --test drum --truths 20 --out results/twins \\
+    python -m studies.coverage measure --test drum --truths 20 --out results/twins \\
         --material config/materials/limestone_drum.yaml \\
         --test-options "--steady-tolerance 2.0 --measure-windows 5 --max-sim-time 10"
-    python benchmarks/bench_coverage.py analyse --store results/limestone_drum \\
+    python -m studies.coverage analyse --store results/limestone_drum \\
         --material config/materials/limestone_drum.yaml --observables heap_aor drum_aor \\
         --twins results/twins --json docs/data/coverage_heap_drum.json
 
@@ -90,7 +92,13 @@ def _parse() -> argparse.Namespace:
     a.add_argument("--points", type=int, default=2**16)
     a.add_argument("--seeds", type=int, default=3, help="measurement runs a twin needs")
     a.add_argument("--observables", nargs="+", default=["heap_aor"], help="heap_aor, and drum_aor")
-    a.add_argument("--json", type=Path, help="write the per-twin results and the table here")
+    a.add_argument(
+        "--out",
+        "--json",
+        dest="json",
+        type=Path,
+        help="write the per-twin results and the table here (docs/data/coverage_*.json)",
+    )
     return p.parse_args()
 
 
@@ -174,12 +182,11 @@ def main() -> int:
     if args.step == "measure":
         measure(args)
     else:
-        from coverage_analysis import analyse  # benchmarks/coverage_analysis.py
+        from studies.coverage_analysis import analyse
 
         analyse(args)
     return 0
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, str(Path(__file__).parent))
     sys.exit(main())

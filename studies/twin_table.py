@@ -1,7 +1,7 @@
 """Twin-experiment table (docs/drum_test.md): posterior intervals and validated combinations of
 finished calibrations against the known truth.
 
-    python scripts/twin_table.py E MU_S MU_R BO RESULTS_DIR [RESULTS_DIR ...]
+    python -m studies.twin_table E MU_S MU_R BO RESULTS_DIR [RESULTS_DIR ...]
 
 (E MU_S MU_R BO: the truth)
 
@@ -13,8 +13,8 @@ and every replicate-validated candidate with its distance to the truth in the un
 attempt's prior ranges.
 """
 
+import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,9 +23,14 @@ import yaml
 PARAMETERS = ("restitution", "sliding_friction", "rolling_friction", "bond_number")
 
 
-def main(argv: list[str]) -> None:
-    truth = np.array([float(v) for v in argv[:4]])
-    for folder in map(Path, argv[4:]):
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    for name in ("e", "mu_s", "mu_r", "bo"):
+        parser.add_argument(name, type=float, help=f"the truth's {name}")
+    parser.add_argument("results", nargs="+", type=Path, help="results/<material> folders")
+    args = parser.parse_args(argv)
+    truth = np.array([args.e, args.mu_s, args.mu_r, args.bo])
+    for folder in args.results:
         calibrated = yaml.safe_load((folder / "calibrated.yaml").read_text())
         posterior = calibrated["filter_ensemble"]["studies"][0]
         ranges = posterior["prior_ranges"]
@@ -65,4 +70,4 @@ def main(argv: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()

@@ -1,31 +1,35 @@
-"""The heap test under the Hertz-Mindlin law in LIGGGHTS 3.8, matched to demcal's heap (issue 22).
+"""The peer check of demcal's heap test: the same heap run in LIGGGHTS 3.8 (docs/benchmarks.md,
+"Matched heap test in LIGGGHTS"; what is matched and how: studies/liggghts/README.md).
 
-One run: demcal's packing for (material, size factor f, seed) (`bulk.insertion`, the same
-diameters and positions as `demcal heap` for that seed), written as a LIGGGHTS data file; the
-set-up `benchmarks/liggghts/heap_hertz.in` (pair style `gran model hertz tangential history
-rolling_friction epsd2 cohesion sjkr`, the constants of `bulk.contact.hertz_model`); then the
-phases of docs/heap_test.md driven from Python through LIGGGHTS' library interface
-(libliggghts.so.3, ctypes): `run` chunks of `check_interval` steps, after each one the rest
-test E_kin < rest_ratio * E_ela (E_ela the Hertz normal elastic energy of every overlap,
-8/15 Y* sqrt(R*) delta^(5/2), from LIGGGHTS' positions and radii) and at least sqrt(2 H / g)
-into the phase; fill -> `unfix casing` -> settle (particles below z = 0 deleted before each
-check) -> measure window (AoR at every check at rest, the last one is `aor`). The AoRs are
-demcal's functions (`heap.measure.aor_center_of_mass`, `aor_profile`) on LIGGGHTS' final state.
+demcal's `hertz` law is LIGGGHTS' Hertz-Mindlin model, so the heap test run in both codes on
+the same packings must give the same AoR within the seed noise; `--law linear` checks the
+harness (walls, deletion, rest test, measure) with the linear law, whose LIGGGHTS mapping is
+not exact. One run: demcal's packing for (material, size factor f, seed) (`bulk.insertion`,
+the same diameters and positions as `demcal heap` for that seed), written as a LIGGGHTS data
+file; the input of the export (`demcal.export.heap_input`: the `demcal export` fragment of the
+parameters under the law, the pedestal as an STL mesh, the casing); then the phases of
+docs/heap_test.md driven from Python through LIGGGHTS' library interface (libliggghts.so.3,
+ctypes): `run` chunks of `check_interval` steps, after each one the rest test E_kin < rest_ratio
+* E_ela (E_ela the Hertz normal elastic energy of every overlap, 8/15 Y* sqrt(R*) delta^(5/2),
+from LIGGGHTS' positions and radii) and at least sqrt(2 H / g) into the phase; fill -> `unfix
+casing` -> settle (particles below z = 0 deleted before each check) -> measure window (AoR at
+every check at rest, the last one is `aor`). The AoRs are demcal's functions
+(`heap.measure.aor_center_of_mass`, `aor_profile`) on LIGGGHTS' final state.
 
-    python benchmarks/bench_liggghts_heap.py [--size-factor 8] [--seeds 1 2 3] [--law hertz|linear]
+    python -m studies.liggghts_heap [--size-factor 8] [--seeds 1 2 3] [--law hertz|linear]
         [--restitution 0.5] [--sliding-friction 0.3 0.6] [--rolling-friction 0.05 0.2 0.5]
-        [--bond-number 0] [--out docs/data/liggghts_heap_hertz.jsonl] [--keep DIR]
-        [--code liggghts|demcal]
-    python benchmarks/bench_liggghts_heap.py --summary docs/data/liggghts_heap_hertz.jsonl
+        [--bond-number 0] [--code liggghts|demcal] [--out FILE] [--keep DIR]
+    python -m studies.liggghts_heap --summary docs/data/liggghts_heap_hertz.jsonl \
+        docs/data/demcal_heap_hertz.jsonl
 
 The grid is every combination of the listed values x every seed, run one after the other, each
 LIGGGHTS run in a child process (a LIGGGHTS error exits its process; the grid goes on). One JSON
-line per run on stdout and, with --out, appended to the file.
+line per run on stdout, appended to --out (default: the docs/data file of the code and law,
+`liggghts_heap_hertz.jsonl`, `demcal_heap_hertz.jsonl` or, for --law linear,
+`liggghts_heap_linear_check.jsonl`). `--code demcal` runs `demcal.heap.run_heap_test` on the
+same points with the same `HeapConfig` and `contact_law` = `--law`.
 
-`--code demcal` runs `demcal.heap.run_heap_test` on the same points with the same `HeapConfig`
-and `contact_law` = `--law`.
-
-Needs Debian's `liggghts` + `libliggghts3` (3.8.0). A benchmark, not a test.
+Needs Debian's `liggghts` + `libliggghts3` (3.8.0).
 """
 
 from __future__ import annotations
@@ -47,28 +51,30 @@ from pathlib import Path
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from bench_vs_liggghts import liggghts_data  # noqa: E402
-from machine import cpu_label, cpu_record  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
-from demcal.bulk.contact import GRAVITY, collision_time, contact_model  # noqa: E402
+from demcal.bulk.contact import GRAVITY, collision_time  # noqa: E402
 from demcal.bulk.insertion import insert_particles  # noqa: E402
+from demcal.export import constants, heap_input, liggghts_data, run_member  # noqa: E402
 from demcal.heap.config import HeapConfig  # noqa: E402
 from demcal.heap.geometry import HeapGeometry  # noqa: E402
 from demcal.heap.measure import aor_center_of_mass, aor_profile  # noqa: E402
 from demcal.materials import load_material  # noqa: E402
+from studies.machine import cpu_label, cpu_record  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-TEMPLATES = {
-    "hertz": Path(__file__).resolve().parent / "liggghts" / "heap_hertz.in",
-    "linear": Path(__file__).resolve().parent / "liggghts" / "heap_linear.in",
+#: --out by (code, law): the docs/data file each regenerates
+DATA = {
+    ("liggghts", "hertz"): ROOT / "docs/data/liggghts_heap_hertz.jsonl",
+    ("demcal", "hertz"): ROOT / "docs/data/demcal_heap_hertz.jsonl",
+    ("liggghts", "linear"): ROOT / "docs/data/liggghts_heap_linear_check.jsonl",
+    ("demcal", "linear"): ROOT / "docs/data/liggghts_heap_linear_check.jsonl",
 }
 LIBRARY = "libliggghts.so.3"
 #: Pedestal mesh: polygon of this many sides (inscribed in R: 0.05 % of R short between
 #: vertices), side wall down to z = -SIDE_DEPTH * R.
 SEGMENTS = 96
 SIDE_DEPTH = 1.0
-TYPES = 3  # 1 grains, 2 pedestal, 3 casing
 
 
 # -- constants of one run --------------------------------------------------------------------
@@ -86,10 +92,11 @@ class Setup:
     impact_speed: float
     law: str = "hertz"
     linear: object = None  # the linear law's ContactModel (law "linear")
+    constants: object = None  # the export's Constants of the run (demcal.export.constants)
 
 
 def heap_config(args) -> HeapConfig:
-    """The heap settings of both codes' runs (the linear law's; `build` switches to hertz)."""
+    """The heap settings of both codes' runs (the contact law set by the caller)."""
     return HeapConfig(
         size_factor=args.size_factor,
         dt_fraction=args.dt_fraction,
@@ -101,37 +108,31 @@ def heap_config(args) -> HeapConfig:
 def build(args, params: dict, seed: int) -> Setup:
     material = load_material(args.material)
     psd = material.psd
-    config = heap_config(args)
+    law = getattr(args, "law", "hertz")
+    config = dataclasses.replace(heap_config(args), contact_law=law)
     geometry = HeapGeometry.from_psd(psd, config.size_factor)
     packing = insert_particles(psd, geometry, config.solid_fraction, int(seed))
-    if getattr(args, "law", "hertz") == "linear":
-        # The check of the harness: demcal's linear law (contact_model: k, gamma from t_c and e
-        # for two d_min particles), dt = dt_fraction t_c, as `demcal heap` runs today; Bo = 0.
+    # The export's constants of the parameters as the heap runs them (bulk.contact: for linear
+    # k, gamma from t_c and e for two d_min particles; for hertz the material's Young's modulus
+    # or the matched one, its Poisson ratio, the sjkr cohesion of Bo g m_a) and demcal's time
+    # step (dt_fraction of the law's collision time), so both codes run the same input.
+    c = constants(run_member(material, params, config))
+    if c.law != law:
+        raise SystemExit(f"{args.material} sets contact_law {c.law}: --law {law} cannot run")
+    dt = config.dt_fraction * collision_time(material, config)
+    if law == "linear":
         if params["bond_number"]:
-            raise SystemExit("--law linear: Bo = 0 only (no adhesion model in this input)")
-        model = contact_model(material, params, config)
-        dt = config.dt_fraction * collision_time(material, config)
+            raise SystemExit("--law linear: Bo = 0 only (LIGGGHTS has no linear adhesion model)")
         return Setup(
-            material, geometry, packing, config, params, 0.0, 0.0, 0.0, dt, 0.0, "linear", model
-        )
-    # The bulk layer's own hertz constants and time step (bulk.contact: the material's Young's
-    # modulus or the matched one, its Poisson ratio, dt_fraction of the Hertz contact time of
-    # two d_min particles at its impact velocity), so both codes run the same input.
-    hertz = dataclasses.replace(config, contact_law="hertz")
-    law = contact_model(material, params, hertz)
+            material, geometry, packing, config, params, 0.0, 0.0, 0.0, dt, 0.0, "linear",
+            c.linear, c,
+        )  # fmt: skip
+    contact = c.member.contact
     return Setup(
-        material, geometry, packing, config, params, material.youngs_modulus,
-        material.poisson_ratio, law.cohesion_energy_density,
-        config.dt_fraction * collision_time(material, hertz), material.impact_velocity,
+        material, geometry, packing, config, params, contact.youngs_modulus,
+        contact.poisson_ratio, c.hertz.cohesion_energy_density, dt, contact.impact_velocity,
+        constants=c,
     )  # fmt: skip
-
-
-def _matrix(grain, pedestal, casing, walls_walls: float = 0.0) -> str:
-    m = np.full((TYPES, TYPES), walls_walls)
-    m[0, 0] = grain
-    m[0, 1] = m[1, 0] = pedestal
-    m[0, 2] = m[2, 0] = casing
-    return " ".join(f"{v:.17g}" for v in m.ravel())
 
 
 def pedestal_stl(radius: float, segments: int = SEGMENTS, depth: float = SIDE_DEPTH) -> str:
@@ -166,50 +167,20 @@ def pedestal_stl(radius: float, segments: int = SEGMENTS, depth: float = SIDE_DE
 
 
 def liggghts_input(s: Setup, data_file: str, stl_file: str, seed: int) -> str:
+    """The export's heap input (`demcal.export.heap_input`) of the run: its fragment, the
+    pedestal mesh `stl_file`, thermo output every 10 checks, `run 0` (the phases are sent
+    chunk by chunk)."""
     p = s.params
-    mu_s, mu_r = p["sliding_friction"], p["rolling_friction"]
-    values = _linear_values(s) if s.law == "linear" else {}
-    values |= {
-        "title": f"{s.material.name}, f = {s.config.size_factor:g}, seed {seed}, "
-        f"e {p['restitution']}, mu_s {mu_s}, mu_r {mu_r}, Bo {p['bond_number']} "
-        f"({s.config.adhesion_mass})",
-        "data_file": data_file,
-        "stl_file": stl_file,
-        "skin": f"{0.9 * float(s.packing.radii.min()):.17g}",
-        "youngs": " ".join([f"{s.youngs:.17g}"] * TYPES),
-        "poisson": " ".join([f"{s.poisson:.17g}"] * TYPES),
-        # every pair the same e (LIGGGHTS checks 0 < e <= 1 on all entries, walls too)
-        "restitution": " ".join([f"{p['restitution']:.17g}"] * TYPES * TYPES),
-        "friction": _matrix(mu_s, max(1.0, mu_s), 0.0),
-        "rolling": values.get("rolling", _matrix(mu_r, max(1.0, mu_r), 0.0)),
-        "cohesion": _matrix(s.cohesion, 0.0, 0.0),
-        "dt": f"{s.dt:.17g}",
-        "gravity": f"{GRAVITY:.17g}",
-        "radius": f"{s.geometry.radius:.17g}",
-        "thermo": str(10 * s.config.check_interval),
-    }
-    template = TEMPLATES[s.law]
-    text = template.read_text()
-    for key, value in values.items():
-        text = text.replace("{{" + key + "}}", value)
-    if "{{" in text:
-        raise SystemExit(f"unfilled placeholder in {template}: {text[text.index('{{') :][:40]}")
-    return text
-
-
-def _linear_values(s: Setup) -> dict:
-    """heap_linear.in's constants, the mapping of bench_vs_liggghts.py: k_t = 2/7 k, gamma_t =
-    2/7 gamma for every pair and wall; EPSD2's torque cap mu r_eff |F_n| against demcal's
-    mu_r 2 r_eff |F_n| between grains (so 2 mu_r) and mu_r r_i |F_n| at walls."""
-    k, gamma = s.linear.stiffness, s.linear.damping
-    mu_r = s.params["rolling_friction"]
-    return {
-        "kn": _matrix(k, k, k, k),
-        "kt": _matrix(2 / 7 * k, 2 / 7 * k, 2 / 7 * k, k),
-        "gamman": _matrix(gamma, gamma, gamma, gamma),
-        "gammat": _matrix(2 / 7 * gamma, 2 / 7 * gamma, 2 / 7 * gamma, gamma),
-        "rolling": _matrix(2 * mu_r, max(1.0, mu_r), 0.0),
-    }
+    title = (
+        f"{s.material.name}, f = {s.config.size_factor:g}, seed {seed}, e {p['restitution']}, "
+        f"mu_s {p['sliding_friction']}, mu_r {p['rolling_friction']}, Bo {p['bond_number']} "
+        f"({s.config.adhesion_mass}), law {s.law}"
+    )
+    return heap_input(
+        s.constants, data_file=data_file, dt=s.dt, skin=0.9 * float(s.packing.radii.min()),
+        radius=s.geometry.radius, pedestal_stl=stl_file, thermo=10 * s.config.check_interval,
+        title=title,
+    )  # fmt: skip
 
 
 # -- LIGGGHTS through its library --------------------------------------------------------------
@@ -348,15 +319,11 @@ def run_liggghts_heap(args, params: dict, seed: int) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     r_ped = s.geometry.radius
     half = r_ped + 4.0 * s.material.psd.d_max
+    packing = s.packing
+    top = 1.1 * max(packing.height, float(packing.positions[:, 2].max() + packing.radii.max()))
+    box = ((-half, half), (-half, half), (-1.02 * SIDE_DEPTH * r_ped, top))
     (folder / "data.heap").write_text(
-        liggghts_data(
-            s.geometry,
-            s.packing,
-            s.material.density,
-            types=TYPES,
-            half_width=half,
-            zlo=-1.02 * SIDE_DEPTH * r_ped,
-        )
+        liggghts_data(packing.positions, packing.radii, s.material.density, box)
     )
     (folder / "pedestal.stl").write_text(pedestal_stl(r_ped))
     (folder / "in.heap").write_text(liggghts_input(s, "data.heap", "pedestal.stl", seed))
@@ -486,7 +453,7 @@ def _cpu() -> float:
     return u.ru_utime + u.ru_stime
 
 
-# -- demcal's side (waiting for the engine) ----------------------------------------------------
+# -- demcal's side ------------------------------------------------------------------------------
 def run_demcal_heap(args, params: dict, seed: int) -> dict:
     """The same point in demcal: run_heap_test with the same HeapConfig, law args.law."""
     from demcal.heap import run_heap_test
@@ -537,7 +504,7 @@ def _parse(argv=None) -> argparse.Namespace:
         "--law",
         choices=("hertz", "linear"),
         default="hertz",
-        help="contact law (linear: the harness check against today's `demcal heap`, Bo = 0)",
+        help="contact law (linear: the harness check with demcal's linear law, Bo = 0)",
     )
     p.add_argument("--material", default=str(ROOT / "config/materials/limestone.yaml"))
     p.add_argument("--size-factor", type=float, default=8.0)
@@ -550,7 +517,9 @@ def _parse(argv=None) -> argparse.Namespace:
     p.add_argument("--check-interval", type=int, default=d.check_interval)
     p.add_argument("--max-sim-time", type=float, default=d.max_sim_time)
     p.add_argument("--keep", type=Path, help="keep each run's input, log and final state here")
-    p.add_argument("--out", type=Path, help="append one JSON line per run")
+    p.add_argument(
+        "--out", type=Path, help="append one JSON line per run (default: the docs/data file)"
+    )
     p.add_argument("--summary", type=Path, nargs="+", help="tabulate JSON lines and exit")
     p.add_argument("--verbose", action="store_true", help="one line per check on stderr")
     p.add_argument("--single", help=argparse.SUPPRESS)  # child: JSON of (params, seed)
@@ -607,6 +576,8 @@ def main(argv=None) -> None:
     if args.summary:
         summary(args.summary)
         return
+    if args.out is None:
+        args.out = DATA[args.code, args.law]
     if args.single:
         spec = json.loads(args.single)
         row = run_liggghts_heap(args, spec["parameters"], spec["seed"])
@@ -644,8 +615,10 @@ def main(argv=None) -> None:
 
 def _child(args, params: dict, seed: int) -> dict:
     """One LIGGGHTS run in a child process (a LIGGGHTS error ends that process only)."""
-    argv = [sys.executable, __file__, "--single", json.dumps({"parameters": params, "seed": seed})]
-    for name in ("material", "law", "size_factor", "dt_fraction", "check_interval", "max_sim_time"):
+    spec = json.dumps({"parameters": params, "seed": seed})
+    argv = [sys.executable, "-m", "studies.liggghts_heap", "--single", spec]
+    argv += ["--material", str(Path(args.material).resolve())]
+    for name in ("law", "size_factor", "dt_fraction", "check_interval", "max_sim_time"):
         argv += [f"--{name.replace('_', '-')}", str(getattr(args, name))]
     if args.keep:
         argv += ["--keep", str(Path(args.keep).resolve())]
@@ -653,7 +626,7 @@ def _child(args, params: dict, seed: int) -> dict:
         argv.append("--verbose")
     start = time.perf_counter()
     env = dict(os.environ, OMP_NUM_THREADS="1")
-    proc = subprocess.run(argv, capture_output=True, text=True, env=env)
+    proc = subprocess.run(argv, capture_output=True, text=True, env=env, cwd=ROOT)
     rows = [line[4:] for line in proc.stdout.splitlines() if line.startswith("ROW ")]
     if args.verbose:
         sys.stderr.write(proc.stderr)
@@ -661,7 +634,7 @@ def _child(args, params: dict, seed: int) -> dict:
         return json.loads(rows[-1])
     return {
         "code": "liggghts",
-        "law": "hertz",
+        "law": args.law,
         "size_factor": args.size_factor,
         "seed": seed,
         "parameters": params,

@@ -3,8 +3,8 @@
 For every reference round of every given default-run store, the combinations that round reran
 at f_ref are predicted three ways and compared with their measured R-seed mean:
 
-- `prior b=<slope>`: the scale law alone, g_ref = atan(tan(cheap mean) - b D), for the old
-  default slope 1.6 and the new 2.1 (`--slopes`);
+- `prior b=<slope>`: the scale law alone, g_ref = atan(tan(cheap mean) - b D), for each slope
+  of `--slopes` (default 1.6 and 2.1, the two the docs compare);
 - `model`: the reference stage's multi-fidelity model (`demcal.scale.stages.reference_prediction`:
   GP emulator on every cheap run of the store, offset model fitted on the store's *other*
   reference rounds), which reports a std as well.
@@ -12,8 +12,10 @@ at f_ref are predicted three ways and compared with their measured R-seed mean:
 Printed per method: MAE and bias (deg), for the model also the share of reruns within its
 predicted 1- and 2-sigma and the mean p_valid beside the share that held. No DEM run is made.
 
-    python benchmarks/bench_reference_model.py /work/runs/seed2026 /work/runs/seed7 \
-        /work/runs/seed11 --json docs/data/reference_model_replay.json
+    python -m studies.reference_model /work/runs/seed2026 /work/runs/seed7 /work/runs/seed11
+
+writes the per-rerun predictions and the summary to --out (default
+docs/data/reference_model_replay.json).
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ from demcal import schemas
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
 from demcal.scale.stages import reference_prediction
+
+DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "reference_model_replay.json"
 
 
 def _store(clone: Path, material: str) -> tuple[list[Path], list[dict]]:
@@ -99,7 +103,9 @@ def main() -> int:
     parser.add_argument("clones", nargs="+", type=Path, help="finished default-run clones")
     parser.add_argument("--material", type=Path, default=Path("config/materials/limestone.yaml"))
     parser.add_argument("--slopes", nargs="+", type=float, default=[1.6, 2.1])
-    parser.add_argument("--json", type=Path)
+    parser.add_argument(
+        "--out", "--json", dest="json", type=Path, default=DATA, help="JSON of the replay"
+    )
     args = parser.parse_args()
     result = replay(args.clones, args.material, args.slopes)
     print(json.dumps(result["summary"], indent=1))

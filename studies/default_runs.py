@@ -1,6 +1,6 @@
 """The default run's figures over several master seeds: median and range per figure.
 
-    python benchmarks/default_runs.py CLONE [CLONE ...] [--material NAME] [--time-file FILE]
+    python -m studies.default_runs CLONE [CLONE ...] [--material NAME] [--time-file FILE]
 
 CLONE is a fresh clone in which `snakemake --cores 2 --config seed=N` ran under
 `/usr/bin/time -v ... 2> time_v.txt` (its `results/<material>` is read, limestone unless

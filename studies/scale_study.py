@@ -1,0 +1,244 @@
+"""Scale study of the heap test: AoR, seed spread and cost against the size factor f.
+
+The calibration runs the heap at a cheap size factor and transfers to the reference scale with
+the law tan(AoR) = a + b / f (docs/heap_test.md, docs/scale_transfer.md); this study measures
+the points that law is fitted to. For each f (smallest first), parameter set
+(`studies.parameter_sets`) and packing seed it runs the heap test and appends one JSON line per
+run to --out (default docs/data/scale_study.jsonl; runs already there are skipped, so a
+stopped study resumes). --summary turns run files into the Markdown table of the docs; --fit
+fits tan(AoR) = a + b / f per set (and with one b shared by all sets) for the primary and the
+surface-fit measure. The Bond numbers of the sets mean F_max = Bo g m_a with m_a from
+--adhesion-mass (default mercurydpm). One numba thread per process:
+
+    NUMBA_NUM_THREADS=1 python -m studies.scale_study --sizes 6 8 10 12 15 --seeds 3 \
+        --sets A B C D E
+    python -m studies.scale_study --fit docs/data/scale_study.jsonl
+    python -m studies.scale_study --summary docs/data/scale_study.jsonl
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from demcal.heap import HeapConfig, run_heap_test
+from demcal.materials import load_material
+from studies.parameter_sets import PARAMETER_SETS
+
+DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "scale_study.jsonl"
+
+
+def heap_row(material, name: str, f: float, seed: int, args) -> dict:
+    """One heap run of set `name` at size factor f and packing seed `seed`: its JSON row (the
+    format of docs/data/scale_study.jsonl). `args` gives max_wall_time, max_sim_time and
+    adhesion_mass."""
+    config = HeapConfig(
+        size_factor=f,
+        max_wall_time=args.max_wall_time,
+        max_sim_time=args.max_sim_time,
+        adhesion_mass=args.adhesion_mass,
+    )
+    cpu = time.process_time()
+    result = run_heap_test(material, PARAMETER_SETS[name], seed, config, log=lambda _line: None)
+    return {
+        "size_factor": f,
+        "set": name,
+        "seed": seed,
+        "parameters": PARAMETER_SETS[name],
+        "adhesion_mass": args.adhesion_mass,
+        "status": result["status"],
+        "reason": result["reason"],
+        "aor": result["aor"],
+        "aor_first": result["aor_first"],
+        "aor_profile": result["aor_profile"],
+        "particles_inserted": result["particles_inserted"],
+        "particles_kept": result["particles_kept"],
+        "sim_time": result["sim_time"]["total"],
+        "wall_time": result["wall_time"],
+        # CPU seconds of this process: what the run costs on an idle core.
+        "cpu_time": time.process_time() - cpu,
+        "pts_per_s": result["particle_timesteps_per_second"],
+        "load": os.getloadavg()[0],
+        "time": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+
+
+def run(args) -> None:
+    material = load_material(args.material)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    done = set()
+    if out.exists():  # resume: skip runs already recorded
+        for line in out.read_text().splitlines():
+            row = json.loads(line)
+            done.add((row["size_factor"], row["set"], row["seed"]))
+    counts = args.seed_counts or [args.seeds] * len(args.sizes)
+    if len(counts) != len(args.sizes):
+        raise SystemExit("--seed-counts needs one count per --sizes entry")
+    for f, seeds in zip(args.sizes, counts, strict=True):
+        for seed in range(1, seeds + 1):
+            for name in args.sets:
+                if (f, name, seed) in done:
+                    continue
+                row = heap_row(material, name, f, seed, args)
+                with out.open("a") as handle:
+                    handle.write(json.dumps(row) + "\n")
+                print(json.dumps(row), flush=True)
+
+
+def summary(paths: list[str]) -> str:
+    runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
+    if "cpu_time" not in runs:
+        runs["cpu_time"] = float("nan")
+    ok = runs[runs.status == "ok"]
+    table = ok.groupby(["size_factor", "set"]).agg(
+        seeds=("seed", "count"),
+        inserted=("particles_inserted", "mean"),
+        kept=("particles_kept", "mean"),
+        wall_s=("wall_time", "mean"),
+        cpu_s=("cpu_time", "mean"),
+        sim_s=("sim_time", "mean"),
+        aor_mean=("aor", "mean"),
+        aor_std=("aor", "std"),
+        aor_first_mean=("aor_first", "mean"),
+        profile_mean=("aor_profile", "mean"),
+        profile_std=("aor_profile", "std"),
+        mpts_per_s=("pts_per_s", "mean"),
+        load=("load", "mean"),
+    )
+    table["mpts_per_s"] /= 1e6
+    failed = runs[runs.status != "ok"]
+    text = table.round(2).to_markdown()
+    if len(failed):
+        text += "\n\nFailed runs:\n\n" + failed[
+            ["size_factor", "set", "seed", "status", "reason"]
+        ].to_markdown(index=False)
+    return text
+
+
+def fit_scale_law(means: pd.DataFrame) -> dict:
+    """Weighted least squares of tan(AoR) = a + b / f over seed means (one row per f).
+
+    Weights 1 / var(tan AoR mean) with the seed standard error (rows with one seed get the
+    pooled standard error of the set). Returns a, b, their standard errors, and the largest
+    deviation of the fit from the points in degrees.
+    """
+    f = means["size_factor"].to_numpy(dtype=float)
+    theta = np.radians(means["mean"].to_numpy(dtype=float))
+    se_deg = means["se"].to_numpy(dtype=float)
+    se_deg = np.where(np.isfinite(se_deg) & (se_deg > 0), se_deg, np.nanmedian(se_deg))
+    se_tan = np.radians(se_deg) / np.cos(theta) ** 2
+    design = np.column_stack([np.ones_like(f), 1.0 / f])
+    weights = 1.0 / se_tan**2
+    normal = design.T @ (design * weights[:, None])
+    coef = np.linalg.solve(normal, design.T @ (weights * np.tan(theta)))
+    residual = np.tan(theta) - design @ coef
+    dof = max(len(f) - 2, 1)
+    chi2 = float(np.sum(weights * residual**2))
+    # scale the covariance by the reduced chi^2 when the scatter exceeds the seed errors
+    cov = np.linalg.inv(normal) * max(1.0, chi2 / dof)
+    fitted = np.degrees(np.arctan(design @ coef))
+    return {
+        "a": float(coef[0]),
+        "a_se": float(np.sqrt(cov[0, 0])),
+        "b": float(coef[1]),
+        "b_se": float(np.sqrt(cov[1, 1])),
+        "aor_limit": float(np.degrees(np.arctan(coef[0]))),
+        "max_dev_deg": float(np.max(np.abs(fitted - np.degrees(theta)))),
+        "chi2_per_dof": chi2 / dof,
+        "points": len(f),
+    }
+
+
+def scale_fits(paths: list[str], measure: str = "aor") -> str:
+    """Markdown tables of the per-set fits and of a fit with one b shared by every set."""
+    runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
+    ok = runs[runs.status == "ok"]
+    grouped = ok.groupby(["set", "size_factor"])[measure]
+    means = grouped.agg(["mean", "std", "count"]).reset_index()
+    means["se"] = means["std"] / np.sqrt(means["count"])
+    rows = []
+    for name, part in means.groupby("set"):
+        if part["size_factor"].nunique() >= 3:
+            rows.append({"set": name, **fit_scale_law(part)})
+    table = pd.DataFrame(rows)
+    text = f"Fits of tan({measure}) = a + b / f per set:\n\n" + table.round(4).to_markdown(
+        index=False
+    )
+    # one b for all sets, one a per set: does b depend on the parameters?
+    sets = sorted(table["set"]) if len(table) else []
+    part = means[means["set"].isin(sets)]
+    if len(sets) >= 2:
+        theta = np.radians(part["mean"].to_numpy(dtype=float))
+        se = part["se"].to_numpy(dtype=float)
+        se = np.where(np.isfinite(se) & (se > 0), se, np.nanmedian(se))
+        w = 1.0 / (np.radians(se) / np.cos(theta) ** 2) ** 2
+        design = np.column_stack(
+            [(part["set"] == s).to_numpy(dtype=float) for s in sets]
+            + [1.0 / part["size_factor"].to_numpy(dtype=float)]
+        )
+        normal = design.T @ (design * w[:, None])
+        coef = np.linalg.solve(normal, design.T @ (w * np.tan(theta)))
+        resid = np.tan(theta) - design @ coef
+        chi2 = float(np.sum(w * resid**2))
+        dof = max(len(theta) - len(coef), 1)
+        cov = np.linalg.inv(normal) * max(1.0, chi2 / dof)
+        separate = float(sum(r["chi2_per_dof"] * max(r["points"] - 2, 1) for r in rows))
+        text += (
+            f"\n\nShared b = {coef[-1]:.3f} +- {np.sqrt(cov[-1, -1]):.3f} "
+            f"(chi^2 {chi2:.1f} for {dof} dof; separate fits: chi^2 {separate:.1f} for "
+            f"{sum(max(r['points'] - 2, 1) for r in rows)} dof)"
+        )
+    return text
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--material", default="config/materials/limestone.yaml")
+    parser.add_argument("--sizes", type=float, nargs="+", default=[6, 8, 10, 12, 15])
+    parser.add_argument(
+        "--sets", nargs="+", default=sorted(PARAMETER_SETS), choices=sorted(PARAMETER_SETS)
+    )
+    parser.add_argument("--seeds", type=int, default=5, help="seeds per f")
+    parser.add_argument(
+        "--seed-counts",
+        type=int,
+        nargs="+",
+        help="seeds for each entry of --sizes (instead of --seeds)",
+    )
+    parser.add_argument("--max-wall-time", type=float, default=3600.0)
+    parser.add_argument("--max-sim-time", type=float, default=5.0)
+    parser.add_argument(
+        "--adhesion-mass",
+        default="mercurydpm",
+        choices=("mercurydpm", "d50_particle"),
+        help="what the sets' Bond numbers mean (mercurydpm = 8x d50_particle)",
+    )
+    parser.add_argument("--out", default=str(DATA), help="append one JSON line per run here")
+    parser.add_argument(
+        "--summary", metavar="RUNS.jsonl", nargs="+", help="print the table of run files"
+    )
+    parser.add_argument(
+        "--fit", metavar="RUNS.jsonl", nargs="+", help="print the scale-law fits of run files"
+    )
+    args = parser.parse_args()
+    if args.fit:
+        print(scale_fits(args.fit, "aor"))
+        print()
+        print(scale_fits(args.fit, "aor_profile"))
+    elif args.summary:
+        print(f"machine: {platform.node()} {platform.processor()} {os.cpu_count()} cpus")
+        print(summary(args.summary))
+    else:
+        run(args)
+
+
+if __name__ == "__main__":
+    main()
