@@ -15,7 +15,13 @@ from scipy.optimize import minimize_scalar
 
 from demcal import fingerprint
 from demcal.bulk import cache
-from demcal.bulk.contact import collision_time, contact_law, contact_model, contact_record
+from demcal.bulk.contact import (
+    collision_time,
+    contact_law,
+    contact_model,
+    contact_record,
+    youngs_modulus,
+)
 from demcal.dem.model import H_BETA, H_DAMP, H_YEFF, ContactModel, HertzModel
 from demcal.drum.config import DrumConfig
 from demcal.errors import ConfigError
@@ -69,7 +75,7 @@ def test_the_matched_youngs_modulus_gives_the_materials_collision_time(tmp_path)
     assert t_ode == pytest.approx(material.collision_time, rel=1e-4)
     # so the time step is the linear law's; a stiffer material's is shorter by Y*^(-2/5)
     assert collision_time(material, HERTZ) == pytest.approx(material.collision_time, rel=1e-12)
-    stiff = _material(tmp_path, youngs_modulus=32 * material.youngs_modulus)
+    stiff = _material(tmp_path, youngs_modulus=32 * youngs_modulus(material))
     assert collision_time(stiff, HERTZ) == pytest.approx(material.collision_time / 4, rel=1e-9)
 
 

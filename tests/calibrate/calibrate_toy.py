@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from demcal.calibrate.sampling import read_sample_file
 from demcal.parameters import PARAMETERS, ParameterRanges
+from demcal.tables.samples import read_sample_file
 
 TARGET = 33.0
 DEFAULT_BOX = ParameterRanges((0.5, 0.0, 0.0, 0.0), (1.0, 1.0, 1.0, 1.0))

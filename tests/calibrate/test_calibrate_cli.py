@@ -10,8 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from demcal.calibrate.sampling import read_sample_file
 from demcal.cli import main
+from demcal.tables.samples import read_sample_file
 from tests.calibrate.calibrate_toy import TARGET, run_toy
 
 N = 8

@@ -8,14 +8,13 @@ import pytest
 
 from demcal.calibrate.sampling import (
     METHODS,
-    SAMPLE_COLUMNS,
     draw_samples,
-    read_sample_file,
     regular_grid,
     write_sample_file,
 )
 from demcal.errors import ConfigError
 from demcal.parameters import ParameterRanges
+from demcal.tables.samples import SAMPLE_COLUMNS, read_sample_file
 
 BOX = ParameterRanges((0.5, 0.0, 0.2, 1e-5), (1.0, 0.5, 0.7, 1.0))
 

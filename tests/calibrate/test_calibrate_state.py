@@ -11,15 +11,11 @@ from scipy.stats import truncnorm
 from demcal.calibrate.grainlearning import FilterSettings, run_iteration
 from demcal.calibrate.mixture import Mixture, fit_mixture
 from demcal.calibrate.sampling import draw_samples
-from demcal.calibrate.state import (
-    build_state,
-    posterior_draws,
-    posterior_intervals,
-    weighted_quantiles,
-)
-from demcal.calibrate.tables import TABLE_COLUMNS, read_table
+from demcal.calibrate.state import build_state, posterior_draws, posterior_intervals
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
+from demcal.stats import weighted_quantiles
+from demcal.tables import TABLE_COLUMNS, read_table
 from tests.calibrate.calibrate_toy import DEFAULT_BOX, TARGET, table_frame, toy_aor
 
 

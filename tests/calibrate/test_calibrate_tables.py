@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from demcal.calibrate.sampling import draw_samples, write_sample_file
-from demcal.calibrate.tables import TABLE_COLUMNS, aggregate, read_table, write_table
 from demcal.errors import ConfigError, ResultFileError
+from demcal.tables import TABLE_COLUMNS, aggregate, read_table, write_table
 from tests.calibrate.calibrate_toy import DEFAULT_BOX, run_toy, toy_aor
 
 

@@ -165,18 +165,18 @@ def test_a_bad_setting_names_its_option(tmp_path, capsys) -> None:
 
 
 def test_calibrated_reads_the_design_line_and_refuses_another_materials(written) -> None:
-    from demcal.cli.report import _next_measurement
     from demcal.errors import ConfigError
+    from demcal.report.stages import next_measurement_line
 
     material = load_material(LIMESTONE)
-    line = _next_measurement(written / "design.yaml", material)
+    line = next_measurement_line(written / "design.yaml", material)
     assert line.startswith("Next measurement: the drum at Froude 0.03")
     other = yaml.safe_load((written / "design.yaml").read_text())
     other["material"] = "quartz_sand"
     path = written / "other.yaml"
     path.write_text(yaml.safe_dump(other))
     with pytest.raises(ConfigError, match="key 'material' has value 'quartz_sand'"):
-        _next_measurement(path, material)
+        next_measurement_line(path, material)
 
 
 def test_two_candidates_that_measure_the_same_are_told_apart_by_nothing(tmp_path) -> None:

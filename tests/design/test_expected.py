@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
-from demcal.calibrate.state import weighted_quantiles
 from demcal.design.branches import find_branches, unit
 from demcal.design.expected import expected_posterior, widths90
 from demcal.parameters import PARAMETERS
 from demcal.posterior.likelihood import Term, log_likelihood
 from demcal.posterior.sampling import importance_sample
+from demcal.stats import weighted_quantiles
 
 LO, HI = np.zeros(4), np.ones(4)
 Z90 = 2 * norm.ppf(0.95)

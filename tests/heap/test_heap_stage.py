@@ -9,10 +9,10 @@ import pytest
 
 from demcal import fingerprint
 from demcal.bulk.samples import read_sample_row
-from demcal.calibrate.sampling import read_sample_file
 from demcal.errors import ConfigError
 from demcal.heap import HeapConfig
 from demcal.heap.stage import prepare, run_or_reuse
+from demcal.tables.samples import read_sample_file
 
 ROOT = Path(__file__).resolve().parents[2]
 LIMESTONE = ROOT / "config" / "materials" / "limestone.yaml"

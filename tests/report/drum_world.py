@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 
 from demcal.calibrate.stages import ObservableTargets
-from demcal.calibrate.tables import DRUM_COLUMNS, TABLE_COLUMNS, write_table
 from demcal.parameters import PARAMETERS
+from demcal.tables import TABLE_COLUMNS, by_observable, write_table
 from demcal.validation import validation_samples, validation_table
 from tests.report.world import F_CAL, T_CAL, TOL, gl_study, table, toy_aor, write_json
 
@@ -61,7 +61,7 @@ def drum_table(theta, seeds, aor, drum_aor, failed=(), drum_failed=()) -> pd.Dat
     frame["drum_aor"], frame["drum_aor_std"] = drum, np.where(bad, np.nan, 0.4)
     frame["drum_aor_profile"] = drum - 0.3
     frame["drum_sim_time"], frame["drum_wall_time"] = 5.0, 13.5
-    return frame.loc[:, [*TABLE_COLUMNS, *DRUM_COLUMNS]]
+    return frame.loc[:, [*TABLE_COLUMNS, *by_observable("drum_aor").table_columns]]
 
 
 def gl_drum_study(root: Path, iterations: int = 2, n: int = 12) -> dict:

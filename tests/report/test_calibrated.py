@@ -12,7 +12,8 @@ from demcal.calibrate.state import read_state
 from demcal.parameters import PARAMETERS
 from demcal.posterior import RULE
 from demcal.posterior.candidates import extent
-from demcal.report.family import reference_entry, sig
+from demcal.report.family import reference_entry
+from demcal.report.numbers import significant
 from demcal.report.posterior import FILTER_NOTE, NO_POSTERIOR
 from demcal.report.recommendation import recommend
 from tests.report.world import MATERIAL_FILE, build_world, run_report
@@ -149,7 +150,7 @@ def test_posterior_block_is_the_reference_scale_posterior(doc, posterior_run):
     assert (post["scale"], post["calibration_scale"], post["draws"]) == (15, 8, 4000)
     for p in PARAMETERS:
         for key, value in full["intervals"][p].items():
-            assert post["intervals"][p][key] == sig(value)
+            assert post["intervals"][p][key] == significant(value)
         for obs in full["sensitivity"]:
             assert post["sensitivity"][obs][p]["ST"] == round(full["sensitivity"][obs][p]["ST"], 2)
     assert set(post["sampling"]) == {"method", "ess", "mc_error_fraction", "converged"}
@@ -173,7 +174,7 @@ def test_identification_comes_from_the_posterior(doc, posterior_run):
     for p, v in ident["parameters"].items():
         assert (v["verdict"], v["reason"]) == (full["verdicts"][p]["verdict"],
                                                full["verdicts"][p]["reason"])  # fmt: skip
-        assert v["width90_fraction"] == sig(full["intervals"][p]["width90_fraction"])
+        assert v["width90_fraction"] == significant(full["intervals"][p]["width90_fraction"])
         st = max(full["sensitivity"][obs][p]["ST"] for obs in full["sensitivity"])
         assert v["total_sobol"] == round(st, 2)
     # the toy's reference-scale AoR 20 + 10 mu_s + 15 mu_r + 2 Bo - e = 33: a mu_s / mu_r ridge,
@@ -190,10 +191,10 @@ def test_identification_comes_from_the_posterior(doc, posterior_run):
     points = [[m["parameters"][p] for p in PARAMETERS] for m in members]
     box = [[full["box"][p][i] for p in PARAMETERS] for i in (0, 1)]
     for p, e in extent(points, box).items():
-        assert ident["family_extent"][p] == {k: sig(x) for k, x in e.items()}
+        assert ident["family_extent"][p] == {k: significant(x) for k, x in e.items()}
         post = ident["posterior_extent"][p]
-        assert (post["min"], post["max"]) == (sig(full["intervals"][p]["p05"]),
-                                              sig(full["intervals"][p]["p95"]))  # fmt: skip
+        assert (post["min"], post["max"]) == (significant(full["intervals"][p]["p05"]),
+                                              significant(full["intervals"][p]["p95"]))  # fmt: skip
 
 
 def test_without_a_posterior_there_are_no_verdicts(bare):

@@ -7,7 +7,7 @@ import json
 import pandas as pd
 import pytest
 
-from demcal.calibrate.tables import read_table
+from demcal.tables import read_table
 from tests.report.world import MATERIAL_FILE, run_report
 
 

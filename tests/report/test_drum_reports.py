@@ -365,8 +365,8 @@ def test_failures_and_single_seed_hits_are_counted_per_test(drum_world, tmp_path
     """The GL summary counts failed samples per test (iteration 0: a heap and a drum timeout,
     iteration 1: one run that failed both), and a two-test table's single-seed hit needs both
     targets: the heap-only count would take the run that misses the drum."""
-    from demcal.calibrate.tables import write_table
     from demcal.report.comparison import table_stats
+    from demcal.tables import write_table
     from tests.report.drum_world import drum_table
 
     summary = drum_world["gl"]["summary_data"]

@@ -18,10 +18,10 @@ from demcal.calibrate.grainlearning import FilterSettings, run_iteration
 from demcal.calibrate.sampling import draw_samples
 from demcal.calibrate.state import build_state
 from demcal.calibrate.summary import summarize
-from demcal.calibrate.tables import TABLE_COLUMNS, observable_matrix, write_table
 from demcal.errors import DemcalError
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
+from demcal.tables import TABLE_COLUMNS, observable_matrix, write_table
 from demcal.validation import select_distinct, validation_samples, validation_table
 
 REPO = Path(__file__).resolve().parents[2]

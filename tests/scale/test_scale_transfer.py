@@ -11,13 +11,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from demcal.calibrate.tables import write_table
 from demcal.errors import DemcalError
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
 from demcal.scale import choose_combinations, plan_round, prior_calibration_target, round_size
 from demcal.scale.stages import judge_round
 from demcal.scale.transfer import chance_valid
+from demcal.tables import write_table
 from demcal.validation import validation_samples, validation_table
 
 MATERIAL = load_material("config/materials/limestone.yaml")  # measured AoR 33 deg

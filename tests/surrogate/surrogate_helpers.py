@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from demcal.calibrate.tables import TABLE_COLUMNS, write_table
 from demcal.parameters import PARAMETERS, ParameterRanges
+from demcal.tables import TABLE_COLUMNS, write_table
 
 REPO = Path(__file__).resolve().parents[2]
 MATERIAL = REPO / "config" / "materials" / "limestone.yaml"  # target 33 deg

@@ -15,10 +15,9 @@ import pytest
 import torch
 
 from demcal.surrogate.dataset import Dataset, split_arrays
+from demcal.surrogate.features import LOG_OFFSET, input_features
 from demcal.surrogate.nn import (
-    LOG_OFFSET,
     choose_members,
-    input_features,
     load_nn,
     search_nn,
     search_plan,

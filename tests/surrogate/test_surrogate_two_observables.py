@@ -8,7 +8,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from demcal.calibrate.tables import write_table
 from demcal.errors import ConfigError
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
@@ -17,6 +16,7 @@ from demcal.surrogate.dataset import load_dataset
 from demcal.surrogate.failures import fit_failure_model
 from demcal.surrogate.settings import CandidateSettings, RFSettings
 from demcal.surrogate.stages import candidates, train
+from demcal.tables import write_table
 from tests.surrogate.surrogate_helpers import (
     MATERIAL,
     RANGES,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -13,6 +14,10 @@ GRAVITY = 9.81
 #: The contact laws of the engine (docs/contact_laws.md): MercuryDPM's linear spring-dashpot and
 #: LIGGGHTS' Hertz-Mindlin (`hertz tangential history rolling_friction epsd2 cohesion sjkr`).
 CONTACT_LAWS = ("linear", "hertz")
+#: Definitions of m_a in the adhesion limit F_max = Bo g m_a (`adhesion_reference_mass`):
+#: MercuryDPM's CalibrationHeap passes the d50 diameter as a radius, rho (4/3) pi d50^3; the
+#: textbook one is rho pi d50^3 / 6. Every test's config schema allows these (`adhesion_mass`).
+ADHESION_MASSES = ("mercurydpm", "d50_particle")
 
 
 def adhesion_reference_mass(adhesion_mass: str, density: float, d50: float) -> float:
@@ -20,6 +25,19 @@ def adhesion_reference_mass(adhesion_mass: str, density: float, d50: float) -> f
     d50 diameter as a radius), rho pi d50^3 / 6 for "d50_particle"."""
     radius = d50 if adhesion_mass == "mercurydpm" else 0.5 * d50
     return density * 4.0 / 3.0 * np.pi * radius**3
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """The settings of a test config the contact law reads (`contact_law`, `adhesion_mass`):
+    what a stage that sees only a test's results, not its config, passes as `config` to
+    `contact_record` (the report's calibrated.yaml)."""
+
+    contact_law: str
+    adhesion_mass: str
+
+    def adhesion_reference_mass(self, density: float, d50: float) -> float:
+        return adhesion_reference_mass(self.adhesion_mass, density, d50)
 
 
 def contact_law(material: Material, config) -> str:
@@ -36,9 +54,23 @@ def collision_time(material: Material, config) -> float:
     return hertz_collision_time(
         material.density,
         material.psd.d_min,
-        material.youngs_modulus,
+        youngs_modulus(material),
         material.poisson_ratio,
         material.impact_velocity,
+    )
+
+
+def youngs_modulus(material: Material) -> float:
+    """Young's modulus of the hertz law (Pa): the material file's `youngs_modulus`, else the one
+    matched to its collision time (`hertz_youngs_modulus`)."""
+    if "youngs_modulus" in material.elastic:
+        return material.elastic["youngs_modulus"]
+    return hertz_youngs_modulus(
+        material.density,
+        material.psd.d_min,
+        material.collision_time,
+        material.impact_velocity,
+        material.poisson_ratio,
     )
 
 
@@ -60,7 +92,7 @@ def contact_model(material: Material, parameters: dict, config):
     if contact_law(material, config) == "hertz":
         return hertz_model(
             parameters,
-            youngs_modulus=material.youngs_modulus,
+            youngs_modulus=youngs_modulus(material),
             poisson_ratio=material.poisson_ratio,
             adhesion_force=adhesion_force,
             d50=psd.d50,
@@ -76,8 +108,8 @@ def contact_model(material: Material, parameters: dict, config):
 
 
 def keyed_settings(settings: dict) -> dict:
-    """A test's settings as the run cache keys them: the default law `linear` left out, so the
-    keys of runs stored before the hertz law existed still match."""
+    """A test's settings as the run cache keys them: the default law `linear` left out, so a
+    linear run's key is the same whether or not its settings name the law."""
     return {k: v for k, v in settings.items() if not (k == "contact_law" and v == "linear")}
 
 
@@ -154,7 +186,7 @@ def contact_record(material: Material, config) -> dict:
     }
     if law == "hertz":
         record |= {
-            "youngs_modulus": float(material.youngs_modulus),
+            "youngs_modulus": float(youngs_modulus(material)),
             "poisson_ratio": float(material.poisson_ratio),
             "impact_velocity": float(material.impact_velocity),
         }

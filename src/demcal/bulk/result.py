@@ -7,7 +7,9 @@ format version are optional for readers, so older files stay valid: `limit` (whi
 `timeout` hit: one of LIMITS; null otherwise), `startup_time` (s of kernel compilation or
 cache loading before the stepping) and `engine_hash` (the fingerprint of the code that
 computed the run). Each test describes its own format, required fields, phases and AoR fields
-with a `ResultFormat`, whose `validate` and `read` are the test's validator and reader.
+with a `ResultFormat`, whose `validate` and `read` are the test's validator and reader, and how
+its runs enter an AoR table with a `TableFormat` (the results-table layer, `demcal.tables`,
+joins every test registered in `demcal.tables.registry`).
 """
 
 from __future__ import annotations
@@ -129,3 +131,30 @@ class ResultFormat:
     def read(self, path: str | Path) -> dict:
         """Read and validate one result file; ResultFileError names the file on any defect."""
         return read_result(path, self.validate)
+
+
+@dataclass(frozen=True)
+class TableFormat:
+    """How one test's result files enter an AoR table (`demcal.tables`).
+
+    `name` names the test in messages ("heap", "drum"); `observable` is the material
+    measurement its runs predict (a name of `demcal.materials.OBSERVABLES`); `result` reads its
+    files; `columns` are the result fields that become table columns, in order (`status`,
+    `reason`, the AoR fields, then counts and times; `sim_time` is its total); `prefix` goes
+    before each column name ("" only for the primary test, whose columns every table has).
+    """
+
+    name: str
+    observable: str
+    result: ResultFormat
+    columns: tuple[str, ...]
+    prefix: str
+
+    def column(self, field: str) -> str:
+        """The table column of one of this test's result fields."""
+        return f"{self.prefix}{field}"
+
+    @property
+    def table_columns(self) -> tuple[str, ...]:
+        """This test's columns as the table names them."""
+        return tuple(self.column(field) for field in self.columns)

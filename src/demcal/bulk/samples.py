@@ -1,7 +1,7 @@
 """One row of a sample file (CSV: run, restitution, sliding_friction, rolling_friction,
 bond_number, seed), read without pandas or scipy: every heap and drum job of the workflow reads
 one row, and importing `demcal.calibrate.sampling` costs ~2.5 s per job. The rules are those of
-`demcal.calibrate.sampling.read_sample_file` (exact columns, run = 0..N-1 in file order, integer
+`demcal.tables.samples.read_sample_file` (exact columns, run = 0..N-1 in file order, integer
 seeds, finite parameters); tests/heap/test_heap_stage.py checks that both agree.
 """
 

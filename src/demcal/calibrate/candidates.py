@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from demcal.calibrate.tables import all_ok
 from demcal.errors import ConfigError, DemcalError
 from demcal.parameters import PARAMETERS, ParameterRanges
+from demcal.tables import all_ok
 from demcal.validation import select_distinct, validation_samples
 
 METHOD = "grainlearning"

@@ -1,4 +1,5 @@
-"""Samplers of the parameter box and the sample file (CSV) they are written to.
+"""Samplers of the parameter box and the sample file (CSV) they are written to (read back,
+checked, by `demcal.tables.samples.read_sample_file`).
 
 All samplers first draw points u in the unit cube [0, 1]^d and then map them linearly onto the
 configured box, theta = lower + u * (upper - lower) (``ParameterRanges.from_unit``).
@@ -24,10 +25,6 @@ from demcal.parameters import PARAMETERS, ParameterRanges
 
 #: Sampler names accepted by `draw_samples` (the regular grid is `regular_grid`).
 METHODS = ("halton", "sobol", "lhs", "random")
-
-#: Columns of a sample file, in order.
-SAMPLE_COLUMNS = ("run", *PARAMETERS, "seed")
-
 
 def unit_samples(method: str, n: int, d: int, seed: int = 0, scramble: bool = False) -> np.ndarray:
     """n points of [0, 1]^d from one of METHODS, deterministic given (method, n, d, seed, scramble).
@@ -91,27 +88,3 @@ def samples_frame(values: np.ndarray, packing_seed: int) -> pd.DataFrame:
 def write_sample_file(path: str | os.PathLike, values: np.ndarray, packing_seed: int) -> None:
     """Write the sample file atomically (floats with round-trip precision)."""
     write_text_atomic(path, samples_frame(values, packing_seed).to_csv(index=False))
-
-
-def read_sample_file(path: str | os.PathLike) -> pd.DataFrame:
-    """Read and check a sample file: exact columns, run = 0..N-1, finite parameters, int seeds."""
-    try:
-        frame = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise ConfigError(path, "<file>", type(exc).__name__, "a readable sample CSV") from exc
-    if tuple(frame.columns) != SAMPLE_COLUMNS:
-        raise ConfigError(path, "columns", list(frame.columns), f"exactly {list(SAMPLE_COLUMNS)}")
-    if len(frame) == 0:
-        raise ConfigError(path, "rows", 0, "at least one sample row")
-    for column in ("run", "seed"):
-        if not pd.api.types.is_integer_dtype(frame[column]):
-            raise ConfigError(path, column, frame[column].tolist()[:5], "integers")
-    if not np.array_equal(frame["run"].to_numpy(), np.arange(len(frame))):
-        raise ConfigError(path, "run", frame["run"].tolist()[:5], "0, 1, ..., N-1 in file order")
-    for name in PARAMETERS:
-        column = pd.to_numeric(frame[name], errors="coerce").to_numpy(dtype=float)
-        if not np.all(np.isfinite(column)):
-            bad = frame[name][~np.isfinite(column)].tolist()[0]
-            raise ConfigError(path, name, bad, "finite numbers")
-        frame[name] = column
-    return frame

@@ -22,11 +22,11 @@ from demcal.calibrate.grainlearning import FilterSettings, run_iteration
 from demcal.calibrate.sampling import METHODS, draw_samples
 from demcal.calibrate.state import build_state, read_state, state_mixture
 from demcal.calibrate.summary import summarize, summary_markdown
-from demcal.calibrate.tables import aggregate, observable_matrix, read_table
 from demcal.errors import ConfigError, ResultFileError
 from demcal.materials import Material, load_material
 from demcal.materials.measurements import OBSERVABLES, PRIMARY
 from demcal.parameters import PARAMETERS, ParameterRanges
+from demcal.tables import aggregate, observable_matrix, read_table
 
 #: Largest AoR a target may be (degrees).
 MAX_AOR = 90.0

@@ -2,14 +2,13 @@
 
 Also the posterior as numbers a report can quote: `posterior_draws` samples the state's
 mixture (the proposal fitted to the weighted ensemble) inside the attempt's box, and
-`weighted_quantiles` gives quantiles of weighted samples (e.g. credible intervals).
+`posterior_intervals` quotes their medians and credible intervals (`demcal.stats`).
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -17,9 +16,10 @@ import pandas as pd
 
 from demcal.calibrate.grainlearning import FilterSettings, IterationResult, posterior_moments
 from demcal.calibrate.mixture import Mixture, draw_inside
-from demcal.calibrate.tables import all_ok, failure_labels, observable_matrix
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
+from demcal.stats import weighted_quantiles
+from demcal.tables import all_ok, failure_labels, observable_matrix
 
 STATE_FORMAT = "demcal-gl-state/1"
 
@@ -203,39 +203,6 @@ def posterior_draws(state: dict, n: int, seed: int) -> np.ndarray:
     ranges = state_ranges(state)
     free = ranges.upper_array > ranges.lower_array
     return ranges.from_unit(draw_inside(state_mixture(state), n, seed, free))
-
-
-def weighted_quantiles(
-    values: np.ndarray, weights: np.ndarray | None, quantiles: Sequence[float]
-) -> np.ndarray:
-    """Quantiles of weighted samples: (len(quantiles),) for 1-d values, else (len(q), d).
-
-    Points with zero weight are dropped; the sorted points sit at the cumulative-weight
-    midpoints (c_i - w_i / 2) / sum(w) and the quantile is interpolated linearly between them
-    (clamped to the smallest/largest point). With equal weights this is the Hazen quantile.
-
-    >>> weighted_quantiles(np.array([1.0, 2.0, 3.0, 4.0]), None, [0.5, 0.125, 0.0]).tolist()
-    [2.5, 1.0, 1.0]
-    >>> weighted_quantiles(np.array([1.0, 2.0, 3.0]), np.array([0.0, 1.0, 3.0]), [0.5]).tolist()
-    [2.75]
-    """
-    values = np.asarray(values, dtype=float)
-    flat = values.ndim == 1
-    values = values.reshape(len(values), -1)
-    weights = np.ones(len(values)) if weights is None else np.asarray(weights, dtype=float)
-    q = np.asarray(quantiles, dtype=float)
-    if weights.shape != (len(values),) or np.any(weights < 0) or not np.any(weights > 0):
-        raise ValueError("weights: one non-negative weight per value, not all zero")
-    if np.any((q < 0) | (q > 1)):
-        raise ValueError("quantiles must lie in [0, 1]")
-    keep = weights > 0
-    values, weights = values[keep], weights[keep] / weights[keep].sum()
-    out = np.empty((len(q), values.shape[1]))
-    for j in range(values.shape[1]):
-        order = np.argsort(values[:, j], kind="stable")
-        v, w = values[order, j], weights[order]
-        out[:, j] = np.interp(q, np.cumsum(w) - 0.5 * w, v)
-    return out[:, 0] if flat else out
 
 
 def posterior_intervals(

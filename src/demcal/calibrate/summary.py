@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 
 from demcal.calibrate.candidates import METHOD, distinct_rows, ranked_ok_runs, study_runs
-from demcal.calibrate.tables import all_ok, failed_by_test, failure_labels
 from demcal.parameters import PARAMETERS, SYMBOLS, ParameterRanges
+from demcal.tables import all_ok, failed_by_test, failure_labels
 
 
 def _combination(row: pd.Series) -> dict:

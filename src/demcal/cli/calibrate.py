@@ -14,9 +14,9 @@ from demcal import schemas
 from demcal.calibrate import stages
 from demcal.calibrate.grainlearning import PROPOSAL_CORRECTIONS, FilterSettings
 from demcal.calibrate.sampling import METHODS, write_sample_file
-from demcal.calibrate.tables import write_table
 from demcal.io import write_json_atomic, write_text_atomic
 from demcal.materials.measurements import OBSERVABLES, PRIMARY
+from demcal.tables import write_table
 
 GL = schemas.defaults("grainlearning")
 SURROGATE = schemas.defaults("surrogate")

@@ -1,244 +1,81 @@
 """Report subcommands: compare, calibrated, gl-plot, surrogate-plot.
 
-Each one reads and checks every input first (a ConfigError names the file and the key), computes
-everything, and only then writes its outputs atomically.
+Each one parses its options, calls one stage function of `demcal.report.stages` (which reads
+and checks every input and computes everything first) and writes the files it returns
+atomically.
 """
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from demcal.errors import ConfigError
-from demcal.heap.config import HeapConfig
-
-CLI = "<command line>"
+from demcal import schemas
 
 
-def _existing(paths, key: str) -> list[Path]:
-    for p in paths:
-        if not Path(p).is_file():
-            raise ConfigError(p, key, str(p), "an existing file")
-    return [Path(p) for p in paths]
+def _write(output) -> int:
+    """Write a stage's files (text or bytes) atomically, then print its message."""
+    from demcal.io import write_bytes_atomic, write_text_atomic
 
-
-def _distinct_outputs(paths: dict[str, str]) -> None:
-    seen: dict[str, str] = {}
-    for key, path in paths.items():
-        resolved = str(Path(path).resolve())
-        if resolved in seen:
-            raise ConfigError(CLI, key, path, f"a path different from {seen[resolved]}")
-        seen[resolved] = key
-
-
-def _material(path):
-    from demcal.materials import load_material
-
-    _existing([path], "--material")
-    return load_material(path)
+    for path, content in output.files.items():
+        if isinstance(content, bytes):
+            write_bytes_atomic(path, content)
+        else:
+            write_text_atomic(path, content)
+    if output.message:
+        print(output.message)
+    return 0
 
 
 def cmd_compare(args) -> int:
-    from demcal.report.comparison import comparison_table
-    from demcal.report.comparison_report import write_comparison
-    from demcal.report.inputs import read_reference
+    from demcal.report.stages import comparison
 
-    for key, paths in (
-        ("--gl-summaries", args.gl_summaries),
-        ("--surrogate-metrics", args.surrogate_metrics),
-        ("--validations", args.validations),
-        ("--training-tables", args.training_tables),
-        ("--references", args.references),
-    ):
-        _existing(paths, key)
-    header = []
-    if args.material:
-        material = _material(args.material)
-        header = [
-            f"# Method comparison: {material.name} (measured AoR {material.measured_aor:g} deg)",
-            "",
-        ]
-    table = comparison_table(
-        args.gl_summaries,
-        args.surrogate_metrics,
-        args.validations,
-        args.training_tables,
-        args.references,
-    )
-    refs = sorted((read_reference(p) for p in args.references), key=lambda r: int(r["round"]))
-    write_comparison(table, args.out_dir, header, refs, args.training_tables)
-    print(table.to_string(index=False))
-    return 0
-
-
-def _last_states(paths) -> list[dict]:
-    """The last iteration of each GrainLearning attempt (in the order attempts first appear)."""
-    from demcal.calibrate.state import read_state
-
-    last: dict[str, dict] = {}
-    for path in paths:
-        state = read_state(path)
-        known = last.get(state["attempt"])
-        if known is None or state["iteration"] > known["iteration"]:
-            last[state["attempt"]] = state
-    return list(last.values())
-
-
-def _check_posterior(doc: dict, path, material, refs: list[dict]) -> None:
-    """The posterior belongs to this material's measurement and to the rounds' scales."""
-    heap = doc["error_model"]["observables"].get("heap_aor")
-    if heap is not None and abs(float(heap["value"]) - material.measured_aor) > 1e-9:
-        raise ConfigError(
-            path,
-            "error_model.observables.heap_aor.value",
-            heap["value"],
-            f"the material's measured AoR {material.measured_aor:g} (a stale posterior)",
+    return _write(
+        comparison(
+            args.material,
+            args.gl_summaries,
+            args.surrogate_metrics,
+            args.validations,
+            args.training_tables,
+            args.references,
+            args.out_dir,
         )
-    last = max(refs, key=lambda r: int(r["round"]), default=None)
-    if last is None:
-        return
-    for key, ref_key in (("reference", "reference_scale"), ("calibration", "calibration_scale")):
-        if abs(float(doc["scales"][key]) - float(last[ref_key])) > 1e-9:
-            raise ConfigError(
-                path, f"scales.{key}", doc["scales"][key], f"{last[ref_key]} (the rounds' scale)"
-            )
-
-
-def _next_measurement(path, material) -> str:
-    """The design report's sentence naming the most informative next test (design.yaml)."""
-    import yaml
-
-    from demcal.design.report import next_measurement
-    from demcal.design.stage import FORMAT
-
-    _existing([path], "--design")
-    doc = yaml.safe_load(Path(path).read_text())
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise ConfigError(path, "format", (doc or {}).get("format"), f"{FORMAT!r}")
-    if doc.get("material") != material.name:
-        raise ConfigError(path, "material", doc.get("material"), f"{material.name!r}")
-    if doc.get("status") is not None:
-        return f"Next measurement: not assessed ({doc.get('reason')})."
-    return next_measurement(doc)
+    )
 
 
 def cmd_calibrated(args) -> int:
-    from demcal.bulk.contact import contact_record
-    from demcal.calibrate import state as gl_state
-    from demcal.io import write_bytes_atomic, write_text_atomic
-    from demcal.report.calibrated import calibrated_document, to_yaml
-    from demcal.report.calibrated_page import calibrated_markdown
-    from demcal.report.corner import corner_figure
-    from demcal.report.inputs import (
-        read_gl_summary,
-        read_posterior,
-        read_posterior_draws,
-        read_reference,
-        read_validation,
-    )
-    from demcal.report.posterior import not_computed
+    from demcal.report.stages import calibrated
 
-    if args.draws < 100:
-        raise ConfigError(CLI, "--draws", args.draws, "an integer >= 100")
-    _distinct_outputs(
-        {"--out-yaml": args.out_yaml, "--out-md": args.out_md, "--out-figure": args.out_figure}
-    )
-    material = _material(args.material)
-    for key, paths in (
-        ("--gl-summaries", args.gl_summaries),
-        ("--gl-states", args.gl_states),
-        ("--validations", args.validations),
-        ("--references", args.references),
-    ):
-        _existing(paths, key)
-    summaries = {s["study"]: s for s in map(read_gl_summary, args.gl_summaries)}
-    states = _last_states(args.gl_states)
-    draws = [gl_state.posterior_draws(s, args.draws, args.seed) for s in states]
-    vals = [v for v in map(read_validation, args.validations) if v["method"] != "reference"]
-    refs = [read_reference(p) for p in args.references]
-    for ref, path in zip(refs, args.references, strict=True):
-        if ref["material"] != material.name:
-            raise ConfigError(path, "material", ref["material"], f"{material.name!r}")
-        if abs(float(ref["measured_aor"]) - material.measured_aor) > 1e-9:
-            raise ConfigError(
-                path,
-                "measured_aor",
-                ref["measured_aor"],
-                f"the material's measured AoR {material.measured_aor:g} (a stale round)",
-            )
-    if (args.posterior is None) != (args.posterior_draws is None):
-        given, other = (
-            ("--posterior", "--posterior-draws")
-            if args.posterior
-            else ("--posterior-draws", "--posterior")
+    return _write(
+        calibrated(
+            args.material,
+            gl_summaries=args.gl_summaries,
+            gl_states=args.gl_states,
+            validations=args.validations,
+            references=args.references,
+            posterior_path=args.posterior,
+            posterior_draws_path=args.posterior_draws,
+            design_path=args.design,
+            draws=args.draws,
+            seed=args.seed,
+            contact_law=args.contact_law,
+            adhesion_mass=args.adhesion_mass,
+            out_yaml=args.out_yaml,
+            out_md=args.out_md,
+            out_figure=args.out_figure,
         )
-        raise ConfigError(CLI, other, None, f"given together with {given}")
-    posterior = post_draws = None
-    if args.posterior is not None:
-        _existing([args.posterior], "--posterior")
-        _existing([args.posterior_draws], "--posterior-draws")
-        posterior = read_posterior(args.posterior)
-        if not_computed(posterior) is None:
-            post_draws = read_posterior_draws(args.posterior_draws)
-            _check_posterior(posterior, args.posterior, material, refs)
-    heap = HeapConfig.from_mapping(
-        {"contact_law": args.contact_law, "adhesion_mass": args.adhesion_mass}, CLI
     )
-    doc = calibrated_document(
-        material,
-        states,
-        draws,
-        vals,
-        refs,
-        args.seed,
-        summaries,
-        posterior,
-        post_draws,
-        contact_record(material, heap),
-    )
-    if args.design is not None:  # the design stage's verdict: which test to buy next
-        doc["next_measurement"] = _next_measurement(args.design, material)
-    text = to_yaml(doc)
-    markdown = calibrated_markdown(doc, Path(args.out_figure).name)
-    figure = corner_figure(doc, draws, post_draws)
-    write_text_atomic(args.out_yaml, text)
-    write_text_atomic(args.out_md, markdown)
-    write_bytes_atomic(args.out_figure, figure)
-    print(doc["recommendation"])
-    return 0
 
 
 def cmd_gl_plot(args) -> int:
-    from demcal.calibrate.stages import load_study
-    from demcal.io import write_bytes_atomic
-    from demcal.report.gl_figures import FIGURE_NAMES, render_figures
-    from demcal.report.inputs import state_drum_target
+    from demcal.report.stages import gl_figures
 
-    study = load_study(args.material, args.attempt, args.states, args.tables)
-    # the target the study calibrated against (shifted at a cheap scale), from its last state;
-    # a heap + drum study's state also records its drum target
-    target = study.states[-1]["target"]["aor"]
-    figures = render_figures(
-        study.states,
-        study.tables,
-        target,
-        study.ranges,
-        title=f"{study.material.name} / {args.attempt}",
-        drum_target=state_drum_target(study.states[-1]),
-    )
-    for name in FIGURE_NAMES:
-        write_bytes_atomic(Path(args.out_dir) / name, figures[name])
-    return 0
+    return _write(gl_figures(args.material, args.attempt, args.states, args.tables, args.out_dir))
 
 
 def cmd_surrogate_plot(args) -> int:
-    from demcal.report.surrogate_figures import write_surrogate_figures
+    from demcal.report.stages import surrogate_figures
 
-    _existing(args.metrics, "--metrics")
-    _existing(args.validations, "--validations")
-    for path in write_surrogate_figures(args.metrics, args.validations, args.out_dir):
-        print(path)
-    return 0
+    return _write(surrogate_figures(args.metrics, args.validations, args.out_dir))
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -290,15 +127,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--draws", type=int, default=4000, help="draws of each GL study's filter ensemble"
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the filter-ensemble draws")
-    heap = HeapConfig()
+    heap = schemas.defaults("heap")
     p.add_argument(
         "--contact-law",
-        default=heap.contact_law,
+        default=heap["contact_law"],
         help="the heap runs' contact law (heap.contact_law), recorded in the contact block",
     )
     p.add_argument(
         "--adhesion-mass",
-        default=heap.adhesion_mass,
+        default=heap["adhesion_mass"],
         help="the heap runs' adhesion mass definition (heap.adhesion_mass)",
     )
     p.add_argument("--out-yaml", required=True)

@@ -8,7 +8,7 @@ from demcal.io import write_json_atomic, write_text_atomic
 
 
 def cmd_validation_table(args) -> int:
-    from demcal.calibrate.tables import read_table
+    from demcal.tables import read_table
     from demcal.validation import read_candidates, validation_table
 
     candidates = read_candidates(args.candidates)

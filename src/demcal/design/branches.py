@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from demcal.calibrate.state import weighted_quantiles
+from demcal.stats import weighted_quantiles
 
 MAX_ITERATIONS = 200
 

@@ -15,7 +15,7 @@ measurement error, seed noise and emulator uncertainty). Before anyone measures:
 
 Repeated for `n_truths` truths, the averages are the expected posterior. Definitions (unit box,
 so every parameter counts alike):
-- width90: (p95 - p05) / box width per parameter (`weighted_quantiles` of calibrate.state, as
+- width90: (p95 - p05) / box width per parameter (`demcal.stats.weighted_quantiles`, as
   the posterior document's width90_fraction);
 - volume: sqrt(det C), C the weighted covariance of the points in the unit box (a
   generalised standard deviation; unlike the product of widths it shrinks when a test cuts a
@@ -44,7 +44,7 @@ ENDS = (0.05, 0.95)
 
 def widths90(u: np.ndarray, weights: np.ndarray, orders: np.ndarray) -> np.ndarray:
     """(p95 - p05) per column of unit-box points, with the columns' sort orders given (the
-    quantile definition of calibrate.state.weighted_quantiles, zero weights dropped)."""
+    quantile definition of demcal.stats.weighted_quantiles, zero weights dropped)."""
     out = np.empty(u.shape[1])
     for j in range(u.shape[1]):
         w = weights[orders[:, j]]

@@ -20,7 +20,6 @@ import numpy as np
 import pandas as pd
 from scipy.stats import qmc
 
-from demcal.calibrate.tables import load_result
 from demcal.design.branches import find_branches, unit
 from demcal.design.expected import DEFAULTS, expected_posterior
 from demcal.parameters import PARAMETERS
@@ -29,6 +28,7 @@ from demcal.posterior.sampling import MAX_POINTS, MIN_ESS, importance_sample
 from demcal.posterior.sensitivity import N_BASE, sobol_indices
 from demcal.posterior.stage import cheap_emulator, likelihood_terms, ok_runs
 from demcal.posterior.verdicts import NO_RESPONSE_ST
+from demcal.tables import load_result
 
 FORMAT = "demcal-design/1"
 CANDIDATE_OBSERVABLE = "drum_aor"

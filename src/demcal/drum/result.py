@@ -40,3 +40,18 @@ REQUIRED = (
 DRUM_RESULT = envelope.ResultFormat(FORMAT, REQUIRED, PHASES, AOR_FIELDS, "drum_config")
 validate_result = DRUM_RESULT.validate
 read_result = DRUM_RESULT.read
+
+#: How the drum's runs enter an AoR table (registered in `demcal.tables.registry`).
+TABLE = envelope.TableFormat(
+    name="drum",
+    observable="drum_aor",
+    result=DRUM_RESULT,
+    columns=(
+        "status",
+        "reason",
+        *AOR_FIELDS,
+        "sim_time",
+        "wall_time",
+    ),
+    prefix="drum_",
+)

@@ -13,9 +13,8 @@ from pathlib import Path
 
 import yaml
 
-from demcal.bulk.contact import CONTACT_LAWS, hertz_collision_time
+from demcal.bulk.contact import ADHESION_MASSES, CONTACT_LAWS, hertz_collision_time
 from demcal.errors import ConfigError
-from demcal.heap.config import ADHESION_MASSES
 from demcal.materials.config import ELASTIC_DEFAULTS
 
 PARAMETERS = ("restitution", "sliding_friction", "rolling_friction", "bond_number")

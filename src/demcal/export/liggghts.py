@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import math
 
+from demcal import schemas
 from demcal.bulk.contact import GRAVITY
 from demcal.export.constants import Constants
-from demcal.heap.config import HeapConfig
 
 TYPES = 3
 #: LIGGGHTS' keyword order is fixed: model, tangential, cohesion, rolling_friction
@@ -82,7 +82,7 @@ def _header(c: Constants) -> list[str]:
     basis = "collision time"
     if k.law == "hertz":
         basis = f"Hertz contact time of two d_min grains at {k.impact_velocity!r} m/s"
-    dt_fraction = HeapConfig().dt_fraction
+    dt_fraction = schemas.defaults("heap")["dt_fraction"]
     lines.append(
         f"# demcal's default time step: {basis} x {dt_fraction!r} = "
         f"{k.step_collision_time * dt_fraction!r} s"

@@ -34,3 +34,20 @@ REQUIRED = (
 HEAP_RESULT = envelope.ResultFormat(FORMAT, REQUIRED, PHASES, AOR_FIELDS, "heap_config")
 validate_result = HEAP_RESULT.validate
 read_result = HEAP_RESULT.read
+
+#: How the heap's runs enter an AoR table (registered in `demcal.tables.registry`).
+TABLE = envelope.TableFormat(
+    name="heap",
+    observable="heap_aor",
+    result=HEAP_RESULT,
+    columns=(
+        "status",
+        "reason",
+        *AOR_FIELDS,
+        "particles_inserted",
+        "particles_kept",
+        "sim_time",
+        "wall_time",
+    ),
+    prefix="",
+)

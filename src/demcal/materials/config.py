@@ -53,14 +53,16 @@ class Material:
     psd_spec: dict | None = None  # the file's `psd:` mapping, numbers as floats
     measurements: tuple[Measurement, ...] = ()
     #: The file's optional contact keys (`ELASTIC_KEYS`) as given; absent keys are not stored.
+    #: The hertz law's Young's modulus, the file's or the one matched to the collision time, is
+    #: `demcal.bulk.contact.youngs_modulus(material)` (contact physics, above this data model).
     elastic: dict = field(default_factory=dict)
 
     def physics(self) -> dict:
         """What a heap run's numbers depend on from this file (not the name, description,
         targets, measurements or ranges): density, collision time and the PSD as given, and the
         contact keys where the file gives any. It is the material's part of the run-cache key,
-        so editing a measured value reruns no DEM (and a file without contact keys keeps the
-        keys it had before the hertz law existed)."""
+        so editing a measured value reruns no DEM; a file without contact keys has no
+        `elastic` entry, so its key does not depend on the contact keys' defaults."""
         physics = {
             "density": self.density,
             "collision_time": self.collision_time,
@@ -82,22 +84,6 @@ class Material:
     @property
     def impact_velocity(self) -> float:
         return self.elastic.get("impact_velocity", ELASTIC_DEFAULTS["impact_velocity"])
-
-    @property
-    def youngs_modulus(self) -> float:
-        """Young's modulus of the hertz law (Pa): the file's, else the one matched to the
-        collision time (`bulk.contact.hertz_youngs_modulus`)."""
-        if "youngs_modulus" in self.elastic:
-            return self.elastic["youngs_modulus"]
-        from demcal.bulk.contact import hertz_youngs_modulus
-
-        return hertz_youngs_modulus(
-            self.density,
-            self.psd.d_min,
-            self.collision_time,
-            self.impact_velocity,
-            self.poisson_ratio,
-        )
 
     def observables(self, names: Sequence[str] | None = None) -> Observables:
         """Names, values and weights of `names` (default: all measured), in OBSERVABLES order."""

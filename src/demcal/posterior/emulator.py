@@ -6,9 +6,9 @@ estimates the packing-seed noise from the scatter of replicates and of nearby ru
     k(x, x') = C * Matern_{5/2}(x, x'; one length scale per input) + s^2 [x = x']
 
 with x the run's parameters mapped to the unit box of the prior and then through the surrogate
-nets' 'log' feature map (`demcal.surrogate.nn.input_features`), so that the small frictions and
-Bond numbers, where the AoR changes fastest, are spread out as they are for the nets. y is
-normalised (scikit-learn's `normalize_y`); `seed_noise` is s in degrees.
+nets' 'log' feature map (`demcal.surrogate.features.input_features`), so that the small
+frictions and Bond numbers, where the AoR changes fastest, are spread out as they are for the
+nets. y is normalised (scikit-learn's `normalize_y`); `seed_noise` is s in degrees.
 
 The GP models the residuals of a least-squares trend in those features (`TREND`, the
 surrogates' `demcal.surrogate.trend`): the runs of a calibration cluster at the target, so a
@@ -31,7 +31,7 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 from threadpoolctl import threadpool_limits
 
-from demcal.surrogate.nn import input_features
+from demcal.surrogate.features import input_features
 from demcal.surrogate.trend import fit_trend, trend_value
 
 #: Bounds of the fitted hyper-parameters, in normalised-y units and in feature (unit box) units.

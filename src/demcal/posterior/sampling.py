@@ -23,7 +23,7 @@ import numpy as np
 from scipy.special import logsumexp
 from scipy.stats import qmc
 
-from demcal.calibrate.state import weighted_quantiles as state_quantiles
+from demcal.stats import weighted_quantiles
 
 QUANTILES = (0.05, 0.25, 0.50, 0.75, 0.95)
 #: interval ends compared between the two scrambles
@@ -57,11 +57,6 @@ def normalised_weights(log_w: np.ndarray) -> np.ndarray:
 
 def ess(weights: np.ndarray) -> float:
     return float(weights.sum() ** 2 / np.sum(weights**2))
-
-
-def weighted_quantiles(points: np.ndarray, weights: np.ndarray, q=QUANTILES) -> np.ndarray:
-    """(len(q), d) weighted quantiles per column: the filter's own (`calibrate.state`)."""
-    return state_quantiles(points, weights, q)
 
 
 def weighted_ranks(points: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -140,7 +135,7 @@ def importance_sample(
         points=points,
         weights=weights,
         log_likelihood=log_w,
-        quantiles=weighted_quantiles(points, weights),
+        quantiles=weighted_quantiles(points, weights, QUANTILES),
         correlation=weighted_rank_correlation(points, weights),
         draws=draws,
         ess=history[-1]["ess"],

@@ -13,7 +13,6 @@ import time
 import numpy as np
 import pandas as pd
 
-from demcal.calibrate.tables import OBSERVABLE_COLUMNS
 from demcal.materials.measurements import PRIMARY, Measurement
 from demcal.parameters import PARAMETERS
 from demcal.posterior.candidates import spread_candidates
@@ -37,6 +36,7 @@ from demcal.posterior.sampling import (
 )
 from demcal.posterior.sensitivity import N_BASE, sobol_indices
 from demcal.posterior.verdicts import RULE, ridges, statement, verdicts
+from demcal.tables import OBSERVABLE_COLUMNS
 
 FORMAT = "demcal-posterior/1"
 #: ok runs an emulator needs; with fewer the posterior is not computed (`NotEnoughRuns`)

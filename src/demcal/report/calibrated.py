@@ -55,8 +55,9 @@ import numpy as np
 import yaml
 
 from demcal.parameters import PARAMETERS
-from demcal.report.family import family, has_drum, r2, sig
+from demcal.report.family import family, has_drum
 from demcal.report.inputs import state_drum_target
+from demcal.report.numbers import significant, two_decimals
 from demcal.report.posterior import FILTER_NOTE, identification, not_computed, posterior_summary
 from demcal.report.recommendation import (
     RULE,
@@ -85,19 +86,20 @@ def intervals(
                 "study": f"gl_{state['attempt']}",
                 "iteration": int(state["iteration"]),
                 "scale": f_cal,
-                "target": r2(state.get("target", {}).get("aor")),
-                **({} if drum is None else {"drum_target": r2(drum)}),
+                "target": two_decimals(state.get("target", {}).get("aor")),
+                **({} if drum is None else {"drum_target": two_decimals(drum)}),
                 "converged": bool(state["converged"]),
                 "draws": len(x),
                 "seed": seed,
                 "prior_ranges": {
-                    p: [sig(a), sig(b)] for p, a, b in zip(PARAMETERS, lo, hi, strict=True)
+                    p: [significant(a), significant(b)]
+                    for p, a, b in zip(PARAMETERS, lo, hi, strict=True)
                 },
                 "intervals": {
                     p: {
-                        "p05": sig(q[0, i]),
-                        "p50": sig(q[1, i]),
-                        "p95": sig(q[2, i]),
+                        "p05": significant(q[0, i]),
+                        "p50": significant(q[1, i]),
+                        "p95": significant(q[2, i]),
                         "width_fraction": round(float((q[2, i] - q[0, i]) / width[i]), 3),
                     }
                     for i, p in enumerate(PARAMETERS)
@@ -167,21 +169,21 @@ def calibrated_document(
     return {
         "format": FORMAT,
         "material": material.name,
-        "measured_aor": r2(material.measured_aor),
+        "measured_aor": two_decimals(material.measured_aor),
         "tolerance": tolerance,
         **(
             {}
             if drum_target is None
-            else {"observables": ["heap_aor", "drum_aor"], "drum_target": r2(drum_target)}
+            else {"observables": ["heap_aor", "drum_aor"], "drum_target": two_decimals(drum_target)}
         ),
         "scales": scales,
         **({} if contact is None else {"contact": contact}),
-        "calibration_target": r2(last["calibration_target"]) if last else None,
+        "calibration_target": two_decimals(last["calibration_target"]) if last else None,
         "correction": None
         if last is None
         else {
             "method": last["correction"]["method"],
-            "value_deg": r2(last["correction"]["value_deg"]),
+            "value_deg": two_decimals(last["correction"]["value_deg"]),
             "round": int(last["round"]),
         },
         "dem_runs": per_scale("dem_runs", int),

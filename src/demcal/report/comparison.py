@@ -109,7 +109,7 @@ def table_stats(
     """Runs, failed runs (heap, and drum in a two-test table), summed wall time and runs within
     tolerance of AoR tables (each path once; with `drum_target` within tolerance of both
     targets); None if a table is missing (a run count must not be guessed)."""
-    from demcal.calibrate.tables import failed_by_test, observable_matrix, read_table
+    from demcal.tables import failed_by_test, observable_matrix, read_table
 
     runs = failed = hits = drum_failed = 0
     wall = 0.0

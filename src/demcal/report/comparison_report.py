@@ -1,4 +1,4 @@
-"""The comparison as people read it: Markdown page, PNG figure, CSV; written together.
+"""The comparison as people read it: Markdown page, PNG figure, CSV, computed together.
 
 A table with the drum columns (`demcal.report.comparison.DRUM_COLUMNS`, heap + drum inputs)
 adds "drum failed" after "failed" and the drum's best |mean - drum target| after the heap's,
@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from demcal.io import write_bytes_atomic, write_text_atomic
 from demcal.parameters import PARAMETERS, SYMBOLS
 from demcal.report.inputs import seeds_phrase
 
@@ -270,19 +269,19 @@ def _scales_panel(ax, references: Sequence[dict]) -> None:
     ax.legend(fontsize=7)
 
 
-def write_comparison(
+def comparison_files(
     table: pd.DataFrame,
     out_dir: str | Path,
     header: Sequence[str] = (),
     references: Sequence[dict] = (),
     training_tables: Sequence = (),
-) -> list[Path]:
-    """DIR/comparison.csv, comparison.md, comparison.png (computed first, then written)."""
+) -> dict[Path, str | bytes]:
+    """DIR/comparison.csv, comparison.md, comparison.png: path -> text or PNG bytes."""
     out = Path(out_dir)
     figure = comparison_figure(table, references)
     markdown = to_markdown(table, header, references, training_tables)
-    paths = [out / "comparison.csv", out / "comparison.md", out / "comparison.png"]
-    write_text_atomic(paths[0], table.to_csv(index=False))
-    write_text_atomic(paths[1], markdown)
-    write_bytes_atomic(paths[2], figure)
-    return paths
+    return {
+        out / "comparison.csv": table.to_csv(index=False),
+        out / "comparison.md": markdown,
+        out / "comparison.png": figure,
+    }

@@ -22,19 +22,9 @@ import numpy as np
 
 from demcal.parameters import PARAMETERS
 from demcal.report.inputs import parameter_vector, replicates_of, same_parameters
+from demcal.report.numbers import significant, two_decimals
 
 GL_METHODS = ("grainlearning", "gl")
-
-
-def sig(x, digits: int = 4):
-    """x rounded to `digits` significant digits, as a plain float (None stays None)."""
-    if x is None or not np.isfinite(x):
-        return None
-    return float(f"{float(x):.{digits}g}")
-
-
-def r2(x):
-    return None if x is None or not np.isfinite(x) else round(float(x), 2)
 
 
 def source_label(validation: dict) -> str:
@@ -52,8 +42,8 @@ def method_of(source: str) -> str:
     return source.split("_round")[0] if "_round" in source else source
 
 
-def _params(x: np.ndarray) -> dict:
-    return {p: sig(v) for p, v in zip(PARAMETERS, x, strict=True)}
+def _rounded_parameters(x: np.ndarray) -> dict:
+    return {p: significant(v) for p, v in zip(PARAMETERS, x, strict=True)}
 
 
 def ranking_error(entry: dict | None) -> float:
@@ -82,13 +72,13 @@ def _drum_entry(validation: dict, row: dict) -> dict:
     statuses = row.get("drum_statuses")
     run = len(str(statuses).split(";")) if statuses else replicates_of(validation) or 0
     return {
-        "target": r2(validation["drum_target"]),
-        "aor_mean": r2(row.get("drum_aor_mean")),
-        "aor_std": r2(row.get("drum_aor_std")),
+        "target": two_decimals(validation["drum_target"]),
+        "aor_mean": two_decimals(row.get("drum_aor_mean")),
+        "aor_std": two_decimals(row.get("drum_aor_std")),
         "seeds": run - int(row.get("drum_n_failed") or 0),
         "seeds_run": run,
         "statuses": statuses,
-        "abs_error": r2(row.get("drum_abs_error")),
+        "abs_error": two_decimals(row.get("drum_abs_error")),
     }
 
 
@@ -96,18 +86,18 @@ def _calibration_entry(validation: dict, row: dict, f_cal) -> dict:
     entry = _heap_calibration_entry(validation, row, f_cal)
     if not has_drum(validation):
         return entry
-    entry["abs_error"] = r2(row.get("abs_error"))
+    entry["abs_error"] = two_decimals(row.get("abs_error"))
     entry["drum"] = _drum_entry(validation, row)
-    entry["ranking_error"] = r2(ranking_error(entry))
+    entry["ranking_error"] = two_decimals(ranking_error(entry))
     return entry
 
 
 def _heap_calibration_entry(validation: dict, row: dict, f_cal) -> dict:
     return {
         "scale": validation.get("scale", f_cal),
-        "target": r2(validation["target"]),
-        "aor_mean": r2(row.get("dem_aor_mean")),
-        "aor_std": r2(row.get("dem_aor_std")),
+        "target": two_decimals(validation["target"]),
+        "aor_mean": two_decimals(row.get("dem_aor_mean")),
+        "aor_std": two_decimals(row.get("dem_aor_std")),
         "seeds": int(row.get("n_ok", replicates_of(validation) or 0)),
         "seeds_run": int(row.get("n_ok", 0)) + int(row.get("n_failed", 0))
         or replicates_of(validation),
@@ -130,13 +120,13 @@ def reference_entry(ref: dict, combo: dict) -> dict:
     entry = {
         "scale": ref["reference_scale"],
         "round": int(ref["round"]),
-        "target": r2(ref["measured_aor"]),
-        "aor_mean": r2(mean),
-        "aor_std": r2(combo["reference_aor_std"]),
+        "target": two_decimals(ref["measured_aor"]),
+        "aor_mean": two_decimals(mean),
+        "aor_std": two_decimals(combo["reference_aor_std"]),
         "seeds": sum(st == "ok" for st in statuses),
         "seeds_run": int(combo["reference_replicates"]),
         "statuses": combo["reference_statuses"],
-        "abs_error": r2(error),
+        "abs_error": two_decimals(error),
         "valid": bool(valid),
     }
     if ref.get("drum_target") is None:
@@ -146,13 +136,13 @@ def reference_entry(ref: dict, combo: dict) -> dict:
     drum_mean = combo["drum_aor_mean"]
     drum_error = None if drum_mean is None else abs(float(drum_mean) - float(ref["drum_target"]))
     entry["drum"] = {
-        "target": r2(ref["drum_target"]),
-        "aor_mean": r2(drum_mean),
-        "aor_std": r2(combo["drum_aor_std"]),
+        "target": two_decimals(ref["drum_target"]),
+        "aor_mean": two_decimals(drum_mean),
+        "aor_std": two_decimals(combo["drum_aor_std"]),
         "seeds": sum(st == "ok" for st in drum_statuses),
         "seeds_run": len(drum_statuses),
         "statuses": combo["drum_statuses"],
-        "abs_error": r2(drum_error),
+        "abs_error": two_decimals(drum_error),
     }
     entry["valid"] = bool(
         valid
@@ -160,7 +150,7 @@ def reference_entry(ref: dict, combo: dict) -> dict:
         and drum_error is not None
         and drum_error <= float(ref["tolerance"])
     )
-    entry["ranking_error"] = r2(ranking_error(entry))
+    entry["ranking_error"] = two_decimals(ranking_error(entry))
     return entry
 
 
@@ -179,7 +169,7 @@ def family(validations: Sequence[dict], references: Sequence[dict], f_cal=None) 
                 member = {
                     "source": source_label(v),
                     "method": "grainlearning" if v["method"] in GL_METHODS else v["method"],
-                    "parameters": _params(x),
+                    "parameters": _rounded_parameters(x),
                     "calibration_scale": _calibration_entry(v, row, f_cal),
                     "reference_scale": None,
                 }
@@ -192,12 +182,12 @@ def family(validations: Sequence[dict], references: Sequence[dict], f_cal=None) 
                 member = {
                     "source": str(combo["source"]),
                     "method": method_of(str(combo["source"])),
-                    "parameters": _params(x),
+                    "parameters": _rounded_parameters(x),
                     "calibration_scale": {
                         "scale": ref["calibration_scale"],
-                        "target": r2(ref["calibration_target"]),
-                        "aor_mean": r2(combo["calibration_aor_mean"]),
-                        "aor_std": r2(combo["calibration_aor_std"]),
+                        "target": two_decimals(ref["calibration_target"]),
+                        "aor_mean": two_decimals(combo["calibration_aor_mean"]),
+                        "aor_std": two_decimals(combo["calibration_aor_std"]),
                         "seeds": int(combo["calibration_replicates"]),
                         "seeds_run": int(combo["calibration_replicates"]),
                         "statuses": None,

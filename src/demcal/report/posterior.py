@@ -31,7 +31,7 @@ from demcal.posterior import FORMAT as POSTERIOR_FORMAT
 from demcal.posterior.candidates import extent
 from demcal.posterior.stage import NOT_COMPUTED
 from demcal.posterior.verdicts import RULE, verdicts
-from demcal.report.family import sig
+from demcal.report.numbers import significant
 
 #: what GrainLearning's mixture is, wherever a report shows it
 FILTER_NOTE = (
@@ -92,9 +92,9 @@ def _box(doc: dict) -> tuple[np.ndarray, np.ndarray]:
 def _observable(name: str, info: dict) -> dict:
     heap = "sigma_seed_ref" in info  # the heap's seed noise is the reference scale's
     return {
-        "value": sig(info.get("value")),
-        "sigma_meas": sig(info["sigma_meas"]),
-        "sigma_seed": sig(info["sigma_seed_ref" if heap else "sigma_seed"]),
+        "value": significant(info.get("value")),
+        "sigma_meas": significant(info["sigma_meas"]),
+        "sigma_seed": significant(info["sigma_seed_ref" if heap else "sigma_seed"]),
         "sigma_seed_scale": "reference" if heap else "calibration",
         "sigma_seed_source": info.get("sigma_seed_ref_source" if heap else "sigma_seed_source"),
         "n_meas": int(info["n_meas"]),
@@ -107,21 +107,21 @@ def posterior_summary(doc: dict, n_draws: int | None) -> dict:
     return {
         "scale": doc["scales"]["reference"],
         "calibration_scale": doc["scales"]["calibration"],
-        "box": {p: [sig(a) for a in doc["box"][p]] for p in PARAMETERS},
+        "box": {p: [significant(a) for a in doc["box"][p]] for p in PARAMETERS},
         "error_model": {
             "observables": {n: _observable(n, i) for n, i in em["observables"].items()},
             "offset": None
             if offset is None
             else {
                 "law": offset["law"],
-                "b_mean": sig(offset["b_mean"]),
-                "b_std": sig(offset["b_std"]),
+                "b_mean": significant(offset["b_mean"]),
+                "b_std": significant(offset["b_std"]),
                 "reference_combinations": int(offset["reference_combinations"]),
             },
             "emulators": {
                 n: {
                     "runs": e.get("rows"),
-                    "holdout_mae": sig((e.get("holdout") or {}).get("mae")),
+                    "holdout_mae": significant((e.get("holdout") or {}).get("mae")),
                     "held_out_combinations": (e.get("holdout") or {}).get("held_out_combinations"),
                 }
                 for n, e in em.get("emulators", {}).items()
@@ -130,10 +130,12 @@ def posterior_summary(doc: dict, n_draws: int | None) -> dict:
         "sampling": {
             "method": doc["sampling"]["method"],
             "ess": round(float(doc["sampling"]["ess"]), 1),
-            "mc_error_fraction": sig(doc["sampling"]["mc_error_fraction"]),
+            "mc_error_fraction": significant(doc["sampling"]["mc_error_fraction"]),
             "converged": bool(doc["sampling"]["converged"]),
         },
-        "intervals": {p: {k: sig(v) for k, v in doc["intervals"][p].items()} for p in PARAMETERS},
+        "intervals": {
+            p: {k: significant(v) for k, v in doc["intervals"][p].items()} for p in PARAMETERS
+        },
         "sensitivity": {
             obs: {p: {"S1": _r01(s[p]["S1"]), "ST": _r01(s[p]["ST"])} for p in PARAMETERS}
             for obs, s in doc["sensitivity"].items()
@@ -163,7 +165,8 @@ def _family_points(members: Sequence[dict]) -> tuple[np.ndarray, str]:
 
 def _rounded_extent(points, box) -> dict:
     return {
-        p: {k: sig(v) for k, v in e.items()} for p, e in extent(points, box, PARAMETERS).items()
+        p: {k: significant(v) for k, v in e.items()}
+        for p, e in extent(points, box, PARAMETERS).items()
     }
 
 
@@ -199,7 +202,7 @@ def identification(
             p: {
                 "verdict": v["verdict"],
                 "reason": v["reason"],
-                "width90_fraction": sig(v["width90_fraction"]),
+                "width90_fraction": significant(v["width90_fraction"]),
                 "total_sobol": _r01(v["total_sobol"]),
             }
             for p, v in judged.items()
@@ -212,9 +215,9 @@ def identification(
         **family,
         "posterior_extent": {
             p: {
-                "min": sig(doc["intervals"][p]["p05"]),
-                "max": sig(doc["intervals"][p]["p95"]),
-                "fraction": sig(doc["intervals"][p]["width90_fraction"]),
+                "min": significant(doc["intervals"][p]["p05"]),
+                "max": significant(doc["intervals"][p]["p95"]),
+                "fraction": significant(doc["intervals"][p]["width90_fraction"]),
             }
             for p in PARAMETERS
         },

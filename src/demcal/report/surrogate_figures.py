@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 
 from demcal.errors import ConfigError
-from demcal.io import write_bytes_atomic
 
 
 def _pyplot():
@@ -137,10 +136,10 @@ def candidates_figure(validations: Sequence[dict]) -> bytes:
     return _png(fig)
 
 
-def write_surrogate_figures(
+def surrogate_figure_files(
     metrics_files: Sequence[str | Path], validation_files: Sequence[str | Path], out_dir: str | Path
-) -> list[Path]:
-    """parity_<method>.png per metrics file and candidates.png; returns the paths written."""
+) -> dict[Path, bytes]:
+    """parity_<method>.png per metrics file and candidates.png: path -> PNG bytes."""
 
     def read(path, key):
         try:
@@ -155,6 +154,4 @@ def write_surrogate_figures(
             raise ConfigError(path, "parity", None, "a metrics JSON from train-nn / train-rf")
     figures = {Path(out_dir) / f"parity_{m['method']}.png": parity_figure(m) for m in metrics}
     figures[Path(out_dir) / "candidates.png"] = candidates_figure(vals)
-    for path, data in figures.items():
-        write_bytes_atomic(path, data)
-    return list(figures)
+    return figures

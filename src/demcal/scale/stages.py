@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from demcal.calibrate.tables import read_table
 from demcal.errors import ConfigError
 from demcal.materials import Material
 from demcal.materials.measurements import PRIMARY
@@ -29,6 +28,7 @@ from demcal.scale.transfer import (
     round_size,
     round_verdict,
 )
+from demcal.tables import read_table
 from demcal.validation import read_candidates, validation_samples
 
 

@@ -34,9 +34,9 @@ import pandas as pd
 from scipy.spatial import cKDTree
 from scipy.special import ndtr
 
-from demcal.calibrate.tables import observable_matrix, table_observables
 from demcal.errors import DemcalError
 from demcal.parameters import PARAMETERS, ParameterRanges
+from demcal.tables import observable_matrix, table_observables
 from demcal.validation import farthest_point, validation_table
 
 FORMAT = "demcal-reference/1"

@@ -5,7 +5,7 @@ so every surrogate, grid and distance in this package lives in [0, 1]^4.
 Rows whose status is not ``ok`` (or whose AoR is not finite) are excluded from regression;
 they are counted and listed with their parameters so the report can say where failures lie.
 One model learns one observable (`observable`: heap_aor, the default, or drum_aor in a two-test
-study): its value and status columns are `demcal.calibrate.tables.OBSERVABLE_COLUMNS`, so a
+study): its value and status columns are `demcal.tables.OBSERVABLE_COLUMNS`, so a
 drum model trains on the rows whose drum run finished ok, whatever their heap run did.
 
 Two kinds of tables are pooled:
@@ -28,17 +28,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from demcal.calibrate.tables import OBSERVABLE_COLUMNS, observable_matrix
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS, ParameterRanges
+from demcal.tables import OBSERVABLE_COLUMNS, observable_matrix
 
 #: The fewest usable rows of a training set, and the fewest in the training part.
 MIN_ROWS = 5
 
 
 def read_aor_table(path: str | Path, key: str = "--tables") -> pd.DataFrame:
-    """Read one AoR table CSV (checked by `demcal.calibrate.tables.read_table`)."""
-    from demcal.calibrate.tables import read_table
+    """Read one AoR table CSV (checked by `demcal.tables.read_table`)."""
+    from demcal.tables import read_table
 
     if not Path(path).is_file():
         raise ConfigError(path, key, str(path), "an existing AoR table CSV")

@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 from sklearn.ensemble import RandomForestClassifier
 
-from demcal.calibrate.tables import observable_matrix, table_observables
 from demcal.parameters import PARAMETERS, ParameterRanges
+from demcal.tables import observable_matrix, table_observables
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,9 @@ the AoR.
 
 The AoR rises steeply with mu_s, mu_r and Bo near 0 (29.6 to 45 deg between mu_s 0.04 and 0.26
 on the default run's tables) and flattens above; with `nn_inputs` 'log' (the default) the nets
-see those three through log(u + 0.01) (`input_features`), which on a default run's tables cut
-the NN's test MAE from 3.8 to 2.4 deg (docs/benchmarks.md, "NN candidates"). A forest does not
-care: its splits are invariant under monotone maps.
+see those three through log(u + 0.01) (`demcal.surrogate.features.input_features`), which on a
+default run's tables cut the NN's test MAE from 3.8 to 2.4 deg (docs/benchmarks.md, "NN
+candidates"). A forest does not care: its splits are invariant under monotone maps.
 
 Each network predicts the standardised AoR, or with `nn_trend` the standardised residual of a
 least-squares polynomial trend (`demcal.surrogate.trend`, the forest's), z = (AoR - trend -
@@ -44,6 +44,7 @@ from torch import nn
 from demcal.errors import ConfigError
 from demcal.io import write_bytes_atomic
 from demcal.surrogate.dataset import Dataset, regression_metrics
+from demcal.surrogate.features import input_features
 from demcal.surrogate.residual_gp import ResidualGP
 from demcal.surrogate.settings import NNSettings
 from demcal.surrogate.trend import fit_trend, trend_value
@@ -59,23 +60,6 @@ MEMBER_MAE_SLACK = 0.5
 MIN_MEMBERS = 3
 #: Init seeds of refill models: seed + REFILL_SEED + i (never a search model's seed).
 REFILL_SEED = 100_000
-#: Offset c of the 'log' inputs (unit box): the map is nearly log u above 0.1, linear below 0.01.
-LOG_OFFSET = 0.01
-
-
-def input_features(x_unit: np.ndarray, inputs: str) -> np.ndarray:
-    """What the nets see of unit-box inputs (n, 4): 'linear' the unit values; 'log' keeps e
-    and maps mu_s, mu_r and Bo by (log(u + c) - log c) / (log(1 + c) - log c), c = LOG_OFFSET,
-    onto [0, 1]."""
-    x = np.asarray(x_unit, dtype=np.float64)
-    if inputs == "log":
-        x = x.copy()
-        x[:, 1:] = (np.log(np.clip(x[:, 1:], 0.0, None) + LOG_OFFSET) - np.log(LOG_OFFSET)) / (
-            np.log(1.0 + LOG_OFFSET) - np.log(LOG_OFFSET)
-        )
-    return x.astype(np.float32)
-
-
 def build_mlp(n_inputs: int, layers: int, neurons: int) -> nn.Sequential:
     """`layers` hidden Linear+ReLU blocks of width `neurons`, then a linear output."""
     blocks: list[nn.Module] = []
