@@ -26,6 +26,7 @@ from demcal.parameters import PARAMETERS, ParameterRanges
 #: Sampler names accepted by `draw_samples` (the regular grid is `regular_grid`).
 METHODS = ("halton", "sobol", "lhs", "random")
 
+
 def unit_samples(method: str, n: int, d: int, seed: int = 0, scramble: bool = False) -> np.ndarray:
     """n points of [0, 1]^d from one of METHODS, deterministic given (method, n, d, seed, scramble).
 

@@ -60,6 +60,8 @@ MEMBER_MAE_SLACK = 0.5
 MIN_MEMBERS = 3
 #: Init seeds of refill models: seed + REFILL_SEED + i (never a search model's seed).
 REFILL_SEED = 100_000
+
+
 def build_mlp(n_inputs: int, layers: int, neurons: int) -> nn.Sequential:
     """`layers` hidden Linear+ReLU blocks of width `neurons`, then a linear output."""
     blocks: list[nn.Module] = []
