@@ -27,13 +27,13 @@ import pandas as pd
 
 from demcal import schemas
 from demcal.calibrate.grainlearning import FilterSettings, run_iteration
-from demcal.calibrate.tables import OBSERVABLE_COLUMNS
 from demcal.drum.config import NOT_PHYSICS as DRUM_NOT_PHYSICS
 from demcal.heap.config import NOT_PHYSICS as HEAP_NOT_PHYSICS
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
 from demcal.posterior.store import material_posterior, read_runs
 from demcal.scale import prior_calibration_target
+from demcal.tables import OBSERVABLE_COLUMNS
 
 LEVELS = {"50": (25, 75), "90": (5, 95)}
 #: observable -> (result-file prefix of its twin runs, the store's run folder, config key,
