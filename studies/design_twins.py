@@ -8,7 +8,7 @@ the drum), or a heap-only run with the design stage (`--config design='{enabled:
 `--drum-runs` its Fr 0.06 runs, joined to the training rows by seed, so prediction and
 realised posterior use the same drum runs):
 
-- **predicted**: `demcal.design.stage.material_design` for the material calibrated on the
+- **predicted**: `demcal.design.stage.design_document` for the material calibrated on the
   twin's heap AoR alone, with one candidate, the drum at the store's Froude number, whose
   runs are the store's drum runs of the training design (what the design stage would run):
   the expected 90 % widths and volume after adding the drum, before it is measured;
@@ -38,7 +38,7 @@ import pandas as pd
 from demcal import schemas
 from demcal.design.branches import unit
 from demcal.design.expected import volume
-from demcal.design.stage import material_design, read_drum_runs
+from demcal.design.stage import design_document, read_drum_runs
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
 from demcal.posterior.store import material_posterior, read_runs
@@ -140,7 +140,7 @@ def main() -> int:
     rows = []
     for truth, values in _twin_values(args.twins, args.truths):
         start = time.perf_counter()
-        design = material_design(
+        design = design_document(
             cal_runs,
             ref_runs,
             {froude: drum},

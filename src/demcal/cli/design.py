@@ -46,7 +46,7 @@ def _candidate_runs(paths, froudes) -> dict:
 
 def cmd_design(args) -> int:
     from demcal.design.report import design_figure, design_markdown, next_measurement
-    from demcal.design.stage import material_design
+    from demcal.design.stage import design_document
     from demcal.io import write_bytes_atomic, write_text_atomic
     from demcal.materials import load_material
     from demcal.posterior.stage import DEFAULT_UNCERTAINTY, NotEnoughRuns
@@ -71,7 +71,7 @@ def cmd_design(args) -> int:
     candidates = _candidate_runs(args.drum_runs, settings["candidates"])
     ranges = material.surrogate_ranges
     try:
-        doc = material_design(
+        doc = design_document(
             read_runs(args.tables),
             read_runs(args.reference_tables),
             candidates,

@@ -105,7 +105,9 @@ def dem_cost(runs: pd.DataFrame) -> dict:
     return {
         "runs": int(len(runs)),
         "ok": int((runs["drum_status"] == "ok").sum()),
-        "statuses": {str(k): int(v) for k, v in runs["drum_status"].value_counts().items()},
+        "statuses": {
+            str(status): int(count) for status, count in runs["drum_status"].value_counts().items()
+        },
         "wall_time_s": float(runs["wall_time"].sum()),
     }
 
@@ -117,19 +119,19 @@ def leader_margins(ranking: list[str], gains: dict) -> tuple[dict, list[str]]:
     truths these are not told apart, and the ranking among them is noise."""
     if not ranking:
         return {}, []
-    lead = gains[ranking[0]]
+    leader_gains = gains[ranking[0]]
     margins = {}
     for name in ranking[1:]:
-        diff = lead - gains[name]
-        se = float(np.std(diff, ddof=1) / np.sqrt(len(diff)))
-        margins[name] = {"bits": float(np.mean(diff)), "se": se}
+        below = leader_gains - gains[name]
+        se = float(np.std(below, ddof=1) / np.sqrt(len(below)))
+        margins[name] = {"bits": float(np.mean(below)), "se": se}
     tied = [ranking[0]] + [
-        n for n in ranking[1:] if margins[n]["bits"] <= TIED_SE * margins[n]["se"]
+        name for name in ranking[1:] if margins[name]["bits"] <= TIED_SE * margins[name]["se"]
     ]
     return margins, tied
 
 
-def material_design(
+def design_document(
     cal_runs,
     ref_runs,
     candidates: dict[float, pd.DataFrame],
@@ -157,7 +159,7 @@ def material_design(
     start = time.perf_counter()
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     terms = current_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed)
-    post = importance_sample(
+    current = importance_sample(
         lambda theta: log_likelihood(terms, theta),
         lo,
         hi,
@@ -167,19 +169,26 @@ def material_design(
         max_points=max_points,
     )
     sensitivity = {t.name: indices(t.mean, lo, hi, sobol_base, seed) for t in terms}
-    st = np.array([max(s[p]["ST"] for s in sensitivity.values()) for p in PARAMETERS])
-    u = unit(post.points, lo, hi)
+    # a parameter counts for the branches when some measured observable responds to it
+    largest_total = np.array([max(s[p]["ST"] for s in sensitivity.values()) for p in PARAMETERS])
+    unit_points = unit(current.points, lo, hi)
     labels, branch_info = find_branches(
-        post.points, post.weights, lo, hi, st >= NO_RESPONSE_ST, branches, PARAMETERS
+        current.points,
+        current.weights,
+        lo,
+        hi,
+        largest_total >= NO_RESPONSE_ST,
+        branches,
+        PARAMETERS,
     )
     results = {}
     for froude, runs in sorted(candidates.items()):
         term, emulator = candidate_term(runs, lo, hi, candidate_uncertainty, n_meas, seed)
         expected = expected_posterior(
-            post.points,
-            post.weights,
+            current.points,
+            current.weights,
             term.predict,
-            u,
+            unit_points,
             labels,
             n_truths=truths,
             separated=separated,
@@ -201,26 +210,28 @@ def material_design(
     # posterior after is curved or split, which a covariance does not see
     ranking = sorted(
         results,
-        key=lambda n: (
-            -results[n]["expected"]["information_gain_bits"],
-            -results[n]["expected"]["volume_reduction"],
+        key=lambda name: (
+            -results[name]["expected"]["information_gain_bits"],
+            -results[name]["expected"]["volume_reduction"],
         ),
     )
     gains = {
-        n: np.array(r["expected"].pop("information_gain_by_truth")) for n, r in results.items()
+        name: np.array(result["expected"].pop("information_gain_by_truth"))
+        for name, result in results.items()
     }
     margins, tied = leader_margins(ranking, gains)
-    cost = [c["dem_cost"] for c in results.values()]
+    cost = [result["dem_cost"] for result in results.values()]
     return {
         "format": FORMAT,
-        "box": {n: [float(a), float(b)] for n, a, b in zip(PARAMETERS, lo, hi, strict=True)},
+        "box": {p: [float(a), float(b)] for p, a, b in zip(PARAMETERS, lo, hi, strict=True)},
         "measurements": [
-            {"name": n, "value": float(v), "uncertainty": u_} for n, v, u_ in measurements
+            {"name": name, "value": float(value), "uncertainty": uncertainty}
+            for name, value, uncertainty in measurements
         ],
         "current": {
-            "ess": float(post.ess),
-            "n_points": int(post.n_points),
-            "mc_error_fraction": float(post.mc_error_fraction),
+            "ess": float(current.ess),
+            "n_points": int(current.n_points),
+            "mc_error_fraction": float(current.mc_error_fraction),
             "sensitivity": sensitivity,
             "branches": branch_info,
         },
