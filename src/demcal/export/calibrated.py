@@ -1,8 +1,8 @@
 """Reading `calibrated.yaml` for export: one member's four parameters and the contact constants.
 
 The `contact:` block (law, adhesion_mass, density, d_min, d50, collision_time, and for `hertz`
-youngs_modulus, poisson_ratio) says which law and material constants the calibration used. Older
-files have none: then the material file must be given (`--material`), and the law is `linear`.
+youngs_modulus, poisson_ratio) says which law and material constants the calibration used. For
+a file without the block the material file must be given (`--material`), and the law is `linear`.
 """
 
 from __future__ import annotations

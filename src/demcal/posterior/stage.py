@@ -209,7 +209,7 @@ def reference_model(cal, ref, gp, lo, hi, scales, b_prior):
     return offset, s_ref, source, info
 
 
-def _heap(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior):
+def _heap_term(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior):
     """The heap term (reference scale) and what the document says of its parts."""
     offset, s_ref, source, offset_info = reference_model(cal, ref, gp, lo, hi, scales, b_prior)
     term = heap_term("heap_aor", value, gp.predict, offset, sigma_meas, s_ref, n_meas)
@@ -240,7 +240,7 @@ def likelihood_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b
             cal, COLUMNS[name][0], lo, hi, seed, holdout=holdout
         )
         if name == PRIMARY:
-            term, info, parts["offset"], offset = _heap(
+            term, info, parts["offset"], offset = _heap_term(
                 cal, ok_runs(ref_runs, name), value, sigma_meas, n_meas, gp, lo, hi, scales,
                 b_prior,
             )  # fmt: skip

@@ -18,11 +18,11 @@ from demcal.parameters import PARAMETERS, SYMBOLS
 from demcal.report.inputs import seeds_phrase
 
 
-def _num(value, spec: str = ".2f") -> str:
+def _number_cell(value, spec: str = ".2f") -> str:
     return "-" if value is None or pd.isna(value) else format(value, spec)
 
 
-def _int(value) -> str:
+def _count_cell(value) -> str:
     return "-" if value is None or pd.isna(value) else str(int(value))
 
 
@@ -77,11 +77,11 @@ def counting_notes(table: pd.DataFrame, training_tables: Sequence = ()) -> list[
         )
     for r in table[table["method"] != "total"].itertuples():
         if r.replicates:
-            target = f"target {_num(r.target)} deg"
+            target = f"target {_number_cell(r.target)} deg"
             if drum and not pd.isna(r.drum_target):
-                target += f", drum target {_num(r.drum_target)} deg"
+                target += f", drum target {_number_cell(r.drum_target)} deg"
             notes.append(
-                f"- {r.method} {r.study}: f = {_int(r.scale)}, {target}, "
+                f"- {r.method} {r.study}: f = {_count_cell(r.scale)}, {target}, "
                 f"validation AoR = {seeds_phrase(int(str(r.replicates).split('-')[-1]))}"
             )
     return notes
@@ -114,19 +114,20 @@ def methods_table(table: pd.DataFrame) -> list[str]:
         )
         if r.method == "total":
             runs += f" (f_cal {r.runs_calibration_scale}, f_ref {r.runs_reference_scale})"
-        hits = _int(r.single_seed_hits)
+        hits = _count_cell(r.single_seed_hits)
         if r.distinct_single_seed_hits is not None and not pd.isna(r.distinct_single_seed_hits):
             hits += f" ({int(r.distinct_single_seed_hits)} distinct)"
         rate = "-" if r.hit_rate is None or pd.isna(r.hit_rate) else f"{r.hit_rate:.0%}"
-        failed, best = _int(r.failed_runs), _num(r.best_abs_error, ".3f")
+        failed, best = _count_cell(r.failed_runs), _number_cell(r.best_abs_error, ".3f")
         if drum:
-            failed += f" | {_int(r.drum_failed_runs)}"
-            best += f" | {_num(r.best_drum_abs_error, '.3f')}"
+            failed += f" | {_count_cell(r.drum_failed_runs)}"
+            best += f" | {_number_cell(r.best_drum_abs_error, '.3f')}"
         lines.append(
-            f"| {r.method} | {r.study} | {_int(r.scale)} | {runs} | {_int(r.runs_reused)} | "
-            f"{failed} | {hits} | {_int(r.n_valid)} / {_int(r.n_tried)} | {rate} | "
-            f"{best} | {_num(r.seed_spread)} | "
-            f"{_num(r.wall_time / 60, '.1f')} |"
+            f"| {r.method} | {r.study} | {_count_cell(r.scale)} | {runs} | "
+            f"{_count_cell(r.runs_reused)} | "
+            f"{failed} | {hits} | {_count_cell(r.n_valid)} / {_count_cell(r.n_tried)} | {rate} | "
+            f"{best} | {_number_cell(r.seed_spread)} | "
+            f"{_number_cell(r.wall_time / 60, '.1f')} |"
         )
     return lines
 
@@ -159,7 +160,7 @@ def reference_section(references: Sequence[dict]) -> list[str]:
             f"{c['value_deg']:+.2f} deg | {ref['calibration_target']:.2f} | "
             f"{ref['dem_runs']['calibration_scale']} / {ref['dem_runs']['reference_scale']} | "
             f"{v['n_valid']} / {v['n_candidates']} | {ref.get('converged', '-')} | "
-            f"{_num(ref.get('next_calibration_target'))} |"
+            f"{_number_cell(ref.get('next_calibration_target'))} |"
         )
     head = " | ".join(SYMBOLS[p] for p in PARAMETERS)
     lines += [

@@ -81,7 +81,8 @@ def check_posterior(doc: dict, path) -> dict:
     return doc
 
 
-def _r01(x) -> float | None:
+def _hundredths(x) -> float | None:
+    """x rounded to hundredths (Sobol indices, correlations); None stays None, -0.0 is 0.0."""
     return None if x is None else round(float(x), 2) + 0.0  # + 0.0: no -0.0
 
 
@@ -137,7 +138,10 @@ def posterior_summary(doc: dict, n_draws: int | None) -> dict:
             p: {k: significant(v) for k, v in doc["intervals"][p].items()} for p in PARAMETERS
         },
         "sensitivity": {
-            obs: {p: {"S1": _r01(s[p]["S1"]), "ST": _r01(s[p]["ST"])} for p in PARAMETERS}
+            obs: {
+                p: {"S1": _hundredths(s[p]["S1"]), "ST": _hundredths(s[p]["ST"])}
+                for p in PARAMETERS
+            }
             for obs, s in doc["sensitivity"].items()
         },
         "draws": n_draws,
@@ -203,12 +207,12 @@ def identification(
                 "verdict": v["verdict"],
                 "reason": v["reason"],
                 "width90_fraction": significant(v["width90_fraction"]),
-                "total_sobol": _r01(v["total_sobol"]),
+                "total_sobol": _hundredths(v["total_sobol"]),
             }
             for p, v in judged.items()
         },
         "ridge_pairs": [
-            {"parameters": list(r["parameters"]), "r": _r01(r["r"]), "meaning": r["meaning"]}
+            {"parameters": list(r["parameters"]), "r": _hundredths(r["r"]), "meaning": r["meaning"]}
             for r in doc["ridges"]
         ],
         "statement": doc["statement"],

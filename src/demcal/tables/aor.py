@@ -74,7 +74,7 @@ def load_result(path: str | os.PathLike) -> dict:
     return data
 
 
-def _row(test: TableFormat, data: dict) -> dict:
+def _table_cells(test: TableFormat, data: dict) -> dict:
     """One run's table cells: AoR fields only on an ok run, numbers only when finite."""
     ok = data["status"] == "ok"
     row = {}
@@ -173,7 +173,7 @@ def aggregate(
         for i, (_, sample) in enumerate(samples.iterrows()):
             k = block * n + i
             _check_row(data[k], sample, result_paths[k], samples_path)
-            rows.append(_row(test, data[k]))
+            rows.append(_table_cells(test, data[k]))
         parts.append(pd.DataFrame(rows, columns=list(test.table_columns)))
     table = pd.concat(parts, axis=1)
     for test in registry.TESTS:
