@@ -7,7 +7,6 @@ from pathlib import Path
 
 from demcal import schemas
 from demcal.cli.calibrate import observables_option
-from demcal.errors import ConfigError
 
 #: CLI option of each design setting (also the key named in a ConfigError).
 OPTIONS = {
@@ -25,84 +24,35 @@ POSTERIOR_OPTIONS = {
 CLI = "command line"
 
 
-def _candidate_runs(paths, froudes) -> dict:
-    """The drum results grouped by their Froude number; every candidate needs its runs and
-    every run must belong to a candidate."""
-    from demcal.design.stage import read_drum_runs
-
-    runs = read_drum_runs(paths)
-    wanted = {round(float(f), 12) for f in froudes}
-    found = {round(float(f), 12) for f in runs["froude"].unique()}
-    if found - wanted:
-        raise ConfigError(
-            CLI, "--drum-runs", sorted(found - wanted), f"runs of the candidates {sorted(wanted)}"
-        )
-    if wanted - found:
-        raise ConfigError(
-            CLI, "--candidates", sorted(wanted - found), "Froude numbers with runs in --drum-runs"
-        )
-    return {f: runs[runs["froude"].round(12) == f].reset_index(drop=True) for f in wanted}
-
-
 def cmd_design(args) -> int:
-    from demcal.design.report import design_figure, design_markdown, next_measurement
-    from demcal.design.stage import design_document
+    from demcal.design.stage import design_stage
     from demcal.io import write_bytes_atomic, write_text_atomic
-    from demcal.materials import load_material
-    from demcal.posterior.stage import DEFAULT_UNCERTAINTY, NotEnoughRuns
-    from demcal.posterior.store import read_runs
     from demcal.report.calibrated import to_yaml
 
     given = {k: getattr(args, k) for k in OPTIONS if getattr(args, k) is not None}
     settings = schemas.check_section("design", given, CLI, OPTIONS.get)
     given = {k: getattr(args, k) for k in POSTERIOR_OPTIONS}
-    post = schemas.check_section("posterior", given, CLI, POSTERIOR_OPTIONS.get)
+    posterior = schemas.check_section("posterior", given, CLI, POSTERIOR_OPTIONS.get)
     slope = schemas.check_section(
         "reference", {"scale_slope": args.scale_slope}, CLI, lambda k: "--scale-slope"
     )["scale_slope"]
-    material = load_material(args.material)
-    by_name = {m.name: m for m in material.measurements}
-    observables = args.observables or ("heap_aor",)
-    measurements = [(n, by_name[n].value, by_name[n].uncertainty) for n in observables]
-    uncertainty = settings["uncertainty"]
-    if uncertainty is None:
-        drum = by_name.get("drum_aor")
-        uncertainty = drum.uncertainty if drum is not None else DEFAULT_UNCERTAINTY
-    candidates = _candidate_runs(args.drum_runs, settings["candidates"])
-    ranges = material.surrogate_ranges
-    try:
-        doc = design_document(
-            read_runs(args.tables),
-            read_runs(args.reference_tables),
-            candidates,
-            ranges.lower_array,
-            ranges.upper_array,
-            (args.calibration_scale, args.reference_scale),
-            measurements,
-            float(uncertainty),
-            n_meas=post["measurement_seeds"],
-            b_prior=(slope, post["scale_slope_std"]),
-            n_points=post["points"],
-            seed=args.seed,
-            truths=settings["truths"],
-            branches=settings["branches"],
-            separated=settings["separated_mass"],
-        )
-    except NotEnoughRuns as exc:  # too few runs for an emulator: recorded, not a defect
-        doc = {"format": "demcal-design/1", "status": "not computed", "reason": str(exc)}
-        doc.update(candidates={}, ranking=[], most_informative=None)
-    doc = {"material": material.name, **doc}
-    figure = Path(args.out_figure).name
-    write_text_atomic(args.out_yaml, to_yaml(doc))
-    if "status" in doc:
-        text = f"# Which measurement next: {material.name}\n\nNot computed: {doc['reason']}\n"
-        write_text_atomic(args.out_md, text)
-        write_bytes_atomic(args.out_figure, b"")
-        print(f"design not computed: {doc['reason']}")
-        return 0
-    write_text_atomic(args.out_md, design_markdown(doc, material.name, figure))
-    write_bytes_atomic(args.out_figure, design_figure(doc))
-    print(next_measurement(doc))
+    output = design_stage(
+        args.material,
+        args.tables,
+        args.reference_tables,
+        args.drum_runs,
+        scales=(args.calibration_scale, args.reference_scale),
+        settings=settings,
+        posterior=posterior,
+        scale_slope=slope,
+        observables=args.observables or ("heap_aor",),
+        seed=args.seed,
+        figure_name=Path(args.out_figure).name,
+    )
+    write_text_atomic(args.out_yaml, to_yaml(output.document))
+    write_text_atomic(args.out_md, output.markdown)
+    write_bytes_atomic(args.out_figure, output.figure)
+    print(output.message)
     return 0
 
 

@@ -10,11 +10,16 @@ A candidate is the drum at one Froude number, run once per row of the training d
 emulator is the posterior's (`cheap_emulator`, a `ResponseGP` on the ok runs) and its term a
 one-scale term (`one_scale_term`: measurement uncertainty, the emulator's seed noise / n_meas,
 its latent std), as the drum's term would be once measured.
+
+`design_stage` is what `demcal design` runs: the material's runs read, the candidates' drum runs
+grouped by Froude number (`candidate_runs`), the document (`design_document`), its page and
+figure.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -22,6 +27,8 @@ from scipy.stats import qmc
 
 from demcal.design.branches import find_branches, unit
 from demcal.design.expected import DEFAULTS, expected_posterior
+from demcal.design.report import design_figure, design_markdown, next_measurement
+from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS
 from demcal.posterior.likelihood import Term, log_likelihood, one_scale_term
 from demcal.posterior.sampling import MAX_POINTS, MIN_ESS, importance_sample
@@ -31,6 +38,7 @@ from demcal.posterior.verdicts import NO_RESPONSE_ST
 from demcal.tables import load_result
 
 FORMAT = "demcal-design/1"
+CLI = "command line"
 CANDIDATE_OBSERVABLE = "drum_aor"
 #: A candidate whose expected gain is within this many standard errors of the leader's (paired
 #: over the common truths) is reported as equally informative.
@@ -255,3 +263,95 @@ def design_document(
         },
         "seconds": time.perf_counter() - start,
     }
+
+
+def candidate_runs(paths, froudes) -> dict:
+    """The drum results grouped by their Froude number; every candidate needs its runs and
+    every run must belong to a candidate."""
+    runs = read_drum_runs(paths)
+    wanted = {round(float(f), 12) for f in froudes}
+    found = {round(float(f), 12) for f in runs["froude"].unique()}
+    if found - wanted:
+        raise ConfigError(
+            CLI, "--drum-runs", sorted(found - wanted), f"runs of the candidates {sorted(wanted)}"
+        )
+    if wanted - found:
+        raise ConfigError(
+            CLI, "--candidates", sorted(wanted - found), "Froude numbers with runs in --drum-runs"
+        )
+    return {f: runs[runs["froude"].round(12) == f].reset_index(drop=True) for f in wanted}
+
+
+@dataclass(frozen=True)
+class DesignOutput:
+    """What `demcal design` writes: the design document (design.yaml), its page (design.md),
+    the widths figure (PNG; empty when not computed) and the line it prints."""
+
+    document: dict
+    markdown: str
+    figure: bytes
+    message: str
+
+
+def design_stage(
+    material_path,
+    tables,
+    reference_tables,
+    drum_runs,
+    *,
+    scales: tuple[float, float],
+    settings: dict,
+    posterior: dict,
+    scale_slope: float,
+    observables,
+    seed: int,
+    figure_name: str,
+) -> DesignOutput:
+    """The design of one material from its AoR tables and the candidates' drum runs, with
+    checked `settings` (config section `design`) and `posterior` settings (`points`,
+    `measurement_seeds`, `scale_slope_std`). Too few runs for an emulator is a recorded
+    outcome (status "not computed"), not an error."""
+    from demcal.materials import load_material
+    from demcal.posterior.stage import DEFAULT_UNCERTAINTY, NotEnoughRuns
+    from demcal.posterior.store import read_runs
+
+    material = load_material(material_path)
+    by_name = {m.name: m for m in material.measurements}
+    measurements = [(n, by_name[n].value, by_name[n].uncertainty) for n in observables]
+    uncertainty = settings["uncertainty"]
+    if uncertainty is None:
+        drum = by_name.get("drum_aor")
+        uncertainty = drum.uncertainty if drum is not None else DEFAULT_UNCERTAINTY
+    candidates = candidate_runs(drum_runs, settings["candidates"])
+    ranges = material.surrogate_ranges
+    try:
+        doc = design_document(
+            read_runs(tables),
+            read_runs(reference_tables),
+            candidates,
+            ranges.lower_array,
+            ranges.upper_array,
+            scales,
+            measurements,
+            float(uncertainty),
+            n_meas=posterior["measurement_seeds"],
+            b_prior=(scale_slope, posterior["scale_slope_std"]),
+            n_points=posterior["points"],
+            seed=seed,
+            truths=settings["truths"],
+            branches=settings["branches"],
+            separated=settings["separated_mass"],
+        )
+    except NotEnoughRuns as exc:
+        doc = {"format": FORMAT, "status": "not computed", "reason": str(exc)}
+        doc.update(candidates={}, ranking=[], most_informative=None)
+    doc = {"material": material.name, **doc}
+    if "status" in doc:
+        text = f"# Which measurement next: {material.name}\n\nNot computed: {doc['reason']}\n"
+        return DesignOutput(doc, text, b"", f"design not computed: {doc['reason']}")
+    return DesignOutput(
+        doc,
+        design_markdown(doc, material.name, figure_name),
+        design_figure(doc),
+        next_measurement(doc),
+    )
