@@ -15,7 +15,7 @@ Forces act on i (j gets the opposite), n = (x_i - x_j)/|x_i - x_j|, overlap delt
 Springs advance with the half-step velocities v, w (their integral is the displacement); dashpots
 use the velocities p, q predicted at the force time (second-order restitution). Walls use the
 distance to the nearest wall point as lever arm a, l = r_i and no adhesion.
-`consts` is the tuple of ModelContact.packed() (slots named in demcal.dem.model).
+`consts` is the tuple of ContactModel.packed() (slots named in demcal.dem.model).
 
 The Hertz law (`demcal.dem.hertz`, docs/contact_laws.md) has its wall law `hertz_wall_law`, its
 contact energy `hertz_energy` and `evaluate_hertz_pairs` here; it reads HertzModel.packed()

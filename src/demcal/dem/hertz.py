@@ -75,8 +75,8 @@ def hertz_lanes(buf, m, li, lj, ls, mass, v, w, vp, wp, xt, xr, cp, dt):
 
     The order of the terms matters for speed: each value is computed close to its use and the
     springs are stored as soon as they are final. With the predicted and half-step velocities
-    all loaded first and the stores at the end (as law_lanes does), LLVM's cost model found the
-    loop not worth vectorising (too many live values) and it ran scalar, ~2.5x slower."""
+    all loaded first and the stores at the end (as law_lanes does), LLVM's cost model judges the
+    loop not worth vectorising (too many live values) and it runs scalar, ~2.5x slower."""
     y_eff, g_eff, damp = cp[H_YEFF], cp[H_GEFF], cp[H_DAMP]
     mu_s, mu_r, coh = cp[H_MU_S], cp[H_MU_R], cp[H_COHESION]
     use_s = mu_s > 0.0

@@ -87,15 +87,15 @@ class ContactModel:
 
     def packed(self) -> np.ndarray:
         """The constants as one float64 vector, indexed by the slot names of this module."""
-        k, g = self.stiffness, self.damping
+        k, gamma = self.stiffness, self.damping
         return np.array(
             [
                 k,
-                g,
+                gamma,
                 2 / 7 * k,
-                2 / 7 * g,
+                2 / 7 * gamma,
                 2 / 5 * k,
-                2 / 5 * g,
+                2 / 5 * gamma,
                 self.sliding_friction,
                 self.rolling_friction,
                 self.adhesion_force,

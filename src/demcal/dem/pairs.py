@@ -40,9 +40,9 @@ from demcal.dem.model import F_MAX, GAMMA, GAMMA_R, GAMMA_T, GAP, K_C, K_R, K_T,
 
 #: Fast-math flags of the pair kernels: only `nsz` (the sign of a zero may differ). `contract`
 #: (fused multiply-add) and `arcp` (reciprocal multiplication) keep results within round-off and
-#: passed every analytic test, and were ~7 % faster, but they make the rounding depend on how
+#: pass every analytic test, and are ~7 % faster, but they make the rounding depend on how
 #: LLVM inlines a kernel into its caller: a freshly compiled engine and one loaded from numba's
-#: cache then gave different (chaotically diverging) trajectories. `nnan`/`ninf` would let LLVM
+#: cache then give different (chaotically diverging) trajectories. `nnan`/`ninf` would let LLVM
 #: assume away the blow-ups the engine must detect.
 FASTMATH = {"nsz"}
 

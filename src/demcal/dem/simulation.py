@@ -56,12 +56,15 @@ class Energies:
 
 
 def _array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    a = np.array(value, dtype=np.float64, order="C")
-    if a.shape != shape or not np.isfinite(a).all():
+    array = np.array(value, dtype=np.float64, order="C")
+    if array.shape != shape or not np.isfinite(array).all():
         raise ConfigError(
-            "<Simulation>", name, f"array of shape {a.shape}", f"finite numbers of shape {shape}"
+            "<Simulation>",
+            name,
+            f"array of shape {array.shape}",
+            f"finite numbers of shape {shape}",
         )
-    return a
+    return array
 
 
 class Simulation:
@@ -75,9 +78,9 @@ class Simulation:
         (overlap / smaller radius). threads: 1 = serial; n > 1 = numba threads over n fixed
         chunks (numba's OpenMP layer; results depend on n, not on the cores available).
         skin: Verlet skin; default None = adaptive (see `_adapt_skin`), starting at half the
-        smallest radius and kept between 0.1 and 1 smallest radius; reorder_interval: accepted for
-        compatibility and ignored: the particles are sorted in cell order at every neighbour
-        rebuild (the one-pass list builder relies on it).
+        smallest radius and kept between 0.1 and 1 smallest radius; reorder_interval: checked
+        but without effect: the particles are sorted in cell order at every neighbour rebuild
+        (the one-pass list builder relies on it).
 
     The state properties are read-only views; change state through `set_state`.
     """
@@ -300,12 +303,12 @@ class Simulation:
         particle moved more than half the skin).
 
         Per step the pair kernel pays ~c_e per list entry, a rebuild ~c_b per particle. With
-        M(s) = M_0 + rho s entries (rho from the old list: its entries beyond reach at the last
-        force evaluation, per unit skin) and a rebuild every s / (2 u) steps (u = largest
-        displacement per step, from the old interval), the cost per step c_e (M_0 + rho s) +
-        c_b N 2 u / s is least at s* = sqrt(2 (c_b / c_e) N u / rho). The new skin is the
-        geometric mean of the old one and s*, within the bounds. A deterministic function of the
-        run's history (no timings), so runs stay reproducible.
+        M(s) = M_0 + rho s entries (rho from the current list: its entries beyond reach at the
+        last force evaluation, per unit skin) and a rebuild every s / (2 u) steps (u = largest
+        displacement per step, from the interval that ended), the cost per step
+        c_e (M_0 + rho s) + c_b N 2 u / s is least at s* = sqrt(2 (c_b / c_e) N u / rho). The
+        next skin is the geometric mean of the current one and s*, within the bounds. A
+        deterministic function of the run's history (no timings), so runs stay reproducible.
         """
         steps = self.step_count - self._build_step
         m = self._nbr.size
@@ -463,7 +466,7 @@ class Simulation:
             self._compact(self._x[:, 2] >= self._deletion_z)
         if self._list_stale:
             self._rebuild()
-        e = integrate.energies(
+        kinetic_rotational_elastic_potential = integrate.energies(
             self._x,
             self._v,
             self._w,
@@ -482,15 +485,15 @@ class Simulation:
             self._wxt,
             self._wxr,
         )
-        return Energies(*e)
+        return Energies(*kinetic_rotational_elastic_potential)
 
     def contacts(self) -> int:
         """Number of overlapping particle pairs (for statistics; walls not counted)."""
         if self._list_stale:
             self._rebuild()
-        i = np.repeat(np.arange(self.n_particles), np.diff(self._offsets))
-        d = np.linalg.norm(self._x[i] - self._x[self._nbr], axis=1)
-        return int(np.count_nonzero(self._r[i] + self._r[self._nbr] - d > 0))
+        row = np.repeat(np.arange(self.n_particles), np.diff(self._offsets))
+        distance = np.linalg.norm(self._x[row] - self._x[self._nbr], axis=1)
+        return int(np.count_nonzero(self._r[row] + self._r[self._nbr] - distance > 0))
 
 
 def warm_up() -> float:
@@ -517,10 +520,10 @@ def warm_up() -> float:
 
 
 def _set_threading_layer() -> None:
-    # TBB (picked automatically when some package installs it) made 2 threads slower than 1.
+    # TBB (picked automatically when some package installs it) makes 2 threads slower than 1.
     if "NUMBA_THREADING_LAYER" not in os.environ:
         numba.config.THREADING_LAYER = "omp"
-    # Spinning OpenMP threads made threads=2 10-20x slower than serial on a busy machine (a
+    # Spinning OpenMP threads make threads=2 10-20x slower than serial on a busy machine (a
     # barrier waits for a descheduled thread); passive waiting costs a few % on an idle one.
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     os.environ.setdefault("GOMP_SPINCOUNT", "0")

@@ -92,11 +92,11 @@ class Drum:
     def __post_init__(self) -> None:
         if not (isinstance(self.radius, int | float) and self.radius > 0):
             raise ConfigError("<Drum>", "radius", self.radius, "a number > 0")
-        w = self.angular_velocity
-        if not (isinstance(w, int | float) and math.isfinite(w)):
-            raise ConfigError("<Drum>", "angular_velocity", w, "a finite number (rad/s)")
-        c = np.asarray(self.centre, dtype=float)
-        if c.shape != (2,) or not np.isfinite(c).all():
+        omega = self.angular_velocity
+        if not (isinstance(omega, int | float) and math.isfinite(omega)):
+            raise ConfigError("<Drum>", "angular_velocity", omega, "a finite number (rad/s)")
+        centre = np.asarray(self.centre, dtype=float)
+        if centre.shape != (2,) or not np.isfinite(centre).all():
             raise ConfigError("<Drum>", "centre", self.centre, "a finite (x, z) pair")
         _nonneg("Drum", "sliding_friction", self.sliding_friction)
         _nonneg("Drum", "rolling_friction", self.rolling_friction)
@@ -132,15 +132,17 @@ def pack_walls(
     kind = np.zeros(len(walls), dtype=np.int64)
     geo = np.zeros((len(walls), 6), dtype=np.float64)
     mu = np.zeros((len(walls), 2), dtype=np.float64)
-    for w, wall in enumerate(walls):
-        mu[w] = wall.sliding_friction, wall.rolling_friction
+    for row, wall in enumerate(walls):
+        mu[row] = wall.sliding_friction, wall.rolling_friction
         if isinstance(wall, Plane):
             n = np.asarray(wall.normal, dtype=float)
             # math, not np.linalg.norm (BLAS: its rounding depends on the CPU's kernel)
-            kind[w], geo[w, :3], geo[w, 3:] = PLANE, wall.point, n / math.sqrt(math.fsum(n * n))
+            unit_normal = n / math.sqrt(math.fsum(n * n))
+            kind[row], geo[row, :3], geo[row, 3:] = PLANE, wall.point, unit_normal
         elif isinstance(wall, Drum):
-            kind[w] = DRUM
-            geo[w, :4] = wall.radius, wall.centre[0], wall.centre[1], wall.angular_velocity
+            kind[row] = DRUM
+            geo[row, :4] = wall.radius, wall.centre[0], wall.centre[1], wall.angular_velocity
         else:
-            kind[w], geo[w, 0] = (PEDESTAL if isinstance(wall, Pedestal) else CASING), wall.radius
+            kind[row] = PEDESTAL if isinstance(wall, Pedestal) else CASING
+            geo[row, 0] = wall.radius
     return kind, geo, mu

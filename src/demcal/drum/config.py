@@ -1,8 +1,8 @@
 """Drum-test settings (`DrumConfig`): defaults, allowed ranges, validation.
 
-The drum is not (yet) part of the workflow config schema: its own schema,
-`src/demcal/schemas/drum.schema.yaml`, is the single source of its defaults and ranges, checked
-by the same `demcal.schemas` code as the heap's; the CLI takes its options from it.
+The drum has its own schema, `src/demcal/schemas/drum.schema.yaml`, the single source of its
+defaults and ranges (the workflow config's `drum:` section takes its keys, and the CLI its
+options), checked by the same `demcal.schemas` code as the heap's.
 """
 
 from __future__ import annotations

@@ -65,8 +65,10 @@ def insert_in_drum(psd: PSD, geometry: DrumGeometry, fill_fraction: float, seed:
     packing = insert_particles(
         psd, Cylinder(radius=geometry.radius, height=geometry.depth), fill_fraction, seed
     )
-    p = packing.positions
-    positions = np.column_stack([p[:, 0], p[:, 2] - 0.5 * packing.height, p[:, 1]])
+    upright = packing.positions
+    positions = np.column_stack(
+        [upright[:, 0], upright[:, 2] - 0.5 * packing.height, upright[:, 1]]
+    )
     return positions, packing.radii, packing.height
 
 
@@ -182,30 +184,31 @@ def run_drum_test(
         sim.set_drum_speed(omega)
         start = run.phase_start = sim.time
         period = 2.0 * math.pi / omega
-        size = max(2, math.ceil(config.steady_window * period / (config.check_interval * dt)))
+        window = max(2, math.ceil(config.steady_window * period / (config.check_interval * dt)))
         aor, profile, steady = [], [], None
-        while steady is None or len(aor) < (steady + config.measure_windows) * size:
+        while steady is None or len(aor) < (steady + config.measure_windows) * window:
             run.advance()
             aor.append(aor_center_of_mass(np.asarray(sim.positions), np.asarray(sim.masses)))
             profile.append(
                 aor_surface(np.asarray(sim.positions), np.asarray(sim.radii), geometry.radius)
             )
-            if steady is None and len(aor) % size == 0:
-                steady = steady_start(window_means(np.array(aor), size), config.steady_tolerance)
+            if steady is None and len(aor) % window == 0:
+                means = window_means(np.array(aor), window)
+                steady = steady_start(means, config.steady_tolerance)
                 if steady is not None:
-                    result["steady_time"] = steady * size * config.check_interval * dt
+                    result["steady_time"] = steady * window * config.check_interval * dt
                     result["sim_time"]["rotate"] = sim.time - start
                     result["phase"] = run.phase = "measure"
                     run.phase_start = sim.time
         result["sim_time"]["measure"] = sim.time - run.phase_start
-        used = slice(steady * size, (steady + config.measure_windows) * size)
-        means = window_means(np.array(aor[used]), size)
-        surface = [a for a in profile[used] if a is not None]
+        used = slice(steady * window, (steady + config.measure_windows) * window)
+        means = window_means(np.array(aor[used]), window)
+        surface = [angle for angle in profile[used] if angle is not None]
         result.update(
             phase="done",
             aor=float(np.mean(aor[used])),
             aor_std=float(np.std(means)),
-            aor_windows=[float(m) for m in window_means(np.array(aor), size)],
+            aor_windows=[float(mean) for mean in window_means(np.array(aor), window)],
             aor_profile=float(np.mean(surface)) if surface else None,
         )
         if config.snapshot and snapshot_dir is not None:

@@ -25,10 +25,10 @@ def write_drum_view(
     ax.plot(drum_radius * np.cos(phi) * scale, drum_radius * np.sin(phi) * scale, "k-", lw=1.0)
     if len(radii):
         aor = aor_center_of_mass(positions, masses)
-        a = np.radians(aor)
+        angle = np.radians(aor)
         ax.plot(
-            [0.0, -np.sin(a) * drum_radius * scale],
-            [0.0, -np.cos(a) * drum_radius * scale],
+            [0.0, -np.sin(angle) * drum_radius * scale],
+            [0.0, -np.cos(angle) * drum_radius * scale],
             "-",
             color="#1f4e9c",
             lw=1.2,
@@ -36,20 +36,20 @@ def write_drum_view(
         )
     fit = surface_fit(positions, radii, drum_radius)
     if fit is not None:
-        b0, b1 = fit
+        intercept, slope = fit
         x = np.linspace(-drum_radius, drum_radius, 201)
-        inside = np.hypot(x, b0 + b1 * x) <= drum_radius
+        inside = np.hypot(x, intercept + slope * x) <= drum_radius
         ax.plot(
             x[inside] * scale,
-            (b0 + b1 * x[inside]) * scale,
+            (intercept + slope * x[inside]) * scale,
             "-",
             color="#b0302a",
             lw=1.4,
-            label=f"surface fit: {np.degrees(np.arctan(-b1)):.1f} deg",
+            label=f"surface fit: {np.degrees(np.arctan(-slope)):.1f} deg",
         )
-    lim = 1.08 * drum_radius * scale
-    ax.set_xlim(-lim, lim)
-    ax.set_ylim(-lim, lim)
+    half_width = 1.08 * drum_radius * scale
+    ax.set_xlim(-half_width, half_width)
+    ax.set_ylim(-half_width, half_width)
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("z (mm)")

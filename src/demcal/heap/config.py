@@ -82,15 +82,17 @@ class HeapConfig:
 
     def __post_init__(self) -> None:
         self.validate()
-        for f in fields(self):
-            if f.name in _SPEC:
-                object.__setattr__(self, f.name, _typed(f.name, getattr(self, f.name)))
+        for setting in fields(self):
+            if setting.name in _SPEC:
+                value = _typed(setting.name, getattr(self, setting.name))
+                object.__setattr__(self, setting.name, value)
 
     def validate(
         self, file: object = "<heap config>", key_name: Callable[[str], str] = str
     ) -> None:
         """Raise ConfigError for the first invalid field; key_name maps a field to its key."""
-        check_settings({f.name: getattr(self, f.name) for f in fields(self)}, file, key_name)
+        values = {setting.name: getattr(self, setting.name) for setting in fields(self)}
+        check_settings(values, file, key_name)
 
     @classmethod
     def from_mapping(

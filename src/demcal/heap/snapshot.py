@@ -28,10 +28,10 @@ def write_side_view(
     x = np.linspace(-radius, radius, 201)
     if aor is not None:
         # The cone of base radius R whose centre of mass matches: height R tan(aor).
-        h = radius * np.tan(np.radians(aor))
+        height = radius * np.tan(np.radians(aor))
         ax.plot(
             x * scale,
-            (h - np.abs(x) * np.tan(np.radians(aor))) * scale,
+            (height - np.abs(x) * np.tan(np.radians(aor))) * scale,
             "-",
             color="#1f4e9c",
             lw=1.2,
@@ -39,17 +39,18 @@ def write_side_view(
         )
     fit = profile_fit(positions, radii, radius)
     if fit is not None:
-        a, b = fit
+        intercept, slope = fit
         inner = np.abs(x) <= RIM_CUT * radius
         middle = inner & (np.abs(x) >= APEX_CUT * radius)
-        ax.plot(x[inner] * scale, (a + b * np.abs(x[inner])) * scale, ":", color="#b0302a", lw=1.0)
+        inner_line = (intercept + slope * np.abs(x[inner])) * scale
+        ax.plot(x[inner] * scale, inner_line, ":", color="#b0302a", lw=1.0)
         ax.plot(
             np.where(middle, x, np.nan) * scale,
-            (a + b * np.abs(x)) * scale,
+            (intercept + slope * np.abs(x)) * scale,
             "-",
             color="#b0302a",
             lw=1.6,
-            label=f"surface fit: {np.degrees(np.arctan(abs(b))):.1f} deg",
+            label=f"surface fit: {np.degrees(np.arctan(abs(slope))):.1f} deg",
         )
     ax.fill_between(
         [-radius * scale, radius * scale], -0.15 * radius * scale, 0, color="0.6", label="pedestal"

@@ -106,7 +106,7 @@ def observables(
 
     A name that is not measured is a ConfigError (e.g. a drum-calibration asked of a material
     file without drum_aor)."""
-    by_name = {m.name: m for m in measurements}
+    by_name = {measurement.name: measurement for measurement in measurements}
     wanted = set(by_name if names is None else names)
     missing = sorted(wanted - set(by_name))
     if missing:
@@ -118,7 +118,7 @@ def observables(
         )
     chosen = [by_name[name] for name in OBSERVABLES if name in wanted]
     return Observables(
-        tuple(m.name for m in chosen),
-        np.array([m.value for m in chosen]),
-        np.array([m.weight for m in chosen]),
+        tuple(measurement.name for measurement in chosen),
+        np.array([measurement.value for measurement in chosen]),
+        np.array([measurement.weight for measurement in chosen]),
     )

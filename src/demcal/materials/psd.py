@@ -102,12 +102,15 @@ class TablePSD:
         return np.interp(d, self.diameters, self.fractions)
 
     def _number_quantile(self, u: np.ndarray) -> np.ndarray:
-        cum = np.concatenate(([0.0], np.cumsum(self._segment_weights)))
-        seg = np.clip(np.searchsorted(cum, u, side="right") - 1, 0, len(self._segment_weights) - 1)
-        a = np.asarray(self.diameters)[seg]
-        b = np.asarray(self.diameters)[seg + 1]
-        w = self._segment_weights[seg]
-        local = np.where(w > 0, (u - cum[seg]) / np.where(w > 0, w, 1.0), 0.0)
+        cumulative = np.concatenate(([0.0], np.cumsum(self._segment_weights)))
+        last = len(self._segment_weights) - 1
+        segment = np.clip(np.searchsorted(cumulative, u, side="right") - 1, 0, last)
+        a = np.asarray(self.diameters)[segment]
+        b = np.asarray(self.diameters)[segment + 1]
+        weight = self._segment_weights[segment]
+        local = np.where(
+            weight > 0, (u - cumulative[segment]) / np.where(weight > 0, weight, 1.0), 0.0
+        )
         # Only IEEE-exact operations (*, /, sqrt): numpy's power is CPU-dispatched and rounds
         # differently with AVX-512, which would make the packing depend on the CPU.
         inv_a2, inv_b2 = 1.0 / (a * a), 1.0 / (b * b)
