@@ -38,10 +38,12 @@ CANDIDATES_FORMAT = "demcal-gl-candidates/1"
 def study_runs(tables: Sequence[pd.DataFrame], study: str) -> pd.DataFrame:
     """All runs of a study: the tables (in iteration order) stacked, with `iteration` and
     `source` (e.g. "gl_default/iter_2/run_5") columns."""
-    runs = pd.concat([t.assign(iteration=k) for k, t in enumerate(tables)], ignore_index=True)
+    runs = pd.concat(
+        [table.assign(iteration=k) for k, table in enumerate(tables)], ignore_index=True
+    )
     runs["source"] = [
-        f"{study}/iter_{int(k)}/run_{int(r)}"
-        for k, r in zip(runs["iteration"], runs["run"], strict=True)
+        f"{study}/iter_{int(iteration)}/run_{int(run)}"
+        for iteration, run in zip(runs["iteration"], runs["run"], strict=True)
     ]
     return runs
 
@@ -173,14 +175,14 @@ def select_candidates(
         "ok_runs": len(ranked),
         "candidates": [
             {
-                "candidate": int(c),
+                "candidate": int(candidate),
                 "source": str(row["source"]),
                 "seed": int(row["seed"]),
                 "predicted_aor": float(row["aor"]),
                 **({} if drum_target is None else {"predicted_drum_aor": float(row["drum_aor"])}),
                 "abs_error": float(row["abs_error"]),
             }
-            for c, row in chosen.iterrows()
+            for candidate, row in chosen.iterrows()
         ],
     }
     return CandidateSelection(candidates, samples, info)

@@ -34,7 +34,7 @@ MAX_AOR = 90.0
 Path = str | os.PathLike
 
 
-def _same(key: str) -> str:
+def _key_as_given(key: str) -> str:
     return key
 
 
@@ -43,7 +43,7 @@ class Checks:
     """Where input comes from (`source`) and how its keys are called (`key_name`)."""
 
     source: object = "<arguments>"
-    key_name: Callable[[str], str] = field(default=_same)
+    key_name: Callable[[str], str] = field(default=_key_as_given)
 
     def require(self, ok: bool, key: str, value: object, allowed: str) -> None:
         """The one error helper of the stages: ConfigError(source, key_name(key), ...)."""
@@ -84,11 +84,11 @@ def check_within(table: pd.DataFrame, ranges: ParameterRanges, path: object) -> 
         (theta < ranges.lower_array - slack) | (theta > ranges.upper_array + slack), axis=1
     )
     if outside.any():
-        i = int(np.argmax(outside))
+        first = int(np.argmax(outside))
         raise ConfigError(
             path,
-            f"run {i} parameters",
-            theta[i].tolist(),
+            f"run {first} parameters",
+            theta[first].tolist(),
             f"inside the attempt ranges {ranges.as_dict()}",
         )
 
@@ -158,13 +158,13 @@ class ObservableTargets:
     def as_dict(self) -> dict:
         from demcal.calibrate.grainlearning import normalised_observation_weights
 
-        w = np.ones(1) if self.observation_weights is None else self.observation_weights
+        inverse = np.ones(1) if self.observation_weights is None else self.observation_weights
         return {
             "names": list(self.names),
             "targets": self.targets.tolist(),
             "weights": self.weights.tolist(),
-            "observation_weights": w.tolist(),
-            "normalised_observation_weights": normalised_observation_weights(w).tolist(),
+            "observation_weights": inverse.tolist(),
+            "normalised_observation_weights": normalised_observation_weights(inverse).tolist(),
         }
 
 
@@ -177,10 +177,10 @@ def resolve_observables(
     for name in names:
         checks.require(name in OBSERVABLES, "observables", name, f"one of {', '.join(OBSERVABLES)}")
     checks.require(PRIMARY in names, "observables", list(names), f"a list that includes {PRIMARY}")
-    obs = material.observables(names)
-    targets = obs.values.astype(float).copy()
-    targets[obs.names.index(PRIMARY)] = goal.aor
-    return ObservableTargets(obs.names, targets, obs.weights.astype(float))
+    measured = material.observables(names)
+    targets = measured.values.astype(float).copy()
+    targets[measured.names.index(PRIMARY)] = goal.aor
+    return ObservableTargets(measured.names, targets, measured.weights.astype(float))
 
 
 @dataclass(frozen=True)
@@ -319,7 +319,7 @@ def gl_update(
         "the state of iteration K-1 exactly when K > 0",
     )
     goal = resolve_target(material, target, scale_correction, checks)
-    obs = resolve_observables(material, observables, goal, checks)
+    compared = resolve_observables(material, observables, goal, checks)
     previous = None
     if previous_state is not None:
         previous = read_state(previous_state)
@@ -344,18 +344,22 @@ def gl_update(
         settings.ess_target,
         f"> 1/N = {1.0 / len(table):.3g} for the N = {len(table)} runs of {tables[k]}",
     )
-    multi = len(obs.names) > 1
+    multi = len(compared.names) > 1
     result = run_iteration(
         table[list(PARAMETERS)].to_numpy(dtype=float),
-        observable_matrix(table, obs.names, tables[k]) if multi else table["aor"].to_numpy(float),
-        obs.targets if multi else np.array([goal.aor]),
+        (
+            observable_matrix(table, compared.names, tables[k])
+            if multi
+            else table["aor"].to_numpy(float)
+        ),
+        compared.targets if multi else np.array([goal.aor]),
         ranges,
         settings,
         n_next,
         seed,
         sigma_previous=None if previous is None else float(previous["sigma"]),
         proposal=None if previous is None else state_mixture(previous),
-        observation_weights=obs.observation_weights,
+        observation_weights=compared.observation_weights,
     )
     state = build_state(
         material=material.name,
@@ -371,7 +375,7 @@ def gl_update(
         seed=seed,
         packing_seed=packing_seed,
         next_samples_path=next_samples_path,
-        observables=obs.as_dict(),
+        observables=compared.as_dict(),
     )
     return UpdateOutputs(state, result.next_samples, table.assign(weight=result.weights))
 
@@ -434,11 +438,11 @@ def gl_candidates(
     material = load_material(material_path)
     ranges = attempt_ranges(material, attempt)
     goal = resolve_target(material, target, scale_correction, checks)
-    obs = resolve_observables(material, observables, goal, checks)
+    compared = resolve_observables(material, observables, goal, checks)
     frames = [read_table(p) for p in tables]
     for frame, path in zip(frames, tables, strict=True):
         check_within(frame, ranges, path)
-        observable_matrix(frame, obs.names, path)  # every observable's runs are there
+        observable_matrix(frame, compared.names, path)  # every observable's runs are there
     study = f"gl_{attempt}"
     selection = select_candidates(
         study_runs(frames, study),
@@ -451,7 +455,7 @@ def gl_candidates(
         packing_seed,
         source=checks.source,
         seed_key=checks.key_name("packing_seed"),
-        drum_target=obs.target("drum_aor"),
+        drum_target=compared.target("drum_aor"),
     )
     info = {
         **selection.info,
@@ -460,7 +464,7 @@ def gl_candidates(
         "study": study,
         "measured_aor": goal.measured_aor,
         "scale_correction": goal.scale_correction,
-        "observables": obs.as_dict(),
+        "observables": compared.as_dict(),
         "tables": [str(p) for p in tables],
     }
     return CandidateSelection(selection.candidates, selection.samples, info)

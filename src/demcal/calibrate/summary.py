@@ -27,9 +27,9 @@ def _combination(row: pd.Series) -> dict:
 
 def _drum_target(state: dict) -> float | None:
     """The drum target the filter used (a heap + drum study's state records it), else None."""
-    obs = state.get("observables") or {}
-    names = list(obs.get("names", []))
-    return float(obs["targets"][names.index("drum_aor")]) if "drum_aor" in names else None
+    observables = state.get("observables") or {}
+    names = list(observables.get("names", []))
+    return float(observables["targets"][names.index("drum_aor")]) if "drum_aor" in names else None
 
 
 def summarize(
@@ -59,15 +59,18 @@ def summarize(
     drum_target = _drum_target(states[-1])
     ok = ranked_ok_runs(runs, target, drum_target)
     inside = ok[ok["abs_error"] <= tolerance]
-    hits = [_combination(r) for _, r in inside.iterrows()]
+    hits = [_combination(row) for _, row in inside.iterrows()]
     if distinct_box is None:
         distinct_box = ParameterRanges.from_mapping(states[-1]["ranges"], "<state>")
     kept = distinct_rows(inside, inside["abs_error"], distinct_box, tolerance, min_distance)
     distinct = [hits[i] for i in kept]
     best = _combination(ok.iloc[0]) if len(ok) else None
     failed = runs[~all_ok(runs)]
-    statuses, why = failure_labels(failed)
-    reasons = Counter(f"{s}: {r}" if r else s for s, r in zip(statuses, why, strict=True))
+    statuses, details = failure_labels(failed)
+    reasons = Counter(
+        f"{status}: {detail}" if detail else status
+        for status, detail in zip(statuses, details, strict=True)
+    )
     last = states[-1]
     return {
         "method": METHOD,
@@ -118,24 +121,24 @@ def summarize(
         ),
         "per_iteration": [
             {
-                "iteration": s["iteration"],
-                "target": s["target"]["aor"],
-                "sigma": s["sigma"],
-                "sigma_used": s.get("sigma_used", s["sigma"]),
-                "sigma_floor": s.get("sigma_floor", 0.0),
-                "ess": s["ess"],
-                "ess_used": s.get("ess_used", s["ess"]),
-                "sigma_bracket": s["sigma_bracket"]["flag"],
-                "runs": s["counts"]["runs"],
-                "failed": s["counts"]["failed"],
-                "converged": s["converged"],
+                "iteration": state["iteration"],
+                "target": state["target"]["aor"],
+                "sigma": state["sigma"],
+                "sigma_used": state.get("sigma_used", state["sigma"]),
+                "sigma_floor": state.get("sigma_floor", 0.0),
+                "ess": state["ess"],
+                "ess_used": state.get("ess_used", state["ess"]),
+                "sigma_bracket": state["sigma_bracket"]["flag"],
+                "runs": state["counts"]["runs"],
+                "failed": state["counts"]["failed"],
+                "converged": state["converged"],
             }
-            for s in states
+            for state in states
         ],
     }
 
 
-def _fmt(value: float | None, spec: str = ".4g") -> str:
+def _formatted(value: float | None, spec: str = ".4g") -> str:
     return "-" if value is None else format(value, spec)
 
 
@@ -150,8 +153,9 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
         f"tolerance {summary['tolerance']:g} deg",
         f"- iterations: {summary['iterations']}, "
         f"converged: {'yes' if summary['converged'] else 'no'}"
-        f" (final sigma {_fmt(summary['final_sigma'])}, used "
-        f"{_fmt(summary['final_sigma_used'])}, noise floor {_fmt(summary['sigma_floor'])})",
+        f" (final sigma {_formatted(summary['final_sigma'])}, used "
+        f"{_formatted(summary['final_sigma_used'])}, "
+        f"noise floor {_formatted(summary['sigma_floor'])})",
         f"- DEM runs: {summary['dem_runs']}, failed: {summary['failed_runs']}"
         f", DEM wall time: {summary['wall_time_dem']:.1f} s",
         f"- single-seed hits: {summary['n_single_seed_hits']}, distinct: "
@@ -184,8 +188,8 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
         "|---|---|---|",
     ]
     lines += [
-        f"| {SYMBOLS[p]} | {_fmt(summary['posterior']['mean'][p])} | "
-        f"{_fmt(summary['posterior']['cov'][p], '.3f')} |"
+        f"| {SYMBOLS[p]} | {_formatted(summary['posterior']['mean'][p])} | "
+        f"{_formatted(summary['posterior']['cov'][p], '.3f')} |"
         for p in PARAMETERS
     ]
     lines += [
@@ -196,10 +200,10 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
         "|---|---|---|---|---|---|---|---|---|",
     ]
     lines += [
-        f"| {it['iteration']} | {it['target']:g} | {it['sigma']:.3e} | {it['sigma_used']:.3e} | "
-        f"{it['ess']:.3f} | {it['ess_used']:.3f} | {it['sigma_bracket']} | {it['runs']} | "
-        f"{it['failed']} |"
-        for it in summary["per_iteration"]
+        f"| {row['iteration']} | {row['target']:g} | {row['sigma']:.3e} | "
+        f"{row['sigma_used']:.3e} | {row['ess']:.3f} | {row['ess_used']:.3f} | "
+        f"{row['sigma_bracket']} | {row['runs']} | {row['failed']} |"
+        for row in summary["per_iteration"]
     ]
     hits = summary["within_tolerance"]
     lines += [
@@ -209,17 +213,17 @@ def summary_markdown(summary: dict, max_rows: int = 20) -> str:
         "",
     ]
     if hits:
-        distinct = {(h["iteration"], h["run"]) for h in summary["distinct_hits"]}
+        distinct = {(hit["iteration"], hit["run"]) for hit in summary["distinct_hits"]}
         lines += [
             f"| iteration | run | {head} | AoR | abs error | distinct |",
             "|---|---|" + "---|" * len(PARAMETERS) + "---|---|---|",
         ]
-        for h in hits[:max_rows]:
-            values = " | ".join(f"{h['parameters'][p]:.4f}" for p in PARAMETERS)
-            mark = "yes" if (h["iteration"], h["run"]) in distinct else ""
+        for hit in hits[:max_rows]:
+            values = " | ".join(f"{hit['parameters'][p]:.4f}" for p in PARAMETERS)
+            mark = "yes" if (hit["iteration"], hit["run"]) in distinct else ""
             lines.append(
-                f"| {h['iteration']} | {h['run']} | {values} | {h['aor']:.2f} | "
-                f"{h['abs_error']:.2f} | {mark} |"
+                f"| {hit['iteration']} | {hit['run']} | {values} | {hit['aor']:.2f} | "
+                f"{hit['abs_error']:.2f} | {mark} |"
             )
     else:
         lines.append("None.")

@@ -64,15 +64,15 @@ def excluded_report(excluded: pd.DataFrame, observable: str = "heap_aor") -> dic
     reason = status.replace("status", "reason")
     rows = [
         {
-            "source": str(r["source"]),
-            "run": int(r["run"]),
-            **{p: float(r[p]) for p in PARAMETERS},
-            "status": str(r[status]),
-            "reason": str(r[reason]),
+            "source": str(row["source"]),
+            "run": int(row["run"]),
+            **{p: float(row[p]) for p in PARAMETERS},
+            "status": str(row[status]),
+            "reason": str(row[reason]),
         }
-        for _, r in excluded.iterrows()
+        for _, row in excluded.iterrows()
     ]
-    by_status = {str(k): int(v) for k, v in excluded[status].value_counts().items()}
+    by_status = {str(name): int(count) for name, count in excluded[status].value_counts().items()}
     return {"count": len(rows), "by_status": by_status, "rows": rows}
 
 
@@ -238,7 +238,7 @@ def load_dataset(
 
 def regression_metrics(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float | None]:
     """MAE = mean |y - y_hat| and RMSE = sqrt(mean (y - y_hat)^2), in degrees (None if empty)."""
-    err = np.asarray(y_pred, dtype=float) - np.asarray(y_true, dtype=float)
-    if len(err) == 0:
+    error = np.asarray(y_pred, dtype=float) - np.asarray(y_true, dtype=float)
+    if len(error) == 0:
         return {"mae": None, "rmse": None}
-    return {"mae": float(np.mean(np.abs(err))), "rmse": float(np.sqrt(np.mean(err**2)))}
+    return {"mae": float(np.mean(np.abs(error))), "rmse": float(np.sqrt(np.mean(error**2)))}
