@@ -28,10 +28,12 @@ GL_METHODS = ("grainlearning", "gl")
 
 
 def source_label(validation: dict) -> str:
+    """Where a validated combination came from: the GL study, or '<method>_round<r>'."""
     if validation["method"] in GL_METHODS:
         return str(validation.get("study", "grainlearning"))
-    r = validation.get("round")
-    return validation["method"] if r is None else f"{validation['method']}_round{r}"
+    round_index = validation.get("round")
+    method = validation["method"]
+    return method if round_index is None else f"{method}_round{round_index}"
 
 
 def method_of(source: str) -> str:
@@ -159,25 +161,26 @@ def family(validations: Sequence[dict], references: Sequence[dict], f_cal=None) 
     first validation wins at the calibration scale, the latest round at the reference scale)."""
     members: list[tuple[np.ndarray, dict]] = []
 
-    def find(x):
-        return next((m for y, m in members if same_parameters(x, y)), None)
+    def member_with(x):
+        return next((member for y, member in members if same_parameters(x, y)), None)
 
-    for v in validations:
-        for row in v["rows"]:
+    for validation in validations:
+        method = validation["method"]
+        for row in validation["rows"]:
             x = parameter_vector(row)
-            if row["valid"] and find(x) is None:
+            if row["valid"] and member_with(x) is None:
                 member = {
-                    "source": source_label(v),
-                    "method": "grainlearning" if v["method"] in GL_METHODS else v["method"],
+                    "source": source_label(validation),
+                    "method": "grainlearning" if method in GL_METHODS else method,
                     "parameters": _rounded_parameters(x),
-                    "calibration_scale": _calibration_entry(v, row, f_cal),
+                    "calibration_scale": _calibration_entry(validation, row, f_cal),
                     "reference_scale": None,
                 }
                 members.append((x, member))
     for ref in sorted(references, key=lambda r: int(r["round"])):
         for combo in ref["combinations"]:
             x = parameter_vector(combo)
-            member = find(x)
+            member = member_with(x)
             if member is None:
                 member = {
                     "source": str(combo["source"]),
@@ -196,16 +199,18 @@ def family(validations: Sequence[dict], references: Sequence[dict], f_cal=None) 
                 }
                 members.append((x, member))
             member["reference_scale"] = reference_entry(ref, combo)
-    ordered = sorted((m for _, m in members), key=_family_order)
-    return [{"id": f"F{i + 1}", **m} for i, m in enumerate(ordered)]
+    ordered = sorted((member for _, member in members), key=_family_order)
+    return [{"id": f"F{i + 1}", **member} for i, member in enumerate(ordered)]
 
 
-def _family_order(m: dict):
-    ref = m["reference_scale"]
+def _family_order(member: dict):
+    """Valid at the reference scale first, then rerun there, then the rest; within each, by
+    the reference-scale error, the calibration-scale error, the source and the parameters."""
+    reference = member["reference_scale"]
     return (
-        0 if ref and ref["valid"] else 1 if ref else 2,
-        ranking_error(ref),
-        ranking_error(m["calibration_scale"]),
-        m["source"],
-        tuple(m["parameters"][p] for p in PARAMETERS),
+        0 if reference and reference["valid"] else 1 if reference else 2,
+        ranking_error(reference),
+        ranking_error(member["calibration_scale"]),
+        member["source"],
+        tuple(member["parameters"][p] for p in PARAMETERS),
     )

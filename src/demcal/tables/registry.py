@@ -2,9 +2,11 @@
 
 Every bulk test describes its table columns in its own result module (`TABLE`, a
 `demcal.bulk.result.TableFormat`: name, observable, result reader, columns, prefix). This module
-is where a test registers it: one line in `TESTS`. The table functions (`demcal.tables.aor`) and
-every method above them only see `TESTS`, so a new test joins the tables, the filter, the
-surrogates and the posterior without an edit to any of them.
+is where a test registers it: one line in `TESTS`. The table functions (`demcal.tables.aor`)
+read only `TESTS`, so a new test's runs join every AoR table, and what reads a table's
+observables (`observable_matrix`, `all_ok`: the filter, the surrogates' datasets, the
+posterior's emulators) takes them without an edit. The methods never import a test package
+(`.importlinter`).
 
 The first entry is the primary test: its columns have no prefix and every table has them.
 """
