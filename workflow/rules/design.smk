@@ -1,10 +1,11 @@
 # Which measurement to make next (opt-in, design.enabled; docs/design.md): each candidate drum
 # test (design.candidates: Froude numbers) runs once per row of the surrogates' training design,
-# through the run cache, and `demcal design` estimates the posterior expected after adding its
-# measurement. calibrated.md names the most informative candidate.
+# through the run cache (drum.smk's drum rule, with the candidate's Froude number), and
+# `demcal design` estimates the posterior expected after adding its measurement. calibrated.md
+# names the most informative candidate.
 
 
-rule design_drum_run:
+use rule drum_run as design_drum_run with:
     input:
         samples="results/{material}/surrogate/samples/train.csv",
     output:
@@ -13,26 +14,16 @@ rule design_drum_run:
         "results/{material}/logs/design/{candidate}/run_{run}.log",
     wildcard_constraints:
         candidate=r"drum_fr[0-9.e-]+",
-    conda:
-        "../envs/demcal.yaml"
-    threads: DRUM["threads"]
-    resources:
-        runtime=lambda wildcards, attempt: int(DRUM["max_wall_time"] / 60 * attempt) + 5,
     params:
-        material=material_file,
-        physics=drum_physics,
-        drum=design_drum_options,
-        cache=lambda w: f"results/{w.material}/run_cache",
-    shell:
-        "demcal drum --material {params.material} --samples {input.samples} --run {wildcards.run}"
-        " {params.drum} --threads {threads} --cache-dir {params.cache} --out {output}"
-        " > {log} 2>&1"
+        drum=lambda w: plan.options.drum_options(
+            config, DRUM_SETTINGS, plan.design_candidates(config)[w.candidate]
+        ),
 
 
 rule design:
     input:
-        tables=lambda w: calibration_tables(w.material),
-        references=lambda w: ref_tables(w.material),
+        tables=calibration_tables,
+        references=ref_tables,
         runs=design_drum_runs,
     output:
         yaml="results/{material}/design.yaml",
@@ -57,30 +48,12 @@ rule design:
     params:
         material=material_file,
         depends=material_part("measurements", "surrogate_ranges"),
-        references=lambda w, input: (
-            f"--reference-tables {' '.join(input.references)}"
-            if input.references
-            else ""
+        references=lambda w, input: plan.command_options(
+            {"--reference-tables": input.references}
         ),
         # the posterior's seed: the design's current posterior is posterior.json's
         seed=lambda w: stable_seed("posterior", w.material),
-        options=(
-            f"--calibration-scale {HEAP['size_factor']}"
-            f" --reference-scale {HEAP['reference_scale']}"
-            f" --scale-slope {REF['scale_slope']}"
-            f" --scale-slope-std {POSTERIOR['scale_slope_std']}"
-            f" --points {POSTERIOR['points']}"
-            f" --measurement-seeds {POSTERIOR['measurement_seeds']}"
-            f" --observables {' '.join(OBS)}"
-            f" --candidates {' '.join(str(f) for f in DESIGN['candidates'])}"
-            f" --truths {DESIGN['truths']} --branches {DESIGN['branches']}"
-            f" --separated-mass {DESIGN['separated_mass']}"
-            + (
-                ""
-                if DESIGN["uncertainty"] is None
-                else f" --uncertainty {DESIGN['uncertainty']}"
-            )
-        ),
+        options=plan.options.design_options(config),
     shell:
         "demcal design --material {params.material} --tables {input.tables}"
         " {params.references} --drum-runs {input.runs} {params.options} --seed {params.seed}"

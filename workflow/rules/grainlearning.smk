@@ -37,23 +37,14 @@ checkpoint gl_update:
         material=material_file,
         depends=material_part("ranges", "target"),
         target=calibration_target,
-        previous=lambda w, input: (
-            f"--previous-state {input.previous[0]}" if input.previous else ""
+        previous=lambda w, input: plan.command_options(
+            {"--previous-state": input.previous}
         ),
         seed=lambda w: stable_seed("gl-mixture", w.material, w.attempt, w.k),
         packing_seed=lambda w: stable_seed(
             "gl-packing", w.material, w.attempt, int(w.k) + 1
         ),
-        options=(
-            f"--ess-target {GL['ess_target']} --sigma-max {GL['sigma_max']}"
-            f" --sigma-min {GL['sigma_min']} --sigma-tol {GL['sigma_tol']}"
-            f" --aor-noise {GL['aor_noise']}"
-            f" --max-components {GL['max_components']}"
-            f" --proposal-correction {GL['proposal_correction']}"
-            f" --n-next {GL['samples_per_iteration']}"
-        )
-        + OBSERVABLE_OPTIONS
-        + (f" --drum-noise {GL['drum_noise']}" if DRUM_ON else ""),
+        options=plan.options.gl_update_options(config),
     shell:
         "demcal gl-update --material {params.material} --attempt {wildcards.attempt}"
         " --iteration {wildcards.k} --tables {input.tables} {params.previous}"
@@ -109,12 +100,7 @@ rule gl_candidates:
         packing_seed=lambda w: stable_seed(
             "gl-validation-packing", w.material, w.attempt
         ),
-        options=(
-            f"--k {GL['validation_candidates']} --tolerance {GL['tolerance']}"
-            f" --min-distance {SUR['min_distance']}"
-            f" --replicates {GL['validation_replicates']}"
-        )
-        + OBSERVABLE_OPTIONS,
+        options=plan.options.gl_candidates_options(config),
     shell:
         "demcal gl-candidates --material {params.material} --attempt {wildcards.attempt}"
         " --tables {input.tables} --target {params.target} {params.options}"
@@ -156,7 +142,7 @@ rule gl_plot:
         material=material_file,
         depends=material_part("ranges", "target"),
         target=calibration_target,
-        out_dir=lambda w: f"{gl_dir(w)}/figures",
+        out_dir=lambda w: f"{targets.gl_dir(w.material, w.attempt)}/figures",
     shell:
         "demcal gl-plot --material {params.material} --attempt {wildcards.attempt}"
         " --states {input.states} --tables {input.tables}"

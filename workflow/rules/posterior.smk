@@ -5,8 +5,8 @@
 
 rule posterior:
     input:
-        tables=lambda w: calibration_tables(w.material),
-        references=lambda w: ref_tables(w.material),
+        tables=calibration_tables,
+        references=ref_tables,
     output:
         document="results/{material}/posterior/posterior.json",
         draws="results/{material}/posterior/draws.csv",
@@ -17,21 +17,11 @@ rule posterior:
     params:
         material=material_file,
         depends=material_part("measurements", "surrogate_ranges"),
-        references=lambda w, input: (
-            f"--reference-tables {' '.join(input.references)}"
-            if input.references
-            else ""
+        references=lambda w, input: plan.command_options(
+            {"--reference-tables": input.references}
         ),
         seed=lambda w: stable_seed("posterior", w.material),
-        options=(
-            f"--calibration-scale {HEAP['size_factor']}"
-            f" --reference-scale {HEAP['reference_scale']}"
-            f" --scale-slope {REF['scale_slope']}"
-            f" --scale-slope-std {POSTERIOR['scale_slope_std']}"
-            f" --points {POSTERIOR['points']} --draws {POSTERIOR['draws']}"
-            f" --measurement-seeds {POSTERIOR['measurement_seeds']}"
-            f" --observables {' '.join(OBS)}"
-        ),
+        options=plan.options.posterior_options(config),
     shell:
         "demcal posterior --material {params.material} --tables {input.tables}"
         " {params.references} {params.options} --seed {params.seed}"

@@ -6,8 +6,8 @@
 
 rule reference_candidates:
     input:
-        validations=lambda w: gl_validations(w.material) + sur_validations(w.material),
-        tables=lambda w: calibration_tables(w.material),
+        validations=lambda w: gl_validations(w) + sur_validations(w),
+        tables=calibration_tables,
         previous=ref_previous,
     output:
         candidates="results/{material}/reference/candidates/round_{j}.csv",
@@ -19,21 +19,9 @@ rule reference_candidates:
     params:
         material=material_file,
         depends=material_part("target", "surrogate_ranges"),
-        previous=lambda w, input: (
-            f"--previous {' '.join(input.previous)}" if input.previous else ""
-        ),
+        previous=lambda w, input: plan.command_options({"--previous": input.previous}),
         packing_seed=lambda w: stable_seed("reference-packing", w.material, w.j),
-        options=(
-            f"--calibration-scale {HEAP['size_factor']}"
-            f" --reference-scale {HEAP['reference_scale']}"
-            f" --scale-slope {REF['scale_slope']} --combinations {REF['combinations']}"
-            f" --required {REF['required']} --spare {REF['spare']}"
-            f" --replicates {REF['replicates']}"
-            f" --tolerance {REF['tolerance']}"
-            f" --scale-slope-std {POSTERIOR['scale_slope_std']}"
-            f" --min-distance {REF['min_distance']}"
-        )
-        + OBSERVABLE_OPTIONS,
+        options=plan.options.reference_candidates_options(config),
     shell:
         "demcal reference-candidates --material {params.material} --round {wildcards.j}"
         " --validations {input.validations} --tables {input.tables}"
@@ -47,7 +35,7 @@ checkpoint reference_verdict:
         candidates="results/{material}/reference/candidates/round_{j}.csv",
         table="results/{material}/reference/tables/round_{j}.csv",
         previous=ref_previous,
-        calibration=lambda w: calibration_tables(w.material),
+        calibration=calibration_tables,
     output:
         "results/{material}/reference/round_{j}.json",
     log:
@@ -57,15 +45,8 @@ checkpoint reference_verdict:
     params:
         material=material_file,
         depends=material_part("target"),
-        previous=lambda w, input: (
-            f"--previous {' '.join(input.previous)}" if input.previous else ""
-        ),
-        options=(
-            f"--calibration-scale {HEAP['size_factor']}"
-            f" --reference-scale {HEAP['reference_scale']}"
-            f" --required {REF['required']} --tolerance {REF['tolerance']}"
-        )
-        + OBSERVABLE_OPTIONS,
+        previous=lambda w, input: plan.command_options({"--previous": input.previous}),
+        options=plan.options.reference_verdict_options(config),
     shell:
         "demcal reference-verdict --material {params.material} --round {wildcards.j}"
         " --candidates {input.candidates} --table {input.table} {params.previous}"

@@ -29,7 +29,7 @@ rule calibrated:
         depends=material_part("target", "name"),
         contact_law=HEAP["contact_law"],
         adhesion_mass=HEAP["adhesion_mass"],
-        args=lambda w, input: report_arguments(
+        args=lambda w, input: plan.options.report_options(
             input,
             (
                 "gl",
@@ -74,7 +74,7 @@ rule compare:
     params:
         material=material_file,
         depends=material_part("target", "name"),
-        args=lambda w, input: report_arguments(
+        args=lambda w, input: plan.options.report_options(
             input, ("gl", "validations", "metrics", "training", "references")
         ),
         out_dir=lambda w: f"results/{w.material}/report",

@@ -29,7 +29,7 @@ rule train_nn:
         # two inputs: the LHS table is planned even while the GrainLearning checkpoint is
         # incomplete (a dry run after a density edit shows the training runs)
         lhs="results/{material}/surrogate/tables/train.csv",
-        gl=lambda w: gl_all_tables(w.material),
+        gl=gl_all_tables,
         train_only=sur_train_only_tables,
     output:
         model="results/{material}/surrogate/models/{observable_dir}{model}_round{r}.pt",
@@ -38,20 +38,20 @@ rule train_nn:
         "results/{material}/surrogate/logs/models/{observable_dir}{model}_round{r}.log",
     wildcard_constraints:
         model="nn",
-        observable_dir=OBSERVABLE_DIRS,
+        observable_dir=targets.observable_dirs(config),
     conda:
         "../envs/demcal.yaml"
     threads: SUR["train_threads"]
     params:
         material=material_file,
         depends=material_part("surrogate_ranges"),
-        train_only=lambda w, input: (
-            f"--train-only-tables {' '.join(input.train_only)}"
-            if input.train_only
-            else ""
+        train_only=lambda w, input: plan.command_options(
+            {"--train-only-tables": input.train_only}
         ),
         seed=lambda w: stable_seed("nn", w.material, w.r),
-        options=lambda w: training_options(NNSettings, w),
+        options=lambda w: plan.options.surrogate_options(
+            config, NNSettings.schema_keys(), drum=bool(w.observable_dir)
+        ),
     shell:
         "demcal train-nn --material {params.material} --tables {input.lhs} {input.gl}"
         " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
@@ -63,7 +63,7 @@ rule train_rf:
         # two inputs: the LHS table is planned even while the GrainLearning checkpoint is
         # incomplete (a dry run after a density edit shows the training runs)
         lhs="results/{material}/surrogate/tables/train.csv",
-        gl=lambda w: gl_all_tables(w.material),
+        gl=gl_all_tables,
         train_only=sur_train_only_tables,
     output:
         model="results/{material}/surrogate/models/{observable_dir}{model}_round{r}.joblib",
@@ -72,20 +72,20 @@ rule train_rf:
         "results/{material}/surrogate/logs/models/{observable_dir}{model}_round{r}.log",
     wildcard_constraints:
         model="rf",
-        observable_dir=OBSERVABLE_DIRS,
+        observable_dir=targets.observable_dirs(config),
     conda:
         "../envs/demcal.yaml"
     threads: SUR["train_threads"]
     params:
         material=material_file,
         depends=material_part("surrogate_ranges"),
-        train_only=lambda w, input: (
-            f"--train-only-tables {' '.join(input.train_only)}"
-            if input.train_only
-            else ""
+        train_only=lambda w, input: plan.command_options(
+            {"--train-only-tables": input.train_only}
         ),
         seed=lambda w: stable_seed("rf", w.material, w.r),
-        options=lambda w: training_options(RFSettings, w),
+        options=lambda w: plan.options.surrogate_options(
+            config, RFSettings.schema_keys(), drum=bool(w.observable_dir)
+        ),
     shell:
         "demcal train-rf --material {params.material} --tables {input.lhs} {input.gl}"
         " {params.train_only} {params.options} --seed {params.seed} --threads {threads}"
@@ -97,7 +97,7 @@ rule candidates:
         model=model_file,
         drum_model=drum_model_files,
         exclude=sur_train_only_tables,
-        failures=lambda w: sur_split_tables(w) + sur_train_only_tables(w),
+        failures=sur_failure_tables,
     output:
         candidates="results/{material}/surrogate/candidates/{model}_round{r}.csv",
         grid="results/{material}/surrogate/candidates/{model}_round{r}.json",
@@ -111,14 +111,18 @@ rule candidates:
         material=material_file,
         depends=material_part("surrogate_ranges", "target"),
         target=calibration_target,
-        exclude=lambda w, input: (
-            f"--exclude-tables {' '.join(input.exclude)}" if input.exclude else ""
+        exclude=lambda w, input: plan.command_options(
+            {"--exclude-tables": input.exclude}
         ),
         packing_seed=lambda w: stable_seed(
             "validation-packing", w.material, w.model, w.r
         ),
-        options=lambda w: CandidateSettings.command_line(SUR, kind=w.model),
-        drum=drum_candidate_options,
+        options=lambda w: plan.options.surrogate_options(
+            config, CandidateSettings.schema_keys(kind=w.model)
+        ),
+        drum=lambda w, input: plan.options.drum_candidate_options(
+            config, input.drum_model, drum_target(w)
+        ),
     shell:
         "demcal candidates --material {params.material} --kind {wildcards.model}"
         " --model {input.model} --target {params.target}"
@@ -131,8 +135,8 @@ rule candidates:
 
 rule surrogate_plot:
     input:
-        metrics=lambda w: sur_metrics(w.material),
-        validations=lambda w: sur_validations(w.material),
+        metrics=sur_metrics,
+        validations=sur_validations,
     output:
         parity_nn=report(
             "results/{material}/surrogate/figures/parity_nn.png",
@@ -160,7 +164,7 @@ rule surrogate_plot:
     conda:
         "../envs/demcal.yaml"
     params:
-        out_dir=lambda w: f"{sur_dir(w)}/figures",
+        out_dir=lambda w: f"{targets.sur_dir(w.material)}/figures",
     shell:
         "demcal surrogate-plot --metrics {input.metrics} --validations {input.validations}"
         " --out-dir {params.out_dir} > {log} 2>&1"

@@ -1,0 +1,87 @@
+"""demcal.plan.sizes: set sizes, rounds, iterations and seeds (known answers from the default
+config's dry-run plan and small hand-made configs)."""
+
+from __future__ import annotations
+
+import pytest
+
+from demcal import plan
+from demcal.design.stage import candidate_name
+from demcal.scale import round_size
+
+
+@pytest.mark.parametrize(
+    ("set_name", "size"),
+    [("iter_0", 12), ("iter_3", 12), ("train", 64), ("validation", 8), ("nn_round0", 12)],
+)
+def test_set_sizes_of_the_default_config(default_config, set_name, size) -> None:
+    assert plan.set_size(default_config, set_name) == size
+
+
+def test_reference_round_sizes_follow_the_valid_combinations(default_config) -> None:
+    # round 0 reruns every combination (4 x 3 seeds) and asks no verdict
+    def no_verdict(j):
+        raise AssertionError("round 0 reads no verdict")
+
+    assert plan.set_size(default_config, "round_0", no_verdict) == 12
+    # round 1 after 2 valid of the 3 required: 3 - 2 + 1 spare = 2 combinations, 3 seeds each
+    assert plan.set_size(default_config, "round_1", lambda j: 2) == 6
+    # after 3 valid still one combination (the spare), never more than `combinations`
+    assert plan.set_size(default_config, "round_1", lambda j: 3) == 3
+    assert plan.set_size(default_config, "round_1", lambda j: -10) == 12
+
+
+def test_round_size_is_the_reference_stages_rule() -> None:
+    config = {"reference": {"combinations": 5, "required": 4, "spare": 2}}
+    for j in range(3):
+        for valid in range(-1, 7):
+            assert plan.round_size(config, j, valid) == round_size(j, valid, 5, 4, 2)
+
+
+def test_iterations_stop_at_the_first_converged_state_after_the_minimum() -> None:
+    config = {"grainlearning": {"iterations": 5, "min_iterations": 3}}
+    asked = []
+
+    def converged_from_1(k):
+        asked.append(k)
+        return k >= 1
+
+    assert plan.iterations_run(config, converged_from_1) == [0, 1, 2]
+    assert asked == [0, 1, 2]  # one checkpoint at a time, none after the last
+    assert plan.iterations_run(config, lambda k: False) == [0, 1, 2, 3, 4]
+
+
+def test_reference_rounds_stop_at_a_converged_round_or_no_offset() -> None:
+    config = {"reference": {"enabled": True, "rounds": 3}}
+    open_round = {"converged": False, "next_calibration_target": 30.0}
+    no_offset = {"converged": False, "next_calibration_target": None}
+    assert plan.rounds_run(config, lambda j: open_round) == [0, 1, 2]
+    assert plan.rounds_run(config, lambda j: no_offset if j == 1 else open_round) == [0, 1]
+    off = {"reference": {"enabled": False, "rounds": 3}}
+    assert plan.rounds_run(off, lambda j: pytest.fail("no reference stage")) == []
+
+
+def test_seeds_are_those_of_the_default_plan(default_config) -> None:
+    assert plan.stable_seed(default_config, "surrogate-sampler", "limestone") == 1898981566
+    assert plan.stable_seed(default_config, "surrogate-packing", "limestone") == 1423269850
+    assert plan.stable_seed(default_config, "posterior", "limestone") == 526737714
+
+
+def test_run_scale_and_attempts(default_config) -> None:
+    assert plan.run_scale(default_config, "gl_default") == 8
+    assert plan.run_scale(default_config, "reference") == 15
+    assert plan.attempts(default_config) == ["default"]
+    default_config["grainlearning"]["enabled"] = False
+    assert plan.attempts(default_config) == []
+
+
+def test_design_candidates_are_named_as_the_design_stage_names_them(design_config) -> None:
+    candidates = plan.design_candidates(design_config)
+    assert candidates == {
+        "drum_fr0.06": 0.06,
+        "drum_fr0.03": 0.03,
+        "drum_fr0.12": 0.12,
+        "drum_fr0.24": 0.24,
+    }
+    for froude in (0.06, 1e-3, 0.5, 2.0):
+        assert plan.candidate_name(froude) == candidate_name(froude)
