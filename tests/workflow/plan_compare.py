@@ -8,11 +8,13 @@ RENAMES before the comparison.
 
     python tests/workflow/plan_compare.py                  # run the four configs, compare
     python tests/workflow/plan_compare.py --store DIR      # normalise DIR/<name>.txt into PLANS
+    python tests/workflow/plan_compare.py --update         # store the current tree's plans
     python tests/workflow/plan_compare.py --params-against DIR   # params of DIR's workflow
 
 `--params-against` compares the params of every planned job (the rerun triggers, which a dry
-run does not print) with those the workflow in DIR (a Snakefile and its workflow/ beside a link
-to this config/) plans, both with the installed package: same params, no job reruns.
+run does not print) with those the workflow in DIR (a Snakefile and its workflow/) plans, both
+with the installed package and this config/: same params, no job reruns. The dry runs run in
+an empty working directory, so results/ of this tree do not change the plans.
 
 The stored plans (tests/workflow/plans/<name>.txt) were normalised from the plans of the
 workflow before its rule files were split into one file per stage (issue 32).
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import subprocess
 import sys
+import tempfile
 from collections import Counter
 from pathlib import Path
 
@@ -110,15 +113,25 @@ def stored(name: str) -> Counter:
     return Counter(text.splitlines())
 
 
+def _run_in_empty_workdir(args: list[str], tree: Path) -> subprocess.CompletedProcess:
+    """Snakemake on the Snakefile of `tree` in a fresh working directory that has only links to
+    this config/ and profiles/ (no results/ that would change the plan)."""
+    with tempfile.TemporaryDirectory(prefix="plan_compare_") as workdir:
+        for name in ("config", "profiles"):
+            Path(workdir, name).symlink_to(REPO / name)
+        return subprocess.run(
+            [*args, "--snakefile", str(tree / "Snakefile"), "--directory", workdir],
+            cwd=workdir,
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+
+
 def dry_run(name: str) -> str:
     """The dry-run plan of config `name` on the current tree."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "snakemake", "-n", "-p", "--cores", "2", *CONFIGS[name]],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    command = [sys.executable, "-m", "snakemake", "-n", "-p", "--cores", "2", *CONFIGS[name]]
+    proc = _run_in_empty_workdir(command, REPO)
     if proc.returncode != 0:
         raise RuntimeError(f"dry run {name} failed:\n{proc.stdout[-2000:]}\n{proc.stderr[-4000:]}")
     return proc.stdout + proc.stderr
@@ -142,13 +155,8 @@ main()
 
 def planned_params(name: str, tree: Path) -> Counter:
     """(rule, outputs, params) of every job config `name` plans with the workflow in `tree`."""
-    proc = subprocess.run(
-        [sys.executable, "-c", _PRINT_PARAMS, "-n", "--cores", "2", *CONFIGS[name]],
-        cwd=tree,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    command = [sys.executable, "-c", _PRINT_PARAMS, "-n", "--cores", "2", *CONFIGS[name]]
+    proc = _run_in_empty_workdir(command, tree)
     lines = [line for line in proc.stdout.splitlines() if line.startswith("PARAMS ")]
     if not lines:
         raise RuntimeError(f"dry run {name} in {tree} failed:\n{proc.stderr[-4000:]}")
@@ -169,6 +177,7 @@ def differences(name: str) -> tuple[int, list[str], list[str]]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--store", type=Path, metavar="DIR", help="normalise DIR/<name>.txt")
+    parser.add_argument("--update", action="store_true", help="store the current plans")
     parser.add_argument(
         "--params-against", type=Path, metavar="DIR", help="compare job params with DIR's"
     )
@@ -179,6 +188,10 @@ def main(argv: list[str] | None = None) -> int:
         for name in args.names:
             text = args.store.joinpath(f"{name}.txt").read_text()
             PLANS.joinpath(f"{name}.txt").write_text(normalise(text))
+        return 0
+    if args.update:
+        for name in args.names:
+            PLANS.joinpath(f"{name}.txt").write_text(normalise(dry_run(name)))
         return 0
     failed = False
     if args.params_against:
