@@ -45,10 +45,14 @@ SHARED_RUNS = {
 #: SLURM file took 17 min on a loaded machine once its workflow run stopped at the tables;
 #: before, running the whole tiny workflow twice, 24 of the suite's 43 min)
 LONGEST_FIRST = (
+    # full tier
     "tests/cluster/test_slurm.py",
     "tiny_reference",
     "tests/workflow/test_workflow_drum_full.py",
     "tests/workflow/test_workflow_drum.py",
+    # fast tier (~80 s and ~75 s of its ~430 s of test time on a loaded machine)
+    "tests/surrogate/test_surrogate_models.py",
+    "tests/drum/test_drum_protocol.py",
 )
 
 
