@@ -31,11 +31,12 @@ def test_reference_round_sizes_follow_the_valid_combinations(default_config) -> 
     assert plan.set_size(default_config, "round_1", lambda j: -10) == 12
 
 
-def test_round_size_is_the_reference_stages_rule() -> None:
+def test_round_size_reruns_what_is_still_needed_plus_the_spare() -> None:
     config = {"reference": {"combinations": 5, "required": 4, "spare": 2}}
-    for j in range(3):
-        for valid in range(-1, 7):
-            assert plan.round_size(config, j, valid) == round_size(j, valid, 5, 4, 2)
+    assert [plan.round_size(config, 0, valid) for valid in (0, 4)] == [5, 5]  # a whole round
+    # later rounds: needed (4 - valid) + 2 spare, at most 5, never empty
+    assert [plan.round_size(config, 1, valid) for valid in range(-1, 7)] == [5, 5, 5, 4, 3, 2, 1, 1]
+    assert plan.round_size(config, 1, 3) == round_size(1, 3, 5, 4, 2)  # the stage's own name
 
 
 def test_iterations_stop_at_the_first_converged_state_after_the_minimum() -> None:
@@ -83,5 +84,6 @@ def test_design_candidates_are_named_as_the_design_stage_names_them(design_confi
         "drum_fr0.12": 0.12,
         "drum_fr0.24": 0.24,
     }
-    for froude in (0.06, 1e-3, 0.5, 2.0):
-        assert plan.candidate_name(froude) == candidate_name(froude)
+    names = [plan.candidate_name(froude) for froude in (0.06, 1e-3, 0.5, 2.0)]
+    assert names == ["drum_fr0.06", "drum_fr0.001", "drum_fr0.5", "drum_fr2"]
+    assert candidate_name is plan.candidate_name  # the design stage names candidates the same

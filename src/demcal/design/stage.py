@@ -30,6 +30,7 @@ from demcal.design.expected import DEFAULTS, expected_posterior
 from demcal.design.report import design_figure, design_markdown, next_measurement
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS
+from demcal.plan.sizes import candidate_name
 from demcal.posterior.likelihood import Term, log_likelihood, one_scale_term
 from demcal.posterior.sampling import MAX_POINTS, MIN_ESS, importance_sample
 from demcal.posterior.sensitivity import N_BASE, sobol_indices
@@ -43,11 +44,6 @@ CANDIDATE_OBSERVABLE = "drum_aor"
 #: A candidate whose expected gain is within this many standard errors of the leader's (paired
 #: over the common truths) is reported as equally informative.
 TIED_SE = 2.0
-
-
-def candidate_name(froude: float) -> str:
-    """'drum_fr0.06': the candidate's name in the documents and the workflow's paths."""
-    return f"drum_fr{froude:g}"
 
 
 def read_drum_runs(paths) -> pd.DataFrame:

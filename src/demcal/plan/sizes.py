@@ -44,19 +44,30 @@ def run_scale(config: Mapping, study: str) -> float:
     return heap["reference_scale"] if study == "reference" else heap["size_factor"]
 
 
+def reference_round_size(
+    round_index: int, valid_so_far: int, combinations: int, required: int, spare: int
+) -> int:
+    """Combinations rerun in reference round j: `combinations` in round 0; later only as many as
+    are still needed (`required` - `valid_so_far`) plus `spare`, at most `combinations`. A later
+    round then costs the reference runs it needs, not a whole round's; never an empty round.
+
+    >>> reference_round_size(0, 0, 4, 3, 1), reference_round_size(1, 2, 4, 3, 1)
+    (4, 2)
+    """
+    if round_index == 0:
+        return combinations
+    return max(1, min(combinations, required - valid_so_far + spare))
+
+
 def round_size(config: Mapping, j: int, valid_so_far: int) -> int:
-    """Combinations rerun in reference round j: `reference.combinations` in round 0; later only
-    as many as are still needed (`required` - `valid_so_far`) plus `spare`, at most
-    `combinations` (the rule of `demcal.scale.round_size`, which the stage applies).
+    """`reference_round_size` with the `reference:` section of the config.
 
     >>> config = {"reference": {"combinations": 4, "required": 3, "spare": 1}}
     >>> round_size(config, 0, 0), round_size(config, 1, 2), round_size(config, 1, 3)
     (4, 2, 1)
     """
     ref = config["reference"]
-    if j == 0:
-        return ref["combinations"]
-    return max(1, min(ref["combinations"], ref["required"] - valid_so_far + ref["spare"]))
+    return reference_round_size(j, valid_so_far, ref["combinations"], ref["required"], ref["spare"])
 
 
 def set_size(

@@ -17,6 +17,7 @@ from demcal.errors import ConfigError
 from demcal.materials import Material
 from demcal.materials.measurements import PRIMARY
 from demcal.parameters import PARAMETERS
+from demcal.plan.sizes import reference_round_size as round_size
 from demcal.posterior.likelihood import heap_term, one_scale_term
 from demcal.posterior.stage import NotEnoughRuns, cheap_emulator, ok_runs, reference_model
 from demcal.posterior.store import read_runs
@@ -25,7 +26,6 @@ from demcal.scale.transfer import (
     calibration_pool,
     chance_valid,
     choose_combinations,
-    round_size,
     round_verdict,
 )
 from demcal.tables import read_table

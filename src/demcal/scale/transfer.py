@@ -116,17 +116,6 @@ def calibration_pool(validations: Sequence[dict], tables: Sequence[tuple[str, pd
     return pool
 
 
-def round_size(
-    round_index: int, valid_so_far: int, combinations: int, required: int, spare: int
-) -> int:
-    """Combinations rerun in round j: `combinations` in round 0; later only as many as are still
-    needed (`required` - `valid_so_far`) plus `spare`, at most `combinations`. A later round
-    then costs the reference runs it needs, not a whole round's."""
-    if round_index == 0:
-        return combinations
-    return max(1, min(combinations, required - valid_so_far + spare))
-
-
 def chance_valid(mean, variance, measured: float, tolerance: float) -> np.ndarray:
     """P(|reference mean - measured| <= tolerance) for a reference mean ~ N(mean, variance)."""
     sd = np.sqrt(np.asarray(variance, dtype=float))
