@@ -48,16 +48,21 @@ DRUM_PACKAGES = ("dem", "bulk", "materials", "drum")
 #: entry is added at the commit of the refactor, with the golden runs (tests/dem/test_golden.py)
 #: as the evidence; any later edit of that code gives a fingerprint not listed here.
 SAME_NUMBERS: dict[str, str] = {
-    # issue 21: the bulk-test layer split out of heap/ (golden heap and drum unchanged)
+    # the bulk-test layer split out of heap/ (golden heap and drum unchanged)
     "018def71bb1ab0d2": "e19e316abba14cab",  # heap: dem + bulk + heap + materials
     "3955742d6ffbc429": "f614a930f790ee7e",  # drum: dem + bulk + materials + drum
-    # issue 22: the hertz law beside the linear one, the law chosen per test (golden heap and
-    # drum unchanged under the linear law; linear run keys pinned by tests/bulk)
+    # the hertz law beside the linear one, the law chosen per test (golden heap and drum
+    # unchanged under the linear law; linear run keys pinned by tests/bulk)
     "ebd12c5a21f38657": "e19e316abba14cab",  # heap
     "36f9422d97649a26": "f614a930f790ee7e",  # drum
     # materials.config's ELASTIC_DEFAULTS made public for the export (a rename; dem/ unchanged)
     "6cba72a461279fb2": "e19e316abba14cab",  # heap
     "05e4c97a1fc8b3f8": "f614a930f790ee7e",  # drum
+    # the results-table registry (each test's TABLE in its result.py), Young's modulus moved
+    # from materials.config to bulk.contact, names and comments in dem/heap/drum/materials
+    # (golden heap and drum unchanged bit for bit under every code-generation target)
+    "a6cbd51e431dbcea": "e19e316abba14cab",  # heap
+    "503b2a07538fef91": "f614a930f790ee7e",  # drum
 }
 
 
