@@ -26,10 +26,28 @@ def _relative(item) -> str:
     return Path(item.path).relative_to(ROOT).as_posix()
 
 
-def in_full_tier(item) -> bool:
-    """True for a test of the full tier: under FULL_PATHS, or marked `full` itself."""
-    path = _relative(item)
-    return path.startswith(FULL_PATHS) or item.get_closest_marker("full") is not None
+def _names_the_full_tier(arg: str, invoked_in: Path) -> bool:
+    """True for a command-line argument naming one test (`file::test`) or a file or folder of
+    the full tier."""
+    if "::" in arg:
+        return True
+    path = (invoked_in / arg).resolve()
+    if not path.is_relative_to(ROOT):
+        return False
+    relative = path.relative_to(ROOT).as_posix() + ("/" if path.is_dir() else "")
+    return relative.startswith(FULL_PATHS)
+
+
+def pytest_configure(config) -> None:
+    """A file or folder of the full tier (or one test id) named on the command line is run
+    without `-m full` (`pytest tests/cluster -s`): the default tier filter of addopts is
+    dropped then, unless the command line gives its own -m."""
+    args = config.invocation_params.args
+    if any(arg.startswith("-m") for arg in args):
+        return
+    invoked_in = Path(config.invocation_params.dir)
+    if any(_names_the_full_tier(a, invoked_in) for a in args if not a.startswith("-")):
+        config.option.markexpr = ""
 
 
 #: session fixtures built once per worker: the tests that use one are kept on one worker
