@@ -17,6 +17,8 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
+from demcal.export.liggghts import PREAMBLE
+
 APPROACH_STEPS = 20  # steps of free flight before the contact
 AFTER_STEPS = 20  # steps of free flight checked after the contact
 WALL_ID, WALL_TYPE, WALL_GEOMETRY = "demcal_wall", 2, "xplane 0.0"
@@ -46,12 +48,7 @@ def collision_input(
         atoms = [(r + gap, -speed)]
         walls = [wall]
     lines = [
-        "atom_style granular",
-        "atom_modify map array",
-        "boundary f f f",
-        "newton off",
-        "communicate single vel yes",
-        "units si",
+        *PREAMBLE,
         f"region box block {-size!r} {size!r} {-size!r} {size!r} {-size!r} {size!r} units box",
         "create_box 3 box",
         f"neighbor {0.1 * diameter!r} bin",

@@ -27,6 +27,16 @@ LINEAR_SETTINGS = "absolute_damping on"
 LINEAR_PAIR = f"{LINEAR_WALL} {LINEAR_SETTINGS}"
 #: LIGGGHTS' range checks of youngsModulus in SI units (global_properties.cpp)
 SOFT_LIMIT, HARD_LIMIT = 5e6, 1e9
+#: the first lines of both LIGGGHTS inputs demcal writes (`heap_input`, and the binary collision
+#: of `demcal.export.collision`): granular atoms, fixed boundaries, SI units
+PREAMBLE = (
+    "atom_style granular",
+    "atom_modify map array",
+    "boundary f f f",
+    "newton off",
+    "communicate single vel yes",
+    "units si",
+)
 
 LINEAR_NOT_EXACT = (
     "NOT EXACT for law linear (MercuryDPM's LinearViscoelasticFrictionReversibleAdhesive):",
@@ -249,12 +259,7 @@ def heap_input(
     law = c.law
     lines = [
         f"# {title}" if title else "# demcal heap test",
-        "atom_style granular",
-        "atom_modify map array",
-        "boundary f f f",
-        "newton off",
-        "communicate single vel yes",
-        "units si",
+        *PREAMBLE,
         "processors 1 1 1",
         f"read_data {data_file}",
         f"neighbor {skin!r} bin",
