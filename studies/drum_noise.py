@@ -21,10 +21,7 @@ thread; at f = 15 a run takes minutes:
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import time
 from pathlib import Path
 
 import numpy as np
@@ -32,16 +29,31 @@ import pandas as pd
 
 from demcal.drum import DrumConfig, run_drum_test
 from demcal.drum.measure import steady_start
-from demcal.materials import load_material
 from studies.parameter_sets import PARAMETER_SETS
+from studies.runs import bulk_row, failed_runs, recorded, run_all, run_table
 
 DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "drum_noise.jsonl"
+
+
+def add_drum_options(parser: argparse.ArgumentParser) -> None:
+    """The options `drum_row` reads (the study's and `benchmarks.bench_drum`'s)."""
+    defaults = DrumConfig()
+    parser.add_argument("--steady-tolerance", type=float, default=defaults.steady_tolerance)
+    parser.add_argument(
+        "--measure-windows",
+        type=int,
+        default=defaults.measure_windows,
+        help="windows measured; more than the default keeps a longer series in aor_windows "
+        "for evaluating other protocols afterwards",
+    )
+    parser.add_argument("--max-sim-time", type=float, default=defaults.max_sim_time)
+    parser.add_argument("--max-wall-time", type=float, default=3600.0)
 
 
 def drum_row(material, name: str, f: float, seed: int, args) -> dict:
     """One drum run of set `name` at size factor f and packing seed `seed`: its JSON row (the
     format of docs/data/drum_noise.jsonl). `args` gives steady_tolerance, measure_windows,
-    max_sim_time and max_wall_time."""
+    max_sim_time and max_wall_time (`add_drum_options`)."""
     config = DrumConfig(
         size_factor=f,
         steady_tolerance=args.steady_tolerance,
@@ -49,61 +61,46 @@ def drum_row(material, name: str, f: float, seed: int, args) -> dict:
         max_sim_time=args.max_sim_time,
         max_wall_time=args.max_wall_time,
     )
-    cpu = time.process_time()
-    result = run_drum_test(material, PARAMETER_SETS[name], seed, config, log=lambda _line: None)
-    return {
-        "size_factor": f,
-        "set": name,
-        "seed": seed,
-        "parameters": PARAMETER_SETS[name],
+    settings = {
         "steady_tolerance": args.steady_tolerance,
         "measure_windows": args.measure_windows,
         "steady_window": config.steady_window,
-        "status": result["status"],
-        "reason": result["reason"],
-        "limit": result["limit"],
-        "phase": result["phase"],
-        "aor": result["aor"],
-        "aor_std": result["aor_std"],
-        "aor_profile": result["aor_profile"],
-        "particles": result["particles_inserted"],
-        "drum_radius": result["geometry"]["drum_radius"],
-        "drum_depth": result["geometry"]["drum_depth"],
-        "angular_velocity": result["geometry"]["angular_velocity"],
-        "steady_time": result["steady_time"],
-        "revolutions": result["revolutions"],
-        "sim_time": result["sim_time"]["total"],
-        "sim_times": result["sim_time"],
-        "steps": result["steps"],
-        "time_step": result["time_step"],
-        "startup_time": result["startup_time"],
-        "aor_windows": result["aor_windows"],
-        "wall_time": result["wall_time"],
-        "cpu_time": time.process_time() - cpu,  # the cost on an idle core
-        "pts_per_s": result["particle_timesteps_per_second"],
-        "load": os.getloadavg()[0],
-        "time": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
     }
+    return bulk_row(
+        run_drum_test,
+        material,
+        name,
+        f,
+        seed,
+        config,
+        settings=settings,
+        fields=lambda result: {
+            "limit": result["limit"],
+            "phase": result["phase"],
+            "aor": result["aor"],
+            "aor_std": result["aor_std"],
+            "aor_profile": result["aor_profile"],
+            "particles": result["particles_inserted"],
+            "drum_radius": result["geometry"]["drum_radius"],
+            "drum_depth": result["geometry"]["drum_depth"],
+            "angular_velocity": result["geometry"]["angular_velocity"],
+            "steady_time": result["steady_time"],
+            "revolutions": result["revolutions"],
+            "sim_time": result["sim_time"]["total"],
+            "sim_times": result["sim_time"],
+            "steps": result["steps"],
+            "time_step": result["time_step"],
+            "startup_time": result["startup_time"],
+            "aor_windows": result["aor_windows"],
+        },
+        utc=True,
+    )
 
 
 def run(args) -> None:
-    material = load_material(args.material)
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    done = set()
-    if out.exists():  # resume: skip runs already recorded
-        for line in out.read_text().splitlines():
-            row = json.loads(line)
-            done.add((row["size_factor"], row["set"], row["seed"]))
-    for f in args.sizes:
-        for seed in range(1, args.seeds + 1):
-            for name in args.sets:
-                if (f, name, seed) in done:
-                    continue
-                row = drum_row(material, name, f, seed, args)
-                with out.open("a") as handle:
-                    handle.write(json.dumps(row) + "\n")
-                print(json.dumps(row), flush=True)
+    # resume: skip runs already recorded
+    run_all(drum_row, args, out=out, skip=recorded(out))
 
 
 def load_runs(paths: list[str]) -> pd.DataFrame:
@@ -146,21 +143,14 @@ def summary_table(runs: pd.DataFrame) -> str:
         cpu_s=("cpu_run", "mean"),
         cpu_max_s=("cpu_run", "max"),
         wall_s=("wall_run", "mean"),
-        mpts_per_s=("pts_per_s", "mean"),
-        load=("load", "mean"),
     )
     if "steady_rev" not in ok:
         del columns["steady_rev"]
-    table = ok.groupby(["size_factor", "set"]).agg(**columns)
+    table = run_table(ok, **columns)
     table["R_mm"] *= 1e3
-    table["mpts_per_s"] /= 1e6
-    text = table.round(2).to_markdown()
-    failed = runs[runs.status != "ok"]
-    if len(failed):
-        text += "\n\nFailed runs:\n\n" + failed[
-            ["size_factor", "set", "seed", "status", "reason", "limit", "phase", "cpu_run"]
-        ].to_markdown(index=False)
-    return text
+    return table.round(2).to_markdown() + failed_runs(
+        runs, ["size_factor", "set", "seed", "status", "reason", "limit", "phase", "cpu_run"]
+    )
 
 
 def replay(row, tolerance: float, windows: int) -> tuple[float, int, float] | None:
@@ -252,16 +242,7 @@ def main() -> None:
     parser.add_argument("--sizes", type=float, nargs="+", default=[6.0, 8.0])
     parser.add_argument("--seeds", type=int, default=3, help="seeds per f and set")
     parser.add_argument("--sets", nargs="+", default=["A", "B"], choices=sorted(PARAMETER_SETS))
-    parser.add_argument("--steady-tolerance", type=float, default=DrumConfig().steady_tolerance)
-    parser.add_argument(
-        "--measure-windows",
-        type=int,
-        default=DrumConfig().measure_windows,
-        help="windows measured; more than the default keeps a longer series in aor_windows "
-        "for evaluating other protocols afterwards",
-    )
-    parser.add_argument("--max-sim-time", type=float, default=DrumConfig().max_sim_time)
-    parser.add_argument("--max-wall-time", type=float, default=3600.0)
+    add_drum_options(parser)
     parser.add_argument("--out", default=str(DATA), help="append one JSON line per run here")
     parser.add_argument("--summary", nargs="+", metavar="RUNS.jsonl", help="print the table")
     parser.add_argument(

@@ -19,78 +19,67 @@ surface-fit measure. The Bond numbers of the sets mean F_max = Bo g m_a with m_a
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
-import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from demcal.heap import HeapConfig, run_heap_test
-from demcal.materials import load_material
 from studies.parameter_sets import PARAMETER_SETS
+from studies.runs import bulk_row, failed_runs, recorded, run_all, run_table
 
 DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "scale_study.jsonl"
+
+
+def add_heap_options(parser: argparse.ArgumentParser) -> None:
+    """The options `heap_row` reads (the study's and `benchmarks.bench_heap`'s)."""
+    parser.add_argument("--max-wall-time", type=float, default=3600.0)
+    parser.add_argument("--max-sim-time", type=float, default=5.0)
+    parser.add_argument(
+        "--adhesion-mass",
+        default="mercurydpm",
+        choices=("mercurydpm", "d50_particle"),
+        help="what the sets' Bond numbers mean (mercurydpm = 8x d50_particle)",
+    )
 
 
 def heap_row(material, name: str, f: float, seed: int, args) -> dict:
     """One heap run of set `name` at size factor f and packing seed `seed`: its JSON row (the
     format of docs/data/scale_study.jsonl). `args` gives max_wall_time, max_sim_time and
-    adhesion_mass."""
+    adhesion_mass (`add_heap_options`)."""
     config = HeapConfig(
         size_factor=f,
         max_wall_time=args.max_wall_time,
         max_sim_time=args.max_sim_time,
         adhesion_mass=args.adhesion_mass,
     )
-    cpu = time.process_time()
-    result = run_heap_test(material, PARAMETER_SETS[name], seed, config, log=lambda _line: None)
-    return {
-        "size_factor": f,
-        "set": name,
-        "seed": seed,
-        "parameters": PARAMETER_SETS[name],
-        "adhesion_mass": args.adhesion_mass,
-        "status": result["status"],
-        "reason": result["reason"],
-        "aor": result["aor"],
-        "aor_first": result["aor_first"],
-        "aor_profile": result["aor_profile"],
-        "particles_inserted": result["particles_inserted"],
-        "particles_kept": result["particles_kept"],
-        "sim_time": result["sim_time"]["total"],
-        "wall_time": result["wall_time"],
-        # CPU seconds of this process: what the run costs on an idle core.
-        "cpu_time": time.process_time() - cpu,
-        "pts_per_s": result["particle_timesteps_per_second"],
-        "load": os.getloadavg()[0],
-        "time": time.strftime("%Y-%m-%d %H:%M:%S"),
-    }
+    return bulk_row(
+        run_heap_test,
+        material,
+        name,
+        f,
+        seed,
+        config,
+        settings={"adhesion_mass": args.adhesion_mass},
+        fields=lambda result: {
+            "aor": result["aor"],
+            "aor_first": result["aor_first"],
+            "aor_profile": result["aor_profile"],
+            "particles_inserted": result["particles_inserted"],
+            "particles_kept": result["particles_kept"],
+            "sim_time": result["sim_time"]["total"],
+        },
+    )
 
 
 def run(args) -> None:
-    material = load_material(args.material)
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    done = set()
-    if out.exists():  # resume: skip runs already recorded
-        for line in out.read_text().splitlines():
-            row = json.loads(line)
-            done.add((row["size_factor"], row["set"], row["seed"]))
-    counts = args.seed_counts or [args.seeds] * len(args.sizes)
-    if len(counts) != len(args.sizes):
+    if args.seed_counts and len(args.seed_counts) != len(args.sizes):
         raise SystemExit("--seed-counts needs one count per --sizes entry")
-    for f, seeds in zip(args.sizes, counts, strict=True):
-        for seed in range(1, seeds + 1):
-            for name in args.sets:
-                if (f, name, seed) in done:
-                    continue
-                row = heap_row(material, name, f, seed, args)
-                with out.open("a") as handle:
-                    handle.write(json.dumps(row) + "\n")
-                print(json.dumps(row), flush=True)
+    # resume: skip runs already recorded
+    run_all(heap_row, args, seed_counts=args.seed_counts, out=out, skip=recorded(out))
 
 
 def summary(paths: list[str]) -> str:
@@ -98,7 +87,8 @@ def summary(paths: list[str]) -> str:
     if "cpu_time" not in runs:
         runs["cpu_time"] = float("nan")
     ok = runs[runs.status == "ok"]
-    table = ok.groupby(["size_factor", "set"]).agg(
+    table = run_table(
+        ok,
         seeds=("seed", "count"),
         inserted=("particles_inserted", "mean"),
         kept=("particles_kept", "mean"),
@@ -110,17 +100,10 @@ def summary(paths: list[str]) -> str:
         aor_first_mean=("aor_first", "mean"),
         profile_mean=("aor_profile", "mean"),
         profile_std=("aor_profile", "std"),
-        mpts_per_s=("pts_per_s", "mean"),
-        load=("load", "mean"),
     )
-    table["mpts_per_s"] /= 1e6
-    failed = runs[runs.status != "ok"]
-    text = table.round(2).to_markdown()
-    if len(failed):
-        text += "\n\nFailed runs:\n\n" + failed[
-            ["size_factor", "set", "seed", "status", "reason"]
-        ].to_markdown(index=False)
-    return text
+    return table.round(2).to_markdown() + failed_runs(
+        runs, ["size_factor", "set", "seed", "status", "reason"]
+    )
 
 
 def fit_scale_law(means: pd.DataFrame) -> dict:
@@ -213,14 +196,7 @@ def main() -> None:
         nargs="+",
         help="seeds for each entry of --sizes (instead of --seeds)",
     )
-    parser.add_argument("--max-wall-time", type=float, default=3600.0)
-    parser.add_argument("--max-sim-time", type=float, default=5.0)
-    parser.add_argument(
-        "--adhesion-mass",
-        default="mercurydpm",
-        choices=("mercurydpm", "d50_particle"),
-        help="what the sets' Bond numbers mean (mercurydpm = 8x d50_particle)",
-    )
+    add_heap_options(parser)
     parser.add_argument("--out", default=str(DATA), help="append one JSON line per run here")
     parser.add_argument(
         "--summary", metavar="RUNS.jsonl", nargs="+", help="print the table of run files"
