@@ -100,22 +100,25 @@ def test_reference_posterior_and_design_options(design_config) -> None:
 def test_surrogate_options_are_those_of_the_settings(heap_drum_config) -> None:
     sur = heap_drum_config["surrogate"]
     nn = options.surrogate_options(heap_drum_config, NNSettings.schema_keys())
-    assert nn == NNSettings.command_line(sur)
     assert nn == (
         "--search-size 12 --ensemble-size 5 --epochs 400 --batch-size 32 --learning-rate 0.01"
         " --trend none --inputs log --uncertainty residual_gp --seed-noise 0.8"
         " --validation-fraction 0.15 --test-fraction 0.15"
     )
+    heap = options.surrogate_options(heap_drum_config, RFSettings.schema_keys())
     drum = options.surrogate_options(heap_drum_config, RFSettings.schema_keys(), drum=True)
-    assert drum == "--observable drum_aor " + RFSettings.command_line(
-        {**sur, "seed_noise": heap_drum_config["grainlearning"]["drum_noise"]}
+    assert drum == "--observable drum_aor " + heap and "--no-search" in drum
+    # a drum NN learns with the drum's seed noise, the heap NN with the heap's
+    drum_nn = options.surrogate_options(heap_drum_config, NNSettings.schema_keys(), drum=True)
+    drum_noise = heap_drum_config["grainlearning"]["drum_noise"]
+    assert drum_nn == "--observable drum_aor " + nn.replace(
+        f"--seed-noise {sur['seed_noise']}", f"--seed-noise {drum_noise}"
     )
-    assert "--no-search" in drum
+    assert drum_noise != sur["seed_noise"]
     for kind in ("nn", "rf"):
         keys = CandidateSettings.schema_keys(kind=kind)
-        assert options.surrogate_options(heap_drum_config, keys) == (
-            CandidateSettings.command_line(sur, kind=kind)
-        )
+        rendered = options.surrogate_options(heap_drum_config, keys)
+        assert rendered.split()[::2] == [options.option_name(field) for field in keys]
 
 
 def test_drum_candidate_and_validation_options(heap_drum_config, default_config) -> None:

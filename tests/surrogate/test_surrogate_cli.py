@@ -266,12 +266,14 @@ def test_bad_candidates_input_writes_nothing(trained, tmp_path, capsys, bad, nam
 
 
 def test_the_workflow_options_carry_every_surrogate_key_to_the_cli() -> None:
-    """command_line renders each settings field from a config section; the real parser reads
-    them back as the same settings, and together the commands cover every surrogate key
-    except the workflow's own (enabled, budgets, threads)."""
+    """The workflow's option builder (demcal.plan.surrogate_options) renders each settings field
+    from the config's surrogate section; the real parser reads them back as the same settings,
+    and together the commands cover every surrogate key except the workflow's own (enabled,
+    budgets, threads)."""
     import shlex
 
     from demcal.cli import build_parser
+    from demcal.plan.options import surrogate_options
     from demcal.schemas import defaults
     from demcal.surrogate.settings import CandidateSettings, NNSettings, RFSettings
 
@@ -299,8 +301,9 @@ def test_the_workflow_options_carry_every_surrogate_key_to_the_cli() -> None:
             if command == "candidates"
             else f"{command} {common}"
         )
-        args = parser.parse_args(shlex.split(f"{base} {cls.command_line(config, **context)}"))
         keys = cls.schema_keys(**context)
+        rendered = surrogate_options({"surrogate": config}, keys)
+        args = parser.parse_args(shlex.split(f"{base} {rendered}"))
         values = {field: getattr(args, field) for field in keys}
         assert cls.from_values(values, **context) == cls.from_values(
             {field: config[key] for field, key in keys.items()}, **context

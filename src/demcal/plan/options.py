@@ -56,8 +56,8 @@ def observable_options(config: Mapping) -> list[tuple[str, object]]:
 def setting_options(config: Mapping, values: Mapping, keys: Iterable[str]) -> str:
     """`demcal heap` / `demcal drum` options of test settings `values`, in the order of `keys`
     (the command's settings), then the engine target. The threads come from the rule, so that
-    `--threads` reaches numba; the default law `linear` is left out, so that the runs of a store
-    made before the hertz law existed keep their options (their rerun triggers)."""
+    `--threads` reaches numba; the default law `linear` is left out, so that a linear-law run
+    has the same options (and rerun trigger) whether or not the config names the law."""
     pairs = [
         (option_name(key), values[key])
         for key in keys

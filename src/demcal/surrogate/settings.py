@@ -63,19 +63,6 @@ class _Settings:
         settings.check(source, name)
         return settings
 
-    @classmethod
-    def command_line(cls, section_values: Mapping[str, object], **context) -> str:
-        """Every field as a command-line option with its value from `section_values` (the
-        workflow's `surrogate:` config), so that no config key is left out of a job."""
-        parts = []
-        for field, key in cls.schema_keys(**context).items():
-            value = section_values[key]
-            if isinstance(value, bool):
-                parts.append(option_name(field) if value else "--no-" + option_name(field)[2:])
-            else:
-                parts.append(f"{option_name(field)} {value}")
-        return " ".join(parts)
-
     def check(self, source: object, name: Callable[[str], str]) -> None:
         """Checks involving more than one field (ConfigError)."""
 
