@@ -1,6 +1,6 @@
-"""Run-cache keys of a fixed heap and a fixed drum job, pinned to the values the code gave
-before the bulk-test layer was split out of the heap (issue 21): moving or rewording the code
-that builds a key must not change it, or every stored run would be computed again."""
+"""Run-cache keys of a fixed heap and a fixed drum job, pinned to fixed values: moving or
+rewording the code that builds a key must not change it, or every stored run would be computed
+again."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The contact law a bulk test runs with (issue 22): which law is chosen, the hertz law's
+"""The contact law a bulk test runs with: which law is chosen, the hertz law's
 constants from the four parameters and the material, and what the run cache keys on. Every
 number is checked against an independent computation (an ODE, a numeric maximum)."""
 

@@ -1,7 +1,7 @@
 """Golden results: one small heap and one small drum (limestone, set C, seed 1; a few seconds
 each) must give exactly the numbers stored in tests/data/golden_heap.json and golden_drum.json,
-bit for bit, under every code-generation target this CPU can execute (issue 20, portable
-numerics; docs/benchmarks.md, "Portable numerics").
+bit for bit, under every code-generation target this CPU can execute (portable numerics;
+docs/benchmarks.md, "Portable numerics").
 
 numba fixes its target once per process, so each target runs both cases in one subprocess of
 tests/data/make_golden.py (--out): the portable default (x86-64-v3), host tuning (e.g. znver4

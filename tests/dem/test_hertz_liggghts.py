@@ -1,4 +1,4 @@
-"""The engine's hertz law against LIGGGHTS 3.8 itself (issue 22): the two-particle and
+"""The engine's hertz law against LIGGGHTS 3.8 itself: the two-particle and
 particle-wall collisions of tests/data/liggghts_hertz_pairs.json (made by
 tests/data/make_liggghts_pairs.py in LIGGGHTS: two equal 2 mm spheres, rho 2500, Y 1 GPa,
 nu 0.25, head-on at 0.01-10 m/s, e 0.3-0.9, dt = t_c / 2000) rerun in demcal with the same

@@ -1,4 +1,4 @@
-"""The run cache never mixes code generations (issue 20, item 3): the key holds the numerics
+"""The run cache never mixes code generations: the key holds the numerics
 (`demcal.fingerprint.numerics`: code-generation target, numba, llvmlite, numpy and scipy
 versions), so a result made under another target is recomputed, never returned; results
 written before the numerics were recorded still read."""

@@ -139,7 +139,7 @@ def test_log_inputs_fit_a_response_that_is_steep_near_zero_better():
             model, _ = search_nn(data, _nn(**settings, inputs=inputs), seed=seed)
             mae[inputs].append(float(np.mean(np.abs(model.predict(grid) - steep(grid)))))
     assert all(lg < li for lg, li in zip(mae["log"], mae["linear"], strict=True)), mae
-    # measured (2026-12-20): log 0.275, 0.127 against linear 0.291, 0.275 deg
+    # typical errors: log 0.28, 0.13 against linear 0.29, 0.28 deg
     assert np.mean(mae["log"]) < 0.8 * np.mean(mae["linear"]), mae
 
 

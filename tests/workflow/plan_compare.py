@@ -16,8 +16,8 @@ run does not print) with those the workflow in DIR (a Snakefile and its workflow
 with the installed package and this config/: same params, no job reruns. The dry runs run in
 an empty working directory, so results/ of this tree do not change the plans.
 
-The stored plans (tests/workflow/plans/<name>.txt) were normalised from the plans of the
-workflow before its rule files were split into one file per stage (issue 32).
+The stored plans (tests/workflow/plans/<name>.txt) are the normalised dry-run plans of the
+shipped configs; a change to the workflow that is meant to change no job leaves them as they are.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The design stage in the real tiny workflow (issue 23): two candidate drum tests run on the
+"""The design stage in the real tiny workflow: two candidate drum tests run on the
 surrogates' training design (tiny drums, through the run cache), `demcal design` writes the
 report, and calibrated.md names the most informative candidate. GrainLearning and the
 reference stage are off to keep it to a few minutes; the surrogates and the posterior run."""

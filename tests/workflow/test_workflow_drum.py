@@ -1,4 +1,4 @@
-"""Rule-level test of the two-test workflow (issue 14): GrainLearning on the heap AND the drum
+"""Rule-level test of the two-test workflow: GrainLearning on the heap AND the drum
 AoR, each sample run in both tests, on a tiny heap and a tiny drum (surrogates and the
 reference scale off here; tests/workflow/test_workflow_drum_full.py runs them too)."""
 

@@ -1,4 +1,4 @@
-"""Rule-level test of the whole two-test workflow (issue 14): GrainLearning, the surrogates
+"""Rule-level test of the whole two-test workflow: GrainLearning, the surrogates
 (one model per observable, candidates that must meet both targets, an active-learning round)
 and the reference-scale stage, every sample run in the heap and the drum test, on a tiny heap
 and a tiny drum."""

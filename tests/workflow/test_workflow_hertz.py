@@ -1,4 +1,4 @@
-"""Rule-level test of the hertz law through the workflow (issue 22): the tiny heap + drum
+"""Rule-level test of the hertz law through the workflow: the tiny heap + drum
 calibration with `heap.contact_law: hertz` and `drum.contact_law: hertz` runs every job of its
 DAG under the Hertz-Mindlin law, and calibrated.yaml names the law and its constants (what
 `demcal export` reads). Surrogates and the reference scale off: the linear workflow tests run
