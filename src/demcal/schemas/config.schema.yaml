@@ -56,7 +56,7 @@ properties:
           Contact law of the DEM engine (docs/contact_laws.md): 'linear' (MercuryDPM's linear
           spring-dashpot with rolling resistance and reversible adhesion) or 'hertz' (LIGGGHTS'
           hertz + tangential history + rolling_friction epsd2 + cohesion sjkr). A material file's
-          own contact_law takes precedence.
+          own contact_law takes precedence. The drum takes the same key in `drum.contact_law`.
         type: string
         enum: [linear, hertz]
         default: linear
@@ -495,12 +495,12 @@ properties:
       enabled: {type: boolean, default: true, description: Run the reference-scale stage.}
       scale_slope:
         description: >
-          Prior slope b of tan(AoR) = a + b / f (scale study, docs/heap_test.md): the first
-          cheap-scale target is atan(tan(measured) + b (1/size_factor - 1/reference_scale)),
-          and the offset model's prior mean. 2.1 is the mean (2.14 +- 0.08) of the slopes
-          measured by the 24 combinations that three default limestone runs reran at f = 15
-          (1.36-3.08; docs/scale_transfer.md); the scale study measured 1.47-2.22 for its
-          non-adhesive sets.
+          Prior slope b of tan(AoR) = a + b / f: the first cheap-scale target is
+          atan(tan(measured) + b (1/size_factor - 1/reference_scale)), and the prior mean of the
+          offset model (reference stage and posterior). 2.1 is the mean (2.14 +- 0.08) of the
+          slopes measured by the 24 combinations that three default limestone runs reran at
+          f = 15 (range 1.36-3.08, docs/scale_transfer.md); the scale study measured 1.47-2.22
+          for its non-adhesive sets (docs/heap_test.md).
         type: number
         default: 2.1
       combinations:
@@ -527,7 +527,8 @@ properties:
       spare:
         description: >
           Rounds after the first rerun only the combinations still needed to reach `required`
-          plus this many spares (at most `combinations`).
+          plus this many spares (at most `combinations`): a round that found 2 of 3 reruns 2
+          combinations, not 4.
         type: integer
         minimum: 0
         default: 1
@@ -583,22 +584,26 @@ properties:
     description: >
       Which measurement to make next (docs/design.md): for each candidate test, its runs on the
       surrogates' training design, its emulator, and the expected posterior after adding its
-      measurement (interval widths, volume, branch separation), before anyone measures.
+      measurement (interval widths, volume, branch separation), before anyone measures. Writes
+      `results/<material>/design.yaml` / `.md` and a line in `calibrated.md`.
     type: object
     additionalProperties: false
     default: {}
     properties:
       enabled:
         description: >
-          Run the design stage (needs surrogate.enabled and posterior.enabled: the candidates
-          run on the surrogates' training design and are judged against the posterior).
+          Run the design stage (needs `surrogate.enabled` and `posterior.enabled`: the
+          candidates run on the surrogates' training design and are judged against the
+          posterior).
         type: boolean
         default: false
       candidates:
         description: >
-          Froude numbers of the candidate drum tests (the drum: section's other settings):
-          0.06 is the drum's default; each candidate costs one drum run per row of the
-          training design (surrogate.training_samples), through the run cache.
+          Froude numbers of the candidate drum tests (every other setting from the `drum:`
+          section); 0.06 is the drum's default. Each candidate costs one drum run per row of
+          the training design (`surrogate.training_samples`), through the run cache: on
+          limestone's 64 rows ~14 s (Fr 0.24) to ~59 s (Fr 0.03) CPU per run, the four
+          defaults ~8,200 s CPU in all (docs/design.md, "Cost").
         type: array
         items: {type: number, exclusiveMinimum: 0, maximum: 1}
         minItems: 1
@@ -607,14 +612,16 @@ properties:
       truths:
         description: >
           "True" parameter sets drawn from the current posterior per candidate; each gets one
-          simulated measurement and its reweighted posterior, averaged into the expected one.
+          simulated measurement (emulator mean + the likelihood's noise) and its reweighted
+          posterior, averaged into the expected one.
         type: integer
         minimum: 20
         default: 200
       branches:
         description: >
           Branches the current solution set is cut into along its ridge (weighted 1-D k-means
-          on its first principal component, docs/design.md).
+          on the first principal component of the parameters the current measurements respond
+          to, docs/design.md).
         type: integer
         minimum: 2
         maximum: 6
@@ -630,7 +637,7 @@ properties:
       uncertainty:
         description: >
           Standard uncertainty (deg) of the candidate drum measurement; null = the material's
-          measurements.drum_aor.uncertainty when it has one, else the material schema's
+          `measurements.drum_aor.uncertainty` when it has one, else the material schema's
           default (0.5).
         type: [number, "null"]
         minimum: 0
