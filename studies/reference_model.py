@@ -12,7 +12,7 @@ at f_ref are predicted three ways and compared with their measured R-seed mean:
 Printed per method: MAE and bias (deg), for the model also the share of reruns within its
 predicted 1- and 2-sigma and the mean p_valid beside the share that held. No DEM run is made.
 
-    python -m studies.reference_model /work/runs/seed2026 /work/runs/seed7 /work/runs/seed11
+    python -m studies.reference_model CLONE_SEED2026 CLONE_SEED7 CLONE_SEED11
 
 writes the per-rerun predictions and the summary to --out (default
 docs/data/reference_model_replay.json).
