@@ -174,6 +174,15 @@ def differences(name: str) -> tuple[int, list[str], list[str]]:
     )
 
 
+def _report(missing: list[str], extra: list[str], most: int) -> bool:
+    """Print up to `most` lines of each side of a difference; True when there is one."""
+    for line in missing[:most]:
+        print(f"  - {line}")
+    for line in extra[:most]:
+        print(f"  + {line}")
+    return bool(missing or extra)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--store", type=Path, metavar="DIR", help="normalise DIR/<name>.txt")
@@ -200,20 +209,12 @@ def main(argv: list[str] | None = None) -> int:
             now = planned_params(name, REPO)
             missing, extra = sorted((before - now).elements()), sorted((now - before).elements())
             print(f"{name} params: {sum(now.values())} jobs, {len(missing)} differ")
-            for line in missing[:10]:
-                print(f"  - {line}")
-            for line in extra[:10]:
-                print(f"  + {line}")
-            failed = failed or bool(missing or extra)
+            failed = _report(missing, extra, 10) or failed
         return 1 if failed else 0
     for name in args.names:
         count, missing, extra = differences(name)
         print(f"{name}: {count} jobs, {len(missing)} missing, {len(extra)} new")
-        for line in missing[:20]:
-            print(f"  - {line}")
-        for line in extra[:20]:
-            print(f"  + {line}")
-        failed = failed or bool(missing or extra)
+        failed = _report(missing, extra, 20) or failed
     return 1 if failed else 0
 
 
