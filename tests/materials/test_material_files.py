@@ -250,7 +250,7 @@ def test_config_readme_documents_every_material_key_and_its_examples_load(tmp_pa
     keys += [f"measurements.<name>.{k}" for k in schema["$defs"]["measurement"]["properties"]]
     for key in keys:
         assert f"`{key}`" in section, key
-    table, lognormal, several = re.findall(r"```yaml\n(.*?)```", section, re.S)
+    table, lognormal, several, repeated = re.findall(r"```yaml\n(.*?)```", section, re.S)
     full = yaml.safe_load(table)
     assert (
         load_material(_write(tmp_path, full)).physics()
@@ -261,3 +261,14 @@ def test_config_readme_documents_every_material_key_and_its_examples_load(tmp_pa
     # The "Several measurements" example, merged into the complete file.
     both = load_material(_write(tmp_path, {**full, **yaml.safe_load(several)}, "two.yaml"))
     assert [m.name for m in both.measurements] == ["heap_aor", "drum_aor"]
+    # The "Repeated measurements" example: the numbers its comments and text quote.
+    path = _write(tmp_path, {**full, **yaml.safe_load(repeated)}, "repeats.yaml")
+    heap, drum = load_material(path).measurements
+    assert (heap.value, heap.count, round(heap.std, 2), round(heap.uncertainty, 2)) == (
+        pytest.approx(33.0),
+        5,
+        0.58,
+        0.26,
+    )
+    assert (drum.value, drum.count, drum.std, round(drum.uncertainty, 2)) == (38.5, 5, 1.1, 0.49)
+    assert f"`{heap.describe()}`" in " ".join(section.split())

@@ -152,7 +152,8 @@ def load_material(path: str | Path) -> Material:
 
     First the material schema (`src/demcal/schemas/material.schema.yaml`: every key, type and
     range), then what a schema cannot express (finite numbers, PSD order, min <= max, a heap
-    AoR from measured_aor or measurements, equal when both are given).
+    AoR from measured_aor or measurements, equal when both are given, one form per measurement:
+    value, repeats, or mean, std and count; `demcal.materials.measurements`).
 
     >>> load_material("config/materials/limestone.yaml").psd.d50  # doctest: +SKIP
     0.000138

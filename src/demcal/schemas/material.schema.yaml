@@ -4,7 +4,8 @@ description: >
   measured angle(s) of repose and the parameter ranges to calibrate in. Checked by
   demcal.materials.load_material, which adds what a schema cannot express (strictly increasing
   PSD diameters, non-decreasing percentages, min <= max in every range, finite numbers,
-  measured_aor or measurements.heap_aor given and equal when both are).
+  measured_aor or measurements.heap_aor given and equal when both are, one form per
+  measurement).
   config/README.md documents every key with an example.
 type: object
 additionalProperties: false
@@ -67,9 +68,10 @@ properties:
     exclusiveMaximum: 90
   measurements:
     description: >
-      Optional: the measured observables, each with a value and its weight in the filter's
-      likelihood. Its keys are the one list of observable names (demcal.materials.OBSERVABLES, in this
-      order); measured_aor alone means {heap_aor: {value: measured_aor, weight: 1}}.
+      Optional: the measured observables, each with a value (or the repeats it is the mean of)
+      and its weight in the filter's likelihood. Its keys are the one list of observable names
+      (demcal.materials.OBSERVABLES, in this order); measured_aor alone means
+      {heap_aor: {value: measured_aor, weight: 1}}.
     type: object
     additionalProperties: false
     minProperties: 1
@@ -148,10 +150,13 @@ properties:
     $ref: "#/$defs/ranges"
 $defs:
   measurement:
-    description: One measured observable.
+    description: >
+      One measured observable, stated in exactly one form (checked by the loader): value (with
+      an optional uncertainty), repeats, or mean, std and count; weight goes with any. From
+      repeats or their summary the value is their mean and the uncertainty the standard error
+      of that mean, std / sqrt(n).
     type: object
     additionalProperties: false
-    required: [value]
     properties:
       value:
         description: The measured angle (degrees).
@@ -170,11 +175,35 @@ $defs:
           Standard uncertainty of the measured angle itself (degrees; repeatability of the
           test, reading of the slope), the eps_meas term of the reference-scale posterior's
           error model (docs/posterior.md). 0.5 deg: the repeatability usually quoted for a
-          careful heap or drum test; put in your own when you have replicate measurements.
+          careful heap or drum test; put in your own when you have replicate measurements
+          (or give them as repeats, or as mean, std and count).
         type: number
         minimum: 0
         maximum: 30
         default: 0.5
+      repeats:
+        description: >
+          Instead of value: the individual results of n >= 2 repeats of the test (degrees);
+          value = their mean, uncertainty = their sample std (ddof 1) / sqrt(n).
+        type: array
+        minItems: 2
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}
+      mean:
+        description: >
+          Instead of value, with std and count: the mean of n repeats (degrees), the value.
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 90
+      std:
+        description: >
+          With mean and count: the sample standard deviation of the repeats (degrees, ddof 1);
+          uncertainty = std / sqrt(count).
+        type: number
+        minimum: 0
+      count:
+        description: "With mean and std: the number n of repeats (>= 2)."
+        type: integer
+        minimum: 2
   ranges:
     description: "[min, max] of each of the four contact parameters (min <= max)."
     type: object
