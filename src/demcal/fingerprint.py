@@ -63,6 +63,12 @@ SAME_NUMBERS: dict[str, str] = {
     # (golden heap and drum unchanged bit for bit under every code-generation target)
     "a6cbd51e431dbcea": "e19e316abba14cab",  # heap
     "503b2a07538fef91": "f614a930f790ee7e",  # drum
+    # the drum's surface measure beside its centre-of-mass angle: three result fields added
+    # (aor_surface, aor_surface_std, aor_surface_reason; optional for readers, absent from the
+    # runs stored before), every earlier field of the golden drum unchanged bit for bit; the
+    # new settings aor_measure and surface_band key a run only when changed; dem/, bulk/,
+    # materials/ and the heap hash unchanged
+    "07f868ff597d563d": "ed832110e60f4996",  # drum
 }
 
 

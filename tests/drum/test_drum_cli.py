@@ -28,6 +28,8 @@ PARAMS = [
         ("--steady-tolerance", "abc", "a number > 0"),
         ("--adhesion-mass", "grams", "one of mercurydpm, d50_particle"),
         ("--rolling-friction", "-1", "a number >= 0"),
+        ("--aor-measure", "median", "one of centre_of_mass, surface"),
+        ("--surface-band", "1.5", "a number in (0.0, 1.0]"),
     ],
 )
 def test_bad_option_is_one_line_naming_it(tmp_path, capsys, option, value, allowed):

@@ -1,4 +1,5 @@
-"""Drum measures on synthetic beds: sign convention, surface fit, steadiness test; geometry."""
+"""Drum measures on synthetic beds: sign convention, top-profile fit, steadiness test; geometry
+(the surface measure: test_drum_surface.py)."""
 
 import math
 from pathlib import Path
@@ -8,9 +9,9 @@ import pytest
 
 from demcal.drum.measure import (
     aor_center_of_mass,
-    aor_surface,
+    aor_profile,
+    profile_fit,
     steady_start,
-    surface_fit,
     window_means,
 )
 from demcal.drum.protocol import DrumGeometry
@@ -35,11 +36,11 @@ def _bed(theta_deg: float, fill: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("theta", [0.0, 25.0, 40.0, -30.0])
-def test_centre_of_mass_angle_and_surface_slope_of_a_tilted_bed(theta):
+def test_centre_of_mass_angle_and_profile_slope_of_a_tilted_bed(theta):
     pos, radii = _bed(theta)
     masses = np.ones(len(radii))
     assert aor_center_of_mass(pos, masses) == pytest.approx(theta, abs=1.0)
-    assert aor_surface(pos, radii, R_DRUM) == pytest.approx(theta, abs=2.5)
+    assert aor_profile(pos, radii, R_DRUM) == pytest.approx(theta, abs=2.5)
 
 
 def test_sign_is_mercurydpm_atan_x_over_z_in_the_fourth_quadrant():
@@ -52,9 +53,9 @@ def test_sign_is_mercurydpm_atan_x_over_z_in_the_fourth_quadrant():
     assert aor_center_of_mass(pos * [-1, 1, 1], masses) < 0  # lifted the other way
 
 
-def test_surface_fit_needs_a_surface():
-    assert surface_fit(np.zeros((0, 3)), np.zeros(0), R_DRUM) is None
-    assert aor_surface(np.array([[0.0, 0.0, -0.009]]), np.array([R]), R_DRUM) is None
+def test_profile_fit_needs_a_surface():
+    assert profile_fit(np.zeros((0, 3)), np.zeros(0), R_DRUM) is None
+    assert aor_profile(np.array([[0.0, 0.0, -0.009]]), np.array([R]), R_DRUM) is None
 
 
 def test_steadiness_test_on_windows():

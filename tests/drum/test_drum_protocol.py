@@ -1,6 +1,6 @@
 """The drum test on tiny drums (limestone, f = 6: ~130 particles, R = 0.83 mm, ~0.5 s simulated
-per run): outcome and result file, the dynamic AoR rises with rolling friction, determinism,
-timeouts, snapshots and the run cache."""
+per run): outcome and result file, both dynamic AoR measures, the AoR rises with rolling
+friction, determinism, timeouts, snapshots and the run cache."""
 
 from pathlib import Path
 
@@ -11,6 +11,7 @@ from demcal.drum import DrumConfig, read_result, run_drum_test, run_or_reuse
 from demcal.drum.result import WALL_CLOCK_FIELDS, validate_result
 from demcal.heap.snapshot import read_vtp
 from demcal.materials import load_material
+from demcal.tables import run_observable
 
 LIMESTONE = Path(__file__).resolve().parents[2] / "config/materials/limestone.yaml"
 #: Small and noisy: a loose steadiness tolerance and three windows (0.3 revolutions) of average.
@@ -41,6 +42,19 @@ def test_tiny_drum_runs_to_a_steady_dynamic_aor(rough):
     g = r["geometry"]
     assert g["angular_velocity"] == pytest.approx(0.06 * (9.81 / g["drum_radius"]) ** 0.5)
     assert r["sim_time"]["settle"] > 0 and r["sim_time"]["measure"] > 0
+
+
+def test_both_measures_are_in_the_result_and_agree(rough):
+    """The surface measure (`aor_surface`, band 0.5 of the diameter) of the same frames as the
+    centre-of-mass angle (`aor`) of the steady cascading bed: within 3 deg (measured 44.17
+    against 45.15 deg, 0.98 deg); the calibration takes the centre of mass unless the config
+    says `aor_measure: surface`."""
+    assert rough["aor_surface_reason"] == ""  # every measured frame had a free surface
+    assert abs(rough["aor_surface"] - rough["aor"]) < 3.0
+    assert 0.0 <= rough["aor_surface_std"] < 5.0
+    assert "aor_measure" not in rough["drum_config"] and run_observable(rough) == rough["aor"]
+    surface = {**rough, "drum_config": {**rough["drum_config"], "aor_measure": "surface"}}
+    assert run_observable(validate_result(surface)) == rough["aor_surface"]
 
 
 def test_dynamic_aor_rises_with_rolling_friction(rough):

@@ -36,7 +36,7 @@ from demcal.posterior.sampling import MAX_POINTS, MIN_ESS, importance_sample
 from demcal.posterior.sensitivity import N_BASE, sobol_indices
 from demcal.posterior.stage import cheap_emulator, likelihood_terms, ok_runs
 from demcal.posterior.verdicts import NO_RESPONSE_ST
-from demcal.tables import load_result
+from demcal.tables import load_result, run_observable
 
 FORMAT = "demcal-design/1"
 CLI = "command line"
@@ -58,7 +58,7 @@ def read_drum_runs(paths) -> pd.DataFrame:
                 "seed": int(data["seed"]),
                 "froude": float(data["drum_config"]["froude"]),
                 "drum_status": data["status"],
-                "drum_aor": data["aor"] if data["status"] == "ok" else np.nan,
+                "drum_aor": run_observable(data),
                 "wall_time": float(data.get("wall_time") or 0.0),
             }
         )

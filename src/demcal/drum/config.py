@@ -19,6 +19,10 @@ SPEC: dict[str, dict] = schemas.load("drum")["properties"]
 _TYPES = {"number": float, "integer": int, "string": str}
 #: Fields that limit how a run is carried out but not what it computes (not in the cache key).
 NOT_PHYSICS = ("max_wall_time", "snapshot")
+#: Settings added after runs were recorded: left out of `as_dict` (so of a result's drum_config,
+#: its run-cache key and the workflow's drum options) while they hold their defaults, so that a
+#: default run is recorded, keyed and commanded exactly as before they existed.
+LATER_SETTINGS = ("aor_measure", "surface_band")
 
 
 def allowed(name: str) -> str:
@@ -59,6 +63,8 @@ class DrumConfig:
     steady_window: float = SPEC["steady_window"]["default"]
     steady_tolerance: float = SPEC["steady_tolerance"]["default"]
     measure_windows: int = SPEC["measure_windows"]["default"]
+    aor_measure: str = SPEC["aor_measure"]["default"]
+    surface_band: float = SPEC["surface_band"]["default"]
     max_sim_time: float = SPEC["max_sim_time"]["default"]
     max_wall_time: float = SPEC["max_wall_time"]["default"]
     max_overlap_fraction: float = SPEC["max_overlap_fraction"]["default"]
@@ -84,12 +90,17 @@ class DrumConfig:
         return cls(**_checked(values, file, key_name))
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """Every setting, except those of LATER_SETTINGS that hold their defaults."""
+        return {
+            k: v
+            for k, v in asdict(self).items()
+            if not (k in LATER_SETTINGS and v == SPEC[k]["default"])
+        }
 
     def physics_dict(self) -> dict:
         """The settings that decide what a run computes: the run cache keys on these
-        (`bulk.contact.keyed_settings`)."""
-        return keyed_settings({k: v for k, v in asdict(self).items() if k not in NOT_PHYSICS})
+        (`bulk.contact.keyed_settings` of `as_dict`, so LATER_SETTINGS only when changed)."""
+        return keyed_settings({k: v for k, v in self.as_dict().items() if k not in NOT_PHYSICS})
 
     def adhesion_reference_mass(self, density: float, d50: float) -> float:
         """m_a of F_max = Bo g m_a (kg) of this config's `adhesion_mass` (`bulk.contact`)."""
@@ -98,4 +109,4 @@ class DrumConfig:
 
 def defaults() -> dict:
     """Default of every DrumConfig field."""
-    return DrumConfig().as_dict()
+    return asdict(DrumConfig())

@@ -27,8 +27,14 @@ from demcal.bulk.parameters import validate_parameters
 from demcal.bulk.phases import PhaseRunner, Stop, error_reason, finish, warm_up_engine
 from demcal.bulk.snapshot import snapshot_title
 from demcal.drum.config import DrumConfig
-from demcal.drum.measure import aor_center_of_mass, aor_surface, steady_start, window_means
-from demcal.drum.result import AOR_FIELDS, FORMAT
+from demcal.drum.measure import (
+    aor_center_of_mass,
+    aor_profile,
+    aor_surface,
+    steady_start,
+    window_means,
+)
+from demcal.drum.result import AOR_FIELDS, FORMAT, SURFACE_FIELDS
 from demcal.materials import Material
 from demcal.materials.psd import PSD
 
@@ -90,6 +96,32 @@ def _walls(geometry: DrumGeometry, depth: float, mu_s: float, mu_r: float):
     )
 
 
+def surface_summary(fits: list, window: int) -> dict:
+    """The surface measure over the measuring frames (`measure.aor_surface` of each): its mean
+    over the frames with a surface (`aor_surface`), the std of its window means
+    (`aor_surface_std`, windows of `window` frames, each the mean of its frames with a
+    surface), and `aor_surface_reason`: empty when every frame had a surface, else how many
+    had none and the first frame's reason. Both values null when no frame had a surface."""
+    angles = np.array([fit.angle for fit in fits], dtype=float)
+    found = np.isfinite(angles)
+    missing = [fit.reason for fit in fits if not math.isfinite(fit.angle)]
+    reason = (
+        f"no free surface in {len(missing)} of {len(fits)} frames: {missing[0]}" if missing else ""
+    )
+    if not found.any():
+        return {"aor_surface": None, "aor_surface_std": None, "aor_surface_reason": reason}
+    n = len(angles) // window
+    blocks = angles[: n * window].reshape(n, window)
+    means = [
+        math.fsum(b[np.isfinite(b)]) / np.isfinite(b).sum() for b in blocks if np.isfinite(b).any()
+    ]
+    return {
+        "aor_surface": math.fsum(angles[found]) / int(found.sum()),
+        "aor_surface_std": float(np.std(means)),
+        "aor_surface_reason": reason,
+    }
+
+
 def run_drum_test(
     material: Material,
     parameters: dict,
@@ -128,6 +160,9 @@ def run_drum_test(
         "aor": None,
         "aor_std": None,
         "aor_profile": None,
+        "aor_surface": None,
+        "aor_surface_std": None,
+        "aor_surface_reason": "",
         "aor_windows": [],
         "steady_time": None,
         "particles_inserted": 0,
@@ -185,12 +220,14 @@ def run_drum_test(
         start = run.phase_start = sim.time
         period = 2.0 * math.pi / omega
         window = max(2, math.ceil(config.steady_window * period / (config.check_interval * dt)))
-        aor, profile, steady = [], [], None
+        aor, profile, surface, steady = [], [], [], None
         while steady is None or len(aor) < (steady + config.measure_windows) * window:
             run.advance()
-            aor.append(aor_center_of_mass(np.asarray(sim.positions), np.asarray(sim.masses)))
-            profile.append(
-                aor_surface(np.asarray(sim.positions), np.asarray(sim.radii), geometry.radius)
+            positions, radii = np.asarray(sim.positions), np.asarray(sim.radii)
+            aor.append(aor_center_of_mass(positions, np.asarray(sim.masses)))
+            profile.append(aor_profile(positions, radii, geometry.radius))
+            surface.append(
+                aor_surface(positions, radii, geometry.radius, depth, config.surface_band)
             )
             if steady is None and len(aor) % window == 0:
                 means = window_means(np.array(aor), window)
@@ -203,16 +240,22 @@ def run_drum_test(
         result["sim_time"]["measure"] = sim.time - run.phase_start
         used = slice(steady * window, (steady + config.measure_windows) * window)
         means = window_means(np.array(aor[used]), window)
-        surface = [angle for angle in profile[used] if angle is not None]
+        top = [angle for angle in profile[used] if angle is not None]
         result.update(
             phase="done",
             aor=float(np.mean(aor[used])),
             aor_std=float(np.std(means)),
             aor_windows=[float(mean) for mean in window_means(np.array(aor), window)],
-            aor_profile=float(np.mean(surface)) if surface else None,
+            aor_profile=float(np.mean(top)) if top else None,
+            **surface_summary(surface[used], window),
         )
+        if config.aor_measure == "surface" and result["aor_surface"] is None:
+            reason = f"aor_measure surface: {result['aor_surface_reason']}"
+            result.update(status="error", reason=reason)
         if config.snapshot and snapshot_dir is not None:
-            result["snapshot"] = _write_snapshot(sim, geometry.radius, result, snapshot_dir)
+            result["snapshot"] = _write_snapshot(
+                sim, geometry.radius, depth, config.surface_band, result, snapshot_dir
+            )
     except Stop as stop:
         result.update(status=stop.status, reason=stop.reason, limit=stop.limit)
         result["sim_time"][run.phase] = run.sim.time - run.phase_start
@@ -221,10 +264,12 @@ def run_drum_test(
     if run is not None:
         rotating = result["sim_time"]["rotate"] + result["sim_time"]["measure"]
         result["revolutions"] = rotating * omega / (2.0 * math.pi)
-    return finish(result, run, wall_start, AOR_FIELDS)
+    return finish(result, run, wall_start, (*AOR_FIELDS, *SURFACE_FIELDS))
 
 
-def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> dict:
+def _write_snapshot(
+    sim, radius: float, depth: float, band: float, result: dict, directory: str | Path
+) -> dict:
     from demcal.bulk.snapshot import write_vtp
     from demcal.drum.snapshot import write_drum_view
 
@@ -232,5 +277,6 @@ def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> 
     positions, radii = np.asarray(sim.positions), np.asarray(sim.radii)
     write_vtp(directory / "drum.vtp", positions, radii, np.asarray(sim.velocities))
     title = snapshot_title(result, "drum_config", len(radii))
-    write_drum_view(directory / "drum.png", positions, radii, np.asarray(sim.masses), radius, title)
+    masses = np.asarray(sim.masses)
+    write_drum_view(directory / "drum.png", positions, radii, masses, radius, title, depth, band)
     return {"vtk": str(directory / "drum.vtp"), "png": str(directory / "drum.png")}

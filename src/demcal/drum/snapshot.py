@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from demcal.bulk.snapshot import save_png, side_view_axes
-from demcal.drum.measure import aor_center_of_mass, surface_fit
+from demcal.drum.measure import aor_center_of_mass, aor_surface, profile_fit
 
 
 def write_drum_view(
@@ -17,9 +17,12 @@ def write_drum_view(
     masses: np.ndarray,
     drum_radius: float,
     title: str = "",
+    drum_depth: float | None = None,
+    surface_band: float = 0.5,
 ) -> None:
     """x-z view (looking along the axis) with the drum, the line from the axis through the
-    centre of mass (the primary AoR is its angle from the vertical) and the surface fit."""
+    centre of mass (the primary AoR is its angle from the vertical), the top-profile fit and,
+    given the drum's depth, the surface measure's line over its band."""
     fig, ax, scale = side_view_axes(positions, radii, figsize=(5.2, 5.2))
     phi = np.linspace(0.0, 2.0 * np.pi, 361)
     ax.plot(drum_radius * np.cos(phi) * scale, drum_radius * np.sin(phi) * scale, "k-", lw=1.0)
@@ -34,7 +37,7 @@ def write_drum_view(
             lw=1.2,
             label=f"axis to centre of mass: {aor:.1f} deg",
         )
-    fit = surface_fit(positions, radii, drum_radius)
+    fit = profile_fit(positions, radii, drum_radius)
     if fit is not None:
         intercept, slope = fit
         x = np.linspace(-drum_radius, drum_radius, 201)
@@ -45,7 +48,22 @@ def write_drum_view(
             "-",
             color="#b0302a",
             lw=1.4,
-            label=f"surface fit: {np.degrees(np.arctan(-slope)):.1f} deg",
+            label=f"top profile fit: {np.degrees(np.arctan(-slope)):.1f} deg",
+        )
+    surface = (
+        None
+        if drum_depth is None
+        else aor_surface(positions, radii, drum_radius, drum_depth, surface_band)
+    )
+    if surface is not None and np.isfinite(surface.angle):
+        x = np.linspace(-surface_band * drum_radius, surface_band * drum_radius, 51)
+        ax.plot(
+            x * scale,
+            (surface.intercept + surface.slope * x) * scale,
+            "-",
+            color="#2a8a3c",
+            lw=2.0,
+            label=f"surface at half the bed's solid fraction: {surface.angle:.1f} deg",
         )
     half_width = 1.08 * drum_radius * scale
     ax.set_xlim(-half_width, half_width)

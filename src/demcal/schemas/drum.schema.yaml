@@ -62,6 +62,25 @@ properties:
     type: integer
     minimum: 2
     default: 5
+  aor_measure:
+    description: 'which dynamic AoR the calibration uses (the drum_aor of the AoR tables):
+      centre_of_mass (the angle of the bed''s centre of mass from the lowest point, the result''s
+      aor) or surface (the slope of the free surface through the drum''s centre where the solid
+      fraction falls to half of the bed''s, as a lab''s drum measures it, the result''s
+      aor_surface); every run records both (docs/drum_test.md, "Measures")'
+    type: string
+    enum:
+    - centre_of_mass
+    - surface
+    default: centre_of_mass
+  surface_band:
+    description: 'width of the band around the drum''s centre over which the surface measure fits
+      its line, as a fraction of the drum diameter (|x| <= surface_band R; 0.5 = the middle half,
+      clear of the curved head and toe of the bed, docs/drum_test.md)'
+    type: number
+    exclusiveMinimum: 0.0
+    maximum: 1.0
+    default: 0.5
   max_sim_time:
     description: limit on simulated time (s) -> timeout
     type: number

@@ -5,7 +5,8 @@ Table columns (docs/architecture.md, "AoR table"): the sample file's columns, th
 test's (the heap: ``status, reason, aor, aor_first, aor_profile, particles_inserted,
 particles_kept, sim_time, wall_time``), then, for every further test the study runs, that
 test's prefixed columns (the drum: ``drum_status, drum_reason, drum_aor, drum_aor_std,
-drum_aor_profile, drum_sim_time, drum_wall_time``), in `registry.TESTS` order. One row per
+drum_aor_profile, drum_sim_time, drum_wall_time``; drum_aor and drum_aor_std are those of
+the measure the run's drum_config chose, `aor_measure`), in `registry.TESTS` order. One row per
 sample in run order; failed runs have empty AoR cells; ``sim_time`` is the total simulated
 time. Which tests exist and which columns each brings is `demcal.tables.registry`'s.
 
@@ -66,12 +67,34 @@ def load_result(path: str | os.PathLike) -> dict:
     Raises ResultFileError naming the file when it is truncated, malformed or lacks an integer
     seed or a finite AoR on an ok run.
     """
-    data = _result_test(path).result.read(path)
+    test = _result_test(path)
+    data = test.result.read(path)
     if not isinstance(data["seed"], int) or isinstance(data["seed"], bool):
         raise ResultFileError(f"{path}: seed {data['seed']!r} is not an integer")
     if data["status"] == "ok" and not _is_number(data["aor"]):
         raise ResultFileError(f"{path}: status is 'ok' but aor is {data['aor']!r}")
+    if data["status"] == "ok" and not _is_number(_field_value(test, data, "aor")):
+        raise ResultFileError(
+            f"{path}: status is 'ok' but its {test.name} observable is "
+            f"{_field_value(test, data, 'aor')!r}"
+        )
     return data
+
+
+def _field_value(test: TableFormat, data: dict, field: str) -> object:
+    """The result value behind a table column: the field itself, unless the test's TableFormat
+    reads the column from another field of the result (a `field_value(data, field)` method:
+    the drum's `aor` from the measure its config chose)."""
+    read = getattr(test, "field_value", None)
+    return data.get(field) if read is None else read(data, field)
+
+
+def run_observable(data: dict) -> float:
+    """The observable of one run result (as `load_result` reads it): the value its test's
+    `aor` column takes, NaN unless the run finished ok."""
+    test = registry.by_format(data.get("format")) or PRIMARY
+    value = _field_value(test, data, "aor")
+    return float(value) if data["status"] == "ok" and _is_number(value) else math.nan
 
 
 def _table_cells(test: TableFormat, data: dict) -> dict:
@@ -79,7 +102,7 @@ def _table_cells(test: TableFormat, data: dict) -> dict:
     ok = data["status"] == "ok"
     row = {}
     for field in test.columns:
-        value = data.get(field)
+        value = _field_value(test, data, field)
         if field == "sim_time" and isinstance(value, dict):
             value = value.get("total")
         if field in _TEXT_FIELDS:
