@@ -158,7 +158,7 @@ def analyse(args) -> None:
             continue
         values = {name: float(r["aor"].mean()) for name, r in runs.items()}
         start = time.perf_counter()
-        doc, _ = material_posterior(
+        doc, _, _ = material_posterior(
             material,
             calibration,
             reference,

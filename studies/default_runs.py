@@ -1,13 +1,16 @@
 """The default run's figures over several master seeds: median and range per figure.
 
-    python -m studies.default_runs CLONE [CLONE ...] [--material NAME] [--time-file FILE]
+    python -m studies.default_runs CLONE [CLONE ...] [--material NAME] [--time-file FILE] \
+        [--out docs/data/default_runs.json]
 
 CLONE is a fresh clone in which `snakemake --cores 2 --config seed=N` ran under
 `/usr/bin/time -v ... 2> time_v.txt` (its `results/<material>` is read, limestone unless
 --material; --time-file names the time output, time_v.txt unless given). Prints one row per run
 and the median [min-max] of each figure: replicate-validated hit rate per method at the
 calibration scale, combinations valid at the reference scale (3 seeds each), reference rounds,
-the posterior's verdicts and the validated family's extent, and wall and CPU time.
+the posterior's verdicts and the validated family's extent, the refinement waves and the
+posterior predictive check (DEM at posterior draws), and wall and CPU time. --out also writes the
+rows as JSON, with the CPU they ran on (studies.machine: run the command on that machine).
 """
 
 from __future__ import annotations
@@ -61,6 +64,29 @@ def run_figures(clone: Path, material: str = "limestone", time_file: str = "time
         figures["intervals90"] = {
             p: (doc["intervals"][p]["p05"], doc["intervals"][p]["p95"]) for p in PARAMETERS
         }
+    check_path = store / "posterior" / "check.json"
+    if check_path.is_file():
+        check = json.loads(check_path.read_text())
+        keys = ("runs", "ok", "mean", "std", "predicted_std", "within_tolerance", "inside",
+                "passed", "emulator_sd_mean", "offset_sd_mean", "dem_wall_time")  # fmt: skip
+        figures["check"] = {k: check.get(k) for k in keys}
+        waves = check.get("waves", [])
+        figures["waves_run"] = max(0, len(waves) - 1)
+        figures["waves"] = [
+            {
+                "wave": w["wave"],
+                "width90_fraction": w.get("width90_fraction"),
+                "verdicts": w.get("verdicts"),
+                "at_draws": w.get("at_draws"),
+                "check_of_previous": {
+                    k: (w.get("check") or {}).get(k)
+                    for k in ("runs", "ok", "mean", "inside", "passed", "dem_wall_time")
+                }
+                if "check" in w
+                else None,
+            }
+            for w in waves
+        ]
     figures["family_extent"] = {
         p: (min(m["parameters"][p] for m in at_ref), max(m["parameters"][p] for m in at_ref))
         for p in PARAMETERS
@@ -80,14 +106,24 @@ def main(argv: list[str]) -> int:
     parser.add_argument("clones", nargs="+", type=Path)
     parser.add_argument("--material", default="limestone")
     parser.add_argument("--time-file", default="time_v.txt")
+    parser.add_argument("--out", type=Path, help="also write the rows here (JSON)")
     args = parser.parse_args(argv)
     runs = [run_figures(c, args.material, args.time_file) for c in args.clones]
     for r in runs:
         print(json.dumps(r, indent=1, default=str))
+    if args.out is not None:
+        from studies.machine import cpu_record
+
+        doc = {"command": "python -m studies.default_runs " + " ".join(argv), "cpu": cpu_record(),
+               "runs": runs}  # fmt: skip
+        args.out.write_text(json.dumps(doc, indent=1, default=str) + "\n")
     print(f"\n| figure | median [range] over {len(runs)} master seeds |\n|---|---|")
     for key in ("grainlearning_rate", "nn_rate", "rf_rate", "valid_at_reference", "rounds",
-                "wall_min", "user_cpu_s"):  # fmt: skip
-        print(f"| {key} | {_stat([r[key] for r in runs])} |")
+                "waves_run", "wall_min", "user_cpu_s"):  # fmt: skip
+        print(f"| {key} | {_stat([r.get(key) for r in runs])} |")
+    for key in ("mean", "std", "predicted_std", "within_tolerance", "inside", "emulator_sd_mean",
+                "offset_sd_mean"):  # fmt: skip
+        print(f"| check {key} | {_stat([(r.get('check') or {}).get(key) for r in runs])} |")
     print("\n| run | " + " | ".join(SYMBOL[p] for p in PARAMETERS) + " |")
     print("|---|" + "---|" * len(PARAMETERS))
     for r in runs:

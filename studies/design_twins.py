@@ -156,7 +156,7 @@ def main() -> int:
             truths=args.design_truths,
         )
         expected = next(iter(design["candidates"].values()))["expected"]
-        doc, draws = material_posterior(
+        doc, draws, _ = material_posterior(
             material,
             calibration,
             reference,

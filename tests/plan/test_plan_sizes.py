@@ -87,3 +87,31 @@ def test_design_candidates_are_named_as_the_design_stage_names_them(design_confi
     names = [plan.candidate_name(froude) for froude in (0.06, 1e-3, 0.5, 2.0)]
     assert names == ["drum_fr0.06", "drum_fr0.001", "drum_fr0.5", "drum_fr2"]
     assert candidate_name is plan.candidate_name  # the design stage names candidates the same
+
+
+def test_wave_and_check_set_sizes_depend_on_the_study(default_config) -> None:
+    post = default_config["posterior"]
+    assert plan.set_size(default_config, "wave_1", study="refine") == post["wave_draws"]
+    assert (
+        plan.set_size(default_config, "wave_2", study="reference") == post["wave_reference_draws"]
+    )
+    assert plan.set_size(default_config, "check", study="reference") == post["check_draws"]
+
+
+def test_waves_run_until_one_passes_or_the_budget_is_spent() -> None:
+    config = {"posterior": {"enabled": True, "waves": 3}}
+    asked = []
+
+    def passed(k):
+        asked.append(k)
+        return k == 2
+
+    assert plan.waves_run(config, lambda k: True, passed) == [1, 2]
+    assert asked == [1, 2]  # wave 3's check is never asked for: it does not run
+    assert plan.waves_run(config, lambda k: True, lambda k: False) == [1, 2, 3]
+    # a posterior that was not computed (too few ok runs) starts no wave after it
+    assert plan.waves_run(config, lambda k: k < 1, lambda k: False) == [1]
+    assert plan.waves_run(config, lambda k: False, lambda k: False) == []
+    assert plan.waves_run({"posterior": {"enabled": True, "waves": 0}}, None, None) == []
+    assert plan.waves_run({"posterior": {"enabled": False, "waves": 3}}, None, None) == []
+    assert plan.final_wave([1, 2]) == 2 and plan.final_wave([]) == 0

@@ -12,6 +12,7 @@ import pytest
 from demcal.cli import main
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
+from demcal.posterior.stage import PREDICTION_COLUMNS
 
 LIMESTONE = Path(__file__).parents[2] / "config" / "materials" / "limestone.yaml"
 
@@ -60,7 +61,12 @@ def test_writes_the_document_and_the_draws(tmp_path, capsys):
     assert doc["error_model"]["offset"]["reference_combinations"] == 3
     assert doc["error_model"]["observables"]["heap_aor"]["sigma_meas"] == 0.5  # the default
     draws = pd.read_csv(tmp_path / "d.csv")
-    assert list(draws.columns) == list(PARAMETERS) and len(draws) == 500
+    assert list(draws.columns) == [*PARAMETERS, *PREDICTION_COLUMNS] and len(draws) == 500
+    # one fresh reference-scale run is predicted no sharper than the emulator and offset allow
+    assert (draws["reference_sd"] >= draws["emulator_sd"]).all()
+    assert (
+        draws["reference_mean"] - (draws["calibration_mean"] - draws["offset_mean"])
+    ).abs().max() < 1e-9
     # AoR = 25 + 20 mu_s + 5 Bo - 3 at f = 15 against 33: mu_s is pinned near 0.55 at most
     assert doc["intervals"]["sliding_friction"]["p95"] < 0.7
     assert "ESS" in capsys.readouterr().out

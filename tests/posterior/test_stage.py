@@ -63,7 +63,7 @@ def run_store(with_drum=False):
 def test_document_contains_the_truth():
     cal, ref = run_store()
     measured = float((cheap(TRUTH) - offset(TRUTH))[0])
-    doc, draws = reference_posterior(
+    doc, draws, _ = reference_posterior(
         cal,
         ref,
         LO,
@@ -98,7 +98,7 @@ def test_document_contains_the_truth():
 def test_no_reference_runs_and_a_drum():
     cal, _ = run_store(with_drum=True)
     measured = float((cheap(TRUTH) - offset(TRUTH))[0])
-    doc, _ = reference_posterior(
+    doc, _, _ = reference_posterior(
         cal,
         cal.iloc[:0],
         LO,

@@ -273,7 +273,7 @@ def posterior_files(world: dict, out: Path, measurements=None, **options) -> dic
     from demcal.posterior.stage import reference_posterior
 
     settings = {"n_points": 2**14, "sobol_base": 256, "b_mean": 2.0, "b_std": 1.0} | options
-    doc, draws = reference_posterior(
+    doc, draws, _ = reference_posterior(
         run_tables(world, "calibration"),
         run_tables(world, "reference"),
         MATERIAL.surrogate_ranges.lower_array,

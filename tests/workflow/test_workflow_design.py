@@ -30,7 +30,8 @@ OVERRIDES = {
     "grainlearning": {"enabled": False},
     "reference": {"enabled": False},
     "surrogate": {"active_learning_rounds": 0},
-    "posterior": {"points": 8192},
+    # no refinement waves nor predictive check: the tiny workflow tests them
+    "posterior": {"points": 8192, "waves": 0, "check_draws": 0},
     "design": {"enabled": True, "candidates": CANDIDATES, "truths": 40},
 }
 

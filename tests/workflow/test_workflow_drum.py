@@ -43,6 +43,8 @@ OVERRIDES = {
     },
     "surrogate": {"enabled": False},
     "reference": {"enabled": False},
+    # no refinement waves nor predictive check here (test_workflow_drum_full.py runs one wave)
+    "posterior": {"waves": 0, "check_draws": 0},
 }
 
 

@@ -1,7 +1,7 @@
 """Rule-level test of the whole two-test workflow: GrainLearning, the surrogates
 (one model per observable, candidates that must meet both targets, an active-learning round)
-and the reference-scale stage, every sample run in the heap and the drum test, on a tiny heap
-and a tiny drum."""
+the reference-scale stage and a refinement wave of the posterior, every sample run in the heap
+and the drum test, on a tiny heap and a tiny drum."""
 
 from __future__ import annotations
 
@@ -22,6 +22,8 @@ FULL = {
     **OVERRIDES,
     "surrogate": {"enabled": True, "training_samples": 10, "active_learning_rounds": 1},
     "reference": {"enabled": True, "rounds": 1, "combinations": 2, "required": 1},
+    # one refinement wave: its points run both tests, and the drum emulator learns from them
+    "posterior": {"waves": 1, "wave_draws": 2, "wave_reference_draws": 1, "check_draws": 1},
 }
 
 
@@ -99,3 +101,17 @@ def test_reference_rounds_rerun_both_tests(full_run: Path) -> None:
         assert combination["valid"] == _both_within(row, verdict["tolerance"])
     calibrated = (full_run / RESULTS / "calibrated.yaml").read_text()
     assert "drum_target" in calibrated
+
+
+def test_a_refinement_wave_runs_both_tests_and_both_emulators_learn_from_it(
+    full_run: Path,
+) -> None:
+    wave = pd.read_csv(full_run / RESULTS / "refine" / "tables" / "wave_1.csv")
+    assert len(wave) == 2 and "drum_aor" in wave.columns
+    first = json.loads((full_run / RESULTS / "posterior" / "wave_0" / "posterior.json").read_text())
+    final = json.loads((full_run / RESULTS / "posterior" / "posterior.json").read_text())
+    for observable, status in (("heap_aor", "status"), ("drum_aor", "drum_status")):
+        added = int((wave[status] == "ok").sum())
+        rows = [d["error_model"]["emulators"][observable]["rows"] for d in (first, final)]
+        assert rows[1] == rows[0] + added
+    assert set(final["error_model"]["observables"]) == {"heap_aor", "drum_aor"}

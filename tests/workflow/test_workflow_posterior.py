@@ -1,5 +1,6 @@
 """The posterior rule in the real tiny workflow: it reads every table of the material and the
-reference rounds, and the reports show what it found."""
+reference rounds, it is refitted after each refinement wave, its predictive check reruns its
+draws at the reference scale, and the reports show what it found."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ import pandas as pd
 import yaml
 
 from demcal.parameters import PARAMETERS
+from demcal.posterior.stage import PREDICTION_COLUMNS
+from demcal.report.check import statement as check_statement
 
 POSTERIOR = Path("results") / "limestone" / "posterior"
 
@@ -41,7 +44,48 @@ def test_posterior_uses_every_run_and_is_at_the_reference_scale(tiny_reference: 
             "not identified",
         )
     draws = pd.read_csv(w / POSTERIOR / "draws.csv")
-    assert list(draws.columns) == list(PARAMETERS) and len(draws) == 4000
+    assert list(draws.columns) == [*PARAMETERS, *PREDICTION_COLUMNS] and len(draws) == 4000
     calibrated = yaml.safe_load((w / "results/limestone/calibrated.yaml").read_text())
     verdicts = {p: e["verdict"] for p, e in calibrated["identification"]["parameters"].items()}
     assert verdicts == {p: v["verdict"] for p, v in doc["verdicts"].items()}
+
+
+def test_refinement_waves_run_where_the_posterior_lives_and_the_check_is_reported(
+    tiny_reference: Path,
+) -> None:
+    w = tiny_reference / "results" / "limestone"
+    waves = sorted(int(p.stem.split("_")[1]) for p in (w / "refine").glob("wave_*.json"))
+    checks = [json.loads((w / "refine" / f"wave_{k}.json").read_text()) for k in waves]
+    # the loop: waves 1.. run until one passes, at most posterior.waves (2 in the tiny config)
+    assert waves == list(range(1, len(waves) + 1)) and 1 <= len(waves) <= 2
+    assert all(not c["passed"] for c in checks[:-1])
+    for k, c in zip(waves, checks, strict=True):
+        assert c["scale"] == "calibration" and c["runs"] == 3
+        # the wave's points are posterior draws of the posterior before it
+        points = pd.read_csv(w / "refine" / "samples" / f"wave_{k}.predictions.csv")
+        before = pd.read_csv(w / "posterior" / f"wave_{k - 1}" / "draws.csv")
+        keys = {tuple(r) for r in before[list(PARAMETERS)].round(12).to_numpy()}
+        assert all(tuple(r) in keys for r in points[list(PARAMETERS)].round(12).to_numpy())
+        ref = pd.read_csv(w / "reference" / "tables" / f"wave_{k}.csv")
+        assert len(ref) == 1  # wave_reference_draws
+    # the answer is the last wave's posterior, fitted on the waves' runs too
+    last = json.loads((w / "posterior" / f"wave_{waves[-1]}" / "posterior.json").read_text())
+    final = json.loads((w / "posterior" / "posterior.json").read_text())
+    assert final == last
+    first = json.loads((w / "posterior" / "wave_0" / "posterior.json").read_text())
+    added = sum(c["ok"] for c in checks)
+    rows = final["error_model"]["emulators"]["heap_aor"]["rows"]
+    assert rows == first["error_model"]["emulators"]["heap_aor"]["rows"] + added
+    # the predictive check: check_draws random draws of the final posterior, reference scale
+    check = json.loads((w / "posterior" / "check.json").read_text())
+    assert check["scale"] == "reference" and check["runs"] == 2
+    assert [h["wave"] for h in check["waves"]] == [0, *waves]
+    table = pd.read_csv(w / "reference" / "tables" / "check.csv")
+    for row, (_, run) in zip(check["rows"], table.iterrows(), strict=True):
+        assert row["status"] == run["status"]
+        if run["status"] == "ok":
+            assert row["aor"] == run["aor"]
+    calibrated = yaml.safe_load((w / "calibrated.yaml").read_text())
+    assert calibrated["predictive_check"]["draws"] == 2
+    assert calibrated["predictive_check"]["statement"] == check_statement(check)
+    assert "## Posterior predictive check" in (w / "calibrated.md").read_text()

@@ -32,3 +32,8 @@ reference:
   replicates: 2
   required: 1
   rounds: 2
+posterior:
+  waves: 2
+  wave_draws: 3
+  wave_reference_draws: 1
+  check_draws: 2

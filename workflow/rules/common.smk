@@ -169,8 +169,8 @@ DRUM_ON = plan.drum_on(config)
 wildcard_constraints:
     material=r"[A-Za-z0-9_-]+",
     attempt=r"[A-Za-z0-9_-]+",
-    study=r"gl_[A-Za-z0-9_-]+|surrogate|reference",
-    set=r"iter_\d+|train|validation|(nn|rf)_round\d+|round_\d+",
+    study=r"gl_[A-Za-z0-9_-]+|surrogate|reference|refine",
+    set=r"iter_\d+|train|validation|(nn|rf)_round\d+|round_\d+|wave_\d+|check",
     k=r"\d+",
     r=r"\d+",
     j=r"\d+",
@@ -316,7 +316,7 @@ def set_size(wildcards):
     def valid_so_far(j):
         return ref_verdict(wildcards.material, j - 1)["valid_so_far"]
 
-    return plan.set_size(config, wildcards.set, valid_so_far)
+    return plan.set_size(config, wildcards.set, valid_so_far, wildcards.study)
 
 
 # ---- Input functions (demcal.plan.targets) ----
@@ -398,6 +398,76 @@ def ref_previous(w):
 
 def ref_tables(w):
     return targets.ref_tables(w.material, ref_rounds_run(w.material))
+
+
+def posterior_computed(material, k):
+    """Was the posterior of wave k computed (enough ok runs)? (posterior is a checkpoint)"""
+    path = checkpoints.posterior.get(material=material, k=k).output.document
+    return json.loads(Path(path).read_text()).get("status") is None
+
+
+def wave_passed(material, k):
+    """Did wave k's runs pass the check of the posterior before it? (a checkpoint)"""
+    path = checkpoints.refine_check.get(material=material, k=k).output[0]
+    return bool(json.loads(Path(path).read_text()).get("passed"))
+
+
+def waves_of(material):
+    return plan.waves_run(
+        config,
+        lambda k: posterior_computed(material, k),
+        lambda k: wave_passed(material, k),
+    )
+
+
+def wave_calibration_tables(w):
+    """What the posterior of wave k fits its emulators on: every calibration-scale table and
+    the waves' up to k."""
+    waves = range(1, int(w.k) + 1)
+    return calibration_tables(w) + targets.refine_tables(w.material, waves)
+
+
+def wave_reference_tables(w):
+    waves = range(1, int(w.k) + 1)
+    return ref_tables(w) + targets.refine_reference_tables(w.material, waves)
+
+
+def previous_posterior(w):
+    return targets.posterior_wave(w.material, int(w.k) - 1)
+
+
+def final_posterior(w):
+    return targets.posterior_wave(w.material, plan.final_wave(waves_of(w.material)))
+
+
+def final_calibration_tables(w):
+    waves = waves_of(w.material)
+    return calibration_tables(w) + targets.refine_tables(w.material, waves)
+
+
+def final_reference_tables(w):
+    return ref_tables(w) + targets.refine_reference_tables(
+        w.material, waves_of(w.material)
+    )
+
+
+def predictive_check_inputs(w):
+    """The final posterior, every wave's posterior and check, and the predictive check's runs
+    (when posterior.check_draws > 0 and the final posterior was computed)."""
+    m, waves = w.material, waves_of(w.material)
+    inputs = {
+        "document": f"results/{m}/posterior/posterior.json",
+        "wave_posteriors": [
+            targets.posterior_wave(m, k)["document"] for k in [0, *waves]
+        ],
+        "waves": targets.refine_checks(m, waves),
+    }
+    if config["posterior"]["check_draws"] > 0 and posterior_computed(
+        m, plan.final_wave(waves)
+    ):
+        inputs["predictions"] = f"results/{m}/reference/samples/check.predictions.csv"
+        inputs["table"] = f"results/{m}/reference/tables/check.csv"
+    return inputs
 
 
 def design_drum_runs(w):

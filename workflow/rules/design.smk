@@ -22,8 +22,8 @@ use rule drum_run as design_drum_run with:
 
 rule design:
     input:
-        tables=calibration_tables,
-        references=ref_tables,
+        tables=final_calibration_tables,
+        references=final_reference_tables,
         runs=design_drum_runs,
     output:
         yaml="results/{material}/design.yaml",

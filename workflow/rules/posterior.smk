@@ -1,17 +1,19 @@
 # The posterior of the parameters at the reference scale, from every run of the material: an
 # emulator of the cheap-scale AoR, the scale-transfer offset learned from the reference reruns,
-# and the error model of docs/posterior.md. It decides calibrated.yaml's intervals and verdicts.
+# and the error model of docs/posterior.md. It is fitted once before the refinement waves
+# (wave 0) and again after each wave (refine.smk); the last one decides calibrated.yaml's
+# intervals and verdicts and is copied to posterior/posterior.json.
 
 
-rule posterior:
+checkpoint posterior:
     input:
-        tables=calibration_tables,
-        references=ref_tables,
+        tables=wave_calibration_tables,
+        references=wave_reference_tables,
     output:
-        document="results/{material}/posterior/posterior.json",
-        draws="results/{material}/posterior/draws.csv",
+        document="results/{material}/posterior/wave_{k}/posterior.json",
+        draws="results/{material}/posterior/wave_{k}/draws.csv",
     log:
-        "results/{material}/logs/posterior.log",
+        "results/{material}/logs/posterior/wave_{k}.log",
     conda:
         "../envs/demcal.yaml"
     params:
@@ -26,3 +28,17 @@ rule posterior:
         "demcal posterior --material {params.material} --tables {input.tables}"
         " {params.references} {params.options} --seed {params.seed}"
         " --out {output.document} --out-draws {output.draws} > {log} 2>&1"
+
+
+rule posterior_final:
+    input:
+        unpack(final_posterior),
+    output:
+        document="results/{material}/posterior/posterior.json",
+        draws="results/{material}/posterior/draws.csv",
+    log:
+        "results/{material}/logs/posterior/final.log",
+    conda:
+        "../envs/demcal.yaml"
+    shell:
+        "(cp {input.document} {output.document} && cp {input.draws} {output.draws}) > {log} 2>&1"

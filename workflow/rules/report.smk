@@ -38,6 +38,7 @@ rule calibrated:
                 "references",
                 "posterior",
                 "posterior_draws",
+                "posterior_check",
                 "design",
             ),
         ),

@@ -36,7 +36,7 @@ def cmd_posterior(args) -> int:
     schemas.check_section("heap", heap, "command line", {"size_factor": "--calibration-scale"}.get)
     material = load_material(args.material)
     try:
-        document, draws = material_posterior(
+        document, draws, predictions = material_posterior(
             material,
             args.tables,
             args.reference_tables,
@@ -58,9 +58,10 @@ def cmd_posterior(args) -> int:
         print(f"posterior not computed: {reason}")
         return 0
     write_text_atomic(args.out, json.dumps(document, indent=1) + "\n")
-    write_text_atomic(
-        args.out_draws, pd.DataFrame(draws, columns=list(PARAMETERS)).to_csv(index=False)
-    )
+    frame = pd.DataFrame(draws, columns=list(PARAMETERS))
+    if predictions is not None:  # the error model at each draw (refinement waves, checks)
+        frame = pd.concat([frame, predictions], axis=1)
+    write_text_atomic(args.out_draws, frame.to_csv(index=False))
     sampling = document["sampling"]
     print(
         f"posterior at f = {args.reference_scale}: ESS {sampling['ess']:.0f}, "

@@ -54,6 +54,7 @@ def cmd_calibrated(args) -> int:
             references=args.references,
             posterior_path=args.posterior,
             posterior_draws_path=args.posterior_draws,
+            posterior_check_path=args.posterior_check,
             design_path=args.design,
             draws=args.draws,
             seed=args.seed,
@@ -120,6 +121,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--posterior-draws, or neither (then no verdicts)",
     )
     p.add_argument("--posterior-draws", help="its resampled draws (draws.csv)")
+    p.add_argument(
+        "--posterior-check",
+        help="the posterior predictive check and the refinement waves (check.json of demcal "
+        "posterior-check)",
+    )
     p.add_argument(
         "--design", help="design.yaml of demcal design: calibrated.md names the next measurement"
     )

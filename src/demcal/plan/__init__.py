@@ -19,6 +19,7 @@ from demcal.plan.sizes import (
     candidate_name,
     design_candidates,
     drum_on,
+    final_wave,
     iterations_run,
     round_size,
     rounds_run,
@@ -26,6 +27,7 @@ from demcal.plan.sizes import (
     set_size,
     stable_seed,
     surrogate_rounds,
+    waves_run,
 )
 from demcal.plan.targets import final_outputs
 
@@ -36,6 +38,7 @@ __all__ = [
     "design_candidates",
     "drum_on",
     "final_outputs",
+    "final_wave",
     "iterations_run",
     "option_name",
     "round_size",
@@ -44,4 +47,5 @@ __all__ = [
     "set_size",
     "stable_seed",
     "surrogate_rounds",
+    "waves_run",
 ]

@@ -177,6 +177,29 @@ def posterior_options(config: Mapping) -> str:
     return command_options(_posterior_model(config, draws=True))
 
 
+def refine_samples_options(config: Mapping) -> str:
+    """`demcal refine-samples` options: a wave's size and its implausibility cut."""
+    posterior = config["posterior"]
+    return command_options(
+        [
+            ("--n", posterior["wave_draws"]),
+            ("--n-reference", posterior["wave_reference_draws"]),
+            ("--implausibility-cut", posterior["implausibility_cut"]),
+        ]
+    )
+
+
+def check_samples_options(config: Mapping) -> str:
+    """`demcal check-samples` options: how many posterior draws the predictive check reruns."""
+    return command_options([("--n", config["posterior"]["check_draws"])])
+
+
+def posterior_check_options(config: Mapping, scale: str) -> str:
+    """`demcal posterior-check` options: the scale of the runs and the tolerance they are held
+    to (the reference stage's: |AoR - measured| at the reference scale)."""
+    return command_options([("--scale", scale), ("--tolerance", config["reference"]["tolerance"])])
+
+
 def design_options(config: Mapping) -> str:
     """`demcal design` options: the posterior's model, then the candidates and the expected-
     posterior estimate."""
@@ -245,6 +268,7 @@ REPORT_OPTIONS = {
     "references": "--references",
     "posterior": "--posterior",
     "posterior_draws": "--posterior-draws",
+    "posterior_check": "--posterior-check",
     "design": "--design",
 }
 

@@ -71,12 +71,28 @@ def round_size(config: Mapping, j: int, valid_so_far: int) -> int:
 
 
 def set_size(
-    config: Mapping, set_name: str, valid_so_far: Callable[[int], int] | None = None
+    config: Mapping,
+    set_name: str,
+    valid_so_far: Callable[[int], int] | None = None,
+    study: str | None = None,
 ) -> int:
-    """Rows of sample file `set_name` (a `set` wildcard), known from the config, so the fan-out
-    of the runs needs no checkpoint. A reference round j > 0 reruns what round j - 1 left to
-    do: `valid_so_far(j)` is the count of combinations valid after the rounds before j."""
-    gl, sur = config["grainlearning"], config["surrogate"]
+    """Rows of sample file `set_name` (a `set` wildcard) of `study`, known from the config, so
+    the fan-out of the runs needs no checkpoint. A reference round j > 0 reruns what round
+    j - 1 left to do: `valid_so_far(j)` is the count of combinations valid after the rounds
+    before j. A refinement wave's set is `wave_<k>` in the study `refine` (calibration scale)
+    and in `reference` (its points rerun at the reference scale); `check` is the posterior
+    predictive check's.
+
+    >>> config = {"posterior": {"wave_draws": 10, "wave_reference_draws": 3, "check_draws": 8}}
+    >>> [set_size(config, s, study=t) for s, t in [("wave_1", "refine"),
+    ...  ("wave_1", "reference"), ("check", "reference")]]
+    [10, 3, 8]
+    """
+    gl, sur, post = config.get("grainlearning"), config.get("surrogate"), config.get("posterior")
+    if set_name.startswith("wave_"):
+        return post["wave_draws"] if study == "refine" else post["wave_reference_draws"]
+    if set_name == "check":
+        return post["check_draws"]
     if set_name.startswith("iter_"):
         return gl["samples_per_iteration"]
     if set_name == "train":
@@ -139,3 +155,35 @@ def candidate_name(froude: float) -> str:
 def design_candidates(config: Mapping) -> dict[str, float]:
     """Design candidate name -> its Froude number (`design.candidates`), in config order."""
     return {candidate_name(froude): froude for froude in config["design"]["candidates"]}
+
+
+def waves_run(
+    config: Mapping, computed: Callable[[int], bool], passed: Callable[[int], bool]
+) -> list[int]:
+    """Refinement waves actually run, 1..posterior.waves: wave k runs when the posterior of
+    wave k - 1 was computed (`computed(k - 1)`; wave 0's is the first posterior), and the loop
+    ends after a wave whose runs passed the check (`passed(k)`).
+
+    >>> config = {"posterior": {"enabled": True, "waves": 3}}
+    >>> waves_run(config, lambda k: True, lambda k: k == 2)
+    [1, 2]
+    >>> waves_run(config, lambda k: False, None)
+    []
+    """
+    posterior = config["posterior"]
+    waves = []
+    if not posterior["enabled"]:
+        return waves
+    for k in range(1, posterior["waves"] + 1):
+        if not computed(k - 1):
+            break
+        waves.append(k)
+        if passed(k):
+            break
+    return waves
+
+
+def final_wave(waves: list[int]) -> int:
+    """The wave whose posterior is the answer: the last one run (0, the first posterior, when
+    none ran)."""
+    return waves[-1] if waves else 0

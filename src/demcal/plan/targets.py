@@ -176,6 +176,38 @@ def ref_tables(material: str, rounds: Iterable[int]) -> list[str]:
     return [f"{ref_dir(material)}/tables/round_{j}.csv" for j in rounds]
 
 
+def posterior_wave(material: str, k: int | str) -> dict[str, str]:
+    """The posterior document and draws fitted after refinement wave k (0: before any)."""
+    base = f"results/{material}/posterior/wave_{k}"
+    return {"document": f"{base}/posterior.json", "draws": f"{base}/draws.csv"}
+
+
+def refine_dir(material: str) -> str:
+    return f"results/{material}/refine"
+
+
+def refine_tables(material: str, waves: Iterable[int]) -> list[str]:
+    """The calibration-scale AoR tables of refinement waves `waves`."""
+    return [f"{refine_dir(material)}/tables/wave_{k}.csv" for k in waves]
+
+
+def refine_reference_tables(material: str, waves: Iterable[int]) -> list[str]:
+    """The reference-scale AoR tables of refinement waves `waves`."""
+    return [f"{ref_dir(material)}/tables/wave_{k}.csv" for k in waves]
+
+
+def refine_checks(material: str, waves: Iterable[int]) -> list[str]:
+    """The checks of refinement waves `waves` (each of the posterior before it)."""
+    return [f"{refine_dir(material)}/wave_{k}.json" for k in waves]
+
+
+def posterior_check(config: Mapping, material: str) -> list[str]:
+    """The posterior predictive check calibrated.yaml reports (none without a posterior)."""
+    if not config["posterior"]["enabled"]:
+        return []
+    return [f"results/{material}/posterior/check.json"]
+
+
 def posterior_outputs(config: Mapping, material: str) -> list[str]:
     """The posterior files the reports read (none when the posterior is disabled)."""
     if not config["posterior"]["enabled"]:
@@ -229,6 +261,7 @@ def report_inputs(
         "references": ref_rounds(material, rounds_of()),
         "posterior": posterior_outputs(config, material),
         "posterior_draws": posterior_draws(config, material),
+        "posterior_check": posterior_check(config, material),
         "design": design_outputs(config, material),
     }
 

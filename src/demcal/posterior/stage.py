@@ -257,6 +257,33 @@ def likelihood_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b
     return terms, parts, heap_parts
 
 
+#: the columns of `draw_predictions`, in order
+PREDICTION_COLUMNS = (
+    "calibration_mean", "calibration_sd", "emulator_sd", "offset_mean", "offset_sd",
+    "reference_mean", "reference_sd", "total_sd",
+)  # fmt: skip
+
+
+def draw_predictions(gp, offset, theta, sigma_seed_ref, total_sd) -> pd.DataFrame:
+    """What the error model predicts at parameters `theta` (n, 4), per point (deg):
+
+    - calibration_mean / calibration_sd: one fresh heap run at the calibration scale (the
+      emulator's mean; its latent std and the fitted seed noise in quadrature);
+    - emulator_sd, offset_mean, offset_sd: the emulator's latent std and the offset model;
+    - reference_mean / reference_sd: one fresh heap run at the reference scale (mean minus
+      offset; emulator, offset and reference seed noise in quadrature);
+    - total_sd: the heap term's likelihood std (with the measurement's own uncertainty), the
+      denominator of the implausibility |measured - reference_mean| / total_sd.
+    """
+    mu, s_cal = gp.predict(theta)
+    off, s_off = offset.predict(theta, mu)
+    values = (
+        mu, np.sqrt(s_cal**2 + gp.seed_noise**2), s_cal, off, s_off, mu - off,
+        np.sqrt(s_cal**2 + s_off**2 + sigma_seed_ref**2), np.asarray(total_sd, dtype=float),
+    )  # fmt: skip
+    return pd.DataFrame(dict(zip(PREDICTION_COLUMNS, values, strict=True)))
+
+
 def reference_posterior(
     cal_runs: pd.DataFrame,
     ref_runs: pd.DataFrame | None,
@@ -275,8 +302,10 @@ def reference_posterior(
     max_points: int = MAX_POINTS,
     n_draws: int = N_DRAWS,
     sobol_base: int = N_BASE,
-) -> tuple[dict, np.ndarray]:
-    """The posterior document and its resampled draws (n_draws, 4).
+) -> tuple[dict, np.ndarray, pd.DataFrame]:
+    """The posterior document, its resampled draws (n_draws, 4) and the error model's
+    predictions at the draws (`draw_predictions`, one row per draw; None without a heap
+    measurement).
 
     `measurements`: (name, value, uncertainty) per observable (or `Measurement` objects),
     name 'heap_aor' (at the reference scale) or 'drum_aor' (one scale); uncertainty None means
@@ -311,12 +340,18 @@ def reference_posterior(
         n_draws=n_draws,
         sobol_base=sobol_base,
     )
+    predictions = None
     if heap_parts is not None:  # which uncertainty dominates where the posterior lives
         gp, offset = heap_parts
-        mu, s_cal = gp.predict(post.draws)
+        heap = next(t for t in terms if t.name == PRIMARY)
+        predictions = draw_predictions(
+            gp, offset, post.draws, parts["observables"][PRIMARY]["sigma_seed_ref"],
+            np.sqrt(heap.predict(post.draws)[1]),
+        )  # fmt: skip
         error_model["at_draws"] = {
-            "s_cal_mean": float(np.mean(s_cal)),
-            "s_off_mean": float(np.mean(offset.predict(post.draws, mu)[1])),
+            "s_cal_mean": float(predictions["emulator_sd"].mean()),
+            "s_off_mean": float(predictions["offset_sd"].mean()),
+            "total_sd_mean": float(predictions["total_sd"].mean()),
         }
     document = {
         "format": FORMAT,
@@ -329,4 +364,4 @@ def reference_posterior(
         picks = spread_candidates(post.draws, (lo, hi), n_candidates, rng_seed=seed)
         document["candidates"] = [dict(zip(PARAMETERS, map(float, p), strict=True)) for p in picks]
     document["seconds"] = time.perf_counter() - start
-    return document, post.draws
+    return document, post.draws, predictions

@@ -41,11 +41,12 @@ def material_posterior(
     measured: Mapping[str, float] | None = None,
     uncertainty: Mapping[str, float] | None = None,
     seed: int = 0,
-) -> tuple[dict, np.ndarray]:
-    """`reference_posterior` of a material's store. `settings`: calibration_scale,
-    reference_scale, scale_slope (the prior mean of b), b_std, points, measurement_seeds,
-    draws, candidates. `measured` / `uncertainty` replace the material's values per observable
-    (twin experiments)."""
+) -> tuple[dict, np.ndarray, pd.DataFrame | None]:
+    """`reference_posterior` of a material's store: the document, the draws and the error
+    model's predictions at the draws. `settings`: calibration_scale, reference_scale,
+    scale_slope (the prior mean of b), b_std, points, measurement_seeds, draws, candidates.
+    `measured` / `uncertainty` replace the material's values per observable (twin
+    experiments)."""
     by_name = {m.name: m for m in material.measurements}
     measurements = [
         (
@@ -56,7 +57,7 @@ def material_posterior(
         for name in observables
     ]
     ranges = material.surrogate_ranges
-    document, draws = reference_posterior(
+    document, draws, predictions = reference_posterior(
         read_runs(calibration_tables),
         read_runs(reference_tables),
         ranges.lower_array,
@@ -73,4 +74,4 @@ def material_posterior(
         n_draws=int(settings["draws"]),
     )
     document["material"] = material.name
-    return document, draws
+    return document, draws, predictions

@@ -8,6 +8,7 @@ combinations a drum AoR column (mean +/- std and the seeds behind it) and the dr
 from __future__ import annotations
 
 from demcal.parameters import PARAMETERS, SYMBOLS
+from demcal.report.check import check_lines
 
 
 def _v(x, spec: str = "g") -> str:
@@ -243,6 +244,7 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
         lines += [f"| {SYMBOLS[p]} | {doc['recommended']['parameters'][p]:g} |" for p in PARAMETERS]
         lines.append("")
     lines += [f"Rule: {doc['rule']}", ""]
+    lines += check_lines(doc.get("predictive_check"))
     if doc["closest"]:
         lines += ["Closest combinations:", ""]
         lines += _family_table(doc["closest"], scales) + [""]

@@ -173,6 +173,7 @@ def calibrated(
     references: Sequence = (),
     posterior_path=None,
     posterior_draws_path=None,
+    posterior_check_path=None,
     design_path=None,
     draws: int = 4000,
     seed: int = 0,
@@ -191,6 +192,7 @@ def calibrated(
     from demcal.report.corner import corner_figure
     from demcal.report.inputs import (
         read_gl_summary,
+        read_json,
         read_posterior,
         read_posterior_draws,
         read_reference,
@@ -245,6 +247,15 @@ def calibrated(
         posterior_draws,
         contact,
     )
+    if posterior_check_path is not None:  # DEM at the posterior's draws
+        from demcal.report.check import FORMAT as CHECK_FORMAT
+        from demcal.report.check import check_summary
+
+        existing([posterior_check_path], "--posterior-check")
+        check = read_json(posterior_check_path, "--posterior-check")
+        if check.get("format") != CHECK_FORMAT:
+            raise ConfigError(posterior_check_path, "format", check.get("format"), CHECK_FORMAT)
+        doc["predictive_check"] = check_summary(check)
     if design_path is not None:  # the design stage's verdict: which test to buy next
         doc["next_measurement"] = next_measurement_line(design_path, material)
     files = {

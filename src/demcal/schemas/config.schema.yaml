@@ -580,6 +580,45 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 1.5
+      waves:
+        description: >
+          Refinement waves after the first posterior, at most (0 = none): each runs
+          wave_draws points spread over the current posterior's high-density region once at
+          the calibration scale (wave_reference_draws of them also at the reference scale),
+          refits the emulator and the offset model and the posterior; the loop stops early
+          when a wave's runs pass the predictive check at the calibration scale
+          (docs/posterior.md).
+        type: integer
+        minimum: 0
+        maximum: 10
+        default: 3
+      wave_draws:
+        description: Calibration-scale heap runs per refinement wave (one packing seed each).
+        type: integer
+        minimum: 2
+        default: 10
+      wave_reference_draws:
+        description: >
+          Of a wave's points, how many are also run at the reference scale (one seed each):
+          they pin the scale-transfer offset where the posterior lives.
+        type: integer
+        minimum: 1
+        default: 3
+      implausibility_cut:
+        description: >
+          A wave draws only among posterior draws with |measured - predicted reference AoR| /
+          (the likelihood's std) <= this (history matching's implausibility).
+        type: number
+        exclusiveMinimum: 0
+        default: 3.0
+      check_draws:
+        description: >
+          Posterior predictive check: random draws of the final posterior rerun once at the
+          reference scale with fresh seeds, their AoR set beside the measurement and the
+          error model's predictive intervals in calibrated.yaml / .md (0 = no check).
+        type: integer
+        minimum: 0
+        default: 8
   design:
     description: >
       Which measurement to make next (docs/design.md): for each candidate test, its runs on the
