@@ -47,3 +47,12 @@ def test_extent():
     got = extent(points, (LO, HI))
     assert got["sliding_friction"] == pytest.approx({"min": 0.2, "max": 0.65, "fraction": 0.5})
     assert got["rolling_friction"]["fraction"] == 0.0
+
+
+def test_one_candidate_of_a_few_draws_is_the_most_central() -> None:
+    # 3 draws on a line: none lies inside the 5-95 % range of a single slice but the middle one
+    # may not either; the pick is the most central draw, never an error
+    draws = np.array([[0.2, 0.2, 0.05, 0.1], [0.5, 0.5, 0.2, 0.5], [0.8, 0.9, 0.4, 0.9]])
+    picks = spread_candidates(draws, (LO, HI), 1, rng_seed=0)
+    assert picks.shape == (1, 4)
+    np.testing.assert_array_equal(picks[0], draws[1])

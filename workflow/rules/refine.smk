@@ -87,8 +87,8 @@ rule predictive_check:
             {
                 "--predictions": getattr(input, "predictions", None),
                 "--table": getattr(input, "table", None),
-                "--wave-posteriors": input.wave_posteriors,
-                "--waves": input.waves,
+                "--wave-posteriors": getattr(input, "wave_posteriors", None),
+                "--waves": getattr(input, "waves", None),
             }
         ),
         options=plan.options.posterior_check_options(config, "reference"),

@@ -61,6 +61,8 @@ def spread_candidates(draws, box, k: int, rng_seed: int = 0) -> np.ndarray:
         counts.append(len(members))
     # more cells than k (a grid): keep the most populated ones, i.e. the densest
     chosen = [chosen[i] for i in np.argsort(counts, kind="stable")[::-1][:k]]
+    if not chosen:  # a few draws, none inside the slices' 5-95 % range: the most central one
+        chosen.append(int(np.argmin(((u - np.median(u, axis=0)) ** 2).sum(axis=1))))
     while len(chosen) < k:  # empty slices: the draw farthest from the chosen ones
         d2 = ((u[:, None, :] - u[chosen][None, :, :]) ** 2).sum(-1).min(axis=1)
         chosen.append(int(np.argmax(d2)))
