@@ -69,6 +69,10 @@ SAME_NUMBERS: dict[str, str] = {
     # new settings aor_measure and surface_band key a run only when changed; dem/, bulk/,
     # materials/ and the heap hash unchanged
     "07f868ff597d563d": "ed832110e60f4996",  # drum
+    # measurements from repeats (materials.measurements: value and uncertainty derived from
+    # repeats or a mean / std / count; a value-form file loads to the same numbers): the golden
+    # heap unchanged bit for bit under every code-generation target (14 passed)
+    "40d05a9f768e570e": "e19e316abba14cab",  # heap
 }
 
 
