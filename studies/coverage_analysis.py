@@ -123,6 +123,7 @@ def _gl_quantiles(runs: pd.DataFrame, material, targets: dict, seed: int) -> dic
         4000,
         seed,
         observation_weights=weights,
+        prior=material.prior() if material.priors else None,
     )
     q = np.percentile(result.next_samples, [5, 25, 50, 75, 95], axis=0)
     return {

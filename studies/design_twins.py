@@ -154,6 +154,7 @@ def main() -> int:
             n_points=args.points,
             seed=truth,
             truths=args.design_truths,
+            priors=material.priors,
         )
         expected = next(iter(design["candidates"].values()))["expected"]
         doc, draws, _ = material_posterior(

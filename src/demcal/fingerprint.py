@@ -73,6 +73,11 @@ SAME_NUMBERS: dict[str, str] = {
     # repeats or a mean / std / count; a value-form file loads to the same numbers): the golden
     # heap unchanged bit for bit under every code-generation target (14 passed)
     "40d05a9f768e570e": "e19e316abba14cab",  # heap
+    # priors in the material file (materials.priors; Material.priors, parsed and checked by the
+    # loader, never read by a heap or drum run: Material.physics() unchanged): the golden heap
+    # and drum unchanged bit for bit under every code-generation target
+    "625c5fd2e547fc63": "e19e316abba14cab",  # heap
+    "202100a09d97507a": "ed832110e60f4996",  # drum
 }
 
 

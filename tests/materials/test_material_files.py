@@ -248,9 +248,10 @@ def test_config_readme_documents_every_material_key_and_its_examples_load(tmp_pa
     keys += list(schema["$defs"]["ranges"]["properties"])
     keys += list(schema["properties"]["measurements"]["properties"])
     keys += [f"measurements.<name>.{k}" for k in schema["$defs"]["measurement"]["properties"]]
+    keys += [f"priors.<parameter>.{k}" for k in schema["$defs"]["prior"]["properties"]]
     for key in keys:
         assert f"`{key}`" in section, key
-    table, lognormal, several, repeated = re.findall(r"```yaml\n(.*?)```", section, re.S)
+    table, lognormal, several, repeated, priors = re.findall(r"```yaml\n(.*?)```", section, re.S)
     full = yaml.safe_load(table)
     assert (
         load_material(_write(tmp_path, full)).physics()
@@ -272,3 +273,10 @@ def test_config_readme_documents_every_material_key_and_its_examples_load(tmp_pa
     )
     assert (drum.value, drum.count, drum.std, round(drum.uncertainty, 2)) == (38.5, 5, 1.1, 0.49)
     assert f"`{heap.describe()}`" in " ".join(section.split())
+    # The "Priors" example: one prior of each kind, the fourth parameter uniform.
+    known = load_material(_write(tmp_path, {**full, **yaml.safe_load(priors)}, "priors.yaml"))
+    assert {p: prior.kind for p, prior in known.priors.items()} == {
+        "restitution": "fixed",
+        "sliding_friction": "normal",
+        "bond_number": "lognormal",
+    }

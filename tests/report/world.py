@@ -85,18 +85,27 @@ def heap_table(k: int, theta: np.ndarray, seeds: np.ndarray) -> pd.DataFrame:
 
 
 def gl_study(
-    root: Path, iterations: int = 3, n: int = 12, make_table=heap_table, observables=None
+    root: Path,
+    iterations: int = 3,
+    n: int = 12,
+    make_table=heap_table,
+    observables=None,
+    material=MATERIAL,
 ) -> dict:
     """A GrainLearning study on the toy: tables (`make_table(k, theta, seeds)`), states,
     summary.json; `observables` (a `demcal.calibrate.stages.ObservableTargets`) for a study on
-    several observables, else the heap AoR alone."""
-    ranges = MATERIAL.attempts["default"]
+    several observables, else the heap AoR alone; under `material`'s priors (limestone has
+    none), as `demcal sample` and `gl-update` honour them."""
+    ranges = material.attempts["default"]
+    prior = material.attempt_prior("default") if material.priors else None
     names = ("heap_aor",) if observables is None else observables.names
     targets = np.array([T_CAL]) if observables is None else observables.targets
     weights = None if observables is None else observables.observation_weights
     recorded = {} if observables is None else {"observables": observables.as_dict()}
     d = root / "gl_default"
     theta = draw_samples(ranges, "halton", n)
+    if prior is not None:
+        theta = prior.from_unit(ranges.to_unit(theta))
     states, tables, paths = [], [], {"states": [], "tables": []}
     previous = None
     for k in range(iterations):
@@ -115,6 +124,7 @@ def gl_study(
             sigma_previous=None if previous is None else previous.sigma.sigma,
             proposal=None if previous is None else previous.mixture,
             observation_weights=weights,
+            prior=prior,
         )
         state = build_state(
             material="limestone",
@@ -129,6 +139,7 @@ def gl_study(
             seed=k,
             packing_seed=100 * k,
             next_samples_path=d / "samples" / f"iter_{k + 1}.csv",
+            priors=material.priors_as_given(),
             **recorded,
         )
         paths["states"].append(write_json(d / "state" / f"iter_{k}.json", state))
@@ -172,10 +183,14 @@ def ridge_candidates(mu_s, offsets, source: str) -> pd.DataFrame:
     return frame
 
 
-def build_world(root: Path, with_reference: bool = True, reference_aor=None) -> dict:
-    """Every input of `compare` and `calibrated`, laid out as the workflow does."""
+def build_world(
+    root: Path, with_reference: bool = True, reference_aor=None, material=MATERIAL
+) -> dict:
+    """Every input of `compare` and `calibrated`, laid out as the workflow does; `material`
+    (default limestone, no priors) with priors runs the study and the training design under
+    them (the toy's surrogate candidates hold e = 0.8 and Bo = 0.3)."""
     m = root / "results" / "limestone"
-    gl = gl_study(m)
+    gl = gl_study(m, material=material)
     runs = gl["runs"]
     ok = runs["status"] == "ok"
     unit = MATERIAL.attempts["default"].to_unit(runs[list(PARAMETERS)].to_numpy())
@@ -192,7 +207,11 @@ def build_world(root: Path, with_reference: bool = True, reference_aor=None) -> 
     )
     sur = m / "surrogate"
     rng = np.random.default_rng(7)
-    lhs = MATERIAL.surrogate_ranges.from_unit(rng.random((40, 4)))
+    lhs = (
+        material.prior()
+        .fixed_only()
+        .hold_fixed(material.surrogate_ranges.from_unit(rng.random((40, 4))))
+    )
     train = sur / "tables" / "train.csv"
     write_table(train, table(lhs, 1 + np.arange(40), toy_aor(lhs, 1 + np.arange(40)), (3, 17)))
     vals, val_data = {}, {}
@@ -244,6 +263,7 @@ def build_world(root: Path, with_reference: bool = True, reference_aor=None) -> 
         "metrics": metrics,
         "train": train,
         "references": [],
+        "material": material,
     }
     if with_reference:
         world["references"].append(reference_round(m, val_data, gl_val_data, reference_aor))
@@ -269,10 +289,12 @@ def posterior_files(world: dict, out: Path, measurements=None, **options) -> dic
     """`reference_posterior` on the world's run store, written as the workflow writes it:
     posterior.json (the document, json) and draws.csv (header row, no index). Small settings
     (2^14 points, 256 Sobol base points); b ~ N(2, 1), the toy's 4.4 deg between f = 8 and 15
-    being b ~ 2."""
+    being b ~ 2; the prior is the world's material's."""
     from demcal.posterior.stage import reference_posterior
 
+    material = world.get("material", MATERIAL)
     settings = {"n_points": 2**14, "sobol_base": 256, "b_mean": 2.0, "b_std": 1.0} | options
+    settings.setdefault("priors", material.priors)
     doc, draws, _ = reference_posterior(
         run_tables(world, "calibration"),
         run_tables(world, "reference"),

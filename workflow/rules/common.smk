@@ -144,6 +144,10 @@ def _load_materials():
                     attempt,
                     f"an attempt of {path}: {', '.join(sorted(material.attempts))}",
                 )
+            try:
+                material.attempt_prior(attempt)  # its priors fit the attempt's box
+            except ConfigError as exc:
+                fail(exc)
         try:
             material.observables(config["observables"])  # every one is measured
         except ConfigError as exc:
@@ -200,7 +204,9 @@ def material_part(*parts):
 
     physics (density, collision time, PSD), target (measured AoR and the calibration-scale
     target derived from it), measurements (name, value, uncertainty of each), surrogate_ranges,
-    ranges (of the wildcard's attempt), name.
+    ranges (of the wildcard's attempt), name, priors (the file's priors as given) and fixed
+    (the values of the fixed ones). A material without priors has neither of the last two, so
+    its parameters are what they were before priors existed.
     """
 
     def param(wildcards):
@@ -217,7 +223,13 @@ def material_part(*parts):
         }
         if "ranges" in parts:
             values["ranges"] = material.attempts[wildcards.attempt].as_dict()
-        return json.dumps({part: values[part] for part in parts}, sort_keys=True)
+        if material.priors:
+            values["priors"] = material.priors_as_given()
+        if material.fixed_parameters():
+            values["fixed"] = material.fixed_parameters()
+        return json.dumps(
+            {part: values[part] for part in parts if part in values}, sort_keys=True
+        )
 
     return param
 

@@ -47,7 +47,7 @@ rule design:
         "../envs/demcal.yaml"
     params:
         material=material_file,
-        depends=material_part("measurements", "surrogate_ranges"),
+        depends=material_part("measurements", "surrogate_ranges", "priors"),
         references=lambda w, input: plan.command_options(
             {"--reference-tables": input.references}
         ),

@@ -11,7 +11,7 @@ rule gl_initial_samples:
         "../envs/demcal.yaml"
     params:
         material=material_file,
-        depends=material_part("ranges"),
+        depends=material_part("ranges", "priors"),
         seed=lambda w: stable_seed("gl-sampler", w.material, w.attempt),
         packing_seed=lambda w: stable_seed("gl-packing", w.material, w.attempt, 0),
         method=GL["sampler"],
@@ -35,7 +35,7 @@ checkpoint gl_update:
         "../envs/demcal.yaml"
     params:
         material=material_file,
-        depends=material_part("ranges", "target"),
+        depends=material_part("ranges", "target", "priors"),
         target=calibration_target,
         previous=lambda w, input: plan.command_options(
             {"--previous-state": input.previous}

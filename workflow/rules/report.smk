@@ -26,7 +26,7 @@ rule calibrated:
         "../envs/demcal.yaml"
     params:
         material=material_file,
-        depends=material_part("target", "name"),
+        depends=material_part("target", "name", "priors"),
         contact_law=HEAP["contact_law"],
         adhesion_mass=HEAP["adhesion_mass"],
         args=lambda w, input: plan.options.report_options(

@@ -13,7 +13,7 @@ rule surrogate_training_samples:
         "../envs/demcal.yaml"
     params:
         material=material_file,
-        depends=material_part("surrogate_ranges"),
+        depends=material_part("surrogate_ranges", "fixed"),
         seed=lambda w: stable_seed("surrogate-sampler", w.material),
         packing_seed=lambda w: stable_seed("surrogate-packing", w.material),
         method=SUR["sampler"],
@@ -109,7 +109,7 @@ rule candidates:
     threads: SUR["train_threads"]
     params:
         material=material_file,
-        depends=material_part("surrogate_ranges", "target"),
+        depends=material_part("surrogate_ranges", "target", "priors"),
         target=calibration_target,
         exclude=lambda w, input: plan.command_options(
             {"--exclude-tables": input.exclude}

@@ -41,6 +41,7 @@ from scipy.special import logsumexp
 from demcal import schemas
 from demcal.calibrate.mixture import Mixture, draw_inside, fit_mixture
 from demcal.errors import ConfigError, DemcalError
+from demcal.materials.priors import Prior
 from demcal.parameters import PARAMETERS, ParameterRanges
 
 #: Config section whose schema holds the defaults and ranges of FilterSettings.
@@ -270,12 +271,19 @@ def run_iteration(
     sigma_previous: float | None = None,
     proposal: Mixture | None = None,
     observation_weights: np.ndarray | None = None,
+    prior: Prior | None = None,
 ) -> IterationResult:
     """Weights, sigma and ESS of one table, then the mixture and the next n_next samples.
 
     theta (N, 4) physical parameters, x (N,) or (N, m) simulated observables (NaN = failed run),
     y the measured observables. `proposal` is the mixture theta was drawn from; it divides the
     likelihood only when settings.proposal_correction == 'gmm'.
+
+    `prior` (the material's priors over the attempt's box; None: uniform): the next samples
+    hold its fixed parameters at their values (the mixture is not drawn in them), and with the
+    'gmm' correction the weights are L p / q, the prior density p over the proposal's. The
+    filter has no other prior term: with the default correction 'none' the weights are the
+    likelihood alone and the prior is carried by the samples, iteration 0's drawn from it.
     """
     theta = np.asarray(theta, dtype=float)
     unit = ranges.to_unit(theta)
@@ -287,6 +295,8 @@ def run_iteration(
         )
     correction = settings.proposal_correction == "gmm" and proposal is not None
     log_q = proposal.logpdf(unit) if correction else None
+    if correction and prior is not None and prior.shaped.any():
+        log_q = log_q - prior.log_density(theta)  # w = L / (q / p)
     upper = (
         settings.sigma_max if sigma_previous is None else min(sigma_previous, settings.sigma_max)
     )
@@ -302,13 +312,18 @@ def run_iteration(
     weights = posterior_weights(r, sigma_used, log_q)
     mixture = fit_mixture(unit, weights, settings.max_components, seed, settings.copies_factor)
     free = ranges.upper_array > ranges.lower_array
+    if prior is not None:
+        free = free & ~prior.fixed
     next_unit = draw_inside(mixture, n_next, seed, free, settings.max_draw_rounds)
+    next_samples = ranges.from_unit(next_unit)
+    if prior is not None:
+        next_samples = prior.hold_fixed(next_samples)
     converged_by = convergence(solution, settings.sigma_tol, floor)
     return IterationResult(
         weights,
         solution,
         mixture,
-        ranges.from_unit(next_unit),
+        next_samples,
         correction,
         converged_by is not None,
         sigma_floor=floor,

@@ -19,7 +19,7 @@ import pandas as pd
 from demcal import schemas
 from demcal.calibrate.candidates import CandidateSelection, select_candidates, study_runs
 from demcal.calibrate.grainlearning import FilterSettings, run_iteration
-from demcal.calibrate.sampling import METHODS, draw_samples
+from demcal.calibrate.sampling import METHODS, draw_samples, unit_samples
 from demcal.calibrate.state import build_state, read_state, state_mixture
 from demcal.calibrate.summary import summarize, summary_markdown
 from demcal.errors import ConfigError, ResultFileError
@@ -91,6 +91,22 @@ def check_within(table: pd.DataFrame, ranges: ParameterRanges, path: object) -> 
             theta[first].tolist(),
             f"inside the attempt ranges {ranges.as_dict()}",
         )
+
+
+def check_fixed(table: pd.DataFrame, material: Material, path: object) -> None:
+    """Every row of a table holds the values the material's priors fix (else the table was
+    sampled before the prior was set: rerun it)."""
+    for name, value in material.fixed_parameters().items():
+        column = table[name].to_numpy(dtype=float)
+        wrong = ~np.isclose(column, value, rtol=1e-9, atol=0.0)
+        if wrong.any():
+            first = int(np.argmax(wrong))
+            raise ConfigError(
+                path,
+                f"run {first} {name}",
+                float(column[first]),
+                f"{value:g}, fixed by priors.{name}.value of {material.path}",
+            )
 
 
 @dataclass(frozen=True)
@@ -245,12 +261,25 @@ def sample(
     scramble: bool,
     checks: Checks = Checks(),  # noqa: B008
 ) -> np.ndarray:
-    """n parameter combinations (n, 4) over an attempt's box or the surrogate ranges."""
+    """n parameter combinations (n, 4) over an attempt's box or the surrogate ranges.
+
+    The material's priors shape them (`demcal.materials.priors`): the unit samples are mapped
+    through each parameter's inverse CDF, so a fixed parameter holds its value in every row and
+    a normal or log-normal is followed over the attempt's box. The surrogates' training design
+    (`surrogate_ranges`) honours only the fixed ones and stays space-filling over the box
+    otherwise (config/README.md, "Priors: what you already know"). Without priors the samples
+    are exactly `draw_samples`'.
+    """
     material = load_material(material_path)
     ranges = material.surrogate_ranges if surrogate_ranges else attempt_ranges(material, attempt)
     checks.require(method in METHODS, "method", method, f"one of {', '.join(METHODS)}")
     checks.require(n >= 1, "n", n, "an integer >= 1")
-    return draw_samples(ranges, method, n, seed, scramble)
+    if not material.priors:
+        return draw_samples(ranges, method, n, seed, scramble)
+    prior = material.prior() if surrogate_ranges else material.attempt_prior(attempt)
+    if surrogate_ranges:
+        prior = prior.fixed_only()
+    return prior.from_unit(unit_samples(method, n, len(PARAMETERS), seed, scramble))
 
 
 def aggregate_runs(samples: Path, results: Sequence[Path], out: Path) -> pd.DataFrame:
@@ -336,6 +365,8 @@ def gl_update(
             )
     table = read_table(tables[k])
     check_within(table, ranges, tables[k])
+    prior = material.attempt_prior(attempt) if material.priors else None
+    check_fixed(table, material, tables[k])
     # ESS >= 1/N for any sigma: a target at or below 1/N can never be met from above, and sigma
     # would collapse to sigma_min on the first iteration.
     checks.require(
@@ -360,6 +391,7 @@ def gl_update(
         sigma_previous=None if previous is None else float(previous["sigma"]),
         proposal=None if previous is None else state_mixture(previous),
         observation_weights=compared.observation_weights,
+        prior=prior,
     )
     state = build_state(
         material=material.name,
@@ -376,6 +408,7 @@ def gl_update(
         packing_seed=packing_seed,
         next_samples_path=next_samples_path,
         observables=compared.as_dict(),
+        priors=material.priors_as_given(),
     )
     return UpdateOutputs(state, result.next_samples, table.assign(weight=result.weights))
 

@@ -75,6 +75,7 @@ def build_state(
     next_samples_path: str | os.PathLike,
     measured_aor: float | None = None,
     observables: dict | None = None,
+    priors: dict | None = None,
 ) -> dict:
     """The JSON-ready state of iteration `iteration` (see docs/calibration.md for every key).
 
@@ -82,7 +83,8 @@ def build_state(
     so `target.scale_correction` = target - measured_aor. `observables` (names, targets y,
     weights, observation_weights W as given to the filter) is recorded as is; with more than
     the heap, a run's error is the largest |observable - target| and a run with any failed
-    test counts as failed.
+    test counts as failed. `priors` (the material's `priors:` as given) is recorded under
+    `priors` when there are any (`posterior_draws` holds the fixed ones).
     """
     measured = float(target if measured_aor is None else measured_aor)
     theta = table[list(PARAMETERS)].to_numpy(dtype=float)
@@ -122,6 +124,7 @@ def build_state(
             }
         ),
         "ranges": ranges.as_dict(),
+        **({"priors": priors} if priors else {}),
         "settings": {
             "ess_target": settings.ess_target,
             "sigma_max": settings.sigma_max,
@@ -195,14 +198,29 @@ def posterior_draws(state: dict, n: int, seed: int) -> np.ndarray:
 
     The mixture is the Gaussian mixture fitted to the iteration's weighted ensemble (at the
     floored sigma); draws outside the attempt's bounds are rejected (`draw_inside`), so the
-    result is the mixture truncated to the box. Zero-width ranges are held at their value.
-    Deterministic given (state, n, seed).
+    result is the mixture truncated to the box. Zero-width ranges are held at their value, and
+    so are the parameters the state's `priors` fix. Deterministic given (state, n, seed).
     """
     if n < 1:
         raise ConfigError("<arguments>", "n", n, "an integer >= 1")
     ranges = state_ranges(state)
     free = ranges.upper_array > ranges.lower_array
-    return ranges.from_unit(draw_inside(state_mixture(state), n, seed, free))
+    fixed = state_fixed(state)
+    for name in fixed:
+        free[PARAMETERS.index(name)] = False
+    draws = ranges.from_unit(draw_inside(state_mixture(state), n, seed, free))
+    for name, value in fixed.items():
+        draws[:, PARAMETERS.index(name)] = value
+    return draws
+
+
+def state_fixed(state: dict) -> dict[str, float]:
+    """{parameter: value} of the parameters the state's priors fix ({} without priors)."""
+    return {
+        name: float(given["value"])
+        for name, given in (state.get("priors") or {}).items()
+        if "value" in given
+    }
 
 
 def posterior_intervals(

@@ -150,7 +150,11 @@ def _defaulted(p: argparse.ArgumentParser, name: str, kind: type, default, helpt
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the sampling and GrainLearning subcommands to the `demcal` parser."""
-    p = subparsers.add_parser("sample", help="write a sample file over a material's ranges")
+    p = subparsers.add_parser(
+        "sample",
+        help="write a sample file over a material's ranges (shaped by its priors: an attempt's "
+        "samples follow them, the surrogate design holds only the fixed ones)",
+    )
     p.add_argument("--material", required=True)
     which = p.add_mutually_exclusive_group(required=True)
     which.add_argument("--attempt", help="name of a calibration attempt of the material")

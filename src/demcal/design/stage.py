@@ -29,6 +29,7 @@ from demcal.design.branches import find_branches, unit
 from demcal.design.expected import DEFAULTS, expected_posterior
 from demcal.design.report import design_figure, design_markdown, next_measurement
 from demcal.errors import ConfigError
+from demcal.materials.priors import Prior
 from demcal.parameters import PARAMETERS
 from demcal.plan.sizes import candidate_name
 from demcal.posterior.likelihood import Term, log_likelihood, one_scale_term
@@ -67,19 +68,23 @@ def read_drum_runs(paths) -> pd.DataFrame:
     )
 
 
-def indices(mean, lo, hi, sobol_base: int, seed: int) -> dict:
-    """First-order and total Sobol indices of `mean` (`posterior.sensitivity`), without their
-    bootstrap confidence widths (the design report does not use them)."""
-    full = sobol_indices(mean, lo, hi, n_base=sobol_base, seed=seed)
+def indices(mean, lo, hi, sobol_base: int, seed: int, fixed=None) -> dict:
+    """First-order and total Sobol indices of `mean` (`posterior.sensitivity`; `fixed`: the
+    columns a prior fixes, held and reading 0), without their bootstrap confidence widths (the
+    design report does not use them)."""
+    full = sobol_indices(mean, lo, hi, n_base=sobol_base, seed=seed, fixed=fixed)
     return {p: {"S1": v["S1"], "ST": v["ST"]} for p, v in full.items()}
 
 
-def response_std(mean, lo, hi, seed: int, n: int = 4096) -> float:
-    """Std (deg) of `mean` over the box (scrambled Sobol points): how much the test responds
-    at all, which the normalised Sobol indices do not say."""
+def response_std(mean, lo, hi, seed: int, n: int = 4096, fixed=None) -> float:
+    """Std (deg) of `mean` over the box (scrambled Sobol points; `fixed` columns held at their
+    values): how much the test responds at all, which the normalised Sobol indices do not
+    say."""
     x = lo + qmc.Sobol(len(lo), scramble=True, rng=np.random.default_rng(seed)).random(n) * (
         hi - lo
     )
+    for j, value in (fixed or {}).items():
+        x[:, j] = value
     return float(np.std(mean(x)))
 
 
@@ -155,13 +160,17 @@ def design_document(
     min_ess: float = MIN_ESS,
     max_points: int = MAX_POINTS,
     sobol_base: int = N_BASE,
+    priors=None,
 ) -> dict:
     """The design document (`demcal-design/1`, without the material's name): the current
     posterior's widths, ESS and branches, and per candidate (Froude -> its drum runs) its
     emulator, Sobol indices, DEM cost and expected posterior; `ranking` by expected information
-    gain (then volume reduction)."""
+    gain (then volume reduction). `priors` (the material's; None: uniform on the box) is the
+    posterior's prior, as in the posterior stage: a fixed parameter stays fixed in the current
+    and every expected posterior (width 0, no Sobol index, no branch along it)."""
     start = time.perf_counter()
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    fixed = Prior.over(lo, hi, priors).fixed_values()
     terms = current_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed)
     current = importance_sample(
         lambda theta: log_likelihood(terms, theta),
@@ -171,8 +180,9 @@ def design_document(
         seed=seed,
         min_ess=min_ess,
         max_points=max_points,
+        priors=priors,
     )
-    sensitivity = {t.name: indices(t.mean, lo, hi, sobol_base, seed) for t in terms}
+    sensitivity = {t.name: indices(t.mean, lo, hi, sobol_base, seed, fixed) for t in terms}
     # a parameter counts for the branches when some measured observable responds to it
     largest_total = np.array([max(s[p]["ST"] for s in sensitivity.values()) for p in PARAMETERS])
     unit_points = unit(current.points, lo, hi)
@@ -204,8 +214,8 @@ def design_document(
             "test": "drum",
             "froude": float(froude),
             "emulator": emulator,
-            "sensitivity": indices(term.mean, lo, hi, sobol_base, seed),
-            "response_std": response_std(term.mean, lo, hi, seed),
+            "sensitivity": indices(term.mean, lo, hi, sobol_base, seed, fixed),
+            "response_std": response_std(term.mean, lo, hi, seed, fixed=fixed),
             "dem_cost": dem_cost(runs),
             "expected": expected,
         }
@@ -228,6 +238,7 @@ def design_document(
     return {
         "format": FORMAT,
         "box": {p: [float(a), float(b)] for p, a, b in zip(PARAMETERS, lo, hi, strict=True)},
+        **({"prior": Prior.over(lo, hi, priors).document()} if priors else {}),
         "measurements": [
             {"name": name, "value": float(value), "uncertainty": uncertainty}
             for name, value, uncertainty in measurements
@@ -337,6 +348,7 @@ def design_stage(
             truths=settings["truths"],
             branches=settings["branches"],
             separated=settings["separated_mass"],
+            priors=material.priors,
         )
     except NotEnoughRuns as exc:
         doc = {"format": FORMAT, "status": "not computed", "reason": str(exc)}

@@ -2,6 +2,7 @@
 
 from demcal.materials.config import Material, load_material, parse_psd
 from demcal.materials.measurements import OBSERVABLES, Measurement, Observables
+from demcal.materials.priors import ParameterPrior, Prior
 from demcal.materials.psd import PSD, LogNormalPSD, TablePSD
 
 __all__ = [
@@ -11,6 +12,8 @@ __all__ = [
     "Material",
     "Measurement",
     "Observables",
+    "ParameterPrior",
+    "Prior",
     "TablePSD",
     "load_material",
     "parse_psd",

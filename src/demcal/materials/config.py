@@ -19,6 +19,7 @@ from demcal.materials.measurements import (
     observables,
     parse_measurements,
 )
+from demcal.materials.priors import ParameterPrior, Prior, check_within, parse_priors
 from demcal.materials.psd import PSD, LogNormalPSD, TablePSD
 from demcal.parameters import ParameterRanges
 
@@ -38,7 +39,8 @@ class Material:
 
     density in kg/m^3, collision_time in s, measured_aor in degrees (the heap_aor measurement);
     `measurements` are every measured observable in OBSERVABLES order; `attempts` maps an
-    attempt name (e.g. ``default``) to its ranges.
+    attempt name (e.g. ``default``) to its ranges; `priors` holds the file's `priors:` (only
+    the parameters it gives, in PARAMETERS order; the others are uniform on their range).
     """
 
     name: str
@@ -56,6 +58,27 @@ class Material:
     #: The hertz law's Young's modulus, the file's or the one matched to the collision time, is
     #: `demcal.bulk.contact.youngs_modulus(material)` (contact physics, above this data model).
     elastic: dict = field(default_factory=dict)
+    priors: dict[str, ParameterPrior] = field(default_factory=dict)
+
+    def prior(self, ranges: ParameterRanges | None = None, key: str = "surrogate_ranges") -> Prior:
+        """The priors over `ranges` (default: the surrogate_ranges), checked to fit it (a
+        ConfigError naming this file, the prior's key and the box `key` otherwise)."""
+        ranges = self.surrogate_ranges if ranges is None else ranges
+        check_within(self.priors, ranges.lower, ranges.upper, self.path, key)
+        return Prior.over(ranges.lower_array, ranges.upper_array, self.priors)
+
+    def attempt_prior(self, attempt: str) -> Prior:
+        """The priors over the box of GrainLearning attempt `attempt` (checked)."""
+        return self.prior(self.attempts[attempt], f"calibration_attempts.{attempt}")
+
+    def priors_as_given(self) -> dict:
+        """The file's `priors:` as written ({parameter: {value: x} | {normal: ...} | ...}),
+        numbers as floats; {} without priors."""
+        return {p: prior.as_given() for p, prior in self.priors.items()}
+
+    def fixed_parameters(self) -> dict[str, float]:
+        """{parameter: value} of the parameters the file fixes."""
+        return {p: prior.value for p, prior in self.priors.items() if prior.kind == "fixed"}
 
     def physics(self) -> dict:
         """What a heap run's numbers depend on from this file (not the name, description,
@@ -153,7 +176,10 @@ def load_material(path: str | Path) -> Material:
     First the material schema (`src/demcal/schemas/material.schema.yaml`: every key, type and
     range), then what a schema cannot express (finite numbers, PSD order, min <= max, a heap
     AoR from measured_aor or measurements, equal when both are given, one form per measurement:
-    value, repeats, or mean, std and count; `demcal.materials.measurements`).
+    value, repeats, or mean, std and count; `demcal.materials.measurements`; one kind per
+    prior, at most three fixed, each prior fitting the surrogate_ranges:
+    `demcal.materials.priors`; an attempt's box is checked when it is used,
+    `Material.attempt_prior`).
 
     >>> load_material("config/materials/limestone.yaml").psd.d50  # doctest: +SKIP
     0.000138
@@ -183,6 +209,8 @@ def load_material(path: str | Path) -> Material:
         data["surrogate_ranges"], path, "surrogate_ranges"
     )
     measurements = parse_measurements(data, path)
+    priors = parse_priors(data, path)
+    check_within(priors, surrogate_ranges.lower, surrogate_ranges.upper, path, "surrogate_ranges")
     return Material(
         name=data["name"],
         density=float(data["density"]),
@@ -196,6 +224,7 @@ def load_material(path: str | Path) -> Material:
         psd_spec=_canonical(data["psd"]),
         measurements=measurements,
         elastic={key: _canonical(data[key]) for key in ELASTIC_KEYS if key in data},
+        priors=priors,
     )
 
 

@@ -1,7 +1,10 @@
 """Importance sampling of the posterior over the whole prior box.
 
-The prior is uniform on the box [lo, hi], so scrambled Sobol points on the box are prior draws
-and each point's weight is its likelihood. Why not MCMC (emcee): the posterior of one AoR is a
+The proposal is the prior itself: scrambled Sobol points of the unit cube mapped through each
+parameter's inverse CDF (`demcal.materials.priors.Prior.from_unit`: uniform on the box [lo, hi]
+unless the material gives a prior; a fixed parameter is a constant column, a normal or
+log-normal is truncated to its range), so the points are prior draws and each point's weight
+is its likelihood. Why not MCMC (emcee): the posterior of one AoR is a
 ridge that spans the box, often with several branches; a chain has to find and cross between
 them, and its R-hat says little about a branch it never found. Points over the whole box cover
 every branch at once, and the emulator is cheap (2^17 points in about a second).
@@ -16,13 +19,14 @@ is below `min_ess` both sequences are continued to twice the points, up to `max_
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.special import logsumexp
 from scipy.stats import qmc
 
+from demcal.materials.priors import ParameterPrior, Prior
 from demcal.stats import weighted_quantiles
 
 QUANTILES = (0.05, 0.25, 0.50, 0.75, 0.95)
@@ -61,11 +65,15 @@ def ess(weights: np.ndarray) -> float:
 
 def weighted_ranks(points: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Each column mapped to its weighted mid-rank in (0, 1): the weighted marginal CDF at the
-    point, less half the point's own weight."""
+    point, less half the point's own weight. A constant column (a fixed parameter) has every
+    rank 0.5, so it correlates with nothing."""
     points = np.asarray(points, dtype=float)
     w = np.asarray(weights, dtype=float) / np.sum(weights)
     ranks = np.empty_like(points)
     for j in range(points.shape[1]):
+        if np.ptp(points[:, j]) == 0.0:
+            ranks[:, j] = 0.5
+            continue
         order = np.argsort(points[:, j], kind="stable")
         ranks[order, j] = np.cumsum(w[order]) - 0.5 * w[order]
     return ranks
@@ -82,8 +90,13 @@ def weighted_correlation(points: np.ndarray, weights: np.ndarray) -> np.ndarray:
     cov = np.cov(points, rowvar=False, aweights=weights)
     sd = np.sqrt(np.diag(cov))
     with np.errstate(invalid="ignore", divide="ignore"):
-        r = cov / np.outer(sd, sd)
-    return np.nan_to_num(r)  # a parameter pinned to one value has no correlation
+        r = np.nan_to_num(cov / np.outer(sd, sd))
+    # a parameter pinned to one value (a zero-width range, a fixed prior) has no correlation,
+    # even where rounding leaves its variance a hair above 0
+    constant = np.ptp(points, axis=0) == 0.0
+    r[constant, :] = 0.0
+    r[:, constant] = 0.0
+    return r
 
 
 def systematic_resample(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -102,11 +115,18 @@ def importance_sample(
     n_draws: int = N_DRAWS,
     min_ess: float = MIN_ESS,
     max_points: int = MAX_POINTS,
+    priors: Mapping[str, ParameterPrior] | None = None,
 ) -> Posterior:
-    """Posterior of a uniform prior on [lo, hi] times exp(log_likelihood(theta (n, d)))."""
+    """Posterior of the prior on [lo, hi] times exp(log_likelihood(theta (n, d))); the prior is
+    uniform, or the material's `priors` (parameter -> ParameterPrior) truncated to the box."""
     start = time.perf_counter()
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     width = np.where(hi > lo, hi - lo, 1.0)
+    prior = Prior.over(lo, hi, priors) if priors else None
+
+    def to_box(u: np.ndarray) -> np.ndarray:
+        return lo + u * (hi - lo) if prior is None else prior.from_unit(u)
+
     m = int(np.ceil(np.log2(n_points)))
     seeds = np.random.SeedSequence(seed).spawn(3)
     engines = [qmc.Sobol(len(lo), scramble=True, rng=np.random.default_rng(s)) for s in seeds[:2]]
@@ -117,7 +137,7 @@ def importance_sample(
             # first 2^m points, then each pass as many again: the set doubles and stays a
             # power of 2, where a Sobol sequence is balanced
             k = m if len(held[1]) == 0 else int(np.log2(len(held[1])))
-            new = lo + engine.random_base2(k) * (hi - lo)
+            new = to_box(engine.random_base2(k))
             held[0] = np.vstack([held[0], new])
             held[1] = np.concatenate([held[1], log_likelihood(new)])
         points = np.vstack([s[0] for s in sets])

@@ -1,7 +1,8 @@
 """The reference-scale posterior from a run store: one function, plain inputs, a JSON document.
 
 `reference_posterior` fits the emulators and the offset model on the runs, builds the error
-model's terms (likelihood.py), samples the posterior over the prior box, and reports intervals,
+model's terms (likelihood.py), samples the posterior from the prior (uniform on the box unless
+the material gives priors), and reports intervals,
 correlations, Sobol indices, verdicts, ridges, a statement and (optionally) spread candidates.
 `analyse` does everything after the terms, so an analytic response can stand in for the GPs.
 """
@@ -9,11 +10,13 @@ correlations, Sobol indices, verdicts, ridges, a statement and (optionally) spre
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
 
 from demcal.materials.measurements import PRIMARY, Measurement
+from demcal.materials.priors import ParameterPrior, Prior
 from demcal.parameters import PARAMETERS
 from demcal.posterior.candidates import spread_candidates
 from demcal.posterior.emulator import ResponseGP
@@ -69,10 +72,17 @@ def analyse(
     n_draws: int = N_DRAWS,
     sobol_base: int = N_BASE,
     names=PARAMETERS,
+    priors: Mapping[str, ParameterPrior] | None = None,
 ) -> tuple[dict, Posterior]:
-    """Sample exp(sum of the terms' log-likelihoods) on the box and summarise it."""
+    """Sample the prior times exp(sum of the terms' log-likelihoods) on the box and summarise
+    it. `priors` (a material's `priors`: parameter -> ParameterPrior; None: uniform on the box)
+    is the prior the points are drawn from (`importance_sample`); the document's `prior` block
+    states it per parameter with its own 90 % width. A fixed parameter is a constant: its
+    interval is its value (width 0), its Sobol indices are not computed (0) and its verdict is
+    'fixed by the prior'. Interval widths stay fractions of the box."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     width = np.where(hi > lo, hi - lo, 1.0)
+    prior = Prior.over(lo, hi, priors)
     post = importance_sample(
         lambda theta: log_likelihood(terms, theta),
         lo,
@@ -82,6 +92,7 @@ def analyse(
         n_draws=n_draws,
         min_ess=min_ess,
         max_points=max_points,
+        priors=priors,
     )
     q = post.quantiles
     intervals = {}
@@ -91,16 +102,27 @@ def analyse(
         }
         intervals[name]["width90_fraction"] = float((q[4, j] - q[0, j]) / width[j])
         intervals[name]["width50_fraction"] = float((q[3, j] - q[1, j]) / width[j])
+    fixed = prior.fixed_values()
     sensitivity = {
-        t.name: sobol_indices(t.mean, lo, hi, n_base=sobol_base, seed=seed, names=names)
+        t.name: sobol_indices(
+            t.mean, lo, hi, n_base=sobol_base, seed=seed, names=names, fixed=fixed
+        )
         for t in terms
     }
-    judged = verdicts(intervals, sensitivity)
+    stated = prior.document()
+    judged = verdicts(intervals, sensitivity, stated)
     found = ridges(post.correlation, names)
+    method = (
+        "importance sampling of a uniform prior on the box"
+        if prior.is_uniform
+        else "importance sampling of the material's prior (inverse CDF of each parameter's "
+        "truncated prior; fixed parameters constant)"
+    )
     doc = {
+        "prior": stated,
         "sampling": {
-            "method": "importance sampling of a uniform prior on the box: 2 independent "
-            "scrambled Sobol sequences (scipy.stats.qmc), pooled",
+            "method": f"{method}: 2 independent scrambled Sobol sequences (scipy.stats.qmc), "
+            "pooled",
             "n_points": post.n_points,
             "n_evaluated": 2 * post.n_points,
             "ess": post.ess,
@@ -302,10 +324,11 @@ def reference_posterior(
     max_points: int = MAX_POINTS,
     n_draws: int = N_DRAWS,
     sobol_base: int = N_BASE,
+    priors: Mapping[str, ParameterPrior] | None = None,
 ) -> tuple[dict, np.ndarray, pd.DataFrame]:
     """The posterior document, its resampled draws (n_draws, 4) and the error model's
     predictions at the draws (`draw_predictions`, one row per draw; None without a heap
-    measurement).
+    measurement). `priors`: the prior (`analyse`; None: uniform on the box).
 
     `measurements`: (name, value, uncertainty) per observable (or `Measurement` objects),
     name 'heap_aor' (at the reference scale) or 'drum_aor' (one scale); uncertainty None means
@@ -339,6 +362,7 @@ def reference_posterior(
         max_points=max_points,
         n_draws=n_draws,
         sobol_base=sobol_base,
+        priors=priors,
     )
     predictions = None
     if heap_parts is not None:  # which uncertainty dominates where the posterior lives

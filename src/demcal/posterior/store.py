@@ -2,8 +2,9 @@
 
 Every cheap-scale table (GrainLearning iterations and validation, the surrogates' training
 design and validations) feeds the emulators; every reference-round table feeds the offset
-model. The prior box is the material's `surrogate_ranges` (the box the design covers), and the
-measurements are the material's, or `measured` when a twin experiment supplies its own.
+model. The prior box is the material's `surrogate_ranges` (the box the design covers), the
+prior on it the material's `priors` (uniform where none is given), and the measurements are the
+material's, or `measured` when a twin experiment supplies its own.
 """
 
 from __future__ import annotations
@@ -72,6 +73,7 @@ def material_posterior(
         b_mean=float(settings["scale_slope"]),
         b_std=float(settings["b_std"]),
         n_draws=int(settings["draws"]),
+        priors=material.priors,
     )
     document["material"] = material.name
     return document, draws, predictions

@@ -10,25 +10,42 @@ NO_RESPONSE_ST = 0.02
 IDENTIFIED_WIDTH = 0.25
 LOOSE_WIDTH = 0.6
 RIDGE_R = 0.5
+#: The verdict of a parameter the material's prior fixes.
+FIXED = "fixed by the prior"
 
 RULE = (
     f"Per parameter: S_T = the largest total Sobol index over the observables of the emulated "
     f"response over the prior box; width90 = (p95 - p05) / box width of the posterior. "
     f"S_T < {NO_RESPONSE_ST}: 'not identified' (the test does not respond to it); otherwise "
     f"width90 <= {IDENTIFIED_WIDTH}: 'identified', width90 <= {LOOSE_WIDTH}: 'loosely "
-    f"constrained', else 'not identified'. Ridges: pairs with weighted posterior rank "
+    f"constrained', else 'not identified'. A parameter the material's prior fixes: "
+    f"'{FIXED}' (not calibrated). Ridges: pairs with weighted posterior rank "
     f"(Spearman) correlation |r| >= {RIDGE_R}, strongest first."
 )
 
 
-def verdicts(intervals: dict, sensitivity: dict) -> dict[str, dict]:
+def verdicts(intervals: dict, sensitivity: dict, prior: dict | None = None) -> dict[str, dict]:
     """{parameter: {verdict, reason, width90_fraction, total_sobol}} from the document's
-    `intervals` ({parameter: {..., width90_fraction}}) and `sensitivity` ({observable:
-    {parameter: {ST}}})."""
+    `intervals` ({parameter: {..., width90_fraction}}), `sensitivity` ({observable:
+    {parameter: {ST}}}) and `prior` ({parameter: {kind, given, width90_fraction}}, the
+    document's prior block; None: uniform). A fixed parameter is FIXED; a normal or log-normal
+    one is judged by its posterior's width like any other, and the reason adds how wide its
+    prior alone is (an interval as wide as the prior's is the prior's, not the test's)."""
     out = {}
     for name in intervals:
         st = max(float(sensitivity[obs][name]["ST"]) for obs in sensitivity)
         width = float(intervals[name]["width90_fraction"])
+        given = (prior or {}).get(name) or {}
+        if given.get("kind") == "fixed":
+            value = given["given"]["value"]
+            out[name] = {
+                "verdict": FIXED,
+                "reason": f"fixed at {value:g} by the material's prior (priors.{name}.value); "
+                "not calibrated",
+                "width90_fraction": width,
+                "total_sobol": st,
+            }
+            continue
         if st < NO_RESPONSE_ST:
             verdict, reason = "not identified", "the test does not respond to it"
         elif width <= IDENTIFIED_WIDTH:
@@ -41,6 +58,9 @@ def verdicts(intervals: dict, sensitivity: dict) -> dict[str, dict]:
             verdict = "not identified"
             reason = f"the test responds to it (S_T {st:.2f}) but the 90 % interval spans "
             reason += f"{width:.0%} of the box"
+        if given.get("kind") in ("normal", "lognormal"):
+            alone = given["width90_fraction"]
+            reason += f"; its {given['kind']} prior alone spans {alone:.0%} of the box"
         out[name] = {
             "verdict": verdict,
             "reason": reason,
@@ -76,7 +96,9 @@ def statement(verdicts_: dict, ridges_: list[dict], intervals: dict) -> str:
     for name, v in verdicts_.items():
         iv = intervals[name]
         span = f"{iv['p05']:.3g} to {iv['p95']:.3g}"
-        if v["verdict"] == "identified":
+        if v["verdict"] == FIXED:
+            sentences.append(f"{name} is fixed by the prior at {iv['p50']:.6g}.")
+        elif v["verdict"] == "identified":
             sentences.append(f"{name} is identified: 90 % between {span}.")
         elif v["verdict"] == "loosely constrained":
             sentences.append(f"{name} is loosely constrained: 90 % between {span}.")

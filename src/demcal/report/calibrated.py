@@ -18,6 +18,12 @@ reference-scale posterior and what it identifies.
   aor_std, seeds, statuses, valid}` and `reference_scale {scale, round, target, aor_mean,
   aor_std, seeds, statuses, abs_error, valid}` (null when not rerun there); `seeds` = the number
   of seeds behind the mean.
+- `priors` (only when the material file gives priors, after `scales`): the file's `priors:` as
+  given, per parameter `{value: x}`, `{normal: {mean, std}}` or `{lognormal: {median, sigma}}`
+  with `kind` and the `range` it is truncated to (config/README.md, "Priors: what you already
+  know"). A fixed parameter is written as given wherever a combination or an interval names it
+  (the family, the recommendation, the posterior's intervals: its value, not rounded), and its
+  verdict is "fixed by the prior".
 - `posterior`: the reference-scale posterior (`demcal posterior`, docs/posterior.md) in brief,
   null when none was given: `scale` (reference), `calibration_scale`, `box`, `error_model
   {observables {obs: {value, sigma_meas, sigma_seed, sigma_seed_scale, sigma_seed_source,
@@ -166,6 +172,9 @@ def calibrated_document(
     n_draws = None if posterior_draws is None else len(posterior_draws)
     for entry in ensemble:
         entry["dem_runs"] = (summaries or {}).get(entry["study"], {}).get("dem_runs")
+    fixed = material.fixed_parameters()
+    summary = None if posterior is None else posterior_summary(posterior, n_draws)
+    _write_fixed_as_given(fixed, members, summary, ensemble)
     return {
         "format": FORMAT,
         "material": material.name,
@@ -177,6 +186,7 @@ def calibrated_document(
             else {"observables": ["heap_aor", "drum_aor"], "drum_target": two_decimals(drum_target)}
         ),
         "scales": scales,
+        **({"priors": priors_block(material)} if material.priors else {}),
         **({} if contact is None else {"contact": contact}),
         "calibration_target": two_decimals(last["calibration_target"]) if last else None,
         "correction": None
@@ -193,10 +203,40 @@ def calibrated_document(
         "recommendation": recommendation_sentence(chosen, members, refs, scales),
         "closest": [] if chosen else closest(members),
         "family": members,
-        "posterior": None if posterior is None else posterior_summary(posterior, n_draws),
+        "posterior": summary,
         "identification": identification(posterior, members, box, absent),
         "filter_ensemble": {"note": FILTER_NOTE, "studies": ensemble},
     }
+
+
+def priors_block(material) -> dict:
+    """The material's priors as given, with their kind and the range (surrogate_ranges) the
+    posterior truncates them to."""
+    ranges = material.surrogate_ranges.as_dict()
+    return {
+        p: {"kind": prior.kind, **prior.as_given(), "range": ranges[p]}
+        for p, prior in material.priors.items()
+    }
+
+
+def _write_fixed_as_given(fixed: dict, members, summary: dict | None, ensemble) -> None:
+    """Every place a fixed parameter appears (rounded to 4 significant digits, as every
+    parameter is) gets its value as given, unrounded. A place whose value is not the fixed one
+    (a run made before the prior was set) is left as it is."""
+
+    def as_given(mapping: dict, key: str, value: float) -> None:
+        if mapping.get(key) == significant(value):
+            mapping[key] = value
+
+    for name, value in fixed.items():
+        for member in members:
+            as_given(member["parameters"], name, value)
+        if summary is not None:
+            for key in ("p05", "p25", "p50", "p75", "p95"):
+                as_given(summary["intervals"][name], key, value)
+        for entry in ensemble:
+            for key in ("p05", "p50", "p95"):
+                as_given(entry["intervals"][name], key, value)
 
 
 class _Dumper(yaml.SafeDumper):

@@ -133,7 +133,19 @@ def _error_model(post: dict) -> list[str]:
     return lines
 
 
-def _reference_posterior(post: dict | None, ident: dict) -> list[str]:
+def _prior_cell(entry: dict | None) -> str:
+    """The prior of one parameter in a few words (calibrated.yaml's `priors` entry)."""
+    if not entry:
+        return "uniform"
+    if entry["kind"] == "fixed":
+        return f"fixed at {entry['value']:g}"
+    if entry["kind"] == "normal":
+        return f"normal({entry['normal']['mean']:g}, {entry['normal']['std']:g})"
+    spec = entry["lognormal"]
+    return f"lognormal(median {spec['median']:g}, sigma {spec['sigma']:g})"
+
+
+def _reference_posterior(post: dict | None, ident: dict, priors: dict | None = None) -> list[str]:
     if post is None:
         lines = [ident["statement"], ""]
         if ident["family_extent"]:
@@ -152,22 +164,31 @@ def _reference_posterior(post: dict | None, ident: dict) -> list[str]:
         return lines
     sampling, draws = post["sampling"], post["draws"]
     sens = post["sensitivity"]
+    prior_words = (
+        "over a uniform prior on the box below"
+        if not priors
+        else "over the prior below (the material file's priors, truncated to the box; uniform on "
+        "the box where none is given; a fixed parameter is not calibrated)"
+    )
     lines = [
         f"The posterior of the parameters at the reference scale f = {_v(post['scale'])} given "
         f"the measurement{'s' if len(post['error_model']['observables']) > 1 else ''} "
-        f"({', '.join(post['error_model']['observables'])}), over a uniform prior on the box "
-        f"below; every DEM run of the material informs it (cheap runs through the emulator, "
+        f"({', '.join(post['error_model']['observables'])}), {prior_words}; every DEM run of "
+        "the material informs it (cheap runs through the emulator, "
         "reference reruns through the scale-transfer offset). S_T: the largest total Sobol index "
         f"over {', '.join(sens)} (how much the test responds to the parameter at all).",
         "",
-        "| parameter | box | 5 % | 50 % | 95 % | 90 % width / box | S_T | verdict |",
-        "|---|---|---|---|---|---|---|---|",
+        f"| parameter | box | {'prior | ' if priors else ''}5 % | 50 % | 95 % | 90 % width / box "
+        "| S_T | verdict |",
+        "|---|---|" + "---|" * bool(priors) + "---|---|---|---|---|---|",
     ]
     for p in PARAMETERS:
         i, (lo, hi), v = post["intervals"][p], post["box"][p], ident["parameters"][p]
+        prior = f"{_prior_cell(priors.get(p))} | " if priors else ""
         lines.append(
-            f"| {SYMBOLS[p]} | [{lo:g}, {hi:g}] | {i['p05']:g} | {i['p50']:g} | {i['p95']:g} | "
-            f"{_pct(i['width90_fraction'])} | {_v(v['total_sobol'], '.2f')} | {v['verdict']} |"
+            f"| {SYMBOLS[p]} | [{lo:g}, {hi:g}] | {prior}{i['p05']:g} | {i['p50']:g} | "
+            f"{i['p95']:g} | {_pct(i['width90_fraction'])} | {_v(v['total_sobol'], '.2f')} | "
+            f"{v['verdict']} |"
         )
     lines += ["", ident["statement"], ""]
     if ident["ridge_pairs"]:
@@ -223,6 +244,12 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
             "the same tolerance; a combination is valid only when both tests are and is ranked "
             "by the larger of its two errors."
         )
+    if doc.get("priors"):
+        known = "; ".join(f"{SYMBOLS[p]} {_prior_cell(e)}" for p, e in doc["priors"].items())
+        lines.append(
+            f"Priors from the material file: {known} (the others uniform on their range); a "
+            "fixed parameter is not calibrated and every combination below holds its value."
+        )
     if doc["correction"]:
         c = doc["correction"]
         lines.append(
@@ -260,7 +287,7 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
         "",
         "## Posterior at the reference scale",
         "",
-        *_reference_posterior(doc["posterior"], doc["identification"]),
+        *_reference_posterior(doc["posterior"], doc["identification"], doc.get("priors")),
         "## GrainLearning's filter ensemble (calibration scale; not a posterior)",
         "",
         *_filter_ensemble(doc["filter_ensemble"]),

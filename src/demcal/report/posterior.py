@@ -11,7 +11,8 @@
 - `identification(doc, members, box)`: from the posterior only. `rule`
   (`demcal.posterior.verdicts.RULE`), `parameters {p: {verdict, reason, width90_fraction,
   total_sobol}}` (`demcal.posterior.verdicts.verdicts` on the document's intervals and
-  sensitivity, i.e. the posterior's own verdicts), `ridge_pairs [{parameters, r, meaning}]`,
+  sensitivity and prior, i.e. the posterior's own verdicts; a parameter the material's prior
+  fixes is "fixed by the prior"), `ridge_pairs [{parameters, r, meaning}]`,
   `statement`, and how far the validated family reaches beside the posterior:
   `family_basis` (which members, how many), `family_extent {p: {min, max, fraction}}`
   (`demcal.posterior.candidates.extent`) and `posterior_extent {p: {min (p05), max (p95),
@@ -199,7 +200,7 @@ def identification(
             **family,
             "posterior_extent": None,
         }
-    judged = verdicts(doc["intervals"], doc["sensitivity"])
+    judged = verdicts(doc["intervals"], doc["sensitivity"], doc.get("prior"))
     return {
         "rule": RULE,
         "parameters": {

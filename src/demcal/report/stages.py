@@ -103,7 +103,8 @@ def last_states(paths: Sequence) -> list[dict]:
 
 
 def check_posterior_matches(doc: dict, path, material, references: list[dict]) -> None:
-    """The posterior belongs to this material's measurement and to the rounds' scales."""
+    """The posterior belongs to this material's measurement and priors and to the rounds'
+    scales."""
     heap = doc["error_model"]["observables"].get("heap_aor")
     if heap is not None and abs(float(heap["value"]) - material.measured_aor) > 1e-9:
         raise ConfigError(
@@ -112,6 +113,17 @@ def check_posterior_matches(doc: dict, path, material, references: list[dict]) -
             heap["value"],
             f"the material's measured AoR {material.measured_aor:g} (a stale posterior)",
         )
+    if "prior" in doc:
+        from demcal.materials.priors import document_priors
+
+        stated = {name: prior.as_given() for name, prior in document_priors(doc).items()}
+        if stated != material.priors_as_given():
+            raise ConfigError(
+                path,
+                "prior",
+                stated,
+                f"the material's priors {material.priors_as_given()} (a stale posterior)",
+            )
     last = max(references, key=lambda r: int(r["round"]), default=None)
     if last is None:
         return

@@ -5,7 +5,8 @@ description: >
   demcal.materials.load_material, which adds what a schema cannot express (strictly increasing
   PSD diameters, non-decreasing percentages, min <= max in every range, finite numbers,
   measured_aor or measurements.heap_aor given and equal when both are, one form per
-  measurement).
+  measurement, one kind per prior, at most three parameters fixed, each prior fitting its
+  range).
   config/README.md documents every key with an example.
 type: object
 additionalProperties: false
@@ -148,7 +149,61 @@ properties:
   surrogate_ranges:
     description: The box of the surrogate training set and grids (also scales their inputs).
     $ref: "#/$defs/ranges"
+  priors:
+    description: >
+      Optional: what is already known of a parameter (config/README.md, "Priors: what you
+      already know"), per parameter one of {value: x} (fixed: not calibrated), {normal: {mean,
+      std}} or {lognormal: {median, sigma}} (sigma: the std of the log), a normal or log-normal
+      truncated to the parameter's range (surrogate_ranges, an attempt's box). A parameter left
+      out keeps the uniform prior on its range. At most three parameters may be fixed.
+    type: object
+    additionalProperties: false
+    properties:
+      restitution:
+        description: What is known of the restitution e (e.g. from a drop test).
+        $ref: "#/$defs/prior"
+      sliding_friction:
+        description: What is known of the sliding friction mu_s (e.g. from a shear test).
+        $ref: "#/$defs/prior"
+      rolling_friction:
+        description: What is known of the rolling friction mu_r.
+        $ref: "#/$defs/prior"
+      bond_number:
+        description: What is known of the Bond number Bo (heap.adhesion_mass defines m_a).
+        $ref: "#/$defs/prior"
 $defs:
+  prior:
+    description: >
+      One parameter's prior, exactly one of value, normal or lognormal (checked by the loader).
+    type: object
+    additionalProperties: false
+    properties:
+      value:
+        description: >
+          Fixed at this value (inside the parameter's range): every sample holds it, the
+          posterior has it as a constant, calibrated.yaml writes it as given.
+        type: number
+      normal:
+        description: A normal prior N(mean, std^2), truncated to the parameter's range.
+        type: object
+        additionalProperties: false
+        required: [mean, std]
+        properties:
+          mean: {description: The mean (the parameter's unit)., type: number}
+          std: {description: The standard deviation (> 0)., type: number, exclusiveMinimum: 0}
+      lognormal:
+        description: >
+          A log-normal prior, log(theta) ~ N(log median, sigma^2), truncated to the parameter's
+          range.
+        type: object
+        additionalProperties: false
+        required: [median, sigma]
+        properties:
+          median: {description: The median (> 0)., type: number, exclusiveMinimum: 0}
+          sigma:
+            description: The standard deviation of log(theta) (> 0).
+            type: number
+            exclusiveMinimum: 0
   measurement:
     description: >
       One measured observable, stated in exactly one form (checked by the loader): value (with

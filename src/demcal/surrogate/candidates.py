@@ -28,6 +28,14 @@
    left out): the pool is |m - T| <= tolerance_fraction * T, doubled until K distinct points
    exist, failure filter only.
 
+Priors (the material's `priors`, `demcal.materials.priors.Prior` over the surrogate box): a
+fixed parameter is not gridded, every grid point and candidate holds its value; a normal or
+log-normal prior weights the probability rule: the pool and the ranking use
+p * w_prior, w_prior the prior density relative to its peak (1 at the prior's mode), so a
+candidate must be likely to validate *and* plausible to the prior. The tolerance rule ignores
+shaped priors (it ranks by the deviation alone). The training design stays space-filling over
+the box (`demcal.calibrate.stages.sample`).
+
 Two observables (heap + drum, `DrumModel`): a second model predicts the drum AoR with its own
 target T_d and seed noise. The grid keeps the points of smallest max(|m - T|, |m_d - T_d|)
 (`demcal.surrogate.grid.deviation`); a validation is valid only when both replicate means are
@@ -47,6 +55,7 @@ import pandas as pd
 from scipy.stats import norm
 
 from demcal.errors import ConfigError
+from demcal.materials.priors import Prior
 from demcal.parameters import PARAMETERS, ParameterRanges
 from demcal.surrogate.grid import GridResult, evaluate_grid
 from demcal.surrogate.models import support_distance
@@ -107,6 +116,12 @@ class ScoredPoints:
     seconds: float
     drum_mean: np.ndarray | None = None  # the drum model's (two-test calibrations)
     drum_std: np.ndarray | None = None
+    prior_weight: np.ndarray | None = None  # the prior's density / its peak (shaped priors)
+
+    @property
+    def score(self) -> np.ndarray:
+        """What the probability rule ranks: p, times the prior weight when there is one."""
+        return self.p_valid if self.prior_weight is None else self.p_valid * self.prior_weight
 
     def deviation(self, target: float, drum_target: float | None = None) -> np.ndarray:
         """|m - T|, or max(|m - T|, |m_d - T_d|) with a drum."""
@@ -122,8 +137,11 @@ def score_points(
     target: float,
     failure_model=None,
     drum: DrumModel | None = None,
+    prior: Prior | None = None,
+    ranges: ParameterRanges | None = None,
 ) -> ScoredPoints:
-    """Mean, uncertainty, failure probability, support and p of the kept grid points."""
+    """Mean, uncertainty, failure probability, support and p of the kept grid points (and the
+    prior weight when `prior`, over `ranges`, shapes a parameter)."""
     start = time.perf_counter()
     unit = grid.points()
     mean, std = model.predict_with_std(unit)
@@ -140,6 +158,9 @@ def score_points(
         support = np.maximum(
             support, support_distance(unit, getattr(drum.model, "support_unit", None))
         )
+    prior_weight = None
+    if prior is not None and prior.shaped.any():
+        prior_weight = prior.weight(ranges.from_unit(unit))
     return ScoredPoints(
         unit,
         grid.predicted,
@@ -151,6 +172,7 @@ def score_points(
         time.perf_counter() - start,
         drum_mean,
         drum_std,
+        prior_weight,
     )
 
 
@@ -205,7 +227,7 @@ def select(
             int((~failing).sum()),
         )
     allowance = 1.0 - settings.pool_probability
-    shortfall = 1.0 - points.p_valid
+    shortfall = 1.0 - points.score
 
     def attempt(avoid: np.ndarray, fill: bool):
         return select_distinct(
@@ -239,12 +261,20 @@ def select(
 
 
 def candidates_frame(
-    points: ScoredPoints, selection: Selection, ranges: ParameterRanges, method: str
+    points: ScoredPoints,
+    selection: Selection,
+    ranges: ParameterRanges,
+    method: str,
+    prior: Prior | None = None,
 ) -> pd.DataFrame:
-    """The candidates CSV: candidate, the 4 parameters, prediction, uncertainty, p, P_fail,
-    support distance, the rule and the threshold it used, the surrogate."""
+    """The candidates CSV: candidate, the 4 parameters (fixed ones exactly at their values),
+    prediction, uncertainty, p, P_fail, support distance, the rule and the threshold it used,
+    the surrogate; `prior_weight` after p when a shaped prior weighted the choice."""
     rows = selection.rows
-    frame = pd.DataFrame(ranges.from_unit(points.unit[rows]), columns=list(PARAMETERS))
+    values = ranges.from_unit(points.unit[rows])
+    if prior is not None:
+        values = prior.hold_fixed(values)
+    frame = pd.DataFrame(values, columns=list(PARAMETERS))
     frame.insert(0, "candidate", np.arange(len(frame)))
     frame["predicted_aor"] = points.mean[rows]
     frame["predicted_std"] = points.std[rows]
@@ -252,6 +282,8 @@ def candidates_frame(
         frame["predicted_drum_aor"] = points.drum_mean[rows]
         frame["predicted_drum_std"] = points.drum_std[rows]
     frame["p_valid"] = points.p_valid[rows]
+    if points.prior_weight is not None:
+        frame["prior_weight"] = points.prior_weight[rows]
     frame["failure_probability"] = points.failure[rows]
     frame["support_distance"] = points.support[rows]
     frame["rule"] = selection.rule
@@ -290,13 +322,16 @@ def find_candidates(
     failure_tables: list[pd.DataFrame] = (),
     failure_seed: int = 0,
     drum: DrumModel | None = None,
+    prior: Prior | None = None,
 ) -> CandidateResult:
     """The candidates stage: grid, scores, selection, validation samples and the summary.
 
     `exclude_tables`: AoR tables of points validated before (kept min_distance away);
     `failure_tables`: AoR tables (ok and failed rows) the failure classifier is fitted on;
-    `drum`: the drum model and target of a two-test calibration (module docstring).
+    `drum`: the drum model and target of a two-test calibration; `prior`: the material's priors
+    over `ranges` (None: uniform; module docstring).
     """
+    prior = None if prior is None or prior.is_uniform else prior
     from demcal.surrogate.failures import fit_failure_model
 
     if not np.isfinite(target) or not 0.0 < target < 90.0:
@@ -324,11 +359,12 @@ def find_candidates(
         tolerances=ladder,
         keep=settings.keep,
         chunk=settings.chunk,
+        fixed=None if prior is None else prior.fixed_unit(),
     )
     failure_model, failure_info = None, None
     if failure_tables:
         failure_model = fit_failure_model(list(failure_tables), ranges, seed=failure_seed)
-    points = score_points(model, grid, settings, target, failure_model, drum)
+    points = score_points(model, grid, settings, target, failure_model, drum, prior, ranges)
     if failure_model is not None:
         failure_info = {
             "rows": failure_model.n_rows,
@@ -340,7 +376,7 @@ def find_candidates(
     drum_target = None if drum is None else drum.target
     selection = select(points, settings, target, exclude_unit, drum_target)
     kind = settings.kind
-    frame = candidates_frame(points, selection, ranges, kind)
+    frame = candidates_frame(points, selection, ranges, kind, prior)
     samples = validation_samples(frame, settings.replicates, packing_seed)
     within = points.deviation(target, drum_target) <= settings.validation_tolerance
     rows = selection.rows
@@ -384,6 +420,16 @@ def find_candidates(
         "failure_model": failure_info,
         "settings": settings.as_dict(),
     }
+    if prior is not None:
+        summary["prior"] = {
+            "fixed": {PARAMETERS[j]: v for j, v in prior.fixed_values().items()},
+            "weighted": bool(points.prior_weight is not None and selection.rule == "probability"),
+            "rule": "fixed parameters are not gridded (every point holds them); the probability "
+            "rule ranks p times the prior's density relative to its peak",
+            "selected_prior_weight": None
+            if points.prior_weight is None
+            else [float(w) for w in points.prior_weight[rows]],
+        }
     if drum is not None:
         summary |= {
             "observables": ["heap_aor", "drum_aor"],

@@ -10,6 +10,9 @@ within a ladder of tolerances, and the range of the predictions.
 With several observables (a heap and a drum model) `predict` returns one column per observable
 and `target` one value each; a point's error is then its largest deviation,
 max_j |AoR_hat_j - target_j|, so the kept points are those nearest to meeting every target.
+
+Parameters a prior fixes (`fixed`: {column: unit value}) are not gridded: the grid runs over the
+other parameters (n^3 points with one fixed) and every point holds the fixed ones.
 """
 
 from __future__ import annotations
@@ -23,11 +26,22 @@ import numpy as np
 N_PARAMETERS = 4
 
 
-def grid_points(n: int, start: int, stop: int) -> np.ndarray:
-    """Unit-box coordinates (stop - start, 4) of flat grid indices start..stop-1."""
-    flat = np.arange(start, stop, dtype=np.int64)
-    digits = np.unravel_index(flat, (n,) * N_PARAMETERS)
-    return np.stack(digits, axis=1).astype(np.float64) / (n - 1)
+def grid_points(n: int, start: int, stop: int, fixed: dict[int, float] | None = None) -> np.ndarray:
+    """Unit-box coordinates (stop - start, 4) of flat grid indices start..stop-1 (the grid over
+    the columns not in `fixed`, which hold their unit values)."""
+    return _decode(n, np.arange(start, stop, dtype=np.int64), fixed)
+
+
+def _decode(n: int, flat: np.ndarray, fixed: dict[int, float] | None) -> np.ndarray:
+    fixed = fixed or {}
+    free = [j for j in range(N_PARAMETERS) if j not in fixed]
+    digits = np.unravel_index(flat, (n,) * len(free))
+    points = np.empty((len(flat), N_PARAMETERS), dtype=np.float64)
+    for j, column in zip(free, digits, strict=True):
+        points[:, j] = column.astype(np.float64) / (n - 1)
+    for j, value in fixed.items():
+        points[:, j] = value
+    return points
 
 
 @dataclass(frozen=True)
@@ -44,6 +58,7 @@ class GridResult:
     pred_min: float | np.ndarray  # per observable when there are several
     pred_max: float | np.ndarray
     seconds: float
+    fixed: dict[int, float] | None = None  # {column: unit value} of the fixed parameters
 
     @property
     def error(self) -> np.ndarray:
@@ -56,8 +71,7 @@ class GridResult:
 
     def points(self) -> np.ndarray:
         """Unit-box coordinates of the kept points."""
-        digits = np.unravel_index(self.index, (self.n,) * N_PARAMETERS)
-        return np.stack(digits, axis=1).astype(np.float64) / (self.n - 1)
+        return _decode(self.n, self.index, self.fixed)
 
     def count_within(self, tolerance: float) -> int:
         """Exact count when `tolerance` is on the ladder, else the count among kept points."""
@@ -86,14 +100,17 @@ def evaluate_grid(
     tolerances: Sequence[float] = (),
     keep: int = 20_000,
     chunk: int = 65_536,
+    fixed: dict[int, float] | None = None,
 ) -> GridResult:
     """Evaluate `predict` (unit inputs (p, 4) -> AoR (p,), or (p, m) against m targets) on the
-    n^4 grid, chunk by chunk. Memory is O(chunk + keep) whatever n is.
+    n^4 grid (n^(4 - k) with k parameters `fixed`: {column: unit value}), chunk by chunk.
+    Memory is O(chunk + keep) whatever n is.
     """
     if n < 2:
         raise ValueError("a grid needs at least 2 values per parameter")
     start_time = time.perf_counter()
-    size = n**N_PARAMETERS
+    fixed = dict(fixed) if fixed else None
+    size = n ** (N_PARAMETERS - len(fixed or {}))
     ladder = np.asarray(sorted(tolerances), dtype=np.float64)
     counts = np.zeros(len(ladder), dtype=np.int64)
     observables = np.ndim(target)  # 0: one AoR per point, 1: one column per target
@@ -103,7 +120,7 @@ def evaluate_grid(
     pred_min, pred_max = np.full(shape[1:], np.inf), np.full(shape[1:], -np.inf)
     for start in range(0, size, chunk):
         stop = min(start + chunk, size)
-        predicted = np.asarray(predict(grid_points(n, start, stop)), dtype=np.float64)
+        predicted = np.asarray(predict(grid_points(n, start, stop, fixed)), dtype=np.float64)
         error = deviation(predicted, target)
         counts += (error[:, None] <= ladder[None, :]).sum(axis=0)
         pred_min = np.minimum(pred_min, predicted.min(axis=0))
@@ -132,4 +149,5 @@ def evaluate_grid(
         float(pred_min) if single else pred_min,
         float(pred_max) if single else pred_max,
         time.perf_counter() - start_time,
+        fixed,
     )

@@ -130,6 +130,7 @@ def candidates(
         failure_tables=failures,
         failure_seed=packing_seed,
         drum=drum,
+        prior=material.prior(ranges) if material.priors else None,
     )
     result.summary.update(
         {
