@@ -27,4 +27,4 @@ reference:
   combinations: 4       # reference-scale reruns per round, 3 seeds each
   replicates: 3
   required: 3
-  rounds: 2
+  rounds: 1             # one round: the posterior's waves and check run DEM at f = 15 where the answer lies

@@ -11,7 +11,9 @@ from demcal.parameters import PARAMETERS
 from demcal.posterior.refine import (
     INSIDE_SHARE,
     check,
+    greedy_uncertain,
     implausibility,
+    matern52,
     random_points,
     sample_frame,
     wave_points,
@@ -139,3 +141,23 @@ def test_failed_runs_are_counted_apart_and_never_enter_the_statistics() -> None:
 def test_runs_and_predictions_must_match_one_to_one() -> None:
     with pytest.raises(ValueError, match="3 runs for 4"):
         check(_predictions(4), _table([33.0] * 3), MEASURED, 1.0, "reference")
+
+
+def test_the_uncertainty_picks_go_where_the_emulator_knows_least_and_spread_out() -> None:
+    # draws in two blobs: the emulator is sure at one (sd 0.5) and unsure at the other (sd 4)
+    rng = np.random.default_rng(2)
+    sure = np.array([0.6, 0.2, 0.2, 0.2]) + rng.normal(0, 0.01, (200, 4))
+    unsure = np.array([0.9, 0.7, 0.7, 0.7]) + rng.normal(0, 0.05, (200, 4))
+    frame = pd.DataFrame(np.vstack([sure, unsure]), columns=list(PARAMETERS))
+    frame["emulator_sd"] = np.r_[np.full(200, 0.5), np.full(200, 4.0)]
+    picks = greedy_uncertain(frame, 4, (LO, HI), [0.3] * 4, "emulator_sd")
+    assert len(set(picks)) == 4 and all(i >= 200 for i in picks)
+    # each pick shrinks the variance near it: the picks keep their distance from each other
+    x = frame.iloc[picks].to_numpy()[:, :4]
+    gaps = [np.linalg.norm(x[i] - x[j]) for i in range(4) for j in range(i)]
+    typical = np.median(np.linalg.norm(unsure - unsure.mean(axis=0), axis=1))
+    assert min(gaps) > typical
+    # a point already taken (a run there) turns the next choice away from it
+    near = greedy_uncertain(frame, 1, (LO, HI), [0.3] * 4, "emulator_sd", taken=[picks[0]])
+    assert near[0] != picks[0]
+    assert matern52(np.array([0.0]))[0] == 1.0 and matern52(np.array([3.0]))[0] < 0.05

@@ -30,9 +30,14 @@ def test_posterior_uses_every_run_and_is_at_the_reference_scale(tiny_reference: 
     ]
     ok = sum(int((t["status"] == "ok").sum()) for t in tables)
     assert doc["error_model"]["emulators"]["heap_aor"]["rows"] == ok
-    # the reference rounds feed the offset model: one measured offset per rerun combination
-    rounds = [json.loads(p.read_text()) for p in (w / "results/limestone/reference").glob("*.json")]
-    rerun = sum(len(r["combinations"]) for r in rounds)
+    # the reference rounds and the waves' reference-scale runs feed the offset model: one
+    # measured offset per rerun combination
+    reference = w / "results" / "limestone" / "reference"
+    rounds = [json.loads(p.read_text()) for p in reference.glob("*.json")]
+    waves = [
+        pd.read_csv(p) for p in (reference / "samples").glob("wave_*.csv") if "." not in p.stem
+    ]
+    rerun = sum(len(r["combinations"]) for r in rounds) + sum(len(t) for t in waves)
     assert doc["error_model"]["offset"]["reference_combinations"] <= rerun
     assert doc["error_model"]["offset"]["reference_combinations"] >= 1
     for p in PARAMETERS:

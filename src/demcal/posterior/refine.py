@@ -1,10 +1,14 @@
 """Refinement waves and the posterior predictive check: run the simulator where the posterior
 lives, and compare what it gives with what the error model predicted there.
 
-A wave takes n points spread over the current posterior's high-density region (the resampled
-draws, after an implausibility cut |measured - E[g_ref]| / total_sd <= `cut`), runs each once at
-the calibration scale and a spread subset of them once more at the reference scale; the runs
-join the emulator's and the offset model's data and the posterior is refitted (docs/posterior.md).
+A wave takes n points among the current posterior's resampled draws (after an implausibility
+cut |measured - E[g_ref]| / total_sd <= `cut`): half spread along the draws' long directions
+(the high-density region, not only its mode), half where the posterior's mass meets the
+emulator's largest uncertainty (a greedy batch: the draw of largest latent variance, then the
+variances shrunk by the emulator's own correlation with it, and again). Each runs once at the
+calibration scale; the points of largest offset uncertainty (the same greedy choice) run once
+more at the reference scale. The runs join the emulator's and the offset model's data and the
+posterior is refitted (docs/posterior.md).
 
 `check` compares runs at posterior points with the predictions the posterior made for them
 (`demcal.posterior.stage.draw_predictions`, stored beside the samples):
@@ -28,7 +32,9 @@ from scipy.stats import norm
 
 from demcal.parameters import PARAMETERS
 from demcal.posterior.candidates import spread_candidates
+from demcal.posterior.emulator import features
 from demcal.posterior.likelihood import combination_keys
+from demcal.posterior.offset import LENGTH_SCALE as OFFSET_LENGTH
 from demcal.posterior.stage import PREDICTION_COLUMNS
 
 #: central level of the predictive intervals a check counts runs inside
@@ -47,32 +53,72 @@ def implausibility(draws: pd.DataFrame, measured: float) -> np.ndarray:
     return np.abs(measured - draws["reference_mean"].to_numpy()) / draws["total_sd"].to_numpy()
 
 
+def matern52(r: np.ndarray) -> np.ndarray:
+    """The correlation of a Matern 5/2 kernel at scaled distance r (the emulator's kernel)."""
+    return (1.0 + np.sqrt(5.0) * r + 5.0 * r**2 / 3.0) * np.exp(-np.sqrt(5.0) * r)
+
+
+def greedy_uncertain(frame, k, box, length_scales, column, taken=()) -> list[int]:
+    """Rows of `frame` chosen one by one at the largest variance `column`**2, each choice
+    shrinking the variances near it by 1 - rho^2 (rho: the Matern 5/2 correlation in the
+    emulator's features, scaled by its length scales), as a run there would; `taken`: rows
+    already chosen."""
+    lo, hi = box
+    x = features(frame[list(PARAMETERS)].to_numpy(), lo, hi) / np.asarray(length_scales)
+    score = frame[column].to_numpy(dtype=float) ** 2
+    chosen = []
+    for i in [*taken, *([None] * k)]:
+        if i is None:
+            i = int(np.argmax(score))
+            chosen.append(i)
+        rho = matern52(np.sqrt(((x - x[i]) ** 2).sum(axis=1)))
+        score = score * (1.0 - rho**2)
+    return chosen
+
+
 def wave_points(
-    draws: pd.DataFrame, box, measured: float, n: int, n_reference: int, cut: float, seed: int
+    draws: pd.DataFrame,
+    box,
+    measured: float,
+    n: int,
+    n_reference: int,
+    cut: float,
+    seed: int,
+    length_scales=(1.0, 1.0, 1.0, 1.0),
 ) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
-    """n distinct draws spread over the posterior's long directions among the plausible ones,
-    and n_reference of them spread again (run at the reference scale too). Both frames hold
-    the parameters and the predictions (PREDICTION_COLUMNS), in the order they will run."""
+    """n distinct plausible draws, half spread over the posterior's long directions, half at
+    the emulator's largest uncertainty (`greedy_uncertain`; `length_scales` the emulator's),
+    and the n_reference of them with the largest offset uncertainty (run at the reference
+    scale too). Both frames hold the parameters and the predictions (PREDICTION_COLUMNS)."""
     draws = draws.reset_index(drop=True)
     keep = implausibility(draws, measured) <= cut
     plausible = draws[keep] if keep.any() else draws
     unique = plausible.drop_duplicates(subset=list(PARAMETERS)).reset_index(drop=True)
     lo, hi = box
-
-    def spread(frame, k):
-        picks = spread_candidates(frame[list(PARAMETERS)].to_numpy(), (lo, hi), k, rng_seed=seed)
-        keys = combination_keys(pd.DataFrame(picks, columns=list(PARAMETERS)))
-        by_key = frame.set_index(combination_keys(frame).to_numpy())
-        return by_key.loc[keys.to_numpy()].reset_index(drop=True)
-
-    points = spread(unique, n)
-    reference = spread(points, min(n_reference, len(points)))
+    n_spread = min(len(unique), (n + 1) // 2)
+    picks = spread_candidates(
+        unique[list(PARAMETERS)].to_numpy(), (lo, hi), n_spread, rng_seed=seed
+    )
+    by_key = pd.Series(np.arange(len(unique)), index=combination_keys(unique).to_numpy())
+    spread_rows = by_key.loc[
+        combination_keys(pd.DataFrame(picks, columns=list(PARAMETERS))).to_numpy()
+    ].tolist()
+    extra = min(n - n_spread, len(unique) - n_spread)
+    rows = spread_rows + greedy_uncertain(
+        unique, extra, box, length_scales, "emulator_sd", spread_rows
+    )
+    points = unique.iloc[rows].reset_index(drop=True)
+    offset_scale = np.full(len(PARAMETERS), OFFSET_LENGTH)
+    reference = points.iloc[
+        greedy_uncertain(points, min(n_reference, len(points)), box, offset_scale, "offset_sd")
+    ].reset_index(drop=True)
     info = {
         "draws": len(draws),
         "distinct_draws": int(len(draws.drop_duplicates(subset=list(PARAMETERS)))),
         "implausibility_cut": float(cut),
         "plausible_draws": int(keep.sum()),
         "points": len(points),
+        "spread_points": len(spread_rows),
         "reference_points": len(reference),
     }
     return points, reference, info
@@ -192,9 +238,11 @@ def refine_samples(document, draws, n, n_reference, cut, seed, packing_seeds):
     """A wave's sample files and predictions: {'calibration': (samples, predictions),
     'reference': (samples, predictions)}, and what the choice was made from.
     `packing_seeds` = (first calibration-scale seed, first reference-scale seed)."""
+    length_scales = document["error_model"]["emulators"]["heap_aor"]["length_scales"]
     points, reference, info = wave_points(
-        draws, document_box(document), measured_value(document), n, n_reference, cut, seed
-    )
+        draws, document_box(document), measured_value(document), n, n_reference, cut, seed,
+        length_scales,
+    )  # fmt: skip
     files = {
         scale: (sample_frame(frame, first), prediction_frame(frame))
         for scale, frame, first in (

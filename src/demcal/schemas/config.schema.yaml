@@ -583,27 +583,27 @@ properties:
       waves:
         description: >
           Refinement waves after the first posterior, at most (0 = none): each runs
-          wave_draws points spread over the current posterior's high-density region once at
-          the calibration scale (wave_reference_draws of them also at the reference scale),
+          wave_draws plausible posterior draws (half spread over its high-density region, half
+          where the emulator is least certain) once at the calibration scale (wave_reference_draws of them also at the reference scale),
           refits the emulator and the offset model and the posterior; the loop stops early
           when a wave's runs pass the predictive check at the calibration scale
           (docs/posterior.md).
         type: integer
         minimum: 0
         maximum: 10
-        default: 3
+        default: 2
       wave_draws:
         description: Calibration-scale heap runs per refinement wave (one packing seed each).
         type: integer
         minimum: 2
-        default: 10
+        default: 12
       wave_reference_draws:
         description: >
           Of a wave's points, how many are also run at the reference scale (one seed each):
           they pin the scale-transfer offset where the posterior lives.
         type: integer
         minimum: 1
-        default: 3
+        default: 2
       implausibility_cut:
         description: >
           A wave draws only among posterior draws with |measured - predicted reference AoR| /
