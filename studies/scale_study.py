@@ -19,6 +19,7 @@ surface-fit measure. The Bond numbers of the sets mean F_max = Bo g m_a with m_a
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 from pathlib import Path
@@ -27,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from demcal.heap import HeapConfig, run_heap_test
+from demcal.scale.law import ScalePoint, fit_law, seed_error
 from studies.parameter_sets import PARAMETER_SETS
 from studies.runs import bulk_row, failed_runs, recorded, run_all, run_table
 
@@ -107,36 +109,27 @@ def summary(paths: list[str]) -> str:
 
 
 def fit_scale_law(means: pd.DataFrame) -> dict:
-    """Weighted least squares of tan(AoR) = a + b / f over seed means (one row per f).
-
-    Weights 1 / var(tan AoR mean) with the seed standard error (rows with one seed get the
-    pooled standard error of the set). Returns a, b, their standard errors, and the largest
+    """Weighted least squares of tan(AoR) = a + b / f over seed means (one row per f):
+    `demcal.scale.law.fit_law` with the seed standard errors (rows with one seed get the
+    median standard error of the set). Returns a, b, their standard errors, and the largest
     deviation of the fit from the points in degrees.
     """
-    f = means["size_factor"].to_numpy(dtype=float)
-    theta = np.radians(means["mean"].to_numpy(dtype=float))
-    se_deg = means["se"].to_numpy(dtype=float)
-    se_deg = np.where(np.isfinite(se_deg) & (se_deg > 0), se_deg, np.nanmedian(se_deg))
-    se_tan = np.radians(se_deg) / np.cos(theta) ** 2
-    design = np.column_stack([np.ones_like(f), 1.0 / f])
-    weights = 1.0 / se_tan**2
-    normal = design.T @ (design * weights[:, None])
-    coef = np.linalg.solve(normal, design.T @ (weights * np.tan(theta)))
-    residual = np.tan(theta) - design @ coef
-    dof = max(len(f) - 2, 1)
-    chi2 = float(np.sum(weights * residual**2))
-    # scale the covariance by the reduced chi^2 when the scatter exceeds the seed errors
-    cov = np.linalg.inv(normal) * max(1.0, chi2 / dof)
-    fitted = np.degrees(np.arctan(design @ coef))
+    points = [
+        ScalePoint(float(f), float(m), None if not np.isfinite(se) else float(se))
+        for f, m, se in zip(means["size_factor"], means["mean"], means["se"], strict=True)
+    ]
+    law = fit_law(points)
+    fitted = np.array([law.predict(p.f)[0] for p in points])
+    cov = law.cov if law.cov is not None else np.full((2, 2), np.nan)
     return {
-        "a": float(coef[0]),
+        "a": law.a,
         "a_se": float(np.sqrt(cov[0, 0])),
-        "b": float(coef[1]),
+        "b": law.b,
         "b_se": float(np.sqrt(cov[1, 1])),
-        "aor_limit": float(np.degrees(np.arctan(coef[0]))),
-        "max_dev_deg": float(np.max(np.abs(fitted - np.degrees(theta)))),
-        "chi2_per_dof": chi2 / dof,
-        "points": len(f),
+        "aor_limit": law.predict(math.inf)[0],
+        "max_dev_deg": float(np.max(np.abs(fitted - np.array([p.mean for p in points])))),
+        "chi2_per_dof": 0.0 if law.chi2_per_dof is None else law.chi2_per_dof,
+        "points": law.points,
     }
 
 
@@ -182,6 +175,43 @@ def scale_fits(paths: list[str], measure: str = "aor") -> str:
     return text
 
 
+def two_point_check(paths: list[str], low: float = 8, high: float = 15) -> str:
+    """What calibrated.md's large-heap figure does, checked: per set, the scale law through
+    the seed means at f = low and f = high (`demcal.report.large_heap`'s extrapolation) predicts
+    every larger f that was run directly; the table gives the prediction +- its seed error
+    beside the direct heaps' mean."""
+    runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
+    ok = runs[runs.status == "ok"]
+    means = ok.groupby(["set", "size_factor"])["aor"].agg(["mean", "std", "count"]).reset_index()
+    rows = []
+    for name, part in means.groupby("set"):
+        at = part.set_index("size_factor")
+        if low not in at.index or high not in at.index:
+            continue
+        points = [
+            ScalePoint(
+                f, float(at.loc[f, "mean"]), seed_error(at.loc[f, "std"], at.loc[f, "count"])
+            )
+            for f in (low, high)
+        ]
+        law = fit_law(points)
+        for f in sorted(x for x in at.index if x > high):
+            predicted, sd = law.predict(f)
+            rows.append(
+                {
+                    "set": name,
+                    "f": f,
+                    "predicted": round(predicted, 2),
+                    "predicted_sd": None if sd is None else round(sd, 2),
+                    "direct": round(float(at.loc[f, "mean"]), 2),
+                    "direct_seeds": int(at.loc[f, "count"]),
+                    "direct_minus_predicted": round(float(at.loc[f, "mean"]) - predicted, 2),
+                    "limit": round(law.predict(math.inf)[0], 2),
+                }
+            )
+    return pd.DataFrame(rows).to_markdown(index=False)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--material", default="config/materials/limestone.yaml")
@@ -204,8 +234,16 @@ def main() -> None:
     parser.add_argument(
         "--fit", metavar="RUNS.jsonl", nargs="+", help="print the scale-law fits of run files"
     )
+    parser.add_argument(
+        "--two-point-check",
+        metavar="RUNS.jsonl",
+        nargs="+",
+        help="the law through f = 8 and 15 against the direct heaps at larger f",
+    )
     args = parser.parse_args()
-    if args.fit:
+    if args.two_point_check:
+        print(two_point_check(args.two_point_check))
+    elif args.fit:
         print(scale_fits(args.fit, "aor"))
         print()
         print(scale_fits(args.fit, "aor_profile"))

@@ -90,6 +90,13 @@ def test_file_holds_every_field(world, doc):
         assert m["calibration_scale"]["seeds"] == 2 and m["calibration_scale"]["scale"] == 8
     rerun = [m for m in doc["family"] if m["reference_scale"]]
     assert len(rerun) == 4 and all(m["reference_scale"]["seeds_run"] == 3 for m in rerun)
+    # the toy heap reads 4.4 deg higher at f = 8: larger heaps read lower still
+    for m in doc["family"]:
+        block = m["large_heap"]
+        assert (block is None) == (m["reference_scale"] is None)
+        if block:
+            assert block["b"] > 0 and block["aor_limit"] < m["reference_scale"]["aor_mean"]
+            assert block["seeds"] == {"calibration": 2, "reference": m["reference_scale"]["seeds"]}
     assert doc["filter_ensemble"]["note"] == FILTER_NOTE
     post = doc["filter_ensemble"]["studies"][0]
     assert (post["study"], post["scale"], post["target"], post["draws"]) == (
@@ -231,7 +238,9 @@ def test_page_and_figure(world, posterior_run, tmp_path):
                  "b ~ N(2, 1^2)", "4 combinations run at both scales", "hold-out MAE",
                  "Sampling: importance sampling", "ESS", "4000 resampled draws",
                  "## GrainLearning's filter ensemble (calibration scale; not a posterior)",
-                 FILTER_NOTE, "mean of 3 seeds", "1 of 3 failed", "not rerun"):  # fmt: skip
+                 FILTER_NOTE, "mean of 3 seeds", "1 of 3 failed", "not rerun",
+                 "**Scale: the answer holds in a heap of pedestal radius f = 15",
+                 "large heap (deg, extrapolated)"):  # fmt: skip
         assert text in page, text
     assert doc_statement(posterior_run) in page
     assert (out / "figures" / "corner.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -358,7 +358,7 @@ def test_family_table_shows_the_drum_of_reference_reruns_alone():
     }
     header, _, row = _family_table([member], {"calibration": 8, "reference": 15})
     assert "drum AoR, reference reruns (deg)" in header
-    assert "36.40 +/- 0.37 (mean of 3 seeds)" in row and row.endswith("| no |")
+    assert "36.40 +/- 0.37 (mean of 3 seeds)" in row and row.endswith("| no | - |")
 
 
 def test_failures_and_single_seed_hits_are_counted_per_test(drum_world, tmp_path):

@@ -17,7 +17,9 @@ reference-scale posterior and what it identifies.
   `source`, `method`, `parameters {4}`, `calibration_scale {scale, target, aor_mean,
   aor_std, seeds, statuses, valid}` and `reference_scale {scale, round, target, aor_mean,
   aor_std, seeds, statuses, abs_error, valid}` (null when not rerun there); `seeds` = the number
-  of seeds behind the mean.
+  of seeds behind the mean; `large_heap {law, b, aor_limit, aor_limit_sd, seeds}`: the AoR in
+  the large-heap limit by the scale law through the two scales' means (`report.large_heap`;
+  null when not rerun at the reference scale).
 - `priors` (only when the material file gives priors, after `scales`): the file's `priors:` as
   given, per parameter `{value: x}`, `{normal: {mean, std}}` or `{lognormal: {median, sigma}}`
   with `kind` and the `range` it is truncated to (config/README.md, "Priors: what you already
@@ -63,6 +65,7 @@ import yaml
 from demcal.parameters import PARAMETERS
 from demcal.report.family import family, has_drum
 from demcal.report.inputs import state_drum_target
+from demcal.report.large_heap import large_heap
 from demcal.report.numbers import significant, two_decimals
 from demcal.report.posterior import FILTER_NOTE, identification, not_computed, posterior_summary
 from demcal.report.recommendation import (
@@ -141,6 +144,8 @@ def calibrated_document(
     )
     scales = {"calibration": f_cal, "reference": last["reference_scale"] if last else None}
     members = family(validations, refs, f_cal)
+    for member in members:
+        member["large_heap"] = large_heap(member)
     chosen = recommend(members)
     tolerance = next(
         (float(x["tolerance"]) for x in (*refs[::-1], *validations)), None

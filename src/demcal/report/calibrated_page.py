@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from demcal.parameters import PARAMETERS, SYMBOLS
 from demcal.report.check import check_lines
+from demcal.report.large_heap import scale_sentence
 
 
 def _v(x, spec: str = "g") -> str:
@@ -22,6 +23,13 @@ def _aor(entry: dict | None) -> str:
     run = entry.get("seeds_run") or entry["seeds"]
     failed = "" if run == entry["seeds"] else f"; {run - entry['seeds']} of {run} failed"
     return f"{entry['aor_mean']:.2f}{std} (mean of {entry['seeds']} seeds{failed})"
+
+
+def _large(block: dict | None) -> str:
+    if not block:
+        return "-"
+    sd = "" if block["aor_limit_sd"] is None else f" +/- {block['aor_limit_sd']:.2f}"
+    return f"{block['aor_limit']:.2f}{sd}"
 
 
 def _yes(x) -> str:
@@ -41,14 +49,14 @@ def _family_table(members, scales) -> list[str]:
         f"| id | source | {head} | AoR f = {_v(f_cal)} (deg) | target f = {_v(f_cal)} | "
         f"{drum_head}valid f = {_v(f_cal)}{both} | AoR f = {_v(f_ref)} (deg) | "
         f"{'drum AoR, reference reruns (deg) | ' if drum else ''}"
-        f"seeds f = {_v(f_ref)} | valid f = {_v(f_ref)}{both} |",
+        f"seeds f = {_v(f_ref)} | valid f = {_v(f_ref)}{both} | large heap (deg, extrapolated) |",
         "|---|---|"
         + "---|" * len(PARAMETERS)
         + "---|---|"
         + "---|---|---|" * drum
         + "---|---|"
         + "---|" * drum
-        + "---|---|",
+        + "---|---|---|",
     ]
     for m in members:
         cal, ref = m["calibration_scale"], m["reference_scale"]
@@ -65,7 +73,7 @@ def _family_table(members, scales) -> list[str]:
             f"{cells}{_yes(cal['valid'])} | {_aor(ref)} | "
             f"{_aor((ref or {}).get('drum')) + ' | ' if drum else ''}"
             f"{ref['statuses'] if ref else '-'} | "
-            f"{_yes(ref['valid']) if ref else 'not rerun'} |"
+            f"{_yes(ref['valid']) if ref else 'not rerun'} | {_large(m.get('large_heap'))} |"
         )
     return lines
 
@@ -238,6 +246,7 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
         f"Reference scale (the answer) f = {_v(scales['reference'])}; calibration scale "
         f"(cheap runs) f = {_v(scales['calibration'])}."
     )
+    lines.append(scale_sentence(doc["recommended"], scales))
     if doc.get("drum_target") is not None:
         lines.append(
             f"Heap + drum: drum AoR target {doc['drum_target']:g} deg (the measured drum AoR), "
