@@ -78,6 +78,12 @@ SAME_NUMBERS: dict[str, str] = {
     # and drum unchanged bit for bit under every code-generation target
     "625c5fd2e547fc63": "e19e316abba14cab",  # heap
     "202100a09d97507a": "ed832110e60f4996",  # drum
+    # the lab drum (drum.build: lab; end walls that turn with the drum: every wall's rigid
+    # rotation in columns 6-8 of its geometry row, the drum's read from there; the material's
+    # optional wall_friction): the golden heap and drum unchanged bit for bit under every
+    # code-generation target (tests/dem/test_golden.py: 14 passed)
+    "5b715d8008084101": "e19e316abba14cab",  # heap
+    "5543a98c64dbfc72": "ed832110e60f4996",  # drum
 }
 
 

@@ -97,6 +97,19 @@ def _drum_settings():
     return {k: v for k, v in settings.as_dict().items() if k != "snapshot"}
 
 
+def _check_drum(material):
+    """The drum the config builds fits this material (a lab drum's fill and particle count)."""
+    from demcal.drum.config import DrumConfig
+    from demcal.drum.protocol import drum_setup
+
+    try:
+        drum_setup(material, DrumConfig.from_settings(config["drum"]))
+    except ConfigError as exc:
+        _config_error(
+            ["drum", exc.key], exc.value, f"{exc.allowed} for {material.path}"
+        )
+
+
 def _check_observables():
     """The heap is the primary test."""
     if "heap_aor" not in config["observables"]:
@@ -152,6 +165,8 @@ def _load_materials():
             material.observables(config["observables"])  # every one is measured
         except ConfigError as exc:
             fail(exc)
+        if plan.drum_on(config):
+            _check_drum(material)
         materials[name] = material
     return materials
 

@@ -6,6 +6,7 @@ the packing onto its axis.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numba
@@ -111,6 +112,16 @@ def _cubes(d: np.ndarray) -> np.ndarray:
     return d * d * d
 
 
+def _mean_volume(psd: PSD, seed: int) -> float:
+    """The mean particle volume of 4096 diameters drawn from the PSD with `seed`."""
+    return np.pi / 6.0 * np.mean(_cubes(psd.sample(4096, np.random.default_rng(seed))))
+
+
+def expected_count(psd: PSD, solid_volume: float) -> int:
+    """About how many particles a solid volume of this PSD holds (before inserting any)."""
+    return int(math.ceil(solid_volume / _mean_volume(psd, 0)))
+
+
 def insert_particles(psd: PSD, geometry: Cylinder, solid_fraction: float, seed: int) -> Packing:
     """Random sequential insertion until the solid volume reaches solid_fraction * pi R^2 H.
 
@@ -123,7 +134,7 @@ def insert_particles(psd: PSD, geometry: Cylinder, solid_fraction: float, seed: 
     R, H = geometry.radius, geometry.height
     target = solid_fraction * np.pi * R**2 * H
     # Draw diameters until their volume reaches the target; the last one crosses it.
-    mean_volume = np.pi / 6.0 * np.mean(_cubes(psd.sample(4096, np.random.default_rng(seed + 1))))
+    mean_volume = _mean_volume(psd, seed + 1)
     chunks, volume = [], 0.0
     while volume < target:
         d = psd.sample(int(1.1 * (target - volume) / mean_volume) + 16, rng)

@@ -91,13 +91,14 @@ def _walls_of(i, px, py, pz, ri, mi, vi, wi, pi, qi, kind, geo, mu, wxt, wxr, la
                     wxr[q] = 0.0
             continue
         vr, wr, pr, qr = vi, wi, pi, qi
-        if kind[wall] == DRUM and geo[wall, 3] != 0.0:
-            # The contact law in the drum's frame: subtract the wall's rigid motion at the
-            # centre, Omega x (x_i - axis) with Omega = (0, omega, 0), and Omega itself. Its
-            # velocity field is linear, so the contact point sees v_rel = v_i + w_i x (-a n)
-            # - Omega x (contact - axis), and the rolling velocity w_i - Omega (walls.Drum).
-            om = geo[wall, 3]
-            ux, uz = om * (pz - geo[wall, 2]), -om * (px - geo[wall, 1])
+        if geo[wall, 6] != 0.0:
+            # A turning wall (the drum, and the end walls that turn with it): the contact law
+            # in its frame: subtract its rigid motion at the centre, Omega x (x_i - axis) with
+            # Omega = (0, omega, 0), and Omega itself. Its velocity field is linear, so the
+            # contact point sees v_rel = v_i + w_i x (-a n) - Omega x (contact - axis), and
+            # the rolling velocity w_i - Omega (walls.Drum).
+            om = geo[wall, 6]
+            ux, uz = om * (pz - geo[wall, 8]), -om * (px - geo[wall, 7])
             vr = (vi[0] - ux, vi[1], vi[2] - uz)
             pr = (pi[0] - ux, pi[1], pi[2] - uz)
             wr = (wi[0], wi[1] - om, wi[2])

@@ -20,12 +20,18 @@ def _nonneg(owner: str, key: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class Plane:
-    """Half-space wall through `point`; particles live on the side `normal` points to."""
+    """Half-space wall through `point`; particles live on the side `normal` points to.
+
+    `turns_with_drum`: the plane is an end wall of the drum of the same `Walls` (its normal
+    along the drum's axis y) and turns with it as one rigid body, like a lab drum's glass
+    window: its velocity at a point s is Omega x (s - axis), which its friction acts against
+    (the drum's frame, as for `Drum`)."""
 
     point: tuple[float, float, float]
     normal: tuple[float, float, float]
     sliding_friction: float = 0.0
     rolling_friction: float = 0.0
+    turns_with_drum: bool = False
 
     def __post_init__(self) -> None:
         n = np.asarray(self.normal, dtype=float)
@@ -111,6 +117,18 @@ class Walls:
     casing: Casing | None = None
     drum: Drum | None = None
 
+    def __post_init__(self) -> None:
+        for plane in self.planes:
+            if not plane.turns_with_drum:
+                continue
+            if self.drum is None:
+                raise ConfigError("<Walls>", "planes", plane, "turns_with_drum only with a drum")
+            n = np.asarray(plane.normal, dtype=float)
+            if n[0] != 0.0 or n[2] != 0.0:
+                raise ConfigError(
+                    "<Walls>", "planes", plane, "an end wall of the drum: a normal along y"
+                )
+
     def all(self) -> list[Plane | Pedestal | Casing | Drum]:
         """Walls in kernel order: planes, then the pedestal, the casing and the drum."""
         return [
@@ -124,21 +142,27 @@ class Walls:
 def pack_walls(
     walls: list[Plane | Pedestal | Casing | Drum],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Kernel arrays: kind (int64[W]), geometry (float64[W, 6]), friction (float64[W, 2]).
+    """Kernel arrays: kind (int64[W]), geometry (float64[W, 9]), friction (float64[W, 2]).
 
     Geometry: plane = (point, unit normal); pedestal and casing = (radius, 0, ...); drum =
-    (radius, centre x, centre z, omega, 0, 0).
+    (radius, centre x, centre z, omega, 0, 0). Columns 6-8 of every wall: its rigid rotation
+    about an axis parallel to y, (omega, axis x, axis z), zero for a wall at rest; the drum's
+    and that of the planes that turn with it.
     """
     kind = np.zeros(len(walls), dtype=np.int64)
-    geo = np.zeros((len(walls), 6), dtype=np.float64)
+    geo = np.zeros((len(walls), 9), dtype=np.float64)
     mu = np.zeros((len(walls), 2), dtype=np.float64)
+    drum = next((wall for wall in walls if isinstance(wall, Drum)), None)
+    spin = (0.0, 0.0, 0.0) if drum is None else (drum.angular_velocity, *drum.centre)
     for row, wall in enumerate(walls):
+        if isinstance(wall, Drum) or (isinstance(wall, Plane) and wall.turns_with_drum):
+            geo[row, 6:] = spin
         mu[row] = wall.sliding_friction, wall.rolling_friction
         if isinstance(wall, Plane):
             n = np.asarray(wall.normal, dtype=float)
             # math, not np.linalg.norm (BLAS: its rounding depends on the CPU's kernel)
             unit_normal = n / math.sqrt(math.fsum(n * n))
-            kind[row], geo[row, :3], geo[row, 3:] = PLANE, wall.point, unit_normal
+            kind[row], geo[row, :3], geo[row, 3:6] = PLANE, wall.point, unit_normal
         elif isinstance(wall, Drum):
             kind[row] = DRUM
             geo[row, :4] = wall.radius, wall.centre[0], wall.centre[1], wall.angular_velocity

@@ -18,11 +18,22 @@ from demcal.errors import ConfigError
 SPEC: dict[str, dict] = schemas.load("drum")["properties"]
 _TYPES = {"number": float, "integer": int, "string": str}
 #: Fields that limit how a run is carried out but not what it computes (not in the cache key).
-NOT_PHYSICS = ("max_wall_time", "snapshot")
+NOT_PHYSICS = ("max_wall_time", "snapshot", "max_particles")
 #: Settings added after runs were recorded: left out of `as_dict` (so of a result's drum_config,
 #: its run-cache key and the workflow's drum options) while they hold their defaults, so that a
 #: default run is recorded, keyed and commanded exactly as before they existed.
-LATER_SETTINGS = ("aor_measure", "surface_band")
+LATER_SETTINGS = (
+    "aor_measure",
+    "surface_band",
+    "build",
+    "radius_mm",
+    "depth_mm",
+    "rpm",
+    "fill_mass_g",
+    "end_walls",
+    "drum_wall",
+    "max_particles",
+)
 
 
 def allowed(name: str) -> str:
@@ -55,6 +66,14 @@ class DrumConfig:
 
     size_factor: float = SPEC["size_factor"]["default"]
     fill_fraction: float = SPEC["fill_fraction"]["default"]
+    build: str = SPEC["build"]["default"]
+    radius_mm: float = SPEC["radius_mm"]["default"]
+    depth_mm: float = SPEC["depth_mm"]["default"]
+    rpm: float = SPEC["rpm"]["default"]
+    fill_mass_g: float = SPEC["fill_mass_g"]["default"]
+    end_walls: str = SPEC["end_walls"]["default"]
+    drum_wall: str = SPEC["drum_wall"]["default"]
+    max_particles: int = SPEC["max_particles"]["default"]
     froude: float = SPEC["froude"]["default"]
     dt_fraction: float = SPEC["dt_fraction"]["default"]
     check_interval: int = SPEC["check_interval"]["default"]

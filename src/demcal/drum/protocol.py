@@ -22,11 +22,11 @@ import numpy as np
 
 from demcal import __version__, fingerprint
 from demcal.bulk.contact import GRAVITY, collision_time, contact_law, contact_model
-from demcal.bulk.insertion import Cylinder, insert_particles
+from demcal.bulk.insertion import Cylinder, expected_count, insert_particles
 from demcal.bulk.parameters import validate_parameters
 from demcal.bulk.phases import PhaseRunner, Stop, error_reason, finish, warm_up_engine
 from demcal.bulk.snapshot import snapshot_title
-from demcal.drum.config import DrumConfig
+from demcal.drum.config import SPEC, DrumConfig
 from demcal.drum.measure import (
     aor_center_of_mass,
     aor_profile,
@@ -35,6 +35,7 @@ from demcal.drum.measure import (
     window_means,
 )
 from demcal.drum.result import AOR_FIELDS, FORMAT, SURFACE_FIELDS
+from demcal.errors import ConfigError
 from demcal.materials import Material
 from demcal.materials.psd import PSD
 
@@ -43,8 +44,9 @@ logger = logging.getLogger("demcal.drum")
 
 @dataclass(frozen=True)
 class DrumGeometry:
-    """Drum radius max(f d50, 4 r_max) and depth max(0.3 f d50, 2.4 r_max) (metres), i.e.
-    MercuryDPM's relDrumRadius = f and relDrumWidth = 0.3 f (15 and 4.5 at f = 15)."""
+    """The drum's radius and depth (metres). Scaled (MercuryDPM's): radius max(f d50, 4 r_max)
+    and depth max(0.3 f d50, 2.4 r_max), i.e. relDrumRadius = f and relDrumWidth = 0.3 f (15
+    and 4.5 at f = 15). A lab drum: the config's radius_mm and depth_mm."""
 
     radius: float
     depth: float
@@ -57,9 +59,59 @@ class DrumGeometry:
             depth=max(0.3 * size_factor * psd.d50, 2.4 * r_max),
         )
 
+    @classmethod
+    def of(cls, psd: PSD, config: DrumConfig) -> DrumGeometry:
+        """The config's drum: scaled by size_factor, or the lab's (build: lab)."""
+        if config.build == "lab":
+            return cls(radius=1e-3 * config.radius_mm, depth=1e-3 * config.depth_mm)
+        return cls.from_psd(psd, config.size_factor)
+
     def angular_velocity(self, froude: float) -> float:
         """omega = Fr sqrt(g / R) (rad/s, about +y)."""
         return froude * math.sqrt(GRAVITY / self.radius)
+
+    @property
+    def volume(self) -> float:
+        return math.pi * self.radius**2 * self.depth
+
+
+def drum_speed(geometry: DrumGeometry, config: DrumConfig) -> float:
+    """omega (rad/s about +y): from the Froude number (scaled) or the lab's rpm."""
+    if config.build == "lab":
+        return config.rpm * 2.0 * math.pi / 60.0
+    return geometry.angular_velocity(config.froude)
+
+
+def fill_fraction(material: Material, geometry: DrumGeometry, config: DrumConfig) -> float:
+    """Solid volume / drum volume: fill_fraction, or a lab drum's fill_mass_g / density over
+    its volume (a ConfigError when that exceeds what insertion can place)."""
+    if config.build != "lab" or config.fill_mass_g == 0.0:
+        return config.fill_fraction
+    fraction = 1e-3 * config.fill_mass_g / material.density / geometry.volume
+    limit = SPEC["fill_fraction"]["maximum"]
+    if fraction > limit:
+        raise ConfigError(
+            "<drum config>",
+            "fill_mass_g",
+            config.fill_mass_g,
+            f"at most {1e3 * limit * material.density * geometry.volume:.4g} g: a solid volume "
+            f"of at most {limit} of the drum's (here {fraction:.3f})",
+        )
+    return fraction
+
+
+def check_particle_count(psd: PSD, geometry: DrumGeometry, fraction: float, config) -> int:
+    """The expected particle count of the fill; a ConfigError above config.max_particles."""
+    count = expected_count(psd, fraction * geometry.volume)
+    if count > config.max_particles:
+        raise ConfigError(
+            "<drum config>",
+            "max_particles",
+            config.max_particles,
+            f"at least {count:,} (the {1e3 * geometry.radius:.3g} mm x {1e3 * geometry.depth:.3g}"
+            " mm drum's fill needs that many; use build: scaled for a fine powder)",
+        )
+    return count
 
 
 def insert_in_drum(psd: PSD, geometry: DrumGeometry, fill_fraction: float, seed: int):
@@ -78,21 +130,38 @@ def insert_in_drum(psd: PSD, geometry: DrumGeometry, fill_fraction: float, seed:
     return positions, packing.radii, packing.height
 
 
-def _walls(geometry: DrumGeometry, depth: float, mu_s: float, mu_r: float):
+def wall_frictions(material: Material, config: DrumConfig, mu_s: float, mu_r: float) -> dict:
+    """(sliding, rolling) friction of the end walls and of the cylinder: frictionless end
+    walls and a rough cylinder max(1, mu) by default (MercuryDPM's); `frictional` walls take
+    the material's wall_friction, else the combination's own mu_s, mu_r."""
+    own = material.wall_friction or (mu_s, mu_r)
+    return {
+        "end_walls": own if config.end_walls == "frictional" else (0.0, 0.0),
+        "drum_wall": own if config.drum_wall == "frictional" else (max(1.0, mu_s), max(1.0, mu_r)),
+    }
+
+
+def drum_setup(material: Material, config: DrumConfig) -> tuple[DrumGeometry, float, float]:
+    """(geometry, omega, fill fraction) of the config's drum for the material, checked (fill
+    and particle count) so that the workflow can refuse a drum before any job."""
+    geometry = DrumGeometry.of(material.psd, config)
+    fraction = fill_fraction(material, geometry, config)
+    check_particle_count(material.psd, geometry, fraction, config)
+    return geometry, drum_speed(geometry, config), fraction
+
+
+def _walls(geometry: DrumGeometry, depth: float, frictions: dict):
     from demcal.dem import Drum, Plane, Walls
 
     half = 0.5 * depth
+    end = frictions["end_walls"]
+    turning = end != (0.0, 0.0)  # frictional end walls turn with the drum, as a lab's do
     return Walls(
         planes=(
-            Plane(point=(0.0, -half, 0.0), normal=(0.0, 1.0, 0.0)),  # frictionless end walls
-            Plane(point=(0.0, half, 0.0), normal=(0.0, -1.0, 0.0)),
+            Plane((0.0, -half, 0.0), (0.0, 1.0, 0.0), *end, turns_with_drum=turning),
+            Plane((0.0, half, 0.0), (0.0, -1.0, 0.0), *end, turns_with_drum=turning),
         ),
-        drum=Drum(
-            radius=geometry.radius,
-            angular_velocity=0.0,
-            sliding_friction=max(1.0, mu_s),
-            rolling_friction=max(1.0, mu_r),
-        ),
+        drum=Drum(geometry.radius, 0.0, (0.0, 0.0), *frictions["drum_wall"]),
     )
 
 
@@ -145,8 +214,7 @@ def run_drum_test(
     params = validate_parameters(parameters)
     log = log or logger.info
     psd = material.psd
-    geometry = DrumGeometry.from_psd(psd, config.size_factor)
-    omega = geometry.angular_velocity(config.froude)
+    geometry, omega, fraction = drum_setup(material, config)
     dt = collision_time(material, config) * config.dt_fraction
     wall_start = time.perf_counter()
     result = {
@@ -195,16 +263,20 @@ def run_drum_test(
         from demcal.dem import Simulation
 
         result["startup_time"] = warm_up_engine()
-        positions, radii, depth = insert_in_drum(psd, geometry, config.fill_fraction, int(seed))
+        positions, radii, depth = insert_in_drum(psd, geometry, fraction, int(seed))
         result["particles_inserted"] = len(radii)
         result["geometry"]["drum_depth"] = depth
         mu_s, mu_r = params["sliding_friction"], params["rolling_friction"]
+        frictions = wall_frictions(material, config, mu_s, mu_r)
+        if (config.end_walls, config.drum_wall) != ("frictionless", "rough"):
+            # recorded when not MercuryDPM's walls (default results keep their fields)
+            result["walls"] = {name: list(mu) for name, mu in frictions.items()}
         sim = Simulation(
             positions,
             radii,
             material.density,
             contact_model(material, params, config),
-            _walls(geometry, depth, mu_s, mu_r),
+            _walls(geometry, depth, frictions),
             dt,
             gravity=(0.0, 0.0, -GRAVITY),
             threads=config.threads,

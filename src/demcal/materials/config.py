@@ -25,7 +25,13 @@ from demcal.parameters import ParameterRanges
 
 #: Optional keys of a material file about its contact law (material.schema.yaml), and the
 #: schema's defaults of those that have one.
-ELASTIC_KEYS = ("contact_law", "youngs_modulus", "poisson_ratio", "impact_velocity")
+ELASTIC_KEYS = (
+    "contact_law",
+    "youngs_modulus",
+    "poisson_ratio",
+    "impact_velocity",
+    "wall_friction",
+)
 ELASTIC_DEFAULTS = {
     key: spec["default"]
     for key, spec in schemas.load("material")["properties"].items()
@@ -107,6 +113,13 @@ class Material:
     @property
     def impact_velocity(self) -> float:
         return self.elastic.get("impact_velocity", ELASTIC_DEFAULTS["impact_velocity"])
+
+    @property
+    def wall_friction(self) -> tuple[float, float] | None:
+        """(sliding, rolling) friction of a lab drum's walls against this material, or None
+        (such walls take each combination's own)."""
+        given = self.elastic.get("wall_friction")
+        return None if given is None else (given["sliding_friction"], given["rolling_friction"])
 
     def observables(self, names: Sequence[str] | None = None) -> Observables:
         """Names, values and weights of `names` (default: all measured), in OBSERVABLES order."""

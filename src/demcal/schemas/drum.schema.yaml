@@ -16,6 +16,62 @@ properties:
     exclusiveMinimum: 0.0
     maximum: 0.3
     default: 0.25
+  build:
+    description: 'scaled: MercuryDPM''s drum, its size from size_factor and its speed from froude;
+      lab: a drum built like the lab''s, of radius_mm, depth_mm, turning at rpm, filled to
+      fill_mass_g (or fill_fraction when 0), with end_walls and drum_wall as chosen
+      (docs/drum_test.md, "A drum built like the lab''s")'
+    type: string
+    enum:
+    - scaled
+    - lab
+    default: scaled
+  radius_mm:
+    description: 'lab drum: inner radius in mm (default: GranuTools'' GranuDrum cell, 84 mm across)'
+    type: number
+    exclusiveMinimum: 0.0
+    default: 42.0
+  depth_mm:
+    description: 'lab drum: inner depth between the end walls in mm (default: the GranuDrum cell''s 20 mm)'
+    type: number
+    exclusiveMinimum: 0.0
+    default: 20.0
+  rpm:
+    description: 'lab drum: rotation speed in revolutions per minute'
+    type: number
+    exclusiveMinimum: 0.0
+    maximum: 600.0
+    default: 10.0
+  fill_mass_g:
+    description: 'lab drum: mass of the sample in g, its solid volume mass / density; 0 = fill to
+      fill_fraction of the drum volume instead'
+    type: number
+    minimum: 0.0
+    default: 0.0
+  end_walls:
+    description: 'frictionless (MercuryDPM''s flat end walls) or frictional: end walls that turn
+      with the drum with the material''s wall_friction (a glass window; absent: the particles''
+      own mu_s and mu_r)'
+    type: string
+    enum:
+    - frictionless
+    - frictional
+    default: frictionless
+  drum_wall:
+    description: 'rough: the cylinder''s friction max(1, mu_s), max(1, mu_r) (the pedestal''s
+      rule, a roughened wall); frictional: the material''s wall_friction (absent: the
+      particles'' own mu_s and mu_r)'
+    type: string
+    enum:
+    - rough
+    - frictional
+    default: rough
+  max_particles:
+    description: 'a drum needing more particles is refused before any is inserted (a lab drum of
+      a fine powder holds millions: use the scaled drum)'
+    type: integer
+    minimum: 1
+    default: 200000
   froude:
     description: 'Froude number Fr: omega = Fr sqrt(g / R_drum)'
     type: number

@@ -60,6 +60,17 @@ properties:
     type: number
     exclusiveMinimum: 0
     default: 0.5
+  wall_friction:
+    description: >
+      Optional: the friction of the lab drum's walls against this material (e.g. a glass end
+      wall), used by a drum with end_walls or drum_wall `frictional` (docs/drum_test.md).
+      Absent: such walls take each combination's own mu_s and mu_r.
+    type: object
+    additionalProperties: false
+    required: [sliding_friction, rolling_friction]
+    properties:
+      sliding_friction: {type: number, minimum: 0, description: the walls' sliding friction}
+      rolling_friction: {type: number, minimum: 0, description: the walls' rolling friction}
   measured_aor:
     description: >
       Measured static angle of repose (degrees), the calibration target; required unless
