@@ -138,6 +138,21 @@ def test_failed_runs_are_counted_apart_and_never_enter_the_statistics() -> None:
     assert not nothing["passed"] and nothing["reason"] == "no ok run"
 
 
+def test_a_wave_whose_mean_is_within_the_tolerance_by_chance_does_not_stop_the_loop() -> None:
+    """Runs of a wide posterior scattered by ~8 deg (inside its intervals of sd 8) whose mean of
+    12 falls within 1 deg of the measurement: its standard error 2.4 deg > 0.5 deg, so the wave
+    does not pass; the same runs as a final (reference-scale) check meet its criterion."""
+    spread = [-11.0, 9.5, -6.0, 8.0, -3.5, 12.0, -9.0, 4.5, -12.5, 7.0, 1.5, -0.5]
+    aor = [36.0 + d for d in spread]  # implied reference AoR = aor - 3, mean 33 - 0.04
+    wave = check(_predictions(12, sd=8.0), _table(aor), MEASURED, 1.0, "calibration")
+    assert abs(wave["mean"] - MEASURED) <= 1.0 and wave["inside_share"] >= INSIDE_SHARE
+    assert wave["mean_se"] == pytest.approx(np.std(aor, ddof=1) / np.sqrt(12))
+    assert not wave["passed"] and "standard error 2." in wave["reason"]
+    final = check(_predictions(12, mean=33.0, sd=8.0, offset=0.0), _table([a - 3 for a in aor]),
+                  MEASURED, 1.0, "reference")  # fmt: skip
+    assert final["passed"], final["reason"]
+
+
 def test_runs_and_predictions_must_match_one_to_one() -> None:
     with pytest.raises(ValueError, match="3 runs for 4"):
         check(_predictions(4), _table([33.0] * 3), MEASURED, 1.0, "reference")

@@ -21,7 +21,10 @@ posterior is refitted (docs/posterior.md).
 
 It passes when at least `INSIDE_SHARE` of the ok runs lie inside their 90 % predictive
 intervals and the mean (implied) reference-scale AoR lies within the tolerance of the
-measurement.
+measurement. A wave's check (calibration scale) also needs that mean to be known: its standard
+error std / sqrt(n) at most `CONCLUSIVE_SE` of the tolerance. Without it a wide posterior passes
+by chance (runs scattered by 8 deg put their mean of 12 within 1 deg of the measurement about
+one time in three), and the loop stops before the posterior is sharp.
 """
 
 from __future__ import annotations
@@ -41,6 +44,8 @@ from demcal.posterior.stage import PREDICTION_COLUMNS
 LEVEL = 0.90
 #: share of ok runs inside their predictive interval for a check to pass
 INSIDE_SHARE = 0.8
+#: a wave's mean passes only when its standard error is at most this fraction of the tolerance
+CONCLUSIVE_SE = 0.5
 #: at calibration / reference scale: (predicted mean, predicted sd) columns of a run
 SCALE_COLUMNS = {
     "calibration": ("calibration_mean", "calibration_sd"),
@@ -202,17 +207,25 @@ def check(
             "mean_error": float(np.mean(aor[ok] - m_ok)),
         }
     )
+    summary["mean_se"] = summary["std"] / np.sqrt(n_ok) if n_ok > 1 else None
     mean_holds = abs(summary["mean"] - measured) <= tolerance
     share_holds = summary["inside_share"] >= INSIDE_SHARE
-    summary["passed"] = bool(mean_holds and share_holds)
-    summary["reason"] = "; ".join(
-        [
-            f"mean {summary['mean']:.2f} deg {'within' if mean_holds else 'outside'} "
-            f"{tolerance:g} deg of {measured:g}",
-            f"{summary['inside']} of {n_ok} inside their {LEVEL:.0%} predictive intervals "
-            f"({'>=' if share_holds else '<'} {INSIDE_SHARE:.0%})",
-        ]
-    )
+    reasons = [
+        f"mean {summary['mean']:.2f} deg {'within' if mean_holds else 'outside'} "
+        f"{tolerance:g} deg of {measured:g}",
+        f"{summary['inside']} of {n_ok} inside their {LEVEL:.0%} predictive intervals "
+        f"({'>=' if share_holds else '<'} {INSIDE_SHARE:.0%})",
+    ]
+    known = True
+    if scale == "calibration":
+        se = summary["mean_se"]
+        known = se is not None and se <= CONCLUSIVE_SE * tolerance
+        reasons.append(
+            f"the mean's standard error {'-' if se is None else f'{se:.2f}'} deg "
+            f"{'<=' if known else '>'} {CONCLUSIVE_SE:g} x the tolerance"
+        )
+    summary["passed"] = bool(mean_holds and share_holds and known)
+    summary["reason"] = "; ".join(reasons)
     return {**summary, "rows": rows}
 
 

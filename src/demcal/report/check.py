@@ -39,6 +39,7 @@ def check_summary(doc: dict) -> dict:
                     "within_tolerance": doc["within_tolerance"],
                     "mean": _r(doc["mean"]),
                     "std": _r(doc["std"]),
+                    "mean_se": _r(doc.get("mean_se")),
                     "predicted_std": _r(doc["predicted_std"]),
                     "inside_90": doc["inside"],
                     "emulator_sd_at_draws": _r(doc["emulator_sd_mean"]),

@@ -591,19 +591,19 @@ properties:
         type: integer
         minimum: 0
         maximum: 10
-        default: 2
+        default: 3
       wave_draws:
         description: Calibration-scale heap runs per refinement wave (one packing seed each).
         type: integer
         minimum: 2
-        default: 12
+        default: 32
       wave_reference_draws:
         description: >
           Of a wave's points, how many are also run at the reference scale (one seed each):
           they pin the scale-transfer offset where the posterior lives.
         type: integer
         minimum: 1
-        default: 2
+        default: 6
       implausibility_cut:
         description: >
           A wave draws only among posterior draws with |measured - predicted reference AoR| /
