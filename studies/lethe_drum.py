@@ -17,6 +17,8 @@ highest beads within 3 mm, among the beads within 22.5 mm of an end wall; a line
 
     export NUMBA_NUM_THREADS=1
     python -m studies.lethe_drum --seeds 3 --out docs/data/lethe_drum.jsonl
+    python -m studies.lethe_drum --seeds 2 --variants dt_1e-5 frictionless_end_walls \\
+        steadier no_rolling_friction --out docs/data/lethe_drum.jsonl
     python -m studies.lethe_drum --summary docs/data/lethe_drum.jsonl
 
 The glass beads are not a material file of config/materials: demcal's workflow needs a heap
@@ -26,6 +28,7 @@ AoR (the heap is its primary test) and Lethe measured only the drum.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import platform
@@ -59,6 +62,18 @@ DRUM = dict(
     drum_wall="frictional",
     contact_law="hertz",
 )
+#: What differs from Lethe's set-up, one change at a time (variant -> (drum changes, parameter
+#: changes)): its time step (1e-5 s, ours 0.05 of the Hertz contact time at 0.5 m/s), its walls
+#: (frictional end walls; here MercuryDPM's frictionless ones), a longer and stricter
+#: steadiness test (Lethe measures over its last second, 1.4-1.75 revolutions), and the
+#: rolling resistance (its constant_resistance torque, ours LIGGGHTS' epsd2: off here).
+VARIANTS = {
+    "lethe": ({}, {}),
+    "dt_1e-5": ({"dt_fraction": 0.05 * 1e-5 / 5.24027908991385e-05}, {}),
+    "frictionless_end_walls": ({"end_walls": "frictionless"}, {}),
+    "steadier": ({"steady_tolerance": 0.5, "measure_windows": 10}, {}),
+    "no_rolling_friction": ({}, {"rolling_friction": 0.0}),
+}
 #: Lethe's measure: beads within this distance of an end wall, points across, beads per point
 END_ZONE, POINTS, HIGHEST, NEAR = 0.0225, 8, 10, 0.003
 
@@ -100,7 +115,7 @@ def end_wall_angle(positions: np.ndarray, radius: float, depth: float) -> float:
     return abs(math.degrees(math.atan(slope)))
 
 
-def lethe_row(seed: int, parameters: dict) -> dict:
+def lethe_row(seed: int, variant: str) -> dict:
     frames: list[float] = []
     measure = drum_protocol.aor_surface
 
@@ -108,7 +123,9 @@ def lethe_row(seed: int, parameters: dict) -> dict:
         frames.append(end_wall_angle(positions, drum_radius, drum_depth))
         return measure(positions, radii, drum_radius, drum_depth, band)
 
-    config = DrumConfig(**DRUM)
+    drum_changes, parameter_changes = VARIANTS[variant]
+    config = DrumConfig(**{**DRUM, **drum_changes})
+    parameters = {**LETHE, **parameter_changes}
     cpu = time.process_time()
     drum_protocol.aor_surface = with_lethe
     try:
@@ -123,6 +140,7 @@ def lethe_row(seed: int, parameters: dict) -> dict:
     used = config.measure_windows * (len(frames) // windows) if windows else 0
     steady_frames = frames[-used:] if result["status"] == "ok" and used else []
     return {
+        "variant": variant,
         "seed": seed,
         "parameters": parameters,
         "status": result["status"],
@@ -140,30 +158,43 @@ def lethe_row(seed: int, parameters: dict) -> dict:
         "cpu": cpu_label(),
         "host": platform.node(),
         "time": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "drum": dict(DRUM),
+        "drum": {**DRUM, **drum_changes},
         "source": SOURCE,
     }
 
 
+def _mean_std(values: pd.Series) -> str:
+    values = values.dropna()
+    if len(values) < 2:
+        return f"{values.mean():.2f}" if len(values) else "-"
+    return f"{values.mean():.2f} +- {values.std(ddof=1):.2f}"
+
+
 def summary(path: str) -> str:
+    """One row per variant: seeds, the three measures (mean +- std over seeds), the cost."""
     runs = pd.read_json(path, lines=True)
-    ok = runs[runs.status == "ok"]
+    # rows written before the variants existed are Lethe's own set-up
+    runs["variant"] = runs["variant"].fillna("lethe") if "variant" in runs else "lethe"
     rows = []
-    for measure in ("aor", "aor_surface", "end_wall_angle"):
-        values = ok[measure].dropna()
+    for variant in VARIANTS:
+        part = runs[runs.variant == variant]
+        ok = part[part.status == "ok"]
+        if part.empty:
+            continue
         rows.append(
             {
-                "measure": measure,
-                "seeds": len(values),
-                "mean (deg)": round(values.mean(), 2),
-                "std (deg)": round(values.std(ddof=1), 2) if len(values) > 1 else None,
-                "Lethe's measurement (deg)": MEASURED,
+                "variant": variant,
+                "seeds (ok / run)": f"{len(ok)} / {len(part)}",
+                "centre of mass (deg)": _mean_std(ok["aor"]),
+                "surface, whole depth (deg)": _mean_std(ok["aor_surface"]),
+                "Lethe's end-wall measure (deg)": _mean_std(ok["end_wall_angle"]),
+                "revolutions": round(ok["revolutions"].mean(), 2),
+                "CPU s": round(ok["cpu_time"].mean()),
             }
         )
     cost = (
-        f"{len(ok)} of {len(runs)} runs ok; {ok['particles'].mean():.0f} particles, "
-        f"{ok['cpu_time'].mean():.0f} s CPU and {ok['steps'].mean():.0f} steps per run "
-        f"({ok['revolutions'].mean():.2f} revolutions) on {runs['cpu'].iloc[0]}"
+        f"Lethe's measurement: {MEASURED:g} deg. {runs['particles'].iloc[0]} particles; "
+        f"CPU: {runs['cpu'].iloc[0]}."
     )
     return pd.DataFrame(rows).to_markdown(index=False) + "\n\n" + cost
 
@@ -171,6 +202,7 @@ def summary(path: str) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--variants", nargs="+", default=["lethe"], choices=sorted(VARIANTS))
     parser.add_argument("--out", default=str(DATA))
     parser.add_argument("--summary", metavar="RUNS.jsonl")
     args = parser.parse_args()
@@ -178,15 +210,12 @@ def main() -> None:
         print(summary(args.summary))
         return
     out = Path(args.out)
-    done = (
-        {json.loads(line)["seed"] for line in out.read_text().splitlines()}
-        if out.exists()
-        else set()
-    )
-    for seed in range(1, args.seeds + 1):
-        if seed in done:
+    lines = out.read_text().splitlines() if out.exists() else []
+    done = {(row.get("variant", "lethe"), row["seed"]) for row in map(json.loads, lines)}
+    for variant, seed in itertools.product(args.variants, range(1, args.seeds + 1)):
+        if (variant, seed) in done:
             continue
-        row = lethe_row(seed, LETHE)
+        row = lethe_row(seed, variant)
         print(json.dumps(row), flush=True)
         with out.open("a") as f:
             f.write(json.dumps(row) + "\n")
