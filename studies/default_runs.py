@@ -114,7 +114,9 @@ def main(argv: list[str]) -> int:
     if args.out is not None:
         from studies.machine import cpu_record
 
-        doc = {"command": "python -m studies.default_runs " + " ".join(argv), "cpu": cpu_record(),
+        # the clones by name: where they lay on the machine is not part of the evidence
+        words = [Path(a).name if Path(a) in args.clones else a for a in argv]
+        doc = {"command": "python -m studies.default_runs " + " ".join(words), "cpu": cpu_record(),
                "runs": runs}  # fmt: skip
         args.out.write_text(json.dumps(doc, indent=1, default=str) + "\n")
     print(f"\n| figure | median [range] over {len(runs)} master seeds |\n|---|---|")
