@@ -15,6 +15,7 @@ from demcal.errors import ConfigError
 from demcal.heap import cache
 from demcal.heap.config import HeapConfig
 from demcal.materials import OBSERVABLES, Measurement, load_material
+from tests.materials.checks import assert_one_line_error
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "materials"
 HEAP, DRUM = {"value": 33.0, "weight": 1.0}, {"value": 38.5, "weight": 1.0}
@@ -295,13 +296,7 @@ BAD = {
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_measurements_raise_one_clear_error(tmp_path, case):
     change, key, allowed = BAD[case]
-    path = _material(tmp_path, change)
-    with pytest.raises(ConfigError) as info:
-        load_material(path)
-    err, text = info.value, str(info.value)
-    assert (err.key, err.file) == (key, str(path))
-    assert allowed in err.allowed
-    assert text.startswith(f"{path}: key '{key}' has value ") and "\n" not in text
+    assert_one_line_error(_material(tmp_path, change), key, allowed)
 
 
 def test_measurements_stay_out_of_the_run_cache_key(tmp_path):

@@ -8,9 +8,9 @@ import pytest
 import yaml
 from scipy import stats
 
-from demcal.errors import ConfigError
 from demcal.materials import ParameterPrior, Prior, load_material
 from demcal.parameters import PARAMETERS
+from tests.materials.checks import assert_one_line_error
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "materials"
 
@@ -124,13 +124,7 @@ BAD = {
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_priors_give_one_line_naming_file_key_and_allowed(tmp_path, case):
     priors, key, allowed = BAD[case]
-    path = _write(tmp_path, priors)
-    with pytest.raises(ConfigError) as info:
-        load_material(path)
-    message = str(info.value)
-    assert "\n" not in message
-    assert message.startswith(f"{path}: key '{key}' has value ")
-    assert allowed in message.split("; allowed: ", 1)[1]
+    assert_one_line_error(_write(tmp_path, priors), key, allowed)
 
 
 def test_truncated_normal_and_lognormal_are_scipys():
