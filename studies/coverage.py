@@ -29,6 +29,19 @@ and analyse against that store:
         --material config/materials/limestone_drum.yaml --observables heap_aor drum_aor \\
         --twins results/twins --json docs/data/coverage_heap_drum.json
 
+Near-target coverage keeps only the truths whose measured AoR at the reference scale lies near
+the target (30-36 deg for limestone's 33). Box-drawn truths are screened first by one cheap
+heap each at the calibration scale (a wide band, so that the screen removes only truths that
+cannot land in the kept band), the survivors measured at the reference scale, and the analysis
+keeps them by that measurement, against a store whose refinement waves ran for 33 deg:
+
+    python -m studies.coverage measure --truths 240 --scale 8 --seeds 9001 --draw-seed 23 \\
+        --out results/near_screen
+    python -m studies.coverage measure --screen results/near_screen --screen-aor 32 47 \\
+        --out results/near_twins
+    python -m studies.coverage analyse --store results/limestone --twins results/near_twins \\
+        --keep-aor 30 36 --json docs/data/coverage_near_target.json
+
 `measure` calls the `demcal heap` command (`--demcal` picks which installation, so the twins
 can be run with the same engine as the store while the source tree changes).
 """
@@ -76,6 +89,13 @@ def _parse() -> argparse.Namespace:
         "--test-options", default="", help="more options of the test's command, verbatim"
     )
     m.add_argument("--draw-seed", type=int, default=19, help="seed of the truths' design")
+    m.add_argument(
+        "--screen",
+        type=Path,
+        help="take the truths from this earlier measure's folder: those whose mean AoR there "
+        "lies in --screen-aor (a cheap first pass of a near-target study)",
+    )
+    m.add_argument("--screen-aor", type=float, nargs=2, metavar=("LO", "HI"))
     m.add_argument("--jobs", type=int, default=2)
     m.add_argument("--demcal", default="demcal", help="the demcal command to run")
     m.add_argument("--nice", type=int, default=0, help="niceness of the heap runs")
@@ -91,6 +111,13 @@ def _parse() -> argparse.Namespace:
     a.add_argument("--reference-scale", type=float, default=15.0)
     a.add_argument("--points", type=int, default=2**16)
     a.add_argument("--seeds", type=int, default=3, help="measurement runs a twin needs")
+    a.add_argument(
+        "--keep-aor",
+        type=float,
+        nargs=2,
+        metavar=("LO", "HI"),
+        help="keep only the twins whose measured heap AoR lies here (near-target coverage)",
+    )
     a.add_argument("--observables", nargs="+", default=["heap_aor"], help="heap_aor, and drum_aor")
     a.add_argument(
         "--out",
@@ -112,12 +139,25 @@ def draw_truths(material_path: Path, n: int, seed: int) -> pd.DataFrame:
     return pd.DataFrame(lo + unit * (hi - lo), columns=list(PARAMETERS))
 
 
+def screened_truths(screen: Path, band: tuple[float, float], table: str) -> pd.DataFrame:
+    """The truths of an earlier `measure` in `screen` whose mean AoR there lies in `band`,
+    renumbered, with their screen number and AoR."""
+    truths = pd.read_csv(screen / "truths.csv", index_col="truth")
+    aor = pd.read_csv(screen / table).groupby("truth")["aor"].mean()
+    kept = aor[(aor >= band[0]) & (aor <= band[1])].index
+    chosen = truths.loc[kept].assign(screen_truth=kept, screen_aor=aor[kept])
+    return chosen.reset_index(drop=True)
+
+
 def twin_truths(args) -> pd.DataFrame:
     """The twins' truths: the first args.truths of an existing truths.csv (so a second test
-    measures the same truths), else a new draw, written there."""
+    measures the same truths), else a new draw (or a screen's truths), written there."""
     path = args.out / "truths.csv"
     if not path.is_file():
-        truths = draw_truths(args.material, args.truths, args.draw_seed)
+        if args.screen:
+            truths = screened_truths(args.screen, args.screen_aor, TESTS["heap"][3])
+        else:
+            truths = draw_truths(args.material, args.truths, args.draw_seed)
         truths.to_csv(path, index_label="truth")
         return truths
     truths = pd.read_csv(path, index_col="truth")

@@ -46,8 +46,11 @@ _NAME = re.compile(r"^(?:drum_)?truth_(\d+)_seed_(\d+)$")
 
 
 def store_tables(store: Path) -> tuple[list[Path], list[Path]]:
-    """The cheap-scale and the reference-round AoR tables of a finished run's store."""
-    reference = sorted((store / "reference" / "tables").glob("round_*.csv"))
+    """The AoR tables the final posterior of a finished run's store was fitted on: every
+    cheap-scale table (the refinement waves' included) and the reference rounds' and waves'
+    reference-scale tables (not the predictive check's, which tests that posterior)."""
+    folder = store / "reference" / "tables"
+    reference = sorted(folder.glob("round_*.csv")) + sorted(folder.glob("wave_*.csv"))
     calibration = sorted(
         p for p in store.glob("*/tables/*.csv") if p.parent.parent.name != "reference"
     )
@@ -62,6 +65,12 @@ def _inside(truth: np.ndarray, quantiles: dict) -> dict:
         }
         for level, (lo, hi) in LEVELS.items()
     }
+
+
+def _widths(quantiles: dict, ranges) -> dict:
+    """Each parameter's central 90 % interval as a fraction of its prior range (sharpness)."""
+    span = dict(zip(PARAMETERS, ranges.upper_array - ranges.lower_array, strict=True))
+    return {p: float((quantiles[p][95] - quantiles[p][5]) / span[p]) for p in PARAMETERS}
 
 
 def _twin_files(twins: Path, observable: str) -> list[Path]:
@@ -149,15 +158,19 @@ def analyse(args) -> None:
         "reference_scale": args.reference_scale,
     }
     cal_runs = read_runs(calibration)
-    rows = []
+    rows, not_measured, not_kept = [], 0, 0
     for i, truth in truths.iterrows():
         runs = {name: m[m["truth"] == i] for name, m in measured.items()}
         if any(len(r) < args.seeds for r in runs.values()):
-            continue  # not measured (yet): left out of the table and counted as such
+            not_measured += 1  # not measured (yet): left out of the table and counted as such
+            continue
         if not all((r["status"] == "ok").all() for r in runs.values()):
             rows.append({"truth": int(i), "skipped": "a measurement run failed"})
             continue
         values = {name: float(r["aor"].mean()) for name, r in runs.items()}
+        if args.keep_aor and not args.keep_aor[0] <= values["heap_aor"] <= args.keep_aor[1]:
+            not_kept += 1  # a near-target study keeps the truths by their measured AoR
+            continue
         start = time.perf_counter()
         doc, _, _ = material_posterior(
             material,
@@ -193,6 +206,10 @@ def analyse(args) -> None:
                 "seeds": args.seeds,
                 "posterior": _inside(t, quantiles),
                 "grainlearning": _inside(t, gl),
+                "width_90": {
+                    "posterior": _widths(quantiles, material.surrogate_ranges),
+                    "grainlearning": _widths(gl, material.surrogate_ranges),
+                },
                 "verdicts": {p: v["verdict"] for p, v in doc["verdicts"].items()},
                 "ess": doc["sampling"]["ess"],
                 "seconds": time.perf_counter() - start,
@@ -208,13 +225,20 @@ def analyse(args) -> None:
         }
         for method in ("posterior", "grainlearning")
     }
+    widths = {
+        method: {p: float(np.mean([r["width_90"][method][p] for r in used])) for p in PARAMETERS}
+        for method in ("posterior", "grainlearning")
+    }
     summary = {
         "twins": len(used),
-        "skipped": len(rows) - len(used),
-        "not_measured": len(truths) - len(rows),
-        "store": str(args.store),
+        "skipped": sum("skipped" in r for r in rows),
+        "not_measured": not_measured,
+        "kept_aor": args.keep_aor,
+        "not_kept": not_kept,
+        "store": "/".join(args.store.parts[-3:]),  # e.g. <clone>/results/<material>
         "observables": observables,
         "coverage": table,
+        "mean_width_90": widths,
     }
     print(json.dumps(summary, indent=1))
     _markdown(summary)
@@ -230,7 +254,9 @@ def _markdown(summary: dict) -> None:
         for level, shares in levels.items():
             cells = " | ".join(f"{shares[p]:.0%}" for p in PARAMETERS)
             print(f"| {method} | {level} % | {cells} |")
+        cells = " | ".join(f"{summary['mean_width_90'][method][p]:.0%}" for p in PARAMETERS)
+        print(f"| {method} | 90 % width / range | {cells} |")
     print(
         f"\n{summary['twins']} twins ({summary['skipped']} skipped: a measurement run failed; "
-        f"{summary['not_measured']} not measured yet)"
+        f"{summary['not_measured']} not measured yet; {summary['not_kept']} outside the kept AoR)"
     )

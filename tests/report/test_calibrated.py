@@ -22,6 +22,7 @@ TOP_KEYS = [
     "format",
     "material",
     "measured_aor",
+    "measurements",
     "tolerance",
     "scales",
     "contact",
@@ -73,6 +74,7 @@ def bare(world, tmp_path_factory):
 def test_file_holds_every_field(world, doc):
     assert list(doc) == TOP_KEYS and doc["format"] == "demcal-calibrated/2"
     assert doc["scales"] == {"calibration": 8, "reference": 15}
+    assert doc["measurements"] == ["heap_aor 33 deg, uncertainty 0.5 deg"]
     assert doc["correction"] == {"method": "scale-law prior", "value_deg": 4.4, "round": 0}
     assert doc["dem_runs"] == {"calibration_scale": 212, "reference_scale": 12}
     # the family: every distinct calibration-valid row of every method (all rerun ones among them)

@@ -61,7 +61,7 @@ def test_every_run_of_the_world_holds_the_fixed_value(answer):
 
 def test_the_fixed_parameter_is_written_as_given(answer):
     doc = answer["doc"]
-    assert list(doc)[4:6] == ["scales", "priors"]
+    assert list(doc)[5:7] == ["scales", "priors"]
     assert doc["priors"]["restitution"] == {"kind": "fixed", "value": FIXED_E,
                                             "range": [0.5, 1.0]}  # fmt: skip
     assert doc["priors"]["sliding_friction"]["normal"] == {"mean": 0.3, "std": 0.2}

@@ -12,7 +12,7 @@ from demcal.cli import main
 from demcal.parameters import PARAMETERS
 from demcal.posterior.refine import check, wave_history
 from demcal.posterior.stage import PREDICTION_COLUMNS
-from demcal.report.check import FORMAT, check_lines, check_summary
+from demcal.report.check import FORMAT, check_lines, check_summary, refinement_runs
 
 
 def _predictions(n, mean=33.0, sd=1.0):
@@ -42,9 +42,9 @@ def test_the_check_reads_k_of_n_the_mean_and_the_spread_against_the_prediction()
     doc = {"format": FORMAT, "status": "computed"}
     doc |= check(_predictions(8), table, 33.0, 1.0, "reference")
     wave1 = check(_predictions(8, 36.0), table, 33.0, 1.0, "calibration")
-    doc["waves"] = wave_history(
-        [_posterior([0.9, 0.8, 0.7, 0.6], 160), _posterior([0.8, 0.5, 0.5, 0.4], 170)], [wave1]
-    )
+    after = _posterior([0.8, 0.5, 0.5, 0.4], 170)
+    after["error_model"]["offset"]["reference_combinations"] = 7  # the wave ran 3 at f = 15
+    doc["waves"] = wave_history([_posterior([0.9, 0.8, 0.7, 0.6], 160), after], [wave1])
     out = check_summary(doc)
     ok = [a for a in aor if np.isfinite(a)]
     assert out["draws"] == 8 and out["ok"] == 7 and out["failed"] == {"timeout": 1}
@@ -60,7 +60,11 @@ def test_the_check_reads_k_of_n_the_mean_and_the_spread_against_the_prediction()
     text = "\n".join(check_lines(out))
     assert "## Posterior predictive check" in text and out["statement"] in text
     assert "**The check does not hold**" in text
-    assert "| 1 | 170 | 4 |" in text  # wave 1's row: emulator runs, reference combinations
+    assert "| 1 | 170 | 7 |" in text  # wave 1's row: emulator runs, reference combinations
+    assert refinement_runs(out, "8", "15") == (
+        " Besides these: refinement waves 8 at f = 8 and 3 at f = 15; predictive check 8 at f = 15."
+    )
+    assert refinement_runs(None, "8", "15") == ""
 
 
 def test_posterior_check_command_writes_the_check_and_the_history(tmp_path) -> None:

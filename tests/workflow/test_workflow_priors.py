@@ -1,6 +1,8 @@
-"""The tiny workflow for a material whose prior fixes the restitution: every sample file and every
-heap run holds the value, the posterior has it as a constant and calibrated.yaml reports it as
-fixed by the prior; editing the prior reruns the sampling, a description edit reruns nothing.
+"""The tiny workflow for a material whose prior fixes the restitution and whose heap AoR is given as
+the lab's repeats: every sample file and every heap run holds the fixed value, the posterior has
+it as a constant and calibrated.yaml reports it as fixed by the prior; the repeats' mean is the
+target and their standard error the posterior's measurement uncertainty; editing the prior
+reruns the sampling, a description edit reruns nothing.
 Kept small: one GrainLearning iteration, no surrogates, no reference stage, no waves."""
 
 from __future__ import annotations
@@ -8,6 +10,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -18,6 +21,7 @@ from tests.workflow.plan_compare import jobs
 
 MATERIAL = "limestone_e"
 FIXED_E = 0.8
+REPEATS = [32.0, 33.5, 33.5, 32.5, 33.5]  # five lab heaps: mean 33, std 0.5 ** 0.5
 OVERRIDES = {
     "materials": [MATERIAL],
     "grainlearning": {"samples_per_iteration": 10, "iterations": 1, "min_iterations": 1},
@@ -34,7 +38,13 @@ def _ok(proc) -> None:
 def _write_material(workdir: Path, **changes) -> Path:
     source = workdir / "config" / "materials" / "limestone.yaml"
     data = yaml.safe_load(source.read_text())
-    data.update(name=MATERIAL, priors={"restitution": {"value": FIXED_E}}, **changes)
+    data.pop("measured_aor")
+    data.update(
+        name=MATERIAL,
+        priors={"restitution": {"value": FIXED_E}},
+        measurements={"heap_aor": {"repeats": REPEATS}},
+        **changes,
+    )
     path = workdir / "config" / "materials" / f"{MATERIAL}.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
@@ -90,6 +100,15 @@ def test_the_posterior_and_the_answer_report_it_fixed_by_the_prior(fixed_run: Pa
     assert all(m["parameters"]["restitution"] == FIXED_E for m in answer["family"])
     page = (results / "calibrated.md").read_text()
     assert "Priors from the material file: e fixed at 0.8" in page
+    standard_error = float(np.std(REPEATS, ddof=1) / np.sqrt(len(REPEATS)))
+    assert doc["error_model"]["observables"]["heap_aor"]["value"] == pytest.approx(33.0)
+    assert doc["error_model"]["observables"]["heap_aor"]["sigma_meas"] == pytest.approx(
+        standard_error
+    )
+    assert answer["measured_aor"] == 33.0
+    described = "heap_aor 33 deg: mean of 5 repeats, std 0.71 deg, standard error 0.32 deg"
+    assert answer["measurements"] == [described]
+    assert f"Measurements: {described}." in page
     assert "| fixed by the prior |" in page
 
 

@@ -4,7 +4,9 @@ reference-scale posterior and what it identifies.
 `calibrated_document` returns a plain dict (written as `calibrated.yaml`) with these keys:
 
 - `format` ("demcal-calibrated/2"; /1 had the GrainLearning intervals as `posterior` and a
-  family/mixture-based `identification`), `material`, `measured_aor`, `tolerance`,
+  family/mixture-based `identification`), `material`, `measured_aor`, `measurements` (one line
+  per measurement: its value and where its uncertainty comes from, e.g. "heap_aor 33 deg: mean
+  of 5 repeats, std 0.71 deg, standard error 0.32 deg"), `tolerance`,
   `scales {calibration, reference}` (size factors; null when unknown), `contact` (when the
   caller gives it: `bulk.contact.contact_record`, the law and the material constants the
   contact parameters are for, which `demcal export` reads),
@@ -184,6 +186,7 @@ def calibrated_document(
         "format": FORMAT,
         "material": material.name,
         "measured_aor": two_decimals(material.measured_aor),
+        "measurements": [m.describe() for m in material.measurements],
         "tolerance": tolerance,
         **(
             {}

@@ -8,7 +8,7 @@ combinations a drum AoR column (mean +/- std and the seeds behind it) and the dr
 from __future__ import annotations
 
 from demcal.parameters import PARAMETERS, SYMBOLS
-from demcal.report.check import check_lines
+from demcal.report.check import check_lines, refinement_runs
 from demcal.report.large_heap import scale_sentence
 
 
@@ -246,6 +246,8 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
         f"Reference scale (the answer) f = {_v(scales['reference'])}; calibration scale "
         f"(cheap runs) f = {_v(scales['calibration'])}."
     )
+    if doc.get("measurements"):  # where each measured value and its uncertainty come from
+        lines.append(f"Measurements: {'; '.join(doc['measurements'])}.")
     lines.append(scale_sentence(doc["recommended"], scales))
     if doc.get("drum_target") is not None:
         lines.append(
@@ -271,6 +273,9 @@ def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
             f"DEM runs: {runs['calibration_scale']:g} at f = {_v(scales['calibration'])}, "
             f"{runs['reference_scale']:g} at f = {_v(scales['reference'])} (DEM wall time "
             f"{_v(wall.get('calibration_scale'))} s and {_v(wall.get('reference_scale'))} s)."
+            + refinement_runs(
+                doc.get("predictive_check"), _v(scales["calibration"]), _v(scales["reference"])
+            )
         )
     if doc.get("next_measurement"):
         lines.append(doc["next_measurement"])

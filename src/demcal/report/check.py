@@ -105,6 +105,22 @@ def _wave(entry: dict) -> dict:
     return out
 
 
+def refinement_runs(check: dict | None, f_cal: str, f_ref: str) -> str:
+    """calibrated.md's count of the DEM runs the waves and the check made ('' without), at
+    calibration scale `f_cal` and reference scale `f_ref` (as printed)."""
+    if not check:
+        return ""
+    waves = [w for w in check.get("waves") or [] if "status" not in w]
+    cheap = sum(w["check_of_previous"]["runs"] for w in waves if "check_of_previous" in w)
+    combos = [w["reference_combinations"] for w in waves]
+    reference = combos[-1] - combos[0] if combos else 0  # one new combination, one run each
+    parts = [f"refinement waves {cheap} at f = {f_cal} and {reference} at f = {f_ref}"]
+    parts = parts if cheap else []
+    if "draws" in check:
+        parts.append(f"predictive check {check['draws']} at f = {f_ref}")
+    return f" Besides these: {'; '.join(parts)}." if parts else ""
+
+
 def check_lines(check: dict | None) -> list[str]:
     """calibrated.md's section on the check and the waves (nothing without a check)."""
     if check is None:
