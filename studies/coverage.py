@@ -37,10 +37,18 @@ keeps them by that measurement, against a store whose refinement waves ran for 3
 
     python -m studies.coverage measure --truths 240 --scale 8 --seeds 9001 --draw-seed 23 \\
         --out results/near_screen
-    python -m studies.coverage measure --screen results/near_screen --screen-aor 32 47 \\
+    python -m studies.coverage measure --truths 240 --scale 8 --seeds 9001 --draw-seed 29 \\
+        --out results/near_screen2
+    python -m studies.coverage measure --screen results/near_screen results/near_screen2 \\
+        --screen-aor 32 45 --seeds 9001 --out results/near_twins
+    python -m studies.coverage measure --truths N --subset-aor 29 37 --seeds 9002 9003 \\
         --out results/near_twins
     python -m studies.coverage analyse --store results/limestone --twins results/near_twins \\
         --keep-aor 30 36 --json docs/data/coverage_near_target.json
+
+(N: the number of screened truths, the rows of results/near_twins/truths.csv.) The second
+`measure` spends the further seeds only on the truths whose first seed lies near the kept band;
+the drum of heap + drum twins likewise (`--test drum --subset-aor 30 36`).
 
 `measure` calls the `demcal heap` command (`--demcal` picks which installation, so the twins
 can be run with the same engine as the store while the source tree changes).
@@ -92,10 +100,19 @@ def _parse() -> argparse.Namespace:
     m.add_argument(
         "--screen",
         type=Path,
-        help="take the truths from this earlier measure's folder: those whose mean AoR there "
+        nargs="+",
+        help="take the truths from these earlier measures' folders: those whose mean AoR there "
         "lies in --screen-aor (a cheap first pass of a near-target study)",
     )
     m.add_argument("--screen-aor", type=float, nargs=2, metavar=("LO", "HI"))
+    m.add_argument(
+        "--subset-aor",
+        type=float,
+        nargs=2,
+        metavar=("LO", "HI"),
+        help="run only the truths whose heap runs so far in --out have a mean AoR here (so "
+        "further seeds, or the drum, are spent on the truths a near-target study keeps)",
+    )
     m.add_argument("--jobs", type=int, default=2)
     m.add_argument("--demcal", default="demcal", help="the demcal command to run")
     m.add_argument("--nice", type=int, default=0, help="niceness of the heap runs")
@@ -139,14 +156,27 @@ def draw_truths(material_path: Path, n: int, seed: int) -> pd.DataFrame:
     return pd.DataFrame(lo + unit * (hi - lo), columns=list(PARAMETERS))
 
 
-def screened_truths(screen: Path, band: tuple[float, float], table: str) -> pd.DataFrame:
-    """The truths of an earlier `measure` in `screen` whose mean AoR there lies in `band`,
-    renumbered, with their screen number and AoR."""
-    truths = pd.read_csv(screen / "truths.csv", index_col="truth")
-    aor = pd.read_csv(screen / table).groupby("truth")["aor"].mean()
-    kept = aor[(aor >= band[0]) & (aor <= band[1])].index
-    chosen = truths.loc[kept].assign(screen_truth=kept, screen_aor=aor[kept])
-    return chosen.reset_index(drop=True)
+def screened_truths(screens: list[Path], band: tuple[float, float], table: str) -> pd.DataFrame:
+    """The truths of earlier `measure`s in `screens` whose mean AoR there lies in `band`,
+    renumbered, with their screen folder, number and AoR."""
+    chosen = []
+    for screen in screens:
+        truths = pd.read_csv(screen / "truths.csv", index_col="truth")
+        aor = pd.read_csv(screen / table).groupby("truth")["aor"].mean()
+        kept = aor[(aor >= band[0]) & (aor <= band[1])].index
+        chosen.append(
+            truths.loc[kept].assign(screen=screen.name, screen_truth=kept, screen_aor=aor[kept])
+        )
+    return pd.concat(chosen).reset_index(drop=True)
+
+
+def heap_means(out: Path) -> pd.Series:
+    """Mean AoR per truth of the heap runs finished so far in `out`."""
+    rows = []
+    for path in sorted((out / "runs").glob("truth_*_seed_*.json")):
+        truth = int(path.stem.split("_")[1])
+        rows.append((truth, json.loads(path.read_text())["aor"]))
+    return pd.DataFrame(rows, columns=["truth", "aor"]).groupby("truth")["aor"].mean()
 
 
 def twin_truths(args) -> pd.DataFrame:
@@ -196,20 +226,28 @@ def measure(args) -> None:
     _, default_scale, prefix, table_name = TESTS[args.test]
     args.scale = default_scale if args.scale is None else args.scale
     truths = twin_truths(args)
+    chosen = range(len(truths))
+    if args.subset_aor:
+        means = heap_means(args.out)
+        chosen = means[(means >= args.subset_aor[0]) & (means <= args.subset_aor[1])].index
     jobs = [
         (i, seed, args.out / "runs" / f"{prefix}truth_{i}_seed_{seed}.json")
-        for i in range(len(truths))
+        for i in chosen
         for seed in args.seeds
     ]
     (args.out / "runs").mkdir(exist_ok=True)
     start = time.perf_counter()
     with ThreadPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(lambda job: _run(args, truths.loc[job[0]], job[1], job[2]), jobs))
-    rows = [
-        {"truth": i, "seed": seed, "status": r["status"], "aor": r["aor"], "wall": r["wall_time"]}
-        for (i, seed, _), r in zip(jobs, results, strict=True)
-    ]
-    table = pd.DataFrame(rows)
+        list(pool.map(lambda job: _run(args, truths.loc[job[0]], job[1], job[2]), jobs))
+    rows = []  # every run of this test in the folder, of this call and of earlier ones
+    for path in sorted((args.out / "runs").glob(f"{prefix}truth_*_seed_*.json")):
+        r = json.loads(path.read_text())
+        truth, seed = path.stem.removeprefix(prefix).split("_")[1::2]
+        rows.append(
+            {"truth": int(truth), "seed": int(seed), "status": r["status"], "aor": r["aor"],
+             "wall": r["wall_time"]}
+        )  # fmt: skip
+    table = pd.DataFrame(rows).sort_values(["truth", "seed"])
     table.to_csv(args.out / table_name, index=False)
     print(
         table.groupby("truth").agg(aor=("aor", "mean"), ok=("status", lambda s: (s == "ok").sum()))
