@@ -1,4 +1,4 @@
-"""Twin-experiment table (docs/drum_test.md): posterior intervals and validated combinations of
+"""Twin-experiment table (printed; not kept under docs/data): posterior intervals and validated combinations of
 finished calibrations against the known truth.
 
     python -m studies.twin_table E MU_S MU_R BO RESULTS_DIR [RESULTS_DIR ...]

@@ -91,8 +91,9 @@ def test_aor_increases_with_rolling_friction():
 def test_frictionless_heap_spreads(tmp_path):
     """mu_s = mu_r = Bo = 0: the heap flows out to about one layer with a flat surface.
 
-    The primary measure cannot go below its one-layer floor atan(4 z_layer / R) ~ atan(2 / f)
-    (about 16 deg at f = 7; below 10 deg only for f > ~13, see docs/heap_test.md), so flatness is
+    The primary measure cannot go below its one-layer floor atan(4 r_m / R), r_m the mass-weighted
+    mean radius (about 20 deg at f = 7 for limestone, 9.8 deg at f = 15: docs/heap_test.md, "AoR
+    measures"), so flatness is
     checked with the surface fit and the height of the remaining bed. The surface fit of a
     layer one grain thick reads its roughness (0-16 deg over seeds 1-3 since the portable
     numerics, now and then ~19 deg), so the median of three seeds is checked against 17 deg,
