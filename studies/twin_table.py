@@ -1,5 +1,5 @@
-"""Twin-experiment table (printed; not kept under docs/data): posterior intervals and validated combinations of
-finished calibrations against the known truth.
+"""Twin-experiment table (printed; not kept under docs/data): posterior intervals and
+validated combinations of finished calibrations against the known truth.
 
     python -m studies.twin_table E MU_S MU_R BO RESULTS_DIR [RESULTS_DIR ...]
 
