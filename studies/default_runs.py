@@ -64,6 +64,9 @@ def run_figures(clone: Path, material: str = "limestone", time_file: str = "time
         figures["intervals90"] = {
             p: (doc["intervals"][p]["p05"], doc["intervals"][p]["p95"]) for p in PARAMETERS
         }
+        figures["ridges"] = [  # parameter pairs that trade off, with their rank correlation
+            {"parameters": r["parameters"], "r": r["r"]} for r in doc.get("ridges") or []
+        ]
     check_path = store / "posterior" / "check.json"
     if check_path.is_file():
         check = json.loads(check_path.read_text())
