@@ -90,6 +90,17 @@ def run_figures(clone: Path, material: str = "limestone", time_file: str = "time
             }
             for w in waves
         ]
+    # where the waves pinned the scale offset: the AoR of their reference-scale runs
+    wave_tables = sorted((store / "reference" / "tables").glob("wave_*.csv"))
+    if wave_tables:
+        aor = pd.concat(pd.read_csv(t) for t in wave_tables)["aor"].dropna()
+        figures["wave_reference_aor"] = {
+            "runs": int(len(aor)),
+            "median": float(aor.median()),
+            "min": float(aor.min()),
+            "max": float(aor.max()),
+            "within_3_deg_of_measured": int((abs(aor - calibrated["measured_aor"]) <= 3).sum()),
+        }
     figures["family_extent"] = {
         p: (min(m["parameters"][p] for m in at_ref), max(m["parameters"][p] for m in at_ref))
         for p in PARAMETERS
