@@ -1,5 +1,6 @@
-"""The peer check of demcal's heap test: the same heap run in LIGGGHTS 3.8 (docs/benchmarks.md,
-"Matched heap test in LIGGGHTS"; what is matched and how: studies/liggghts/README.md).
+"""The peer check of demcal's heap test: the same heap run in LIGGGHTS 3.8 (docs/evidence.md,
+"Peer check: demcal's heap against LIGGGHTS (hertz law)"; its cost: docs/benchmarks.md, "Matched
+heap test in LIGGGHTS"; what is matched and how: studies/liggghts/README.md).
 
 demcal's `hertz` law is LIGGGHTS' Hertz-Mindlin model, so the heap test run in both codes on
 the same packings must give the same AoR within the seed noise; `--law linear` checks the

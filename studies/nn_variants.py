@@ -1,5 +1,8 @@
-"""NN surrogate variants scored offline on a finished default run (docs/benchmarks.md, "NN
-candidates").
+"""NN surrogate variants scored offline on a finished default run.
+
+The way to measure how the NN's settings compare (each `--variant` is a JSON of `NNSettings`
+fields: `inputs`, `uncertainty`, `trend`, `learning_rate`, ...); its results are printed, not
+kept as data in the repository.
 
 Run by hand, not in the tests. Trains the NN as the workflow's round 0 does (the Latin-hypercube
 and GrainLearning tables, the GrainLearning validation reruns as train-only rows, the round-0

@@ -84,6 +84,11 @@ SAME_NUMBERS: dict[str, str] = {
     # code-generation target (tests/dem/test_golden.py: 14 passed)
     "5b715d8008084101": "e19e316abba14cab",  # heap
     "5543a98c64dbfc72": "ed832110e60f4996",  # drum
+    # the comment on dem.simulation._BUILD_COST cites docs/benchmarks.md's current per-kernel
+    # section (a comment only, the constant unchanged): the golden heap and drum unchanged bit
+    # for bit under every code-generation target (tests/dem/test_golden.py: 14 passed)
+    "bac7caea405ef784": "e19e316abba14cab",  # heap
+    "66a48ebb0fe3d12c": "ed832110e60f4996",  # drum
 }
 
 

@@ -29,8 +29,9 @@ _MAX_CELLS_PER_PARTICLE = 4
 #: Bounds of the adaptive skin, in units of the smallest radius.
 _SKIN_MIN, _SKIN_MAX = 0.1, 1.0
 #: Cost of a neighbour rebuild per particle, in units of the pair kernel's cost per list entry
-#: and step (measured on the limestone heap fill, N = 4186: ~1.3 ms per rebuild, ~4 ns per
-#: entry and step; docs/benchmarks.md).
+#: and step, on the limestone heap fill (N = 4186). docs/benchmarks.md, "Per-kernel cost on a
+#: dense heap state", shows 256 ns per particle per rebuild (1.07 ms) and 3.8 ns per list
+#: entry, a ratio of 67; this value predates that measurement.
 _BUILD_COST = 75.0
 
 

@@ -304,7 +304,8 @@ properties:
       nn_learning_rate:
         description: >
           Adam step size (0.01: on ~100 rows of a steep AoR response 0.001 leaves most nets
-          under-fitted after 400 epochs, docs/benchmarks.md).
+          under-fitted after 400 epochs; studies/nn_variants.py measures it on a finished run,
+          its results are not kept as data in the repository).
         type: number
         exclusiveMinimum: 0
         maximum: 10

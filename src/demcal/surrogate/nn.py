@@ -3,16 +3,17 @@ the AoR.
 
 The AoR rises steeply with mu_s, mu_r and Bo near 0 (29.6 to 45 deg between mu_s 0.04 and 0.26
 on the default run's tables) and flattens above; with `nn_inputs` 'log' (the default) the nets
-see those three through log(u + 0.01) (`demcal.surrogate.features.input_features`), which on a
-default run's tables cut the NN's test MAE from 3.8 to 2.4 deg (docs/benchmarks.md, "NN
-candidates"). A forest does not care: its splits are invariant under monotone maps.
+see those three through log(u + 0.01) (`demcal.surrogate.features.input_features`), to give
+the steep end the resolution it needs; `studies/nn_variants.py` measures 'log' against 'linear'
+on a finished run (its results are not kept as data in the repository). A forest does not care:
+its splits are invariant under monotone maps.
 
 Each network predicts the standardised AoR, or with `nn_trend` the standardised residual of a
 least-squares polynomial trend (`demcal.surrogate.trend`, the forest's), z = (AoR - trend -
 mean) / std (mean and std over the training rows), and is trained with Adam on the L1 loss
-mean |z - z_hat| (the graded metric is the MAE). The default is no trend: on the tables of a
-default run a quadratic trend validated 2 of 6 NN candidates against 4 of 6 without
-(docs/benchmarks.md, "NN candidates").
+mean |z - z_hat| (the graded metric is the MAE). The default is no trend;
+`studies/nn_variants.py` (`--variant '{"trend": "quadratic"}'`) measures the comparison on a
+finished run (its results are not kept as data in the repository).
 The architecture search trains one model per (hidden layers, neurons) pair drawn from
 layers 2..15 x neurons 5..15 on the training part and ranks them by their MAE on the
 validation part; the best `ensemble_size` form the ensemble, except models whose validation

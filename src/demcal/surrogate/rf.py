@@ -5,7 +5,10 @@ none, linear, or quadratic = all 15 monomials of degree <= 2 of the 4 unit input
 of T regression trees fitted to the residuals y - trend(x). A forest alone is piecewise
 constant: where the AoR is steep (sliding friction near 0) it averages runs across the slope and
 is biased by several degrees exactly where the target ridge runs; the trend carries the slope,
-the forest the rest (docs/benchmarks.md). The spread of the trees'
+the forest the rest. A test checks this on a synthetic steep response
+(`test_the_trend_removes_the_forest_bias_on_a_steep_response` in
+`tests/surrogate/test_surrogate_models.py`); no study in the repository measures it on heap
+data. The spread of the trees'
 predictions (standard deviation over trees) is the RF's uncertainty: the trees are fitted on
 different bootstrap samples, so they agree where many runs pin the AoR down and disagree where
 few do. `feature_importances` are permutation importances of the whole model on the test part
