@@ -641,9 +641,9 @@ properties:
         description: >
           Froude numbers of the candidate drum tests (every other setting from the `drum:`
           section); 0.06 is the drum's default. Each candidate costs one drum run per row of
-          the training design (`surrogate.training_samples`), through the run cache: on
-          limestone's 64 rows ~14 s (Fr 0.24) to ~59 s (Fr 0.03) CPU per run, the four
-          defaults ~8,200 s CPU in all (docs/design.md, "Cost").
+          the training design (`surrogate.training_samples`), through the run cache: 256
+          drum runs for the four defaults on the default run's 64 rows (docs/design.md,
+          "Cost").
         type: array
         items: {type: number, exclusiveMinimum: 0, maximum: 1}
         minItems: 1
