@@ -314,7 +314,7 @@ properties:
         description: >
           Polynomial trend fitted by least squares before the MLPs, which then model the
           residuals: 'quadratic' (15 terms, the forest's), 'linear' or 'none' (the default: the
-          MLPs model the AoR itself; a quadratic trend validates no more candidates).
+          MLPs model the AoR itself).
         type: string
         enum: [none, linear, quadratic]
         default: none
@@ -332,8 +332,7 @@ properties:
           ensemble mean by a Gaussian process fitted to its residuals on the training rows and
           adds the GP's spread to the members' (small only where several rows agree);
           'ensemble': the members' mean and spread alone (members trained on the same rows can
-          agree and be wrong: candidates then miss by 1-3 deg where the spread reads
-          0.2-0.4 deg).
+          agree and be wrong, with a spread far below their error).
         type: string
         enum: [residual_gp, ensemble]
         default: residual_gp

@@ -1,8 +1,7 @@
 """Neural-network surrogate: an ensemble of ReLU MLPs from unit-scaled (e, mu_s, mu_r, Bo) to
 the AoR.
 
-The AoR rises steeply with mu_s, mu_r and Bo near 0 (29.6 to 45 deg between mu_s 0.04 and 0.26
-on the default run's tables) and flattens above; with `nn_inputs` 'log' (the default) the nets
+The AoR rises steeply with mu_s, mu_r and Bo near 0 and flattens above; with `nn_inputs` 'log' (the default) the nets
 see those three through log(u + 0.01) (`demcal.surrogate.features.input_features`), to give
 the steep end the resolution it needs; `studies/nn_variants.py` measures 'log' against 'linear'
 on a finished run (its results are not kept as data in the repository). A forest does not care:
