@@ -61,7 +61,7 @@ import json
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
 
 import pandas as pd
@@ -116,6 +116,12 @@ def _parse() -> argparse.Namespace:
     m.add_argument("--jobs", type=int, default=2)
     m.add_argument("--demcal", default="demcal", help="the demcal command to run")
     m.add_argument("--nice", type=int, default=0, help="niceness of the heap runs")
+    m.add_argument(
+        "--in-process",
+        action="store_true",
+        help="run the tests in --jobs worker processes of this Python (its demcal; --demcal "
+        "and --nice unused), which saves each run the start-up of a new process",
+    )
     m.add_argument(
         "--max-wall-time", type=float, default=7200.0, help="per run (s): a niced run is slow"
     )
@@ -196,29 +202,40 @@ def twin_truths(args) -> pd.DataFrame:
     return truths.iloc[: args.truths]
 
 
-def _run(args, truth: dict, seed: int, path: Path) -> dict:
+def _arguments(args, truth, seed: int, path: Path) -> list[str]:
+    """The test command's arguments for one truth and seed (after the command's name)."""
+    return [
+        TESTS[args.test][0],
+        "--material",
+        str(args.material),
+        *[x for p in PARAMETERS for x in (OPTIONS[p], repr(float(truth[p])))],
+        "--seed",
+        str(seed),
+        "--size-factor",
+        str(args.scale),
+        "--max-wall-time",
+        str(args.max_wall_time),
+        "--cache-dir",
+        str(args.out / "run_cache"),
+        "--out",
+        str(path),
+        "--quiet",
+        *args.test_options.split(),
+    ]
+
+
+def _run_in_process(arguments: list[str]) -> None:
+    """One run by this process's demcal (a worker of --in-process: imported and compiled once)."""
+    from demcal.cli import main as demcal_main
+
+    if demcal_main(arguments) != 0:
+        raise RuntimeError(f"demcal {' '.join(arguments)} failed")
+
+
+def _run(args, truth, seed: int, path: Path) -> None:
     if not path.is_file():
-        command = [
-            *args.demcal.split(),
-            TESTS[args.test][0],
-            "--material",
-            str(args.material),
-            *[x for p in PARAMETERS for x in (OPTIONS[p], repr(float(truth[p])))],
-            "--seed",
-            str(seed),
-            "--size-factor",
-            str(args.scale),
-            "--max-wall-time",
-            str(args.max_wall_time),
-            "--cache-dir",
-            str(args.out / "run_cache"),
-            "--out",
-            str(path),
-            "--quiet",
-            *args.test_options.split(),
-        ]
+        command = [*args.demcal.split(), *_arguments(args, truth, seed, path)]
         subprocess.run(["nice", "-n", str(args.nice), *command], check=True)
-    return json.loads(path.read_text())
 
 
 def measure(args) -> None:
@@ -237,8 +254,13 @@ def measure(args) -> None:
     ]
     (args.out / "runs").mkdir(exist_ok=True)
     start = time.perf_counter()
-    with ThreadPoolExecutor(args.jobs) as pool:
-        list(pool.map(lambda job: _run(args, truths.loc[job[0]], job[1], job[2]), jobs))
+    if args.in_process:  # the installed demcal, imported once per worker (no start-up per run)
+        todo = [_arguments(args, truths.loc[i], s, p) for i, s, p in jobs if not p.is_file()]
+        with ProcessPoolExecutor(args.jobs) as pool:
+            list(pool.map(_run_in_process, todo))
+    else:
+        with ThreadPoolExecutor(args.jobs) as pool:
+            list(pool.map(lambda job: _run(args, truths.loc[job[0]], job[1], job[2]), jobs))
     rows = []  # every run of this test in the folder, of this call and of earlier ones
     for path in sorted((args.out / "runs").glob(f"{prefix}truth_*_seed_*.json")):
         r = json.loads(path.read_text())
