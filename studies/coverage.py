@@ -36,19 +36,20 @@ cannot land in the kept band), the survivors measured at the reference scale, an
 keeps them by that measurement, against a store whose refinement waves ran for 33 deg:
 
     python -m studies.coverage measure --truths 240 --scale 8 --seeds 9001 --draw-seed 23 \\
-        --out results/near_screen
-    python -m studies.coverage measure --truths 240 --scale 8 --seeds 9001 --draw-seed 29 \\
-        --out results/near_screen2
-    python -m studies.coverage measure --screen results/near_screen results/near_screen2 \\
-        --screen-aor 32 45 --seeds 9001 --out results/near_twins
-    python -m studies.coverage measure --truths N --subset-aor 29 37 --seeds 9002 9003 \\
+        --in-process --out results/near_screen            # and --draw-seed 29, 31 (_29, _31)
+    python -m studies.coverage measure --screen results/near_screen results/near_screen_29 \\
+        results/near_screen_31 --screen-aor 32 45 --seeds 9001 --in-process \\
         --out results/near_twins
+    python -m studies.coverage measure --truths N --subset-aor 29 37 --seeds 9002 \\
+        --in-process --out results/near_twins
     python -m studies.coverage analyse --store results/limestone --twins results/near_twins \\
-        --keep-aor 30 36 --json docs/data/coverage_near_target.json
+        --keep-aor 30 36 --seeds 2 --points 131072 --json docs/data/coverage_near_target.json
 
 (N: the number of screened truths, the rows of results/near_twins/truths.csv.) The second
-`measure` spends the further seeds only on the truths whose first seed lies near the kept band;
-the drum of heap + drum twins likewise (`--test drum --subset-aor 30 36`).
+`measure` spends the second seed only on the truths whose first one lies near the kept band;
+the drum of heap + drum twins likewise (`--test drum --subset-aor 30 36 --seeds 9001 9002`,
+with the drum options above). Two seeds per twin, not three: at f = 15 their mean's seed
+error (about 0.3 deg) is small against the posterior's predictive spread (about 5 deg).
 
 `measure` calls the `demcal heap` command (`--demcal` picks which installation, so the twins
 can be run with the same engine as the store while the source tree changes).
