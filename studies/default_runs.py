@@ -22,6 +22,7 @@ import statistics
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import yaml
 
@@ -39,6 +40,26 @@ def _time(clone: Path, name: str = "time_v.txt") -> tuple[float | None, float | 
         h, m, s = (float(g) if g else 0.0 for g in wall.groups())
         minutes = 60 * h + m + s / 60
     return minutes, float(user[1]) if user else None
+
+
+def scale_slopes(store: Path, f_cal: float, f_ref: float) -> dict | None:
+    """The scale-law slope b = (tan AoR_cal - tan AoR_ref) / (1/f_cal - 1/f_ref) of every
+    combination a run made at both scales (seed means of its ok runs)."""
+    columns = list(PARAMETERS)
+    cal = [t for t in store.glob("*/tables/*.csv") if t.parent.parent.name != "reference"]
+    ref = [t for t in (store / "reference" / "tables").glob("*.csv") if t.stem != "check"]
+    if not cal or not ref:
+        return None
+
+    def means(tables, name):
+        runs = pd.concat(pd.read_csv(t) for t in tables)
+        return runs[runs["status"] == "ok"].groupby(columns)["aor"].mean().rename(name)
+
+    both = pd.concat([means(cal, "cal"), means(ref, "ref")], axis=1, join="inner")
+    tan = np.tan(np.radians(both))
+    b = (tan["cal"] - tan["ref"]) / (1 / f_cal - 1 / f_ref)
+    return {"combinations": int(len(b)), "mean": float(b.mean()), "min": float(b.min()),
+            "max": float(b.max())}  # fmt: skip
 
 
 def run_figures(clone: Path, material: str = "limestone", time_file: str = "time_v.txt") -> dict:
@@ -90,6 +111,8 @@ def run_figures(clone: Path, material: str = "limestone", time_file: str = "time
             }
             for w in waves
         ]
+    scales = calibrated["scales"]
+    figures["scale_slopes"] = scale_slopes(store, scales["calibration"], scales["reference"])
     # where the waves pinned the scale offset: the AoR of their reference-scale runs
     wave_tables = sorted((store / "reference" / "tables").glob("wave_*.csv"))
     if wave_tables:

@@ -497,10 +497,10 @@ properties:
         description: >
           Prior slope b of tan(AoR) = a + b / f: the first cheap-scale target is
           atan(tan(measured) + b (1/size_factor - 1/reference_scale)), and the prior mean of the
-          offset model (reference stage and posterior). 2.1 is the mean (2.14 +- 0.08) of the
-          slopes measured by the 24 combinations that three default limestone runs reran at
-          f = 15 (range 1.36-3.08, docs/scale_transfer.md); the scale study measured 1.47-2.22
-          for its non-adhesive sets (docs/heap_test.md).
+          offset model (reference stage and posterior). The three default limestone runs of
+          docs/evidence.md ("Default run") measured b = 1.98-2.12 on average over the 21-22
+          combinations each ran at both f = 8 and 15 (range 0.85-3.33); the scale study
+          measured 1.47-2.22 for its non-adhesive sets (docs/heap_test.md).
         type: number
         default: 2.1
       combinations:

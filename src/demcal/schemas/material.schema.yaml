@@ -56,7 +56,8 @@ properties:
       Optional, hertz law only: the largest impact speed (m/s) expected in the material's tests;
       the time step is dt_fraction of the Hertz contact time of two smallest particles at this
       speed (Hertz contacts are shortest at the fastest impact). The default 0.5 covers the
-      heap's free fall from its fill height H = 3R (0.3-0.35 m/s at f = 8-15 for limestone).
+      heap's free fall from its fill height H = 3R (sqrt(2 g H): 0.23-0.31 m/s at f = 8-15
+      for limestone).
     type: number
     exclusiveMinimum: 0
     default: 0.5
