@@ -1,11 +1,12 @@
 """Neural-network surrogate: an ensemble of ReLU MLPs from unit-scaled (e, mu_s, mu_r, Bo) to
 the AoR.
 
-The AoR rises steeply with mu_s, mu_r and Bo near 0 and flattens above; with `nn_inputs` 'log' (the default) the nets
-see those three through log(u + 0.01) (`demcal.surrogate.features.input_features`), to give
-the steep end the resolution it needs; `studies/nn_variants.py` measures 'log' against 'linear'
-on a finished run (its results are not kept as data in the repository). A forest does not care:
-its splits are invariant under monotone maps.
+The AoR rises steeply with mu_s, mu_r and Bo near 0 and flattens above; with `nn_inputs` 'log'
+(the default) the nets see those three through log(u + 0.01)
+(`demcal.surrogate.features.input_features`), to give the steep end the resolution it needs;
+`studies/nn_variants.py` measures 'log' against 'linear' on a finished run (its results are
+not kept as data in the repository). A forest does not care: its splits are invariant under
+monotone maps.
 
 Each network predicts the standardised AoR, or with `nn_trend` the standardised residual of a
 least-squares polynomial trend (`demcal.surrogate.trend`, the forest's), z = (AoR - trend -
