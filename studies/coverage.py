@@ -177,13 +177,21 @@ def screened_truths(screens: list[Path], band: tuple[float, float], table: str) 
     return pd.concat(chosen).reset_index(drop=True)
 
 
+def run_table(out: Path, prefix: str = "") -> pd.DataFrame:
+    """One row per finished run of a test (result-file prefix: '' heap, 'drum_' drum) in
+    `out`: truth, seed, status, aor, wall."""
+    rows = []
+    for path in sorted((out / "runs").glob(f"{prefix}truth_*_seed_*.json")):
+        truth, seed = path.stem.removeprefix(prefix).split("_")[1::2]
+        r = json.loads(path.read_text())
+        rows.append((int(truth), int(seed), r["status"], r["aor"], r["wall_time"]))
+    columns = ["truth", "seed", "status", "aor", "wall"]
+    return pd.DataFrame(rows, columns=columns).sort_values(["truth", "seed"])
+
+
 def heap_means(out: Path) -> pd.Series:
     """Mean AoR per truth of the heap runs finished so far in `out`."""
-    rows = []
-    for path in sorted((out / "runs").glob("truth_*_seed_*.json")):
-        truth = int(path.stem.split("_")[1])
-        rows.append((truth, json.loads(path.read_text())["aor"]))
-    return pd.DataFrame(rows, columns=["truth", "aor"]).groupby("truth")["aor"].mean()
+    return run_table(out).groupby("truth")["aor"].mean()
 
 
 def twin_truths(args) -> pd.DataFrame:
@@ -262,15 +270,7 @@ def measure(args) -> None:
     else:
         with ThreadPoolExecutor(args.jobs) as pool:
             list(pool.map(lambda job: _run(args, truths.loc[job[0]], job[1], job[2]), jobs))
-    rows = []  # every run of this test in the folder, of this call and of earlier ones
-    for path in sorted((args.out / "runs").glob(f"{prefix}truth_*_seed_*.json")):
-        r = json.loads(path.read_text())
-        truth, seed = path.stem.removeprefix(prefix).split("_")[1::2]
-        rows.append(
-            {"truth": int(truth), "seed": int(seed), "status": r["status"], "aor": r["aor"],
-             "wall": r["wall_time"]}
-        )  # fmt: skip
-    table = pd.DataFrame(rows).sort_values(["truth", "seed"])
+    table = run_table(args.out, prefix)  # every run of this test in the folder, earlier ones too
     table.to_csv(args.out / table_name, index=False)
     print(
         table.groupby("truth").agg(aor=("aor", "mean"), ok=("status", lambda s: (s == "ok").sum()))

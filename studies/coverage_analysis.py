@@ -17,7 +17,6 @@ A twin's runs must have been made with the settings of the store's runs of the s
 from __future__ import annotations
 
 import json
-import re
 import sys
 import time
 from pathlib import Path
@@ -42,7 +41,6 @@ TWIN_RUNS = {
     "heap_aor": ("", "runs", "heap_config", HEAP_NOT_PHYSICS),
     "drum_aor": ("drum_", "drum_runs", "drum_config", DRUM_NOT_PHYSICS),
 }
-_NAME = re.compile(r"^(?:drum_)?truth_(\d+)_seed_(\d+)$")
 
 
 def store_tables(store: Path) -> tuple[list[Path], list[Path]]:
@@ -80,12 +78,9 @@ def _twin_files(twins: Path, observable: str) -> list[Path]:
 
 def _measurements(twins: Path, observable: str = "heap_aor") -> pd.DataFrame:
     """One row per finished measurement run of `observable` (truth, seed, status, aor)."""
-    rows = []
-    for path in _twin_files(twins, observable):
-        truth, seed = _NAME.match(path.stem).groups()
-        result = json.loads(path.read_text())
-        rows.append((int(truth), int(seed), result["status"], result["aor"]))
-    return pd.DataFrame(rows, columns=["truth", "seed", "status", "aor"])
+    from studies.coverage import run_table
+
+    return run_table(twins, TWIN_RUNS[observable][0])
 
 
 def _physics(result_path: Path, observable: str) -> dict:
