@@ -58,8 +58,11 @@ def scale_slopes(store: Path, f_cal: float, f_ref: float) -> dict | None:
     both = pd.concat([means(cal, "cal"), means(ref, "ref")], axis=1, join="inner")
     tan = np.tan(np.radians(both))
     b = (tan["cal"] - tan["ref"]) / (1 / f_cal - 1 / f_ref)
+    offset = both["cal"] - both["ref"]  # deg, the offset the posterior's error model carries
     return {"combinations": int(len(b)), "mean": float(b.mean()), "min": float(b.min()),
-            "max": float(b.max())}  # fmt: skip
+            "max": float(b.max()), "offset_min": float(offset.min()),
+            "offset_max": float(offset.max()), "ref_aor_min": float(both["ref"].min()),
+            "ref_aor_max": float(both["ref"].max())}  # fmt: skip
 
 
 def run_figures(clone: Path, material: str = "limestone", time_file: str = "time_v.txt") -> dict:

@@ -21,8 +21,9 @@ highest beads within 3 mm, among the beads within 22.5 mm of an end wall; a line
         steadier no_rolling_friction --out docs/data/lethe_drum.jsonl
     python -m studies.lethe_drum --summary docs/data/lethe_drum.jsonl
 
-The glass beads are not a material file of config/materials: demcal's workflow needs a heap
-AoR (the heap is its primary test) and Lethe measured only the drum.
+The glass beads are config/materials/lethe_glass_beads.yaml. It has no heap measurement, so
+the workflow (whose primary test is the heap) does not take it; studies.lethe_calibration
+calibrates it on this drum.
 """
 
 from __future__ import annotations
@@ -40,24 +41,25 @@ import pandas as pd
 
 from demcal.drum import DrumConfig
 from demcal.drum import protocol as drum_protocol
-from demcal.materials.config import Material
-from demcal.materials.psd import LogNormalPSD
-from demcal.parameters import ParameterRanges
+from demcal.materials import Material, load_material
 from studies.machine import cpu_label
 
-DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "lethe_drum.jsonl"
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "docs" / "data" / "lethe_drum.jsonl"
+MATERIAL = ROOT / "config" / "materials" / "lethe_glass_beads.yaml"
 SOURCE = "chaos-polymtl/lethe examples/dem/3d-rotating-drum-calibration (rotating-drum.prm)"
-MEASURED = 26.0
 #: Lethe's answer (the same for particle-particle and particle-wall contacts)
 LETHE = {"restitution": 0.9, "sliding_friction": 0.3, "rolling_friction": 0.02, "bond_number": 0.0}
-DIAMETER, DENSITY, COUNT = 5.95e-3, 1768.0, 6000
+COUNT = 6000
+_BEADS = load_material(MATERIAL, measured=("drum_aor",))
+MEASURED = _BEADS.measurements[0].value  # Lethe's 26 deg
 #: demcal's drum built as Lethe's: the fill mass of 6,000 beads
 DRUM = dict(
     build="lab",
     radius_mm=69.0,
     depth_mm=185.0,
     rpm=2.198 * 60.0 / (2.0 * math.pi),
-    fill_mass_g=1e3 * COUNT * DENSITY * math.pi / 6.0 * DIAMETER**3,
+    fill_mass_g=1e3 * COUNT * _BEADS.particle_mass(_BEADS.psd.median),
     end_walls="frictional",
     drum_wall="frictional",
     contact_law="hertz",
@@ -79,27 +81,8 @@ END_ZONE, POINTS, HIGHEST, NEAR = 0.0225, 8, 10, 0.003
 
 
 def glass_beads() -> Material:
-    """Lethe's beads as a demcal Material (monodisperse: a log-normal of gsd 1.001)."""
-    box = ParameterRanges.from_mapping(
-        {
-            "restitution": [0.5, 0.95],
-            "sliding_friction": [0.1, 0.6],
-            "rolling_friction": [0.0, 0.2],
-            "bond_number": [0.0, 0.0],
-        }
-    )
-    return Material(
-        name="lethe_glass_beads",
-        density=DENSITY,
-        collision_time=1e-3,  # the linear law's only; the hertz law's step follows Y below
-        measured_aor=float("nan"),  # no heap was measured (module docstring)
-        psd=LogNormalPSD(DIAMETER, 1.001, "number"),
-        attempts={"default": box},
-        surrogate_ranges=box,
-        path=SOURCE,
-        psd_spec={"kind": "lognormal", "median_um": 5950.0, "geometric_std": 1.001},
-        elastic={"contact_law": "hertz", "youngs_modulus": 2.4e6, "poisson_ratio": 0.37},
-    )
+    """Lethe's beads, config/materials/lethe_glass_beads.yaml (drum-only: no heap measured)."""
+    return _BEADS
 
 
 def end_wall_angle(positions: np.ndarray, radius: float, depth: float) -> float:
@@ -115,7 +98,9 @@ def end_wall_angle(positions: np.ndarray, radius: float, depth: float) -> float:
     return abs(math.degrees(math.atan(slope)))
 
 
-def lethe_row(seed: int, variant: str) -> dict:
+def lethe_row(seed: int, variant: str, parameters: dict | None = None) -> dict:
+    """One drum run of Lethe's set-up (`variant`'s changes applied) at Lethe's answer, or at
+    `parameters` (a calibration's combination; the variant's parameter changes still apply)."""
     frames: list[float] = []
     measure = drum_protocol.aor_surface
 
@@ -125,7 +110,7 @@ def lethe_row(seed: int, variant: str) -> dict:
 
     drum_changes, parameter_changes = VARIANTS[variant]
     config = DrumConfig(**{**DRUM, **drum_changes})
-    parameters = {**LETHE, **parameter_changes}
+    parameters = {**LETHE, **(parameters or {}), **parameter_changes}
     cpu = time.process_time()
     drum_protocol.aor_surface = with_lethe
     try:

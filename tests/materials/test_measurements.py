@@ -88,6 +88,24 @@ def test_measured_aor_and_drum_only_block_add_up(tmp_path):
     assert m.measured_aor == 33.0
 
 
+def test_a_drum_only_material_loads_where_the_caller_asks_for_the_drum(tmp_path):
+    """A file with drum_aor alone (no heap measured) loads for a drum-only calibration and for a
+    single run, and stops the heap's stages with the key and why."""
+    path = _material(
+        tmp_path, lambda d: (d.pop("measured_aor"), d.update(measurements={"drum_aor": DRUM}))
+    )
+    drum_only = load_material(path, measured=("drum_aor",))
+    assert drum_only.measured_aor is None
+    assert [(m.name, m.value) for m in drum_only.measurements] == [("drum_aor", 38.5)]
+    assert load_material(path, measured=()).measurements == drum_only.measurements
+    with pytest.raises(ConfigError) as info:
+        load_material(path)
+    assert info.value.key == "measured_aor" and "lists drum_aor only" in str(info.value)
+    with pytest.raises(ConfigError) as info:
+        load_material(CONFIG / "limestone.yaml", measured=("drum_aor",))
+    assert info.value.key == "measurements.drum_aor"
+
+
 def test_asking_for_an_unmeasured_observable_names_the_file(tmp_path):
     m = load_material(CONFIG / "limestone.yaml")
     with pytest.raises(ConfigError) as info:

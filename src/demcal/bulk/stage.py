@@ -53,7 +53,7 @@ def prepare(
     Errors about the settings, parameters and seed name `source` and `key_name(key)` (e.g. a
     CLI option); errors in a sample file name that file and `run <i>: <column>`.
     """
-    job_material = load_material(material)
+    job_material = load_material(material, measured=())  # a run needs the physics alone
     config = make_config(settings, source, key_name)
     given = {} if parameters is None else {k: v for k, v in parameters.items() if v is not None}
     if samples is not None:

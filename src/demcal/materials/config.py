@@ -43,7 +43,9 @@ ELASTIC_DEFAULTS = {
 class Material:
     """A reference material: bulk data, PSD and the parameter ranges to calibrate in.
 
-    density in kg/m^3, collision_time in s, measured_aor in degrees (the heap_aor measurement);
+    density in kg/m^3, collision_time in s, measured_aor in degrees (the heap_aor measurement;
+    None only for a file loaded with `measured` that does not ask for the heap, e.g. a drum-only
+    material such as config/materials/lethe_glass_beads.yaml);
     `measurements` are every measured observable in OBSERVABLES order; `attempts` maps an
     attempt name (e.g. ``default``) to its ranges; `priors` holds the file's `priors:` (only
     the parameters it gives, in PARAMETERS order; the others are uniform on their range).
@@ -52,7 +54,7 @@ class Material:
     name: str
     density: float
     collision_time: float
-    measured_aor: float
+    measured_aor: float | None
     psd: PSD
     attempts: dict[str, ParameterRanges]
     surrogate_ranges: ParameterRanges
@@ -182,9 +184,11 @@ def parse_psd(spec: object, file: object = "<config>", key: str = "psd") -> PSD:
     return TablePSD.from_table(d, p)
 
 
-def load_material(path: str | Path) -> Material:
+def load_material(path: str | Path, measured: Sequence[str] = (PRIMARY,)) -> Material:
     """Read and validate a material YAML file; any problem raises one `ConfigError` naming the
-    file, the key, the value and what is allowed.
+    file, the key, the value and what is allowed. `measured`: the observables the caller needs
+    measured (the workflow's stages: the heap; a single DEM run: none; a drum-only
+    calibration: drum_aor).
 
     First the material schema (`src/demcal/schemas/material.schema.yaml`: every key, type and
     range), then what a schema cannot express (finite numbers, PSD order, min <= max, a heap
@@ -221,14 +225,15 @@ def load_material(path: str | Path) -> Material:
     surrogate_ranges = ParameterRanges.from_mapping(
         data["surrogate_ranges"], path, "surrogate_ranges"
     )
-    measurements = parse_measurements(data, path)
+    measurements = parse_measurements(data, path, heap_required=PRIMARY in measured)
+    observables(measurements, measured, path)  # every one asked for is measured
     priors = parse_priors(data, path)
     check_within(priors, surrogate_ranges.lower, surrogate_ranges.upper, path, "surrogate_ranges")
     return Material(
         name=data["name"],
         density=float(data["density"]),
         collision_time=float(data["collision_time"]),
-        measured_aor=next(m.value for m in measurements if m.name == PRIMARY),
+        measured_aor=next((m.value for m in measurements if m.name == PRIMARY), None),
         psd=psd,
         attempts=attempts,
         surrogate_ranges=surrogate_ranges,

@@ -166,22 +166,26 @@ def parse_measurement(name: str, entry: Mapping, file: object) -> Measurement:
     return Measurement(name, mean, weight, standard_error, count, std, repeats)
 
 
-def parse_measurements(data: dict, file: object) -> tuple[Measurement, ...]:
+def parse_measurements(
+    data: dict, file: object, heap_required: bool = True
+) -> tuple[Measurement, ...]:
     """The measurements of a material mapping already checked against the material schema.
 
     `measured_aor` alone means heap_aor with the default weight; both given must agree (a mean
-    of repeats to rounding, 1e-9); a file without `measured_aor` must list heap_aor (so
-    `Material.measured_aor` is always defined).
+    of repeats to rounding, 1e-9); a file without `measured_aor` must list heap_aor unless
+    `heap_required` is False (a drum-only material; it must then list some measurement).
     """
     listed = data.get("measurements", {})
     measured = data.get("measured_aor")
     heap = listed.get(PRIMARY)
-    if heap is None and measured is None:
+    if heap is None and measured is None and (heap_required or not listed):
+        only = f"; this file lists {', '.join(listed)} only" if listed else ""
         raise ConfigError(
             file,
             "measured_aor",
             None,
-            f"a value (the key is missing; or give measurements.{PRIMARY})",
+            f"a value (the key is missing; or give measurements.{PRIMARY}: the workflow "
+            f"calibrates on the heap test{only})",
         )
     parsed = {name: parse_measurement(name, listed[name], file) for name in listed}
     if heap is not None and measured is not None:
@@ -199,7 +203,7 @@ def parse_measurements(data: dict, file: object) -> tuple[Measurement, ...]:
                 heap[key],
                 f"equal to measured_aor ({measured}) when both are given{derived}",
             )
-    if heap is None:
+    if heap is None and measured is not None:
         parsed = {PRIMARY: Measurement(PRIMARY, float(measured)), **parsed}
     return tuple(parsed[name] for name in OBSERVABLES if name in parsed)
 
