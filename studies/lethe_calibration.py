@@ -148,9 +148,9 @@ def plan(rows: list[dict], args) -> list[tuple[str, pd.DataFrame, np.ndarray, di
     for k in range(1, args.waves + 1):
         if not _complete(rows, stages[-1]):
             return stages
-        before = posterior(run_table(rows, fitted, args.measure))
         if k > 1 and wave_check(rows, stages[-1], args)["passed"]:
             break
+        before = posterior(run_table(rows, fitted, args.measure))
         points, _, _ = refine.wave_points(
             before["draws"], box(), MEASURED, args.wave_points, 0, refine_cut(), seed=k,
             length_scales=before["gp"].hyperparameters()["length_scales"],
