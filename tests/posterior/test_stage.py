@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from demcal.materials.measurements import Measurement
+from demcal.materials.priors import ParameterPrior
 from demcal.parameters import PARAMETERS
 from demcal.posterior import FORMAT, OffsetModel, reference_posterior
 
@@ -75,7 +76,6 @@ def test_document_contains_the_truth():
         n_points=2**16,
         n_candidates=5,
     )
-    # its speed (about 5 s on an idle core) is measured in docs/posterior.md, not asserted here
     json.dumps(doc)  # JSON-able as it is
     assert doc["format"] == FORMAT
     assert draws.shape == (4000, 4)
@@ -124,3 +124,34 @@ def test_no_reference_runs_and_a_drum():
     for j, name in enumerate(PARAMETERS):
         iv = doc["intervals"][name]
         assert iv["p05"] <= TRUTH[0, j] <= iv["p95"], name
+
+
+def test_the_drum_alone_with_a_fixed_parameter():
+    """A drum-only posterior (a material measured in the drum alone, studies/lethe_calibration):
+    no heap term and no predictions at the draws; Bo fixed by its prior; the drum's ridge
+    (AoR = 35 + 6 u_e + 6 u_mu_s) named; the truth inside every 90 % interval."""
+    cal, _ = run_store(with_drum=True)
+    truth = TRUTH.copy()
+    truth[0, 3] = 0.0
+    doc, draws, predictions = reference_posterior(
+        cal.drop(columns=["status", "aor"]),
+        None,
+        LO,
+        HI,
+        1.0,
+        1.0,
+        [Measurement("drum_aor", float(drum(truth)[0]), uncertainty=0.3)],
+        n_points=2**15,
+        sobol_base=256,
+        priors={"bond_number": ParameterPrior.fixed(0.0)},
+    )
+    assert predictions is None and "heap_aor" not in doc["error_model"]["observables"]
+    assert set(doc["sensitivity"]) == {"drum_aor"}
+    assert np.all(draws[:, 3] == 0.0)
+    assert doc["verdicts"]["bond_number"]["verdict"] == "fixed by the prior"
+    assert doc["verdicts"]["rolling_friction"]["reason"] == "the test does not respond to it"
+    ridge = doc["ridges"][0]
+    assert set(ridge["parameters"]) == {"restitution", "sliding_friction"} and ridge["r"] < -0.5
+    for j, name in enumerate(PARAMETERS[:3]):
+        iv = doc["intervals"][name]
+        assert iv["p05"] <= truth[0, j] <= iv["p95"], name
