@@ -16,7 +16,7 @@ so an interrupted measurement resumes):
 
     python -m studies.coverage measure --truths 20 --jobs 2 --out results/twins
     python -m studies.coverage analyse --store results/limestone --twins results/twins \\
-        --json docs/data/coverage_heap.json
+        --points 131072 --json docs/data/coverage_box_seed2026.json
 
 Heap + drum twins add the drum measurement of the same truths (the first `--truths` of the
 twins' truths.csv) with the drum settings of the heap + drum store (config/heap_and_drum.yaml),
