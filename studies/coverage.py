@@ -27,7 +27,7 @@ and analyse against that store:
         --test-options "--steady-tolerance 2.0 --measure-windows 5 --max-sim-time 10"
     python -m studies.coverage analyse --store results/limestone_drum \\
         --material config/materials/limestone_drum.yaml --observables heap_aor drum_aor \\
-        --twins results/twins --json docs/data/coverage_heap_drum.json
+        --twins results/twins --points 131072 --json docs/data/coverage_box_heap_drum.json
 
 Near-target coverage keeps only the truths whose measured AoR at the reference scale lies near
 the target (30-36 deg for limestone's 33). Box-drawn truths are screened first by one cheap
