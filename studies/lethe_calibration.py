@@ -74,17 +74,15 @@ def design_points(n: int, seed: int = 7) -> pd.DataFrame:
 
 
 def run_table(rows: list[dict], stages, measure: str) -> pd.DataFrame:
-    """The posterior's run table of the rows of `stages`: parameters, seed, drum_status and
-    drum_aor (the chosen measure; a run without it counts as failed)."""
-    column = MEASURES[measure]
+    """The posterior's run table of the rows of `stages`: parameters, seed, status and the
+    chosen measure as drum_aor (and as aor, for refine.check). A run without that measure is
+    left out by the posterior's and the check's own `ok and finite` filters."""
     picked = [r for r in rows if r["stage"] in stages]
     table = pd.DataFrame([r["parameters"] for r in picked], columns=list(PARAMETERS))
     table["seed"] = [r["seed"] for r in picked]
-    value = pd.to_numeric(pd.Series([r.get(column) for r in picked]), errors="coerce")
-    ok = np.array([r["status"] == "ok" for r in picked]) & np.isfinite(value.to_numpy())
-    table["drum_status"] = np.where(ok, "ok", [r["status"] for r in picked] or "ok")
-    table["drum_aor"] = value.to_numpy()
-    table["status"], table["aor"] = table["drum_status"], table["drum_aor"]
+    table["status"] = table["drum_status"] = [r["status"] for r in picked]
+    value = pd.to_numeric(pd.Series([r.get(MEASURES[measure]) for r in picked]), errors="coerce")
+    table["aor"] = table["drum_aor"] = value.to_numpy(dtype=float)
     table["wall_time"] = [r.get("wall_time") for r in picked]
     return table
 
