@@ -26,6 +26,9 @@ nothing (the posteriors are deterministic, so the points of a stage come out the
     python -m studies.lethe_calibration run --jobs 2 --out docs/data/lethe_calibration.jsonl
     python -m studies.lethe_calibration summary docs/data/lethe_calibration.jsonl \\
         --json docs/data/lethe_calibration.json
+
+--variant steadier runs every drum with the steadier test (10 windows within 0.5 deg) instead of
+Lethe's set-up; it compares Lethe's answer with the `steadier` rows of lethe_drum.jsonl.
 """
 
 from __future__ import annotations
@@ -54,6 +57,8 @@ MEASURES = {"end_wall": "end_wall_angle", "surface": "aor_surface", "centre_of_m
 #: first packing seed of each stage (a run's seed: this + its index)
 SEEDS = {"design": 1000, "wave": 2000, "check": 3000, "family": 4000}
 FAMILY_SEEDS = 3
+#: --variant: the drum protocols a calibration can run (Lethe's set-up; its steadier test)
+PROTOCOLS = ("lethe", "steadier")
 POSTERIOR_SEED, N_POINTS = 0, 2**17
 
 
@@ -113,17 +118,20 @@ def predictions(gp, theta, sigma_meas: float) -> pd.DataFrame:
     return pd.DataFrame(dict(zip(PREDICTION_COLUMNS, values, strict=True)))
 
 
-def _run(task: tuple[str, int, int, dict]) -> dict:
-    stage, index, seed, parameters = task
-    row = lethe_row(seed, "lethe", parameters)
+def _run(task: tuple[str, int, int, dict, str]) -> dict:
+    stage, index, seed, parameters, variant = task
+    row = lethe_row(seed, variant, parameters)
     return {"stage": stage, "index": index, **row}
 
 
-def run_stage(rows, out: Path, stage: str, points: pd.DataFrame, seeds, jobs: int) -> None:
-    """Run the points of `stage` not yet in `rows` (appending each to `out` as it finishes)."""
+def run_stage(
+    rows, out: Path, stage: str, points: pd.DataFrame, seeds, jobs: int, variant: str
+) -> None:
+    """Run the points of `stage` not yet in `rows` (appending each to `out` as it finishes) with
+    the drum protocol of `variant` (studies.lethe_drum.VARIANTS)."""
     done = {r["index"] for r in rows if r["stage"] == stage}
     tasks = [
-        (stage, i, int(seeds[i]), {p: float(points[p].iloc[i]) for p in PARAMETERS})
+        (stage, i, int(seeds[i]), {p: float(points[p].iloc[i]) for p in PARAMETERS}, variant)
         for i in range(len(points))
         if i not in done
     ]
@@ -196,13 +204,16 @@ def _sigma_meas() -> float:
 def run(args) -> int:
     out = Path(args.out)
     rows = [json.loads(line) for line in out.read_text().splitlines()] if out.exists() else []
+    other = {r.get("variant", "lethe") for r in rows} - {args.variant}
+    if other:
+        raise SystemExit(f"{out}: its runs use the protocol {sorted(other)}, not {args.variant}")
     while True:
         stages = plan(rows, args)
         pending = [s for s in stages if not _complete(rows, s)]
         if not pending:
             return 0
         name, points, seeds, _ = pending[0]
-        run_stage(rows, out, name, points, seeds, args.jobs)
+        run_stage(rows, out, name, points, seeds, args.jobs, args.variant)
 
 
 def _interval(doc: dict, p: str) -> list[float]:
@@ -315,7 +326,7 @@ def lethe_point(final: dict, family: list[dict], args) -> dict:
     predicted = predictions(gp, theta, sigma).iloc[0]
     lethe_runs = pd.read_json(Path(DATA).with_name("lethe_drum.jsonl"), lines=True)
     variant = lethe_runs["variant"].fillna("lethe")  # rows older than the variants: Lethe's
-    lethe_runs = lethe_runs[(variant == "lethe") & (lethe_runs["status"] == "ok")]
+    lethe_runs = lethe_runs[(variant == args.variant) & (lethe_runs["status"] == "ok")]
     lo, hi = box()
     fixed = glass_beads().fixed_parameters()
     free = np.array([p not in fixed for p in PARAMETERS])
@@ -372,6 +383,12 @@ def _parser() -> argparse.ArgumentParser:
             p.add_argument("runs")
             p.add_argument("--json")
         p.add_argument("--measure", choices=sorted(MEASURES), default="end_wall")
+        p.add_argument(
+            "--variant",
+            choices=PROTOCOLS,
+            default="lethe",
+            help="the drum protocol of every run (studies.lethe_drum.VARIANTS)",
+        )
         p.add_argument("--design", type=int, default=24)
         p.add_argument("--waves", type=int, default=2)
         p.add_argument("--wave-points", type=int, default=8)

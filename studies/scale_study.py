@@ -47,6 +47,26 @@ def add_heap_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def heap_fields(result: dict) -> dict:
+    """A heap result's fields in a study row: AoRs, particles, simulated and per-phase cost,
+    the pedestal radius and the column's and the heap's top (metres)."""
+    geometry = result["geometry"]
+    return {
+        "aor": result["aor"],
+        "aor_first": result["aor_first"],
+        "aor_profile": result["aor_profile"],
+        "particles_inserted": result["particles_inserted"],
+        "particles_kept": result["particles_kept"],
+        "sim_time": result["sim_time"]["total"],
+        "phase_sim_time": result["sim_time"],
+        "phase_cost": result.get("phase_cost"),
+        "phase_engine_seconds": result.get("phase_engine_seconds"),
+        "pedestal_radius": geometry["pedestal_radius"],
+        "column_top": geometry.get("column_top"),
+        "heap_top": geometry.get("heap_top"),
+    }
+
+
 def heap_row(material, name: str, f: float, seed: int, args) -> dict:
     """One heap run of set `name` at size factor f and packing seed `seed`: its JSON row (the
     format of docs/data/scale_study.jsonl). `args` gives max_wall_time, max_sim_time and
@@ -57,23 +77,8 @@ def heap_row(material, name: str, f: float, seed: int, args) -> dict:
         max_sim_time=args.max_sim_time,
         adhesion_mass=args.adhesion_mass,
     )
-    return bulk_row(
-        run_heap_test,
-        material,
-        name,
-        f,
-        seed,
-        config,
-        settings={"adhesion_mass": args.adhesion_mass},
-        fields=lambda result: {
-            "aor": result["aor"],
-            "aor_first": result["aor_first"],
-            "aor_profile": result["aor_profile"],
-            "particles_inserted": result["particles_inserted"],
-            "particles_kept": result["particles_kept"],
-            "sim_time": result["sim_time"]["total"],
-        },
-    )
+    settings = {"adhesion_mass": args.adhesion_mass}
+    return bulk_row(run_heap_test, material, name, f, seed, config, settings, heap_fields)
 
 
 def run(args) -> None:

@@ -8,7 +8,7 @@ import argparse
 from demcal import schemas
 from demcal.cli import build_parser
 from demcal.cli import heap as heap_cli
-from demcal.heap.config import WORKFLOW_KEYS, HeapConfig
+from demcal.heap.config import LATER_SETTINGS, WORKFLOW_KEYS, HeapConfig, defaults
 
 RUN_KEYS = [key for key in schemas.section("heap")["properties"] if key not in WORKFLOW_KEYS]
 
@@ -21,7 +21,7 @@ def _heap_parser() -> argparse.ArgumentParser:
 
 def test_schema_heapconfig_and_cli_defaults_agree():
     schema = schemas.defaults("heap")
-    config = HeapConfig().as_dict()
+    config = defaults()
     cli = {a.dest: a.default for a in _heap_parser()._actions}
     assert set(config) == {*RUN_KEYS, "snapshot"} and config["snapshot"] is False
     assert set(heap_cli.SETTINGS) == set(RUN_KEYS)  # every run setting has an option
@@ -32,6 +32,9 @@ def test_schema_heapconfig_and_cli_defaults_agree():
         python_type = {"number": float, "integer": int, "string": str}[kind]
         assert type(config[key]) is python_type, key
     assert (config["max_sim_time"], config["max_wall_time"]) == (1.0, 1800.0)
+    # A later setting at its default stays out of a result's heap_config and the cache key.
+    assert not set(LATER_SETTINGS) & set(HeapConfig().as_dict())
+    assert HeapConfig(fill_height=2.0).as_dict()["fill_height"] == 2.0
 
 
 def test_cli_options_parse_to_the_same_config_as_the_schema():

@@ -43,6 +43,10 @@ class PhaseRunner:
         self.wall_start = wall_start
         self.particle_steps = 0
         self.engine_seconds = 0.0
+        #: Per phase: particle-timesteps and the particles at its end, and the engine's seconds
+        #: (apart, being wall clock), so a result says where a run's time went.
+        self.phase_cost: dict[str, dict] = {}
+        self.phase_seconds: dict[str, float] = {}
         self.phase, self.phase_start = "fill", 0.0
 
     def advance(self) -> bool:
@@ -50,8 +54,13 @@ class PhaseRunner:
         sim, cfg = self.sim, self.config
         n, t0 = sim.n_particles, time.perf_counter()
         outcome = sim.run(cfg.check_interval)
-        self.engine_seconds += time.perf_counter() - t0
-        self.particle_steps += n * outcome.steps_done
+        seconds, steps = time.perf_counter() - t0, n * outcome.steps_done
+        self.engine_seconds += seconds
+        self.particle_steps += steps
+        cost = self.phase_cost.setdefault(self.phase, {"particle_steps": 0, "particles": n})
+        cost["particle_steps"] += steps
+        cost["particles"] = int(sim.n_particles)
+        self.phase_seconds[self.phase] = self.phase_seconds.get(self.phase, 0.0) + seconds
         if not outcome.ok:
             raise Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: {outcome.reason}")
         e = sim.energies()
@@ -103,14 +112,18 @@ def warm_up_engine() -> float:
 
 
 def finish(result: dict, run: PhaseRunner | None, wall_start: float, aor_fields) -> dict:
-    """Close a result: AoR fields null unless ok; particles kept, steps, total simulated time
-    and engine speed from the runner (if the run got that far); wall time since wall_start."""
+    """Close a result: AoR fields null unless ok; particles kept, steps, total simulated time,
+    engine speed and the per-phase cost (`phase_cost`: particle-timesteps and particles at the
+    phase's end; `phase_engine_seconds`) from the runner (if the run got that far); wall time since
+    wall_start."""
     if result["status"] != "ok":
         result.update(dict.fromkeys(aor_fields))
     if run is not None:
         result["particles_kept"] = int(run.sim.n_particles)
         result["steps"] = int(run.sim.step_count)
         result["sim_time"]["total"] = float(run.sim.time)
+        result["phase_cost"] = run.phase_cost
+        result["phase_engine_seconds"] = run.phase_seconds
         if run.engine_seconds > 0:
             result["particle_timesteps_per_second"] = run.particle_steps / run.engine_seconds
     result["wall_time"] = time.perf_counter() - wall_start

@@ -26,7 +26,12 @@ STATUSES = ("ok", "timeout", "unstable", "error")
 #: The limits whose excess ends a run with status `timeout` (field `limit`).
 LIMITS = ("max_sim_time", "max_wall_time")
 #: Fields that differ between two runs of the same inputs (everything else must be identical).
-WALL_CLOCK_FIELDS = ("wall_time", "particle_timesteps_per_second", "startup_time")
+WALL_CLOCK_FIELDS = (
+    "wall_time",
+    "particle_timesteps_per_second",
+    "startup_time",
+    "phase_engine_seconds",
+)
 
 
 def _number_or_null(value) -> bool:

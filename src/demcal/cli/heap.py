@@ -42,6 +42,11 @@ SETTINGS = {
         "{" + ",".join(REST_CRITERIA) + "}",
         "E_ref: elastic energy of the contacts or potential energy m g z",
     ),
+    "fill_height": (
+        "--fill-height",
+        "X",
+        "casing fill height H = X R in pedestal radii (the reference protocol's 3)",
+    ),
     "solid_fraction": (
         "--solid-fraction",
         "X",

@@ -24,6 +24,10 @@ REST_CRITERIA = tuple(_SPEC["rest_criterion"]["enum"])
 #: Mass m_a in the adhesion limit F_max = Bo g m_a (physics.md): MercuryDPM's CalibrationHeap
 #: passes the d50 diameter as a radius, rho (4/3) pi d50^3; the textbook one is rho pi d50^3 / 6.
 ADHESION_MASSES = tuple(_SPEC["adhesion_mass"]["enum"])
+#: Settings added after runs were recorded: left out of `as_dict` (so of a result's heap_config
+#: and its run-cache key) while they hold their defaults, so that a run of the reference
+#: protocol is recorded and keyed exactly as before they existed.
+LATER_SETTINGS = ("fill_height",)
 #: Fields that limit how a run is carried out on this machine but not what it computes: they are
 #: left out of the run-cache key (docs/heap_test.md).
 NOT_PHYSICS = ("max_wall_time", "snapshot")
@@ -50,6 +54,7 @@ class HeapConfig:
     check_interval   steps between energy checks (rest, limits, log line)
     rest_ratio       at rest when E_kin < rest_ratio * E_ref
     rest_criterion   E_ref: "elastic" (contact energy, the reference code) or "potential"
+    fill_height      casing fill height H in pedestal radii (the reference protocol's 3)
     solid_fraction   inserted solid volume / (pi R^2 H)
     measure_window   simulated time (s) of repeated AoR measurement after the first rest
     max_sim_time     limit (s) on the simulated time of the whole run -> status timeout
@@ -70,6 +75,7 @@ class HeapConfig:
     check_interval: int = int(_DEFAULTS["check_interval"])
     rest_ratio: float = float(_DEFAULTS["rest_ratio"])
     rest_criterion: str = _DEFAULTS["rest_criterion"]
+    fill_height: float = float(_DEFAULTS["fill_height"])
     solid_fraction: float = float(_DEFAULTS["solid_fraction"])
     measure_window: float = float(_DEFAULTS["measure_window"])
     max_sim_time: float = float(_DEFAULTS["max_sim_time"])
@@ -107,12 +113,17 @@ class HeapConfig:
         return cls(**{k: v for k, v in values.items() if k not in WORKFLOW_KEYS})
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """Every setting, except those of LATER_SETTINGS that hold their defaults."""
+        return {
+            k: v
+            for k, v in asdict(self).items()
+            if not (k in LATER_SETTINGS and v == _DEFAULTS[k])
+        }
 
     def physics_dict(self) -> dict:
         """The settings that decide what a run computes (all but NOT_PHYSICS): the run cache
-        keys on these (`bulk.contact.keyed_settings`)."""
-        return keyed_settings({k: v for k, v in asdict(self).items() if k not in NOT_PHYSICS})
+        keys on these (`bulk.contact.keyed_settings` of `as_dict`)."""
+        return keyed_settings({k: v for k, v in self.as_dict().items() if k not in NOT_PHYSICS})
 
     def adhesion_reference_mass(self, density: float, d50: float) -> float:
         """m_a of F_max = Bo g m_a for this config's `adhesion_mass` definition (kg).
@@ -126,7 +137,7 @@ class HeapConfig:
 
 def defaults() -> dict:
     """Default of every HeapConfig field (the schema's, plus snapshot = False)."""
-    return HeapConfig().as_dict()
+    return asdict(HeapConfig())
 
 
 def check_settings(

@@ -40,6 +40,14 @@ def _measure(sim, radius: float) -> tuple[float, float | None]:
     )
 
 
+def _top(sim) -> float | None:
+    """Height of the highest grain top (z + r, metres): the column's at the end of the fill,
+    the heap's at the end; a heap whose top reaches its column's was capped by the fill."""
+    if sim.n_particles == 0:
+        return None
+    return float(np.max(np.asarray(sim.positions)[:, 2] + np.asarray(sim.radii)))
+
+
 def run_heap_test(
     material: Material,
     parameters: dict,
@@ -64,7 +72,7 @@ def run_heap_test(
     params = validate_parameters(parameters)
     log = log or logger.info
     psd = material.psd
-    geometry = HeapGeometry.from_psd(psd, config.size_factor)
+    geometry = HeapGeometry.from_psd(psd, config.size_factor, config.fill_height)
     wall_start = time.perf_counter()
     result = {
         "format": FORMAT,
@@ -139,6 +147,7 @@ def run_heap_test(
         )
         result["phase"] = "fill"
         result["sim_time"]["fill"] = run.until_rest("fill")
+        result["geometry"]["column_top"] = _top(sim)
 
         result["phase"] = "settle"
         sim.remove_casing()
@@ -154,6 +163,7 @@ def run_heap_test(
                 last, profile = _measure(sim, geometry.radius)
                 count += 1
         result["sim_time"]["measure"] = sim.time - start
+        result["geometry"]["heap_top"] = _top(sim)
         result.update(
             phase="done", aor=last, aor_first=first, aor_profile=profile, aor_measurements=count
         )

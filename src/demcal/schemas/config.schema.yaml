@@ -99,6 +99,15 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 0.01
+      fill_height:
+        description: >
+          Fill height H of the casing in pedestal radii (H = fill_height R; the reference
+          protocol's 3). A lower fill inserts fewer grains but steepens the heap, so it is not
+          a cost setting (docs/heap_test.md, "Fill height").
+        type: number
+        minimum: 1
+        maximum: 10
+        default: 3
       solid_fraction:
         description: Inserted solid volume / casing volume pi R^2 H.
         type: number
