@@ -115,9 +115,7 @@ class HeapConfig:
     def as_dict(self) -> dict:
         """Every setting, except those of LATER_SETTINGS that hold their defaults."""
         return {
-            k: v
-            for k, v in asdict(self).items()
-            if not (k in LATER_SETTINGS and v == _DEFAULTS[k])
+            k: v for k, v in asdict(self).items() if not (k in LATER_SETTINGS and v == _DEFAULTS[k])
         }
 
     def physics_dict(self) -> dict:
