@@ -143,3 +143,16 @@ def test_report_options_leave_out_empty_and_unknown_inputs() -> None:
     assert options.report_options(Inputs(), ("gl", "states", "references", "design")) == (
         "--gl-summaries a/summary.json --references r/round_0.json r/round_1.json"
     )
+
+
+def test_the_direct_check_runs_at_its_own_scale_and_wall_time_limit(default_config) -> None:
+    config = {
+        **default_config,
+        "check_scale": {**default_config["check_scale"], "size_factor": 30, "max_wall_time": 9e3},
+    }
+    large = options.heap_options(config, "large", ("size_factor", "max_wall_time"))
+    reference = options.heap_options(config, "reference", ("size_factor", "max_wall_time"))
+    assert large == "--size-factor 30 --max-wall-time 9000.0 --engine-target portable"
+    limit = default_config["heap"]["max_wall_time"]
+    assert reference == f"--size-factor 15 --max-wall-time {limit} --engine-target portable"
+    assert options.check_scale_options(config) == "--combinations 2 --replicates 2"

@@ -115,6 +115,37 @@ def test_final_combinations_are_rerun_at_the_reference_scale(tiny_run: Path) -> 
     assert (w / "results" / MATERIAL / "figures" / "corner.png").read_bytes()[:8] == PNG_MAGIC
 
 
+def test_the_best_combination_is_checked_directly_at_the_large_scale(tiny_run: Path) -> None:
+    """check_scale (tiny: f = 5, one combination, 2 seeds): the reference stage's best
+    combination rerun in the larger heap, reported beside the reference scale's AoR."""
+    w = tiny_run
+    large = w / "results" / MATERIAL / "large"
+    runs = [json.loads(p.read_text()) for p in sorted((large / "runs" / "direct").glob("*.json"))]
+    assert len(runs) == 2
+    assert {r["heap_config"]["size_factor"] for r in runs} == {5}
+    assert {r["heap_config"]["max_wall_time"] for r in runs} == {300}
+    assert len({json.dumps(r["parameters"], sort_keys=True) for r in runs}) == 1
+    assert len({r["seed"] for r in runs}) == 2
+    answer = yaml.safe_load((w / "results" / MATERIAL / "calibrated.yaml").read_text())
+    assert answer["scales"]["check"] == 5
+    checked = [m for m in answer["family"] if m["check_scale"]]
+    assert len(checked) == 1 and checked[0]["reference_scale"] is not None
+    # the best at the reference scale: valid first, then the smallest error
+    rerun = [m for m in answer["family"] if m["reference_scale"]]
+    assert checked[0] is rerun[0] or checked[0]["id"] == rerun[0]["id"]
+    entry = checked[0]["check_scale"]
+    ok = [r["aor"] for r in runs if r["status"] == "ok"]
+    assert entry["seeds"] == len(ok) and entry["seeds_run"] == 2
+    if ok:
+        assert entry["aor_mean"] == pytest.approx(np.mean(ok), abs=0.005)
+        assert entry["minus_measured"] == pytest.approx(np.mean(ok) - 33.0, abs=0.01)
+    page = (w / "results" / MATERIAL / "calibrated.md").read_text()
+    assert "AoR f = 5 (deg, direct)" in page
+    if answer["recommended"] and ok:
+        assert answer["recommended"]["check_scale"] == entry
+        assert f"Direct heaps at f = 5 give {entry['aor_mean']:.2f}" in page
+
+
 def test_active_learning_round_trains_on_every_earlier_validation(tiny_run: Path) -> None:
     metrics = json.loads((tiny_run / SUR_DIR / "models" / "nn_round1.json").read_text())
     used = " ".join(map(str, metrics["tables"] + metrics.get("train_only_tables", [])))
@@ -208,6 +239,15 @@ def test_invalid_config_value_fails_before_any_job(tmp_path: Path) -> None:
     assert proc.returncode != 0
     assert "size_factor" in proc.stdout + proc.stderr
     assert not (workdir / "results").exists()
+
+
+def test_a_check_of_more_combinations_than_the_reference_reruns_stops_first(tmp_path) -> None:
+    workdir = prepare_workdir(tmp_path, {"check_scale": {"enabled": True, "combinations": 3}})
+    proc = run_snakemake(workdir, "-n", timeout=300)
+    assert proc.returncode != 0 and not (workdir / "results").exists()
+    assert "key 'check_scale.combinations' has value 3; allowed: an integer in [1, 2]" in (
+        proc.stderr
+    )
 
 
 def test_lint_and_format_are_clean() -> None:

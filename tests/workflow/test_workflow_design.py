@@ -29,6 +29,7 @@ OVERRIDES = {
     "drum": TINY_DRUM,
     "grainlearning": {"enabled": False},
     "reference": {"enabled": False},
+    "check_scale": {"enabled": False},  # it checks the reference stage's combinations
     "surrogate": {"active_learning_rounds": 0},
     # no refinement waves nor predictive check: the tiny workflow tests them
     "posterior": {"points": 8192, "waves": 0, "check_draws": 0},

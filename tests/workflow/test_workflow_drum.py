@@ -43,6 +43,7 @@ OVERRIDES = {
     },
     "surrogate": {"enabled": False},
     "reference": {"enabled": False},
+    "check_scale": {"enabled": False},  # it checks the reference stage's combinations
     # no refinement waves nor predictive check here (test_workflow_drum_full.py runs one wave)
     "posterior": {"waves": 0, "check_draws": 0},
 }

@@ -27,6 +27,7 @@ OVERRIDES = {
     "grainlearning": {"samples_per_iteration": 10, "iterations": 1, "min_iterations": 1},
     "surrogate": {"enabled": False},
     "reference": {"enabled": False},
+    "check_scale": {"enabled": False},  # it checks the reference stage's combinations
     "posterior": {"waves": 0, "check_draws": 0},
 }
 

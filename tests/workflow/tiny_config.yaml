@@ -37,3 +37,9 @@ posterior:
   wave_draws: 3
   wave_reference_draws: 1
   check_draws: 2
+check_scale:
+  enabled: true
+  size_factor: 5
+  combinations: 1
+  replicates: 2
+  max_wall_time: 300

@@ -171,12 +171,40 @@ def _load_materials():
     return materials
 
 
+def _check_check_scale():
+    """The direct check reruns the reference stage's combinations, in a larger heap."""
+    check, ref = config["check_scale"], config["reference"]
+    if not check["enabled"]:
+        return
+    if not ref["enabled"]:
+        _config_error(
+            ["check_scale", "enabled"],
+            True,
+            "false while reference.enabled is false (it checks the reference stage's "
+            "combinations)",
+        )
+    if check["combinations"] > ref["combinations"]:
+        _config_error(
+            ["check_scale", "combinations"],
+            check["combinations"],
+            f"an integer in [1, {ref['combinations']}] (reference.combinations: what the "
+            "reference stage reruns at least)",
+        )
+    if check["size_factor"] <= config["heap"]["reference_scale"]:
+        _config_error(
+            ["check_scale", "size_factor"],
+            check["size_factor"],
+            f"a number > heap.reference_scale ({config['heap']['reference_scale']:g})",
+        )
+
+
 _validate_config()
 # the drum section as the drum runs see it (the drum schema's defaults filled in)
 config["drum"] = _drum_settings()
 _check_observables()
 MATERIALS = _load_materials()
 _check_design()
+_check_check_scale()
 
 HEAP = config["heap"]
 DRUM = config["drum"]
@@ -188,8 +216,8 @@ DRUM_ON = plan.drum_on(config)
 wildcard_constraints:
     material=r"[A-Za-z0-9_-]+",
     attempt=r"[A-Za-z0-9_-]+",
-    study=r"gl_[A-Za-z0-9_-]+|surrogate|reference|refine",
-    set=r"iter_\d+|train|validation|(nn|rf)_round\d+|round_\d+|wave_\d+|check",
+    study=r"gl_[A-Za-z0-9_-]+|surrogate|reference|refine|large",
+    set=r"iter_\d+|train|validation|(nn|rf)_round\d+|round_\d+|wave_\d+|check|direct",
     k=r"\d+",
     r=r"\d+",
     j=r"\d+",
@@ -417,6 +445,11 @@ def drum_model_files(w):
 
 def calibration_tables(w):
     return targets.calibration_tables(config, w.material, iterations_of(w.material))
+
+
+def ref_round_files(w):
+    """Every reference round's file (the direct check's input)."""
+    return targets.ref_rounds(w.material, ref_rounds_run(w.material))
 
 
 def ref_previous(w):

@@ -29,19 +29,7 @@ rule calibrated:
         depends=material_part("target", "name", "priors"),
         contact_law=HEAP["contact_law"],
         adhesion_mass=HEAP["adhesion_mass"],
-        args=lambda w, input: plan.options.report_options(
-            input,
-            (
-                "gl",
-                "states",
-                "validations",
-                "references",
-                "posterior",
-                "posterior_draws",
-                "posterior_check",
-                "design",
-            ),
-        ),
+        args=lambda w, input: plan.options.calibrated_options(config, input),
     shell:
         "demcal calibrated --material {params.material} {params.args}"
         " --contact-law {params.contact_law} --adhesion-mass {params.adhesion_mass}"

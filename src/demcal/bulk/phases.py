@@ -43,7 +43,8 @@ class PhaseRunner:
         self.wall_start = wall_start
         self.particle_steps = 0
         self.engine_seconds = 0.0
-        #: Per phase: particle-timesteps and the particles at its end, and the engine's seconds
+        #: Per phase: particle-timesteps, neighbour-list rebuilds and the particles at its end,
+        #: and the engine's seconds
         #: (apart, being wall clock), so a result says where a run's time went.
         self.phase_cost: dict[str, dict] = {}
         self.phase_seconds: dict[str, float] = {}
@@ -52,13 +53,16 @@ class PhaseRunner:
     def advance(self) -> bool:
         """Integrate one check interval; return whether the bed is at rest. Raises Stop."""
         sim, cfg = self.sim, self.config
-        n, t0 = sim.n_particles, time.perf_counter()
+        n, rebuilds, t0 = sim.n_particles, sim.rebuilds, time.perf_counter()
         outcome = sim.run(cfg.check_interval)
         seconds, steps = time.perf_counter() - t0, n * outcome.steps_done
         self.engine_seconds += seconds
         self.particle_steps += steps
-        cost = self.phase_cost.setdefault(self.phase, {"particle_steps": 0, "particles": n})
+        cost = self.phase_cost.setdefault(
+            self.phase, {"particle_steps": 0, "rebuilds": 0, "particles": n}
+        )
         cost["particle_steps"] += steps
+        cost["rebuilds"] += sim.rebuilds - rebuilds
         cost["particles"] = int(sim.n_particles)
         self.phase_seconds[self.phase] = self.phase_seconds.get(self.phase, 0.0) + seconds
         if not outcome.ok:
@@ -113,9 +117,9 @@ def warm_up_engine() -> float:
 
 def finish(result: dict, run: PhaseRunner | None, wall_start: float, aor_fields) -> dict:
     """Close a result: AoR fields null unless ok; particles kept, steps, total simulated time,
-    engine speed and the per-phase cost (`phase_cost`: particle-timesteps and particles at the
-    phase's end; `phase_engine_seconds`) from the runner (if the run got that far); wall time since
-    wall_start."""
+    engine speed and the per-phase cost (`phase_cost`: particle-timesteps, neighbour-list
+    rebuilds and particles at the phase's end; `phase_engine_seconds`) from the runner (if
+    the run got that far); wall time since wall_start."""
     if result["status"] != "ok":
         result.update(dict.fromkeys(aor_fields))
     if run is not None:

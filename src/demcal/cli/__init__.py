@@ -39,7 +39,7 @@ COMMAND_MODULES = {
     ),
     **dict.fromkeys(("train-nn", "train-rf", "candidates"), "surrogate"),
     "validation-table": "validation",
-    **dict.fromkeys(("reference-candidates", "reference-verdict"), "scale"),
+    **dict.fromkeys(("reference-candidates", "reference-verdict", "check-scale-samples"), "scale"),
     "posterior": "posterior",
     **dict.fromkeys(("refine-samples", "check-samples", "posterior-check"), "refine"),
     "design": "design",

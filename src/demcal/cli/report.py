@@ -56,6 +56,8 @@ def cmd_calibrated(args) -> int:
             posterior_draws_path=args.posterior_draws,
             posterior_check_path=args.posterior_check,
             design_path=args.design,
+            check_table=args.check_table,
+            check_scale=args.check_scale,
             draws=args.draws,
             seed=args.seed,
             contact_law=args.contact_law,
@@ -126,6 +128,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the posterior predictive check and the refinement waves (check.json of demcal "
         "posterior-check)",
     )
+    p.add_argument(
+        "--check-table",
+        help="AoR table of the direct check at a large scale (demcal check-scale-samples' runs)",
+    )
+    p.add_argument("--check-scale", type=float, help="its size factor (with --check-table)")
     p.add_argument(
         "--design", help="design.yaml of demcal design: calibrated.md names the next measurement"
     )

@@ -1,4 +1,5 @@
-"""`demcal reference-candidates | reference-verdict`: one round of the reference-scale stage."""
+"""`demcal reference-candidates | reference-verdict`: one round of the reference-scale stage;
+`demcal check-scale-samples`: the sample file of the direct check at a large scale."""
 
 from __future__ import annotations
 
@@ -86,6 +87,20 @@ def cmd_verdict(args) -> int:
     return 0
 
 
+def cmd_check_samples(args) -> int:
+    from demcal.scale.check import plan_check
+
+    given = {"combinations": args.combinations, "replicates": args.replicates}
+    checked = schemas.check_section(
+        "check_scale", given, "command line", {k: f"--{k}" for k in given}.get
+    )
+    samples = plan_check(
+        args.references, checked["combinations"], checked["replicates"], args.packing_seed
+    )
+    write_text_atomic(args.out, samples.to_csv(index=False))
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     heap = schemas.defaults("heap")
     ref = schemas.defaults("reference")
@@ -146,3 +161,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, help="round file (JSON)")
     p.set_defaults(func=cmd_verdict)
+
+    check = schemas.defaults("check_scale")
+    p = subparsers.add_parser(
+        "check-scale-samples",
+        help="the combinations to check directly at a large scale, and their sample file",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--references", nargs="+", required=True, help="the reference round files")
+    p.add_argument("--combinations", type=int, default=check["combinations"])
+    p.add_argument("--replicates", type=int, default=check["replicates"])
+    p.add_argument("--packing-seed", type=int, required=True, help="seed of run 0")
+    p.add_argument("--out", required=True, help="sample file (CSV)")
+    p.set_defaults(func=cmd_check_samples)

@@ -24,10 +24,8 @@ REST_CRITERIA = tuple(_SPEC["rest_criterion"]["enum"])
 #: Mass m_a in the adhesion limit F_max = Bo g m_a (physics.md): MercuryDPM's CalibrationHeap
 #: passes the d50 diameter as a radius, rho (4/3) pi d50^3; the textbook one is rho pi d50^3 / 6.
 ADHESION_MASSES = tuple(_SPEC["adhesion_mass"]["enum"])
-#: Settings added after runs were recorded: left out of `as_dict` (so of a result's heap_config
-#: and its run-cache key) while they hold their defaults, so that a run of the reference
-#: protocol is recorded and keyed exactly as before they existed.
-LATER_SETTINGS = ("fill_height",)
+#: Left out of `as_dict` while at their defaults (`schemas.LATER_HEAP_SETTINGS`).
+LATER_SETTINGS = schemas.LATER_HEAP_SETTINGS
 #: Fields that limit how a run is carried out on this machine but not what it computes: they are
 #: left out of the run-cache key (docs/heap_test.md).
 NOT_PHYSICS = ("max_wall_time", "snapshot")

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 
-from demcal.plan.sizes import drum_on, run_scale
+from demcal import schemas
+from demcal.plan.sizes import LARGE_STUDY, drum_on, run_scale
 
 Pairs = Mapping[str, object] | Iterable[tuple[str, object]]
 
@@ -72,7 +73,21 @@ def heap_options(config: Mapping, study: str, keys: Iterable[str]) -> str:
     """Every heap setting of the config as `demcal heap` options, at the study's scale
     (`keys`: the settings of `demcal heap`, demcal.cli.heap.SETTINGS)."""
     values = {**config["heap"], "size_factor": run_scale(config, study)}
+    if study == LARGE_STUDY:  # a large heap's own wall-time limit
+        values["max_wall_time"] = config["check_scale"]["max_wall_time"]
+    defaults = schemas.defaults("heap")
+    for key in schemas.LATER_HEAP_SETTINGS:  # at its default: the options of old runs
+        if values.get(key) == defaults[key]:
+            del values[key]
     return setting_options(config, values, keys)
+
+
+def check_scale_options(config: Mapping) -> str:
+    """`demcal check-scale-samples` options: how many combinations, how many seeds each."""
+    check = config["check_scale"]
+    return command_options(
+        [("--combinations", check["combinations"]), ("--replicates", check["replicates"])]
+    )
 
 
 def drum_options(config: Mapping, keys: Iterable[str], froude: float | None = None) -> str:
@@ -270,7 +285,29 @@ REPORT_OPTIONS = {
     "posterior_draws": "--posterior-draws",
     "posterior_check": "--posterior-check",
     "design": "--design",
+    "check_table": "--check-table",
 }
+
+
+#: The inputs of `demcal calibrated` (the rule calibrated's), in the order of its options.
+CALIBRATED_INPUTS = (
+    "gl",
+    "states",
+    "validations",
+    "references",
+    "posterior",
+    "posterior_draws",
+    "posterior_check",
+    "design",
+    "check_table",
+)
+
+
+def calibrated_options(config: Mapping, inputs: object) -> str:
+    """`demcal calibrated`'s input options, and the direct check's scale when it ran."""
+    check = config["check_scale"]
+    scale = command_options({"--check-scale": check["size_factor"] if check["enabled"] else None})
+    return " ".join(filter(None, [report_options(inputs, CALIBRATED_INPUTS), scale]))
 
 
 def report_options(inputs: object, keys: Iterable[str]) -> str:

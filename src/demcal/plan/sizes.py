@@ -38,9 +38,22 @@ def stable_seed(config: Mapping, *keys: object) -> int:
     return (config["seed"] * 1_000_003 + zlib.crc32(text.encode())) % (2**31 - 1)
 
 
+#: The study of the direct check at a large scale (config `check_scale`), and its one set.
+LARGE_STUDY, LARGE_SET = "large", "direct"
+
+
 def run_scale(config: Mapping, study: str) -> float:
-    """Heap size factor of a study's runs: the reference scale for the reference reruns."""
+    """Heap size factor of a study's runs: the reference scale for the reference reruns, the
+    check scale for the direct check at a large scale.
+
+    >>> config = {"heap": {"size_factor": 8, "reference_scale": 15},
+    ...           "check_scale": {"size_factor": 30}}
+    >>> [run_scale(config, s) for s in ("gl_default", "reference", "large")]
+    [8, 15, 30]
+    """
     heap = config["heap"]
+    if study == LARGE_STUDY:
+        return config["check_scale"]["size_factor"]
     return heap["reference_scale"] if study == "reference" else heap["size_factor"]
 
 
@@ -81,7 +94,7 @@ def set_size(
     j - 1 left to do: `valid_so_far(j)` is the count of combinations valid after the rounds
     before j. A refinement wave's set is `wave_<k>` in the study `refine` (calibration scale)
     and in `reference` (its points rerun at the reference scale); `check` is the posterior
-    predictive check's.
+    predictive check's, `direct` the direct check's at a large scale.
 
     >>> config = {"posterior": {"wave_draws": 10, "wave_reference_draws": 3, "check_draws": 8}}
     >>> [set_size(config, s, study=t) for s, t in [("wave_1", "refine"),
@@ -93,6 +106,8 @@ def set_size(
         return post["wave_draws"] if study == "refine" else post["wave_reference_draws"]
     if set_name == "check":
         return post["check_draws"]
+    if set_name == LARGE_SET:
+        return config["check_scale"]["combinations"] * config["check_scale"]["replicates"]
     if set_name.startswith("iter_"):
         return gl["samples_per_iteration"]
     if set_name == "train":

@@ -14,7 +14,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 
-from demcal.plan.sizes import attempts, design_candidates, drum_on, surrogate_rounds
+from demcal.plan.sizes import (
+    LARGE_SET,
+    LARGE_STUDY,
+    attempts,
+    design_candidates,
+    drum_on,
+    surrogate_rounds,
+)
 
 #: Where the drum models of a heap + drum study live: models/drum_aor/ (the heap's stay in
 #: models/, so a heap-only study's paths are those it always had).
@@ -42,10 +49,11 @@ def sample_file(material: str, study: str, set_name: str) -> str:
 
 def run_results(config: Mapping, material: str, study: str, set_name: str, size: int) -> list:
     """The heap runs of a sample file of `size` rows in run order, then its drum runs (heap +
-    drum studies): the order `demcal aggregate` expects."""
+    drum studies; the direct check at a large scale is of the heap alone): the order
+    `demcal aggregate` expects."""
     base = study_dir(material, study)
     runs = [f"{base}/runs/{set_name}/run_{i}.json" for i in range(size)]
-    if drum_on(config):
+    if drum_on(config) and study != LARGE_STUDY:
         runs += [f"{base}/drum_runs/{set_name}/run_{i}.json" for i in range(size)]
     return runs
 
@@ -263,7 +271,15 @@ def report_inputs(
         "posterior_draws": posterior_draws(config, material),
         "posterior_check": posterior_check(config, material),
         "design": design_outputs(config, material),
+        "check_table": check_scale_tables(config, material),
     }
+
+
+def check_scale_tables(config: Mapping, material: str) -> list[str]:
+    """The AoR table of the direct check at a large scale (none when it is off)."""
+    if not config["check_scale"]["enabled"]:
+        return []
+    return [f"results/{material}/{LARGE_STUDY}/tables/{LARGE_SET}.csv"]
 
 
 def final_outputs(config: Mapping) -> list[str]:

@@ -21,7 +21,10 @@ reference-scale posterior and what it identifies.
   aor_std, seeds, statuses, abs_error, valid}` (null when not rerun there); `seeds` = the number
   of seeds behind the mean; `large_heap {law, b, aor_limit, aor_limit_sd, seeds}`: the AoR in
   the large-heap limit by the scale law through the two scales' means (`report.large_heap`;
-  null when not rerun at the reference scale).
+  null when not rerun at the reference scale). With the direct check at a large scale
+  (config `check_scale`, docs/scale_transfer.md) `scales` gains `check` (its size factor) and
+  every member `check_scale {scale, aor_mean, aor_std, seeds, seeds_run, statuses,
+  minus_measured}` (null when not checked): direct heaps, measured, not extrapolated.
 - `priors` (only when the material file gives priors, after `scales`): the file's `priors:` as
   given, per parameter `{value: x}`, `{normal: {mean, std}}` or `{lognormal: {median, sigma}}`
   with `kind` and the `range` it is truncated to (config/README.md, "Priors: what you already
@@ -131,12 +134,14 @@ def calibrated_document(
     posterior: dict | None = None,
     posterior_draws: np.ndarray | None = None,
     contact: dict | None = None,
+    checks: Sequence[dict] = (),
 ) -> dict:
     """The calibrated.yaml content (module docstring); `draws[i]` are draws of the filter
     ensemble of `states[i]` (physical units), `validations` the calibration-scale validation
     summaries, `summaries` the GrainLearning summaries by study (for the runs behind each
     ensemble), `posterior` the `demcal-posterior/1` document (or None) and `posterior_draws`
-    its resampled draws."""
+    its resampled draws, `checks` the direct check at a large scale
+    (`demcal.scale.check.check_summary`; none when the workflow did not run it)."""
     refs = sorted(references, key=lambda r: int(r["round"]))
     last = refs[-1] if refs else None
     f_cal = (
@@ -145,7 +150,9 @@ def calibrated_document(
         else next((v["scale"] for v in validations if v.get("scale")), None)
     )
     scales = {"calibration": f_cal, "reference": last["reference_scale"] if last else None}
-    members = family(validations, refs, f_cal)
+    if checks:
+        scales["check"] = checks[0]["scale"]
+    members = family(validations, refs, f_cal, checks)
     for member in members:
         member["large_heap"] = large_heap(member)
     chosen = recommend(members)

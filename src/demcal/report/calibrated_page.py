@@ -37,7 +37,7 @@ def _yes(x) -> str:
 
 
 def _family_table(members, scales) -> list[str]:
-    f_cal, f_ref = scales["calibration"], scales["reference"]
+    f_cal, f_ref, f_check = scales["calibration"], scales["reference"], scales.get("check")
     head = " | ".join(SYMBOLS[p] for p in PARAMETERS)
     drum = any(
         m["calibration_scale"].get("drum") or (m["reference_scale"] or {}).get("drum")
@@ -49,14 +49,16 @@ def _family_table(members, scales) -> list[str]:
         f"| id | source | {head} | AoR f = {_v(f_cal)} (deg) | target f = {_v(f_cal)} | "
         f"{drum_head}valid f = {_v(f_cal)}{both} | AoR f = {_v(f_ref)} (deg) | "
         f"{'drum AoR, reference reruns (deg) | ' if drum else ''}"
-        f"seeds f = {_v(f_ref)} | valid f = {_v(f_ref)}{both} | large heap (deg, extrapolated) |",
+        f"seeds f = {_v(f_ref)} | valid f = {_v(f_ref)}{both} | large heap (deg, extrapolated) |"
+        + (f" AoR f = {_v(f_check)} (deg, direct) |" if f_check else ""),
         "|---|---|"
         + "---|" * len(PARAMETERS)
         + "---|---|"
         + "---|---|---|" * drum
         + "---|---|"
         + "---|" * drum
-        + "---|---|---|",
+        + "---|---|---|"
+        + "---|" * bool(f_check),
     ]
     for m in members:
         cal, ref = m["calibration_scale"], m["reference_scale"]
@@ -74,6 +76,7 @@ def _family_table(members, scales) -> list[str]:
             f"{_aor((ref or {}).get('drum')) + ' | ' if drum else ''}"
             f"{ref['statuses'] if ref else '-'} | "
             f"{_yes(ref['valid']) if ref else 'not rerun'} | {_large(m.get('large_heap'))} |"
+            + (f" {_aor(m.get('check_scale'))} |" if f_check else "")
         )
     return lines
 

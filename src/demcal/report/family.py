@@ -22,6 +22,7 @@ import numpy as np
 
 from demcal.parameters import PARAMETERS
 from demcal.report.inputs import parameter_vector, replicates_of, same_parameters
+from demcal.report.large_heap import check_entry
 from demcal.report.numbers import significant, two_decimals
 
 GL_METHODS = ("grainlearning", "gl")
@@ -156,9 +157,16 @@ def reference_entry(ref: dict, combo: dict) -> dict:
     return entry
 
 
-def family(validations: Sequence[dict], references: Sequence[dict], f_cal=None) -> list[dict]:
+def family(
+    validations: Sequence[dict],
+    references: Sequence[dict],
+    f_cal=None,
+    checks: Sequence[dict] = (),
+) -> list[dict]:
     """Distinct replicate-validated combinations across methods (equal parameters once: the
-    first validation wins at the calibration scale, the latest round at the reference scale)."""
+    first validation wins at the calibration scale, the latest round at the reference scale).
+    With `checks` (`demcal.scale.check.check_summary`: the direct check at a large scale) every
+    member gets `check_scale`, its check (`large_heap.check_entry`) or None."""
     members: list[tuple[np.ndarray, dict]] = []
 
     def member_with(x):
@@ -199,6 +207,13 @@ def family(validations: Sequence[dict], references: Sequence[dict], f_cal=None) 
                 }
                 members.append((x, member))
             member["reference_scale"] = reference_entry(ref, combo)
+    if checks and references:
+        measured = float(references[-1]["measured_aor"])
+        for x, member in members:
+            check = next(
+                (c for c in checks if same_parameters(x, parameter_vector(c["parameters"]))), None
+            )
+            member["check_scale"] = None if check is None else check_entry(check, measured)
     ordered = sorted((member for _, member in members), key=_family_order)
     return [{"id": f"F{i + 1}", **member} for i, member in enumerate(ordered)]
 

@@ -7,6 +7,10 @@ reference scale, by the scale law tan AoR = a + b / f to the large-heap limit f 
 through two scales is exact, so the figure is an extrapolation, and an upper one: direct heaps
 at f = 20 and 30 came out 0.4-1.8 deg below the two-point law's prediction for every set of
 docs/heap_test.md ("Large heaps"; `python -m studies.scale_study --two-point-check`).
+
+`check_entry` is a member's direct check at the large scale (`check_scale`, when the workflow
+ran it: `demcal.scale.check`), measured, not extrapolated; `scale_sentence` puts both near the
+top of calibrated.md.
 """
 
 from __future__ import annotations
@@ -45,6 +49,40 @@ def large_heap(member: dict) -> dict | None:
     }
 
 
+def check_entry(check: dict, measured: float) -> dict:
+    """`{scale, aor_mean, aor_std, seeds, seeds_run, statuses, minus_measured}` of one checked
+    combination (`demcal.scale.check.check_summary`): its direct heaps at the check scale."""
+    mean = check["aor_mean"]
+    return {
+        "scale": check["scale"],
+        "aor_mean": two_decimals(mean),
+        "aor_std": two_decimals(check["aor_std"]),
+        "seeds": int(check["seeds"]),
+        "seeds_run": int(check["seeds_run"]),
+        "statuses": check["statuses"],
+        "minus_measured": None if mean is None else two_decimals(mean - measured),
+    }
+
+
+def _direct(recommended: dict | None) -> str:
+    """The sentence on the recommended combination's direct check ('' without one)."""
+    check = (recommended or {}).get("check_scale")
+    if not check:
+        return ""
+    if check["aor_mean"] is None:
+        return (
+            f" Its direct heaps at f = {check['scale']:g} did not finish "
+            f"(statuses {check['statuses']})."
+        )
+    sd = "" if check["aor_std"] is None else f" +/- {check['aor_std']:.2f}"
+    failed = check["seeds_run"] - check["seeds"]
+    note = f"; {failed} of {check['seeds_run']} failed" if failed else ""
+    return (
+        f" Direct heaps at f = {check['scale']:g} give {check['aor_mean']:.2f}{sd} deg "
+        f"({check['seeds']} seeds{note}), {check['minus_measured']:+.2f} deg from the measured AoR."
+    )
+
+
 def scale_sentence(recommended: dict | None, scales: dict) -> str:
     """calibrated.md's line on the scale, near its top, so that nobody takes the reference
     scale's AoR for a lab heap's."""
@@ -58,7 +96,8 @@ def scale_sentence(recommended: dict | None, scales: dict) -> str:
     if not block:
         return (
             f"**Scale: the answer holds in {where}. A larger heap (a lab's, hundreds of grains "
-            "across) gives a lower AoR with the same parameters (docs/heap_test.md).**"
+            "across) gives a lower AoR with the same parameters (docs/heap_test.md)."
+            f"{_direct(recommended)}**"
         )
     ref = recommended["reference_scale"]
     sd = "" if block["aor_limit_sd"] is None else f" +/- {block['aor_limit_sd']:.1f}"
@@ -68,5 +107,5 @@ def scale_sentence(recommended: dict | None, scales: dict) -> str:
         f"of grains across) it gives about {block['aor_limit']:.1f}{sd} deg or less: the scale "
         f"law {block['law']} (b = {block['b']:.2f}), extrapolated to f -> infinity, an upper "
         "estimate, since direct heaps at f = 20 and 30 lie below this law's prediction for every "
-        'parameter set measured (docs/heap_test.md, "Large heaps").**'
+        f'parameter set measured (docs/heap_test.md, "Large heaps").{_direct(recommended)}**'
     )

@@ -187,6 +187,8 @@ def calibrated(
     posterior_draws_path=None,
     posterior_check_path=None,
     design_path=None,
+    check_table=None,
+    check_scale: float | None = None,
     draws: int = 4000,
     seed: int = 0,
     contact_law: str,
@@ -246,6 +248,15 @@ def calibrated(
         if not_computed(posterior) is None:
             posterior_draws = read_posterior_draws(posterior_draws_path)
             check_posterior_matches(posterior, posterior_path, material, rounds)
+    checks = []
+    if check_table is not None:  # the direct check at a large scale
+        from demcal.scale.check import check_summary
+        from demcal.tables import read_table
+
+        if check_scale is None:
+            raise ConfigError(CLI, "--check-scale", None, "given together with --check-table")
+        existing([check_table], "--check-table")
+        checks = check_summary(read_table(check_table), check_scale)
     contact = contact_record(material, contact_settings(contact_law, adhesion_mass))
     doc = calibrated_document(
         material,
@@ -258,6 +269,7 @@ def calibrated(
         posterior,
         posterior_draws,
         contact,
+        checks,
     )
     if posterior_check_path is not None:  # DEM at the posterior's draws
         from demcal.report.check import FORMAT as CHECK_FORMAT

@@ -42,6 +42,11 @@ def _read_json(path, key: str, expected_format: str | None = None) -> dict:
     return data
 
 
+def read_round(path: str | Path, key: str = "--references") -> dict:
+    """One round file of the reference stage (`demcal reference-verdict`)."""
+    return _read_json(path, key, FORMAT)
+
+
 #: the spread of a round keeps to predicted means within this fraction of the tolerance
 NEAR_TARGET = 0.5
 

@@ -25,6 +25,11 @@ from demcal.errors import ConfigError
 
 SCHEMA_DIR = Path(__file__).resolve().parent
 
+#: Heap settings added after runs were recorded: while they hold their defaults they are left
+#: out of a result's heap_config, its run-cache key and the workflow's `demcal heap` options,
+#: so a run of the reference protocol is recorded, keyed and commanded as before they existed.
+LATER_HEAP_SETTINGS = ("fill_height",)
+
 
 @functools.cache
 def load(name: str) -> dict:

@@ -551,6 +551,46 @@ properties:
         type: number
         minimum: 0
         default: 0.05
+  check_scale:
+    description: >
+      The direct check at a large scale (docs/scale_transfer.md, "Direct check at a large
+      scale"): the reference stage's best combinations (the recommended one first) rerun in
+      a heap of size_factor, each with replicates new seeds; calibrated.yaml and .md report
+      their AoR there beside the reference scale's. Off in the default run: one heap at
+      f = 30 costs 400-1,100 s of CPU (docs/heap_test.md, "Large heaps"). Needs
+      reference.enabled, and combinations at most reference.combinations.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled:
+        description: Run the direct check (true) or not (false).
+        type: boolean
+        default: false
+      size_factor:
+        description: >
+          The check scale: pedestal radius in number-median diameters (larger than
+          heap.reference_scale).
+        type: number
+        exclusiveMinimum: 0
+        default: 30
+      combinations:
+        description: Combinations checked, the reference stage's best first.
+        type: integer
+        minimum: 1
+        default: 2
+      replicates:
+        description: Packing seeds per checked combination.
+        type: integer
+        minimum: 1
+        default: 2
+      max_wall_time:
+        description: >
+          Wall-time limit of one check heap (s), in place of heap.max_wall_time; beyond it the
+          run is 'timeout'.
+        type: number
+        exclusiveMinimum: 0
+        default: 7200
   posterior:
     description: >
       The posterior of the parameters at the reference scale from every run of the material
