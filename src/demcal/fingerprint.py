@@ -89,6 +89,13 @@ SAME_NUMBERS: dict[str, str] = {
     # for bit under every code-generation target (tests/dem/test_golden.py: 14 passed)
     "bac7caea405ef784": "e19e316abba14cab",  # heap
     "66a48ebb0fe3d12c": "ed832110e60f4996",  # drum
+    # per-phase cost in every result (phase_cost: particle-timesteps, list rebuilds, particles;
+    # phase_engine_seconds), the heap's column_top and heap_top, and heap.fill_height (keyed
+    # only when changed): every earlier field of the golden heap and drum unchanged bit for
+    # bit under every code-generation target (tests/dem/test_golden.py: 14 passed; the golden
+    # files gained the new deterministic fields)
+    "f924c14534188d52": "e19e316abba14cab",  # heap
+    "a552ffd5e7ba2f18": "ed832110e60f4996",  # drum
 }
 
 

@@ -47,6 +47,7 @@ LEFT_OUT = (
     "wall_time",
     "particle_timesteps_per_second",
     "startup_time",
+    "phase_engine_seconds",
     "engine_hash",
     "demcal_version",
     "numerics",
