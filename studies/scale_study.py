@@ -14,6 +14,7 @@ surface-fit measure. The Bond numbers of the sets mean F_max = Bo g m_a with m_a
         --sets A B C D E
     python -m studies.scale_study --fit docs/data/scale_study.jsonl
     python -m studies.scale_study --summary docs/data/scale_study.jsonl
+    python -m studies.scale_study --phases docs/data/heap_fill.jsonl docs/data/large_heaps.jsonl
 """
 
 from __future__ import annotations
@@ -138,6 +139,35 @@ def fit_scale_law(means: pd.DataFrame) -> dict:
     }
 
 
+def phase_table(paths: list[str]) -> str:
+    """Where a heap run's time goes: per (f, set) of the ok runs that record their per-phase
+    cost (runs from 2026-12-24 on; rows of the reference fill only where a file holds several),
+    the runs, the grains inserted and kept, and per phase (fill, settle, measure) its share of
+    the particle-timesteps and of the engine's seconds and its engine speed (M pts/s)."""
+    runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
+    if "fill_height" in runs:
+        runs = runs[runs["fill_height"].fillna(3.0) == 3.0]
+    runs = runs[(runs.status == "ok") & runs["phase_cost"].notna()]
+    rows = []
+    for (f, name), part in runs.groupby(["size_factor", "set"]):
+        row = {"f": f, "set": name, "runs": len(part)}
+        row["inserted"] = part["particles_inserted"].mean()
+        row["kept"] = part["particles_kept"].mean()
+        for phase in ("fill", "settle", "measure"):
+            steps = part["phase_cost"].map(lambda c, ph=phase: c[ph]["particle_steps"])
+            seconds = part["phase_engine_seconds"].map(lambda c, ph=phase: c[ph])
+            total_steps = part["phase_cost"].map(
+                lambda c: sum(v["particle_steps"] for v in c.values())
+            )
+            total_seconds = part["phase_engine_seconds"].map(lambda c: sum(c.values()))
+            row[f"{phase}_steps_%"] = 100 * (steps / total_steps).mean()
+            row[f"{phase}_time_%"] = 100 * (seconds / total_seconds).mean()
+            row[f"{phase}_mpts_per_s"] = (steps / seconds).mean() / 1e6
+        row["cpu_s"] = part["cpu_time"].mean()
+        rows.append(row)
+    return pd.DataFrame(rows).round(1).to_markdown(index=False)
+
+
 def scale_fits(paths: list[str], measure: str = "aor") -> str:
     """Markdown tables of the per-set fits and of a fit with one b shared by every set."""
     runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
@@ -245,8 +275,16 @@ def main() -> None:
         nargs="+",
         help="the law through f = 8 and 15 against the direct heaps at larger f",
     )
+    parser.add_argument(
+        "--phases",
+        metavar="RUNS.jsonl",
+        nargs="+",
+        help="where the runs' time went: each phase's share of steps and engine time",
+    )
     args = parser.parse_args()
-    if args.two_point_check:
+    if args.phases:
+        print(phase_table(args.phases))
+    elif args.two_point_check:
         print(two_point_check(args.two_point_check))
     elif args.fit:
         print(scale_fits(args.fit, "aor"))
