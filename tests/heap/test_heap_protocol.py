@@ -44,6 +44,36 @@ def test_baseline_run_is_ok_and_valid(baseline):
     assert result["limit"] is None and result["startup_time"] >= 0
 
 
+def test_each_phase_records_its_particle_steps_rebuilds_and_grains_left(baseline):
+    """phase_cost: the fill steps every inserted grain, the measure ends with the heap's grains;
+    the phases' steps add up to the run's; the heap's top lies below its column's."""
+    result, _, _ = baseline
+    cost, seconds = result["phase_cost"], result["phase_engine_seconds"]
+    assert list(cost) == ["fill", "settle", "measure"] == list(seconds)
+    steps = round(result["sim_time"]["fill"] / result["time_step"])
+    assert cost["fill"]["particle_steps"] == result["particles_inserted"] * steps
+    assert cost["fill"]["particles"] == result["particles_inserted"]
+    assert cost["measure"]["particles"] == result["particles_kept"]
+    settle_steps = round(result["sim_time"]["settle"] / result["time_step"])
+    # grains leave during the settle: fewer particle-steps than all of them for all its steps
+    assert cost["settle"]["particle_steps"] < result["particles_inserted"] * settle_steps
+    assert cost["fill"]["rebuilds"] >= 1 and cost["settle"]["rebuilds"] >= 1
+    assert min(seconds.values()) > 0
+    geometry = result["geometry"]
+    assert 0 < geometry["heap_top"] < geometry["column_top"] <= geometry["fill_height"]
+
+
+def test_a_lower_fill_inserts_fewer_grains_into_a_lower_column():
+    low = run_heap_test(MATERIAL, BASE, 1, replace(TINY, fill_height=2.0), log=lambda _: None)
+    high = run_heap_test(MATERIAL, BASE, 1, TINY, log=lambda _: None)
+    assert low["heap_config"]["fill_height"] == 2.0 and "fill_height" not in high["heap_config"]
+    # the solid volume inserted is that of the casing's nominal height H = fill_height R (a
+    # tiny casing raises H while insertion stalls, but not the volume)
+    ratio = low["particles_inserted"] / high["particles_inserted"]
+    assert ratio == pytest.approx(2.0 / 3.0, abs=0.06)  # ~190 grains of a wide PSD
+    assert low["geometry"]["column_top"] < high["geometry"]["column_top"]
+
+
 def test_casing_removed_only_after_rest(baseline):
     result, lines, _ = baseline
     rows = [LINE.search(line).groups() for line in lines]
