@@ -5,7 +5,7 @@ hundreds of grains across, the reference heap 15 (docs/heap_test.md, "Large heap
 reference scale, by the scale law tan AoR = a + b / f to the large-heap limit f -> infinity
 (`demcal.scale.law`), its standard deviation from the seed errors of the two means. The law
 through two scales is exact, so the figure is an extrapolation, and an upper one: direct heaps
-at f = 20 and 30 came out 0.4-1.8 deg below the two-point law's prediction for every set of
+at f = 20 and 30 came out 0.4-2.1 deg below the two-point law's prediction for every set of
 docs/heap_test.md ("Large heaps"; `python -m studies.scale_study --two-point-check`).
 
 `check_entry` is a member's direct check at the large scale (`check_scale`, when the workflow
