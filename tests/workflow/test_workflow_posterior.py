@@ -22,11 +22,12 @@ def test_posterior_uses_every_run_and_is_at_the_reference_scale(tiny_reference: 
     doc = json.loads((w / POSTERIOR / "posterior.json").read_text())
     assert doc["format"] == "demcal-posterior/1"
     assert doc["scales"] == {"calibration": 3.0, "reference": 4.0}
-    # every ok cheap-scale run of every table feeds the emulator (one row per run)
+    # every ok cheap-scale run of every table feeds the emulator (one row per run); the
+    # reference scale's runs feed the offset model, the direct check's (study large) neither
     tables = [
         pd.read_csv(p)
         for p in (w / "results" / "limestone").glob("*/tables/*.csv")
-        if p.parent.parent.name != "reference"
+        if p.parent.parent.name not in ("reference", "large")
     ]
     ok = sum(int((t["status"] == "ok").sum()) for t in tables)
     assert doc["error_model"]["emulators"]["heap_aor"]["rows"] == ok
