@@ -8,7 +8,7 @@ import pytest
 
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS
-from demcal.scale.check import check_combinations, check_samples, check_summary
+from demcal.scale.check import check_combinations, check_samples, checked_aor
 
 
 def _combo(e: float, mean: float | None, std: float | None, valid: bool) -> dict:
@@ -68,7 +68,7 @@ def test_the_summary_keeps_the_sample_order_and_counts_only_finished_seeds():
     table = samples.assign(
         status=["ok", "ok", "ok", "timeout"], aor=[30.0, 31.0, 29.5, float("nan")]
     )
-    first, second = check_summary(pd.DataFrame(table), 30.0)
+    first, second = checked_aor(pd.DataFrame(table), 30.0)
     assert first["parameters"]["restitution"] == 0.53 and first["scale"] == 30.0
     assert (first["aor_mean"], first["seeds"], first["seeds_run"]) == (30.5, 2, 2)
     assert first["aor_std"] == pytest.approx(0.5**0.5)

@@ -141,7 +141,7 @@ def calibrated_document(
     summaries, `summaries` the GrainLearning summaries by study (for the runs behind each
     ensemble), `posterior` the `demcal-posterior/1` document (or None) and `posterior_draws`
     its resampled draws, `checks` the direct check at a large scale
-    (`demcal.scale.check.check_summary`; none when the workflow did not run it)."""
+    (`demcal.scale.check.checked_aor`; none when the workflow did not run it)."""
     refs = sorted(references, key=lambda r: int(r["round"]))
     last = refs[-1] if refs else None
     f_cal = (

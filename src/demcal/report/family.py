@@ -165,7 +165,7 @@ def family(
 ) -> list[dict]:
     """Distinct replicate-validated combinations across methods (equal parameters once: the
     first validation wins at the calibration scale, the latest round at the reference scale).
-    With `checks` (`demcal.scale.check.check_summary`: the direct check at a large scale) every
+    With `checks` (`demcal.scale.check.checked_aor`: the direct check at a large scale) every
     member gets `check_scale`, its check (`large_heap.check_entry`) or None."""
     members: list[tuple[np.ndarray, dict]] = []
 

@@ -51,7 +51,7 @@ def large_heap(member: dict) -> dict | None:
 
 def check_entry(check: dict, measured: float) -> dict:
     """`{scale, aor_mean, aor_std, seeds, seeds_run, statuses, minus_measured}` of one checked
-    combination (`demcal.scale.check.check_summary`): its direct heaps at the check scale."""
+    combination (`demcal.scale.check.checked_aor`): its direct heaps at the check scale."""
     mean = check["aor_mean"]
     return {
         "scale": check["scale"],

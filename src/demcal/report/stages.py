@@ -250,13 +250,13 @@ def calibrated(
             check_posterior_matches(posterior, posterior_path, material, rounds)
     checks = []
     if check_table is not None:  # the direct check at a large scale
-        from demcal.scale.check import check_summary
+        from demcal.scale.check import checked_aor
         from demcal.tables import read_table
 
         if check_scale is None:
             raise ConfigError(CLI, "--check-scale", None, "given together with --check-table")
         existing([check_table], "--check-table")
-        checks = check_summary(read_table(check_table), check_scale)
+        checks = checked_aor(read_table(check_table), check_scale)
     contact = contact_record(material, contact_settings(contact_law, adhesion_mass))
     doc = calibrated_document(
         material,

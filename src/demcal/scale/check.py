@@ -5,7 +5,7 @@ there is measured, not extrapolated (docs/scale_transfer.md, "Direct check at a 
 `check_combinations` picks them from the reference rounds in the order of the recommendation
 (valid at the reference scale first, then the smallest |mean - measured| at 0.01 deg, then the
 smaller seed spread), so the recommended combination, when there is one, is checked first.
-`check_samples` is their sample file, `check_summary` their AoR per combination; `plan_check`
+`check_samples` is their sample file, `checked_aor` their AoR per combination; `plan_check`
 is the stage, from the round files to the sample file.
 
 >>> rounds = [{"round": 0, "combinations": [
@@ -82,7 +82,7 @@ def check_samples(combinations: Sequence[dict], replicates: int, packing_seed: i
     return frame
 
 
-def check_summary(table: pd.DataFrame, scale: float) -> list[dict]:
+def checked_aor(table: pd.DataFrame, scale: float) -> list[dict]:
     """Per combination of a check table (`demcal aggregate` of its runs), in sample order:
     {parameters, scale, aor_mean, aor_std, seeds (ok), seeds_run, statuses}; the mean and std
     are over the seeds that finished ok (None without any; std None with one)."""
