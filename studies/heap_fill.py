@@ -25,36 +25,18 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from demcal.heap import HeapConfig, run_heap_test
 from demcal.materials import load_material
 from studies.parameter_sets import PARAMETER_SETS
-from studies.runs import bulk_row
-from studies.scale_study import add_heap_options, heap_fields
+from studies.runs import recorded
+from studies.scale_study import add_heap_options, heap_row
 
 DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "heap_fill.jsonl"
 REFERENCE_FILL = 3.0
 
 
-def fill_row(material, name: str, f: float, seed: int, fill: float, args) -> dict:
-    """One heap run of set `name` at size factor f, packing seed `seed` and fill height `fill`."""
-    config = HeapConfig(
-        size_factor=f,
-        fill_height=fill,
-        max_wall_time=args.max_wall_time,
-        max_sim_time=args.max_sim_time,
-        adhesion_mass=args.adhesion_mass,
-    )
-    settings = {"adhesion_mass": args.adhesion_mass, "fill_height": fill}
-    return bulk_row(run_heap_test, material, name, f, seed, config, settings, heap_fields, utc=True)
-
-
 def run(args) -> None:
     out = Path(args.out)
-    done = set()
-    if out.exists():
-        for line in out.read_text().splitlines():
-            row = json.loads(line)
-            done.add((row["size_factor"], row["set"], row["seed"], row["fill_height"]))
+    done = recorded(out, {"fill_height": REFERENCE_FILL})
     material = load_material(args.material)
     for f in args.sizes:
         for seed in range(1, args.seeds + 1):
@@ -62,7 +44,7 @@ def run(args) -> None:
                 for fill in args.fill_heights:
                     if (f, name, seed, fill) in done:
                         continue
-                    row = fill_row(material, name, f, seed, fill, args)
+                    row = heap_row(material, name, f, seed, args, utc=True, fill_height=fill)
                     with out.open("a") as handle:
                         handle.write(json.dumps(row) + "\n")
                     print(json.dumps(row), flush=True)

@@ -15,7 +15,7 @@ import json
 import os
 import platform
 import time
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Mapping
 from pathlib import Path
 
 import pandas as pd
@@ -58,14 +58,16 @@ def bulk_row(
     return row
 
 
-def recorded(out: Path) -> set[tuple]:
+def recorded(out: Path, extra: Mapping | None = None) -> set[tuple]:
     """(size_factor, set, seed) of the runs already in the run file `out` (none if it is not
-    there): what a resumed study skips."""
+    there), followed by the value of each `extra` field (its default for a row without it):
+    what a resumed study skips."""
     done = set()
     if out.exists():
         for line in out.read_text().splitlines():
             row = json.loads(line)
-            done.add((row["size_factor"], row["set"], row["seed"]))
+            more = tuple(row.get(key, default) for key, default in (extra or {}).items())
+            done.add((row["size_factor"], row["set"], row["seed"], *more))
     return done
 
 

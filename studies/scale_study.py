@@ -68,18 +68,20 @@ def heap_fields(result: dict) -> dict:
     }
 
 
-def heap_row(material, name: str, f: float, seed: int, args) -> dict:
+def heap_row(material, name: str, f: float, seed: int, args, utc=False, **more) -> dict:
     """One heap run of set `name` at size factor f and packing seed `seed`: its JSON row (the
     format of docs/data/scale_study.jsonl). `args` gives max_wall_time, max_sim_time and
-    adhesion_mass (`add_heap_options`)."""
+    adhesion_mass (`add_heap_options`); `more` are further heap settings (e.g. fill_height),
+    which the row records beside adhesion_mass."""
     config = HeapConfig(
         size_factor=f,
         max_wall_time=args.max_wall_time,
         max_sim_time=args.max_sim_time,
         adhesion_mass=args.adhesion_mass,
+        **more,
     )
-    settings = {"adhesion_mass": args.adhesion_mass}
-    return bulk_row(run_heap_test, material, name, f, seed, config, settings, heap_fields)
+    settings = {"adhesion_mass": args.adhesion_mass, **more}
+    return bulk_row(run_heap_test, material, name, f, seed, config, settings, heap_fields, utc=utc)
 
 
 def run(args) -> None:
