@@ -132,16 +132,16 @@ def test_the_best_combination_is_checked_directly_at_the_large_scale(tiny_run: P
     assert len(checked) == 1 and checked[0]["reference_scale"] is not None
     # the best at the reference scale: valid first, then the smallest error
     rerun = [m for m in answer["family"] if m["reference_scale"]]
-    assert checked[0] is rerun[0] or checked[0]["id"] == rerun[0]["id"]
+    assert checked[0]["id"] == rerun[0]["id"]
     entry = checked[0]["check_scale"]
     ok = [r["aor"] for r in runs if r["status"] == "ok"]
-    assert entry["seeds"] == len(ok) and entry["seeds_run"] == 2
-    if ok:
-        assert entry["aor_mean"] == pytest.approx(np.mean(ok), abs=0.005)
-        assert entry["minus_measured"] == pytest.approx(np.mean(ok) - 33.0, abs=0.01)
+    assert len(ok) == 2  # two tiny heaps at f = 5: a failure here is a defect
+    assert (entry["seeds"], entry["seeds_run"], entry["statuses"]) == (2, 2, "ok;ok")
+    assert entry["aor_mean"] == pytest.approx(np.mean(ok), abs=0.005)
+    assert entry["minus_measured"] == pytest.approx(np.mean(ok) - 33.0, abs=0.01)
     page = (w / "results" / MATERIAL / "calibrated.md").read_text()
     assert "AoR f = 5 (deg, direct)" in page
-    if answer["recommended"] and ok:
+    if answer["recommended"]:
         assert answer["recommended"]["check_scale"] == entry
         assert f"Direct heaps at f = 5 give {entry['aor_mean']:.2f}" in page
 
