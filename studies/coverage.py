@@ -133,6 +133,12 @@ def _parse() -> argparse.Namespace:
     a.add_argument("--material", type=Path, default=ROOT / "config/materials/limestone.yaml")
     a.add_argument("--calibration-scale", type=float, default=8.0)
     a.add_argument("--reference-scale", type=float, default=15.0)
+    a.add_argument(
+        "--target-scale",
+        type=float,
+        help="the scale the twins were measured at when beyond the reference one (their "
+        "posterior continues the scale law there: demcal posterior --target-scale)",
+    )
     a.add_argument("--points", type=int, default=2**16)
     a.add_argument("--seeds", type=int, default=3, help="measurement runs a twin needs")
     a.add_argument(

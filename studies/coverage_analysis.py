@@ -142,6 +142,11 @@ def analyse(args) -> None:
     observables = [n for n in OBSERVABLE_COLUMNS if n in args.observables]  # the heap first
     for name in observables:
         check_settings(args.store, args.twins, name)
+    scale = args.target_scale or args.reference_scale  # the heap twins' measured scale
+    twin_f = _physics(_twin_files(args.twins, "heap_aor")[0], "heap_aor")["size_factor"]
+    if "heap_aor" in observables and twin_f != scale:
+        sys.exit(f"{args.twins}: the twins' heaps are at f = {twin_f:g}, not at f = {scale:g} "
+                 "(--target-scale, else --reference-scale)")  # fmt: skip
     measured = {name: _measurements(args.twins, name) for name in observables}
     settings = {
         **schemas.defaults("posterior"),
@@ -151,6 +156,7 @@ def analyse(args) -> None:
         "scale_slope": schemas.defaults("reference")["scale_slope"],
         "calibration_scale": args.calibration_scale,
         "reference_scale": args.reference_scale,
+        "target_scale": args.target_scale,
     }
     cal_runs = read_runs(calibration)
     rows, not_measured, not_kept = [], 0, 0
@@ -186,7 +192,7 @@ def analyse(args) -> None:
             "heap_aor": prior_calibration_target(
                 values["heap_aor"],
                 args.calibration_scale,
-                args.reference_scale,
+                args.target_scale or args.reference_scale,
                 settings["scale_slope"],
             ),
         }
@@ -207,6 +213,8 @@ def analyse(args) -> None:
                 },
                 "verdicts": {p: v["verdict"] for p, v in doc["verdicts"].items()},
                 "ess": doc["sampling"]["ess"],
+                "predicted_aor": doc["error_model"].get("at_draws", {}).get("target_mean"),
+                "predicted_sd": doc["error_model"].get("at_draws", {}).get("target_sd_mean"),
                 "seconds": time.perf_counter() - start,
             }
         )
@@ -232,6 +240,7 @@ def analyse(args) -> None:
         "not_kept": not_kept,
         "store": "/".join(args.store.parts[-3:]),  # e.g. <clone>/results/<material>
         "observables": observables,
+        "target_scale": args.target_scale,
         "coverage": table,
         "mean_width_90": widths,
     }

@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from demcal.heap import HeapConfig, run_heap_test
+from demcal.posterior.target import TargetScale, fit_exponent
 from demcal.scale.law import ScalePoint, fit_law, seed_error
 from studies.parameter_sets import PARAMETER_SETS
 from studies.runs import bulk_row, failed_runs, recorded, run_all, run_table
@@ -249,6 +250,56 @@ def two_point_check(paths: list[str], low: float = 8, high: float = 15) -> str:
     return pd.DataFrame(rows).to_markdown(index=False)
 
 
+def _set_means(paths: list[str]) -> pd.DataFrame:
+    """Seed means of the primary AoR per (set, f) of the ok runs, with their standard errors
+    (one seed: the median standard error of all means)."""
+    runs = pd.concat([pd.read_json(p, lines=True) for p in paths], ignore_index=True)
+    ok = runs[runs.status == "ok"]
+    means = ok.groupby(["set", "size_factor"])["aor"].agg(["mean", "std", "count"]).reset_index()
+    means["se"] = means["std"] / np.sqrt(means["count"])
+    return means.fillna({"se": float(means["se"].median())})
+
+
+def exponent_fits(paths: list[str], largest: float = 30, low: float = 8, high: float = 15) -> str:
+    """The law tan(AoR) = a + b f^-p (`demcal.posterior.target`): per set with direct heaps
+    at f >= `largest`, its exponent p and limit; their mean and std (the module's P_MEAN and
+    P_STD); and, leaving each set out, the continuation of its f = low and f = high means with
+    the other sets' mean p against its direct heaps beyond f = high."""
+    means = _set_means(paths)
+    fits = {}
+    for name, part in means.groupby("set"):
+        if part["size_factor"].max() >= largest:
+            fits[name] = fit_exponent(part["size_factor"], part["mean"], part["se"])
+    table = pd.DataFrame([{"set": k, **v} for k, v in fits.items()])
+    p = table["p"].to_numpy()
+    text = "Fits of tan(aor) = a + b f^-p per set:\n\n" + table.round(3).to_markdown(index=False)
+    text += f"\n\nexponent p: mean {p.mean():.3f}, std {p.std(ddof=1):.3f} over {len(p)} sets\n\n"
+    rows = []
+    for name in fits:
+        others = np.array([v["p"] for k, v in fits.items() if k != name])
+        at = means[means["set"] == name].set_index("size_factor")
+        for f in sorted(x for x in at.index if x > high):
+            model = TargetScale(low, high, f, others.mean(), others.std(ddof=1))
+            mean, sd = model.predict(at.loc[low, "mean"], 0.0, at.loc[high, "mean"], 0.0)
+            rows.append(
+                {
+                    "set": name,
+                    "f": f,
+                    "p_of_others": round(float(others.mean()), 3),
+                    "predicted": round(float(mean), 2),
+                    "predicted_sd_from_p": round(float(sd), 2),
+                    "direct": round(float(at.loc[f, "mean"]), 2),
+                    "direct_seeds": int(at.loc[f, "count"]),
+                    "direct_minus_predicted": round(float(at.loc[f, "mean"] - mean), 2),
+                }
+            )
+    return (
+        text
+        + "Leave-one-set-out continuation of the f = 8 and 15 means:\n\n"
+        + (pd.DataFrame(rows).to_markdown(index=False))
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--material", default="config/materials/limestone.yaml")
@@ -283,8 +334,16 @@ def main() -> None:
         nargs="+",
         help="where the runs' time went: each phase's share of steps and engine time",
     )
+    parser.add_argument(
+        "--exponent",
+        metavar="RUNS.jsonl",
+        nargs="+",
+        help="the law tan AoR = a + b f^-p per set reaching f = 30, and its continuation",
+    )
     args = parser.parse_args()
-    if args.phases:
+    if args.exponent:
+        print(exponent_fits(args.exponent))
+    elif args.phases:
         print(phase_table(args.phases))
     elif args.two_point_check:
         print(two_point_check(args.two_point_check))

@@ -26,6 +26,7 @@ def cmd_posterior(args) -> int:
     from demcal.parameters import PARAMETERS
     from demcal.posterior.stage import FORMAT, NOT_COMPUTED, NotEnoughRuns
     from demcal.posterior.store import material_posterior
+    from demcal.posterior.target import parse_target_scale
 
     given = {k: getattr(args, k) for k in OPTIONS if getattr(args, k) is not None}
     settings = schemas.check_section("posterior", given, "command line", OPTIONS.get)
@@ -35,6 +36,9 @@ def cmd_posterior(args) -> int:
     heap = {"size_factor": args.calibration_scale, "reference_scale": args.reference_scale}
     schemas.check_section("heap", heap, "command line", {"size_factor": "--calibration-scale"}.get)
     material = load_material(args.material)
+    target = parse_target_scale(
+        args.target_scale, material.psd.d_num50, args.reference_scale, "--target-scale"
+    )
     try:
         document, draws, predictions = material_posterior(
             material,
@@ -46,6 +50,7 @@ def cmd_posterior(args) -> int:
                 "scale_slope": slope,
                 "calibration_scale": args.calibration_scale,
                 "reference_scale": args.reference_scale,
+                "target_scale": target,
             },
             observables=args.observables or ("heap_aor",),
             seed=args.seed,
@@ -64,7 +69,7 @@ def cmd_posterior(args) -> int:
     write_text_atomic(args.out_draws, frame.to_csv(index=False))
     sampling = document["sampling"]
     print(
-        f"posterior at f = {args.reference_scale}: ESS {sampling['ess']:.0f}, "
+        f"posterior at f = {target:g}: ESS {sampling['ess']:.0f}, "
         f"MC error {sampling['mc_error_fraction']:.3f} of the box, {document['seconds']:.1f} s; "
         f"{document['statement']}"
     )
@@ -93,6 +98,13 @@ def register(subparsers) -> None:
         help="AoR tables of the reference rounds (reference scale)",
     )
     p.add_argument("--calibration-scale", type=float, required=True, metavar="F")
+    p.add_argument(
+        "--target-scale",
+        default="reference",
+        metavar="F",
+        help="the scale the heap AoR was measured at: 'reference', a size factor, the lab "
+        "heap's pedestal radius ('25mm') or 'limit' (the scale law's continuation, target.py)",
+    )
     p.add_argument("--reference-scale", type=float, required=True, metavar="F")
     p.add_argument(
         "--scale-slope",

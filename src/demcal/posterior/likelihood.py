@@ -1,6 +1,7 @@
 """The error model: a Gaussian likelihood per measured observable, the terms' log-likelihoods add.
 
-Heap (measured at the reference scale f_ref, emulated at the cheap scale f_cal):
+Heap (measured at the reference scale f_ref, emulated at the cheap scale f_cal; a measurement
+made at a larger target scale replaces g_ref and the model stds by the target's, target.py):
 
     y ~ N(g_ref(theta), sigma_meas^2 + sigma_seed_ref^2 / n_meas + s_cal(theta)^2 + s_off(theta)^2)
     g_ref(theta) = mu_cal(theta) - offset_mean(theta, mu_cal(theta))
@@ -77,15 +78,20 @@ def heap_term(
     sigma_meas: float,
     sigma_seed_ref: float,
     n_meas: int = 1,
+    target=None,
 ) -> Term:
     """The heap at the reference scale: cheap-scale `response` (mean, std) minus the offset
-    (`offset.predict(theta, g_cal) -> (mean, std)`, an OffsetModel)."""
+    (`offset.predict(theta, g_cal) -> (mean, std)`, an OffsetModel); with a `target` (a
+    TargetScale) at its scale instead, the reference seed noise standing for the target's."""
     fixed = sigma_meas**2 + sigma_seed_ref**2 / n_meas
 
     def predict(theta):
         mu_cal, s_cal = response(theta)
         off, s_off = offset.predict(theta, mu_cal)
-        return mu_cal - off, fixed + s_cal**2 + s_off**2
+        if target is None:
+            return mu_cal - off, fixed + s_cal**2 + s_off**2
+        g_t, s_t = target.predict(mu_cal, s_cal, mu_cal - off, s_off)
+        return g_t, fixed + s_t**2
 
     info = {"sigma_meas": sigma_meas, "sigma_seed_ref": sigma_seed_ref, "n_meas": n_meas}
     return Term(name, float(value), predict, info)

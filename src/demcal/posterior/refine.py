@@ -54,8 +54,10 @@ SCALE_COLUMNS = {
 
 
 def implausibility(draws: pd.DataFrame, measured: float) -> np.ndarray:
-    """|measured - reference_mean| / total_sd per draw (history matching's implausibility)."""
-    return np.abs(measured - draws["reference_mean"].to_numpy()) / draws["total_sd"].to_numpy()
+    """|measured - reference_mean| / total_sd per draw (history matching's implausibility;
+    target_mean instead where the measurement belongs to a larger target scale)."""
+    mean = draws["target_mean" if "target_mean" in draws else "reference_mean"].to_numpy()
+    return np.abs(measured - mean) / draws["total_sd"].to_numpy()
 
 
 def matern52(r: np.ndarray) -> np.ndarray:

@@ -38,6 +38,7 @@ from demcal.posterior.sampling import (
     importance_sample,
 )
 from demcal.posterior.sensitivity import N_BASE, sobol_indices
+from demcal.posterior.target import P_MEAN, P_STD, TargetScale
 from demcal.posterior.verdicts import RULE, ridges, statement, verdicts
 from demcal.tables import OBSERVABLE_COLUMNS
 
@@ -231,10 +232,10 @@ def reference_model(cal, ref, gp, lo, hi, scales, b_prior):
     return offset, s_ref, source, info
 
 
-def _heap_term(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior):
-    """The heap term (reference scale) and what the document says of its parts."""
+def _heap_term(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior, target=None):
+    """The heap term (reference scale, or `target`'s) and what the document says of its parts."""
     offset, s_ref, source, offset_info = reference_model(cal, ref, gp, lo, hi, scales, b_prior)
-    term = heap_term("heap_aor", value, gp.predict, offset, sigma_meas, s_ref, n_meas)
+    term = heap_term("heap_aor", value, gp.predict, offset, sigma_meas, s_ref, n_meas, target)
     info = {**term.info, "value": float(value), "sigma_seed_ref_source": source}
     # at g_cal ~ y + offset_prior(y): the b-prior std near the measured AoR
     offset_info["prior_std_at_measured"] = float(offset.prior_std(value + offset.prior_mean(value)))
@@ -242,12 +243,13 @@ def _heap_term(cal, ref, value, sigma_meas, n_meas, gp, lo, hi, scales, b_prior)
 
 
 def likelihood_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed,
-                     holdout: bool = True):  # fmt: skip
+                     holdout: bool = True, target=None):  # fmt: skip
     """The likelihood's terms, one per measurement ((name, value, uncertainty) or a
     `Measurement`): the emulator of its column on the ok cheap runs and, for the heap, the
-    offset model of the reference runs. Returns (terms, the error model's observables /
-    emulators / offset parts, (heap emulator, offset) or None). `holdout`: whether the
-    emulators' summaries carry a hold-out check."""
+    offset model of the reference runs (and the `target` scale's map, a TargetScale, when the
+    heap was measured beyond the reference scale). Returns (terms, the error model's
+    observables / emulators / offset parts, (heap emulator, offset) or None). `holdout`:
+    whether the emulators' summaries carry a hold-out check."""
     parts = {"observables": {}, "emulators": {}}
     terms, heap_parts = [], None
     for item in measurements:
@@ -264,7 +266,7 @@ def likelihood_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b
         if name == PRIMARY:
             term, info, parts["offset"], offset = _heap_term(
                 cal, ok_runs(ref_runs, name), value, sigma_meas, n_meas, gp, lo, hi, scales,
-                b_prior,
+                b_prior, target,
             )  # fmt: skip
             heap_parts = (gp, offset)
         else:  # the drum: one scale, no offset
@@ -286,7 +288,7 @@ PREDICTION_COLUMNS = (
 )  # fmt: skip
 
 
-def draw_predictions(gp, offset, theta, sigma_seed_ref, total_sd) -> pd.DataFrame:
+def draw_predictions(gp, offset, theta, sigma_seed_ref, total_sd, target=None) -> pd.DataFrame:
     """What the error model predicts at parameters `theta` (n, 4), per point (deg):
 
     - calibration_mean / calibration_sd: one fresh heap run at the calibration scale (the
@@ -295,7 +297,10 @@ def draw_predictions(gp, offset, theta, sigma_seed_ref, total_sd) -> pd.DataFram
     - reference_mean / reference_sd: one fresh heap run at the reference scale (mean minus
       offset; emulator, offset and reference seed noise in quadrature);
     - total_sd: the heap term's likelihood std (with the measurement's own uncertainty), the
-      denominator of the implausibility |measured - reference_mean| / total_sd.
+      denominator of the implausibility |measured - reference_mean| / total_sd;
+    - with a `target` (a TargetScale) also target_mean / target_sd: one fresh heap run at the
+      target scale (the reference seed noise standing for the target's), and the
+      implausibility uses target_mean.
     """
     mu, s_cal = gp.predict(theta)
     off, s_off = offset.predict(theta, mu)
@@ -303,7 +308,11 @@ def draw_predictions(gp, offset, theta, sigma_seed_ref, total_sd) -> pd.DataFram
         mu, np.sqrt(s_cal**2 + gp.seed_noise**2), s_cal, off, s_off, mu - off,
         np.sqrt(s_cal**2 + s_off**2 + sigma_seed_ref**2), np.asarray(total_sd, dtype=float),
     )  # fmt: skip
-    return pd.DataFrame(dict(zip(PREDICTION_COLUMNS, values, strict=True)))
+    frame = pd.DataFrame(dict(zip(PREDICTION_COLUMNS, values, strict=True)))
+    if target is not None:
+        g_t, s_t = target.predict(mu, s_cal, mu - off, s_off)
+        frame["target_mean"], frame["target_sd"] = g_t, np.sqrt(s_t**2 + sigma_seed_ref**2)
+    return frame
 
 
 def reference_posterior(
@@ -325,10 +334,15 @@ def reference_posterior(
     n_draws: int = N_DRAWS,
     sobol_base: int = N_BASE,
     priors: Mapping[str, ParameterPrior] | None = None,
+    target_scale: float | None = None,
+    exponent: tuple[float, float] = (P_MEAN, P_STD),
 ) -> tuple[dict, np.ndarray, pd.DataFrame]:
     """The posterior document, its resampled draws (n_draws, 4) and the error model's
     predictions at the draws (`draw_predictions`, one row per draw; None without a heap
     measurement). `priors`: the prior (`analyse`; None: uniform on the box).
+    `target_scale`: the scale f the heap measurement was made at when larger than the
+    reference scale (math.inf: the large-heap limit), with the scale law's `exponent`
+    (mean, std) of target.py; None: the reference scale.
 
     `measurements`: (name, value, uncertainty) per observable (or `Measurement` objects),
     name 'heap_aor' (at the reference scale) or 'drum_aor' (one scale); uncertainty None means
@@ -344,9 +358,17 @@ def reference_posterior(
         "sigma_seed^2/n_meas + s^2); the terms' log-likelihoods add",
         "n_meas": n_meas,
     }
+    target = None
+    if target_scale is not None and target_scale != reference_scale:
+        target = TargetScale(calibration_scale, reference_scale, target_scale, *exponent)
+        error_model["likelihood"] += (
+            "; the heap measured at the target scale: g_ref and the model stds mapped there by "
+            "the scale law's continuation (target.py)"
+        )
+        error_model["target"] = target.summary()
     terms, parts, heap_parts = likelihood_terms(
         cal_runs, ref_runs, lo, hi, (calibration_scale, reference_scale), measurements,
-        n_meas, (b_mean, b_std), seed,
+        n_meas, (b_mean, b_std), seed, target=target,
     )  # fmt: skip
     error_model.update(parts)
     if not terms:
@@ -370,16 +392,23 @@ def reference_posterior(
         heap = next(t for t in terms if t.name == PRIMARY)
         predictions = draw_predictions(
             gp, offset, post.draws, parts["observables"][PRIMARY]["sigma_seed_ref"],
-            np.sqrt(heap.predict(post.draws)[1]),
+            np.sqrt(heap.predict(post.draws)[1]), target,
         )  # fmt: skip
         error_model["at_draws"] = {
             "s_cal_mean": float(predictions["emulator_sd"].mean()),
             "s_off_mean": float(predictions["offset_sd"].mean()),
             "total_sd_mean": float(predictions["total_sd"].mean()),
         }
+        if target is not None:  # what the posterior says of a fresh heap at the target scale
+            error_model["at_draws"]["target_sd_mean"] = float(predictions["target_sd"].mean())
+            error_model["at_draws"]["target_mean"] = float(predictions["target_mean"].mean())
     document = {
         "format": FORMAT,
-        "scales": {"calibration": float(calibration_scale), "reference": float(reference_scale)},
+        "scales": {
+            "calibration": float(calibration_scale),
+            "reference": float(reference_scale),
+            **({} if target is None else {"target": target.summary()["target_scale"]}),
+        },
         "box": {n: [float(a), float(b)] for n, a, b in zip(PARAMETERS, lo, hi, strict=True)},
         "error_model": error_model,
         **doc,

@@ -45,7 +45,8 @@ def material_posterior(
 ) -> tuple[dict, np.ndarray, pd.DataFrame | None]:
     """`reference_posterior` of a material's store: the document, the draws and the error
     model's predictions at the draws. `settings`: calibration_scale, reference_scale,
-    scale_slope (the prior mean of b), b_std, points, measurement_seeds, draws, candidates.
+    scale_slope (the prior mean of b), b_std, points, measurement_seeds, draws, candidates,
+    and optionally target_scale (the heap measurement's scale f beyond the reference one).
     `measured` / `uncertainty` replace the material's values per observable (twin
     experiments)."""
     by_name = {m.name: m for m in material.measurements}
@@ -73,6 +74,7 @@ def material_posterior(
         b_mean=float(settings["scale_slope"]),
         b_std=float(settings["b_std"]),
         n_draws=int(settings["draws"]),
+        target_scale=settings.get("target_scale"),
         priors=material.priors,
     )
     document["material"] = material.name
