@@ -133,3 +133,13 @@ def test_a_posterior_at_the_target_scale_holds_the_truth_and_predicts_its_heap()
     )
     assert "target" not in doc15["scales"]
     assert world(draws15, 30.0).mean() < measured - 1.5
+
+
+def test_from_means_propagates_independent_seed_errors():
+    target = TargetScale(8, 15, 30, exponent=0.5, exponent_std=0.0)
+    g_t, sd = target.from_means(40.0, 0.3, 35.0, 0.2)
+    h = 1e-5
+    d_cal = (target.from_means(40.0 + h, 0, 35.0, 0)[0] - g_t) / h
+    d_ref = (target.from_means(40.0, 0, 35.0 + h, 0)[0] - g_t) / h
+    assert d_cal < 0 < d_ref  # a steeper small heap means a flatter large one, at equal g_ref
+    assert float(sd) == pytest.approx(float(np.hypot(0.3 * d_cal, 0.2 * d_ref)), rel=1e-4)

@@ -37,15 +37,15 @@ def _coerce_strings(values, schema):
         spec = schema.get("properties", {}).get(key, {})
         if isinstance(value, dict):
             _coerce_strings(value, spec)
-        elif isinstance(value, str) and spec.get("type") in (
-            "number",
-            "integer",
-            "boolean",
+        elif isinstance(value, str) and {"number", "integer", "boolean"} & set(
+            spec.get("type") if isinstance(spec.get("type"), list) else [spec.get("type")]
         ):
             try:
-                values[key] = yaml.safe_load(value)
+                parsed = yaml.safe_load(value)
             except yaml.YAMLError:
-                pass
+                continue
+            if not isinstance(parsed, str):  # a string-or-number key keeps its words
+                values[key] = parsed
 
 
 def _config_source(path):
@@ -198,6 +198,23 @@ def _check_check_scale():
         )
 
 
+def _check_target_scale():
+    """Each material's heap measurement scale: heap.target_scale at or beyond the reference
+    scale (a pedestal radius in mm is converted with the material's d_num50)."""
+    from demcal.posterior.target import parse_target_scale
+
+    heap = config["heap"]
+    for material in MATERIALS.values():
+        try:
+            parse_target_scale(
+                heap["target_scale"], material.psd.d_num50, heap["reference_scale"], "-"
+            )
+        except ConfigError as exc:
+            _config_error(
+                ["heap", "target_scale"], exc.value, f"{exc.allowed} (for {material.path})"
+            )
+
+
 _validate_config()
 # the drum section as the drum runs see it (the drum schema's defaults filled in)
 config["drum"] = _drum_settings()
@@ -205,6 +222,7 @@ _check_observables()
 MATERIALS = _load_materials()
 _check_design()
 _check_check_scale()
+_check_target_scale()
 
 HEAP = config["heap"]
 DRUM = config["drum"]

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from demcal import schemas
 from demcal.cli.calibrate import observables_option
+from demcal.cli.posterior import target_scale, target_scale_option
 
 #: CLI option of each design setting (also the key named in a ConfigError).
 OPTIONS = {
@@ -36,12 +37,15 @@ def cmd_design(args) -> int:
     slope = schemas.check_section(
         "reference", {"scale_slope": args.scale_slope}, CLI, lambda k: "--scale-slope"
     )["scale_slope"]
+    from demcal.materials import load_material
+
+    target = target_scale(args, load_material(args.material))
     output = design_stage(
         args.material,
         args.tables,
         args.reference_tables,
         args.drum_runs,
-        scales=(args.calibration_scale, args.reference_scale),
+        scales=(args.calibration_scale, args.reference_scale, target),
         settings=settings,
         posterior=posterior,
         scale_slope=slope,
@@ -79,6 +83,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("--calibration-scale", type=float, required=True, metavar="F")
     p.add_argument("--reference-scale", type=float, required=True, metavar="F")
+    target_scale_option(p)
     p.add_argument(
         "--scale-slope", type=float, default=schemas.defaults("reference")["scale_slope"]
     )

@@ -19,6 +19,26 @@ OPTIONS = {
 }
 
 
+def target_scale_option(p: argparse.ArgumentParser) -> None:
+    """--target-scale (heap.target_scale): the scale the heap AoR was measured at."""
+    p.add_argument(
+        "--target-scale",
+        default=schemas.defaults("heap")["target_scale"],
+        metavar="F",
+        help="the scale the heap AoR was measured at: 'reference', a size factor, the lab "
+        "heap's pedestal radius ('25mm') or 'limit' (docs/scale_transfer.md, 'Target scale')",
+    )
+
+
+def target_scale(args, material) -> float:
+    """The target scale f of --target-scale for `material` (its d_num50 converts mm)."""
+    from demcal.posterior.target import parse_target_scale
+
+    return parse_target_scale(
+        args.target_scale, material.psd.d_num50, args.reference_scale, "--target-scale"
+    )
+
+
 def cmd_posterior(args) -> int:
     import pandas as pd
 
@@ -26,7 +46,6 @@ def cmd_posterior(args) -> int:
     from demcal.parameters import PARAMETERS
     from demcal.posterior.stage import FORMAT, NOT_COMPUTED, NotEnoughRuns
     from demcal.posterior.store import material_posterior
-    from demcal.posterior.target import parse_target_scale
 
     given = {k: getattr(args, k) for k in OPTIONS if getattr(args, k) is not None}
     settings = schemas.check_section("posterior", given, "command line", OPTIONS.get)
@@ -36,9 +55,7 @@ def cmd_posterior(args) -> int:
     heap = {"size_factor": args.calibration_scale, "reference_scale": args.reference_scale}
     schemas.check_section("heap", heap, "command line", {"size_factor": "--calibration-scale"}.get)
     material = load_material(args.material)
-    target = parse_target_scale(
-        args.target_scale, material.psd.d_num50, args.reference_scale, "--target-scale"
-    )
+    target = target_scale(args, material)
     try:
         document, draws, predictions = material_posterior(
             material,
@@ -98,13 +115,7 @@ def register(subparsers) -> None:
         help="AoR tables of the reference rounds (reference scale)",
     )
     p.add_argument("--calibration-scale", type=float, required=True, metavar="F")
-    p.add_argument(
-        "--target-scale",
-        default="reference",
-        metavar="F",
-        help="the scale the heap AoR was measured at: 'reference', a size factor, the lab "
-        "heap's pedestal radius ('25mm') or 'limit' (the scale law's continuation, target.py)",
-    )
+    target_scale_option(p)
     p.add_argument("--reference-scale", type=float, required=True, metavar="F")
     p.add_argument(
         "--scale-slope",

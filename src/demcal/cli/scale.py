@@ -8,6 +8,7 @@ from pathlib import Path
 
 from demcal import schemas
 from demcal.cli.calibrate import observables_option
+from demcal.cli.posterior import target_scale, target_scale_option
 from demcal.io import write_json_atomic, write_text_atomic
 
 #: CLI option of each setting (also the key named in a ConfigError).
@@ -46,6 +47,7 @@ def cmd_candidates(args) -> int:
 
     settings = _settings(args)
     material = load_material(args.material)
+    settings["target_scale"] = target_scale(args, material)
     candidates, samples = plan_round(
         material,
         args.validations,
@@ -67,6 +69,7 @@ def cmd_verdict(args) -> int:
 
     settings = _settings(args)
     material = load_material(args.material)
+    settings["target_scale"] = target_scale(args, material)
     verdict = judge_round(
         material,
         args.candidates,
@@ -81,7 +84,7 @@ def cmd_verdict(args) -> int:
     valid = verdict["validation"]["n_valid"]
     print(
         f"round {args.round}: {valid} of {len(verdict['combinations'])} combinations valid at "
-        f"f = {args.reference_scale:g} ({verdict['valid_so_far']} so far, "
+        f"f = {settings['target_scale']:g} ({verdict['valid_so_far']} so far, "
         f"{'converged' if verdict['converged'] else 'not converged'})"
     )
     return 0
@@ -111,6 +114,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         p.add_argument("--previous", nargs="*", default=[], help="round files 0..j-1 (in order)")
         p.add_argument("--calibration-scale", type=float, default=heap["size_factor"])
         p.add_argument("--reference-scale", type=float, default=heap["reference_scale"])
+        target_scale_option(p)
         for name in names:
             kind = type(ref[name])
             p.add_argument(OPTIONS[name], type=kind, default=ref[name], dest=name)

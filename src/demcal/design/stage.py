@@ -36,6 +36,7 @@ from demcal.posterior.likelihood import Term, log_likelihood, one_scale_term
 from demcal.posterior.sampling import MAX_POINTS, MIN_ESS, importance_sample
 from demcal.posterior.sensitivity import N_BASE, sobol_indices
 from demcal.posterior.stage import cheap_emulator, likelihood_terms, ok_runs
+from demcal.posterior.target import TargetScale
 from demcal.posterior.verdicts import NO_RESPONSE_ST
 from demcal.tables import load_result, run_observable
 
@@ -90,10 +91,13 @@ def response_std(mean, lo, hi, seed: int, n: int = 4096, fixed=None) -> float:
 
 def current_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed):
     """The posterior stage's terms (`posterior.stage.likelihood_terms`), without hold-out
-    checks (the design needs the terms only)."""
+    checks (the design needs the terms only). `scales`: (f_cal, f_ref) or (f_cal, f_ref,
+    f_target), the heap measured at the target scale."""
+    target = TargetScale(*scales) if len(scales) == 3 and scales[2] != scales[1] else None
     terms, _, _ = likelihood_terms(
-        cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b_prior, seed, holdout=False
-    )
+        cal_runs, ref_runs, lo, hi, scales[:2], measurements, n_meas, b_prior, seed,
+        holdout=False, target=target,
+    )  # fmt: skip
     return terms
 
 
@@ -306,7 +310,7 @@ def design_stage(
     reference_tables,
     drum_runs,
     *,
-    scales: tuple[float, float],
+    scales: tuple[float, ...],
     settings: dict,
     posterior: dict,
     scale_slope: float,

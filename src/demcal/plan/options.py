@@ -135,10 +135,14 @@ def gl_candidates_options(config: Mapping) -> str:
 
 
 def _scales(config: Mapping) -> list[tuple[str, object]]:
+    """The scales of the models; the target's only when it is not the reference scale (so a
+    default run's commands stay as they were)."""
     heap = config["heap"]
+    target = heap.get("target_scale", "reference")
     return [
         ("--calibration-scale", heap["size_factor"]),
         ("--reference-scale", heap["reference_scale"]),
+        ("--target-scale", None if target == "reference" else target),
     ]
 
 

@@ -19,6 +19,10 @@ posterior is refitted (docs/posterior.md).
 - at the reference scale (the predictive check of the final posterior): the run against the
   predictive interval of one fresh reference-scale run, and against the measurement.
 
+When the measurement belongs to a larger target scale (`target_mean` among the predictions),
+the run's implied AoR is carried there by the predicted offset from its scale to the target,
+and that is what the measurement is compared with.
+
 It passes when at least `INSIDE_SHARE` of the ok runs lie inside their 90 % predictive
 intervals and the mean (implied) reference-scale AoR lies within the tolerance of the
 measurement. A wave's check (calibration scale) also needs that mean to be known: its standard
@@ -38,7 +42,7 @@ from demcal.posterior.candidates import spread_candidates
 from demcal.posterior.emulator import features
 from demcal.posterior.likelihood import combination_keys
 from demcal.posterior.offset import LENGTH_SCALE as OFFSET_LENGTH
-from demcal.posterior.stage import PREDICTION_COLUMNS
+from demcal.posterior.stage import PREDICTION_COLUMNS, TARGET_COLUMNS
 
 #: central level of the predictive intervals a check counts runs inside
 LEVEL = 0.90
@@ -159,7 +163,11 @@ def check(
     aor = pd.to_numeric(table["aor"], errors="coerce").to_numpy(dtype=float)
     ok = (table["status"].to_numpy() == "ok") & np.isfinite(aor)
     mean, sd = predictions[mean_column].to_numpy(), predictions[sd_column].to_numpy()
-    implied = aor - predictions["offset_mean"].to_numpy() if scale == "calibration" else aor
+    goal = "target_mean" if "target_mean" in predictions else "reference_mean"
+    if goal == "target_mean":  # the run carried to the target scale by its predicted offset
+        implied = aor - (mean - predictions["target_mean"].to_numpy())
+    else:
+        implied = aor - predictions["offset_mean"].to_numpy() if scale == "calibration" else aor
     z = norm.ppf(0.5 + LEVEL / 2)
     inside = np.abs(aor - mean) <= z * sd
     within = np.abs(implied - measured) <= tolerance
@@ -179,6 +187,8 @@ def check(
     n_ok = int(ok.sum())
     summary = {
         "scale": scale,
+        # which scale the runs' implied AoR (compared with the measurement) is for
+        "implied_at": "target" if goal == "target_mean" else "reference",
         "measured": float(measured),
         "tolerance": float(tolerance),
         "level": LEVEL,
@@ -193,7 +203,7 @@ def check(
     if n_ok == 0:
         return {**summary, "passed": False, "reason": "no ok run", "rows": rows}
     m_ok, sd_ok, implied_ok = mean[ok], sd[ok], implied[ok]
-    reference_ok = predictions["reference_mean"].to_numpy()[ok]
+    reference_ok = predictions[goal].to_numpy()[ok]
     summary.update(
         {
             "mean": float(np.mean(implied_ok)),
@@ -233,7 +243,8 @@ def check(
 
 def prediction_frame(points: pd.DataFrame) -> pd.DataFrame:
     """The parameters and predictions of `points`, as written beside a sample file."""
-    return points[[*PARAMETERS, *PREDICTION_COLUMNS]].reset_index(drop=True)
+    targets = [c for c in TARGET_COLUMNS if c in points]  # a measurement beyond f_ref
+    return points[[*PARAMETERS, *PREDICTION_COLUMNS, *targets]].reset_index(drop=True)
 
 
 # ---- The stage functions of `demcal refine-samples`, `check-samples` and `posterior-check` ----

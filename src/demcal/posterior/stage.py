@@ -281,6 +281,8 @@ def likelihood_terms(cal_runs, ref_runs, lo, hi, scales, measurements, n_meas, b
     return terms, parts, heap_parts
 
 
+#: the further columns of `draw_predictions` when the heap was measured at a target scale
+TARGET_COLUMNS = ("target_mean", "target_sd")
 #: the columns of `draw_predictions`, in order
 PREDICTION_COLUMNS = (
     "calibration_mean", "calibration_sd", "emulator_sd", "offset_mean", "offset_sd",
@@ -311,7 +313,8 @@ def draw_predictions(gp, offset, theta, sigma_seed_ref, total_sd, target=None) -
     frame = pd.DataFrame(dict(zip(PREDICTION_COLUMNS, values, strict=True)))
     if target is not None:
         g_t, s_t = target.predict(mu, s_cal, mu - off, s_off)
-        frame["target_mean"], frame["target_sd"] = g_t, np.sqrt(s_t**2 + sigma_seed_ref**2)
+        frame[TARGET_COLUMNS[0]] = g_t
+        frame[TARGET_COLUMNS[1]] = np.sqrt(s_t**2 + sigma_seed_ref**2)
     return frame
 
 

@@ -100,24 +100,34 @@ class TargetScale:
         t_cal, t_ref = np.tan(np.radians(g_cal)), np.tan(np.radians(g_ref))
         return t_ref - self.ratio(p) * (t_cal - t_ref)
 
-    def predict(self, g_cal, s_cal, g_ref, s_off) -> tuple[np.ndarray, np.ndarray]:
-        """Target-scale AoR mean and std (deg) from the calibration-scale mean g_cal and the
-        emulator's std s_cal, the reference-scale mean g_ref and the offset's std s_off."""
+    def _linearised(self, g_cal, g_ref):
+        """(g_t, dg_t/dg_cal, dg_t/dg_ref, std of g_t from the exponent's std), in degrees."""
         g_cal, g_ref = np.asarray(g_cal, dtype=float), np.asarray(g_ref, dtype=float)
         tan_t = self._tan_target(g_cal, g_ref, self.p)
-        g_t = np.degrees(np.arctan(tan_t))
         r = self.ratio(self.p)
-        sec2 = lambda g: 1.0 / np.cos(np.radians(g)) ** 2  # noqa: E731
-        d_t = 1.0 / (1.0 + tan_t**2)
-        # the emulator moves g_cal and g_ref together; the offset moves g_ref alone
-        j_cal = d_t * ((1.0 + r) * sec2(g_ref) - r * sec2(g_cal))
-        j_off = d_t * (1.0 + r) * sec2(g_ref)
+        d_t = 1.0 / (1.0 + tan_t**2)  # d atan / d tan
+        d_cal = -d_t * r / np.cos(np.radians(g_cal)) ** 2
+        d_ref = d_t * (1.0 + r) / np.cos(np.radians(g_ref)) ** 2
         step = 1e-4
         dtan_dp = (self._tan_target(g_cal, g_ref, self.p + step)
                    - self._tan_target(g_cal, g_ref, self.p - step)) / (2 * step)  # fmt: skip
         s_p = np.degrees(np.abs(d_t * dtan_dp)) * self.p_std
-        std = np.sqrt((j_cal * np.asarray(s_cal)) ** 2 + (j_off * np.asarray(s_off)) ** 2 + s_p**2)
-        return g_t, std
+        return np.degrees(np.arctan(tan_t)), d_cal, d_ref, s_p
+
+    def predict(self, g_cal, s_cal, g_ref, s_off) -> tuple[np.ndarray, np.ndarray]:
+        """Target-scale AoR mean and std (deg) from the models: the calibration-scale mean
+        g_cal with the emulator's std s_cal (which moves g_cal and g_ref together), the
+        reference-scale mean g_ref and the offset's std s_off (which moves g_ref alone)."""
+        g_t, d_cal, d_ref, s_p = self._linearised(g_cal, g_ref)
+        s_model = ((d_cal + d_ref) * np.asarray(s_cal)) ** 2 + (d_ref * np.asarray(s_off)) ** 2
+        return g_t, np.sqrt(s_model + s_p**2)
+
+    def from_means(self, g_cal, se_cal, g_ref, se_ref) -> tuple[np.ndarray, np.ndarray]:
+        """Target-scale AoR mean and std (deg) of a combination run at both scales: its seed
+        means and their independent standard errors (0 where unknown)."""
+        g_t, d_cal, d_ref, s_p = self._linearised(g_cal, g_ref)
+        s_seeds = (d_cal * np.asarray(se_cal)) ** 2 + (d_ref * np.asarray(se_ref)) ** 2
+        return g_t, np.sqrt(s_seeds + s_p**2)
 
     def summary(self) -> dict:
         return {

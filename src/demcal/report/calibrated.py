@@ -24,7 +24,11 @@ reference-scale posterior and what it identifies.
   null when not rerun at the reference scale). With the direct check at a large scale
   (config `check_scale`, docs/scale_transfer.md) `scales` gains `check` (its size factor) and
   every member `check_scale {scale, aor_mean, aor_std, seeds, seeds_run, statuses,
-  minus_measured}` (null when not checked): direct heaps, measured, not extrapolated.
+  minus_measured}` (null when not checked): direct heaps, measured, not extrapolated. When the
+  measurement belongs to a larger heap (config heap.target_scale) `scales` gains `target` (its
+  size factor, or 'limit') and each `reference_scale` entry `target_scale {scale, aor_mean,
+  aor_sd, abs_error, model}`: the AoR there by the scale law continued from the member's two
+  seed means, which its `abs_error` and `valid` are judged by.
 - `priors` (only when the material file gives priors, after `scales`): the file's `priors:` as
   given, per parameter `{value: x}`, `{normal: {mean, std}}` or `{lognormal: {median, sigma}}`
   with `kind` and the `range` it is truncated to (config/README.md, "Priors: what you already
@@ -152,6 +156,8 @@ def calibrated_document(
     scales = {"calibration": f_cal, "reference": last["reference_scale"] if last else None}
     if checks:
         scales["check"] = checks[0]["scale"]
+    if last and last.get("target_scale"):  # the measurement's own scale, beyond the reference
+        scales["target"] = last["target_scale"]["target_scale"]
     members = family(validations, refs, f_cal, checks)
     for member in members:
         member["large_heap"] = large_heap(member)

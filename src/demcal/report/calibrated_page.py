@@ -13,7 +13,7 @@ from demcal.report.large_heap import scale_sentence
 
 
 def _v(x, spec: str = "g") -> str:
-    return "-" if x is None else format(x, spec)
+    return "-" if x is None else x if isinstance(x, str) else format(x, spec)
 
 
 def _aor(entry: dict | None) -> str:
@@ -36,8 +36,18 @@ def _yes(x) -> str:
     return "-" if x is None else "yes" if x else "no"
 
 
+def _target_aor(block: dict | None) -> str:
+    """A member's AoR at the target scale (the scale law's continuation) +- its sd."""
+    if not block or block["aor_mean"] is None:
+        return "-"
+    sd = "" if block["aor_sd"] is None else f" +- {block['aor_sd']:.2f}"
+    return f"{block['aor_mean']:.2f}{sd}"
+
+
 def _family_table(members, scales) -> list[str]:
     f_cal, f_ref, f_check = scales["calibration"], scales["reference"], scales.get("check")
+    f_target = scales.get("target")  # the measurement's scale, beyond the reference one
+    judged = f" (judged at f = {_v(f_target)})" if f_target is not None else ""
     head = " | ".join(SYMBOLS[p] for p in PARAMETERS)
     drum = any(
         m["calibration_scale"].get("drum") or (m["reference_scale"] or {}).get("drum")
@@ -49,7 +59,9 @@ def _family_table(members, scales) -> list[str]:
         f"| id | source | {head} | AoR f = {_v(f_cal)} (deg) | target f = {_v(f_cal)} | "
         f"{drum_head}valid f = {_v(f_cal)}{both} | AoR f = {_v(f_ref)} (deg) | "
         f"{'drum AoR, reference reruns (deg) | ' if drum else ''}"
-        f"seeds f = {_v(f_ref)} | valid f = {_v(f_ref)}{both} | large heap (deg, extrapolated) |"
+        f"seeds f = {_v(f_ref)} | valid{judged or f' f = {_v(f_ref)}'}{both} | "
+        + (f"AoR f = {_v(f_target)} (deg, scale law) | " if judged else "")
+        + "large heap (deg, extrapolated) |"
         + (f" AoR f = {_v(f_check)} (deg, direct) |" if f_check else ""),
         "|---|---|"
         + "---|" * len(PARAMETERS)
@@ -58,6 +70,7 @@ def _family_table(members, scales) -> list[str]:
         + "---|---|"
         + "---|" * drum
         + "---|---|---|"
+        + "---|" * bool(judged)
         + "---|" * bool(f_check),
     ]
     for m in members:
@@ -75,7 +88,9 @@ def _family_table(members, scales) -> list[str]:
             f"{cells}{_yes(cal['valid'])} | {_aor(ref)} | "
             f"{_aor((ref or {}).get('drum')) + ' | ' if drum else ''}"
             f"{ref['statuses'] if ref else '-'} | "
-            f"{_yes(ref['valid']) if ref else 'not rerun'} | {_large(m.get('large_heap'))} |"
+            f"{_yes(ref['valid']) if ref else 'not rerun'} | "
+            + (f"{_target_aor((ref or {}).get('target_scale'))} | " if judged else "")
+            + f"{_large(m.get('large_heap'))} |"
             + (f" {_aor(m.get('check_scale'))} |" if f_check else "")
         )
     return lines
@@ -244,10 +259,15 @@ def _reference_posterior(post: dict | None, ident: dict, priors: dict | None = N
 def calibrated_markdown(doc: dict, figure: str | None = None) -> str:
     scales = doc["scales"]
     lines = [f"# Calibrated contact parameters: {doc['material']}", ""]
+    answer = (
+        f"Reference scale (the answer) f = {_v(scales['reference'])}"
+        if scales.get("target") is None
+        else f"Target scale (the answer, the measurement's) f = {_v(scales['target'])}; "
+        f"reference scale f = {_v(scales['reference'])}"
+    )
     lines.append(
         f"Measured AoR {doc['measured_aor']:g} deg (tolerance {_v(doc['tolerance'])} deg). "
-        f"Reference scale (the answer) f = {_v(scales['reference'])}; calibration scale "
-        f"(cheap runs) f = {_v(scales['calibration'])}."
+        f"{answer}; calibration scale (cheap runs) f = {_v(scales['calibration'])}."
     )
     if doc.get("measurements"):  # where each measured value and its uncertainty come from
         lines.append(f"Measurements: {'; '.join(doc['measurements'])}.")

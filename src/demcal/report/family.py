@@ -109,17 +109,32 @@ def _heap_calibration_entry(validation: dict, row: dict, f_cal) -> dict:
     }
 
 
+def valid_seeds(statuses: Sequence[str], ref: dict) -> bool:
+    """Every one of the round's replicates ran and finished ok."""
+    return len(statuses) == int(ref["replicates"]) and all(s == "ok" for s in statuses)
+
+
+def target_entry(ref: dict, combo: dict) -> dict:
+    """A combination's AoR at the target scale of a round judged there: the scale law continued
+    from its seed means at the calibration and the reference scale (`TargetScale.from_means`;
+    sd from their seed errors and the law's exponent)."""
+    law = ref["target_scale"]
+    mean = combo.get("target_aor_mean")
+    return {
+        "scale": law["target_scale"],
+        "aor_mean": two_decimals(mean),
+        "aor_sd": two_decimals(combo.get("target_aor_sd")),
+        "abs_error": None if mean is None else two_decimals(abs(mean - ref["measured_aor"])),
+        "model": f"{law['law']} (exponent p = {law['exponent']:g} +- {law['exponent_std']:g})",
+    }
+
+
 def reference_entry(ref: dict, combo: dict) -> dict:
     """The combination at the reference scale, valid by RULE (recomputed from the seeds)."""
     statuses = str(combo["reference_statuses"]).split(";")
     mean = combo["reference_aor_mean"]
     error = None if mean is None else abs(float(mean) - float(ref["measured_aor"]))
-    valid = (
-        len(statuses) == int(ref["replicates"])
-        and all(s == "ok" for s in statuses)
-        and error is not None
-        and error <= float(ref["tolerance"])
-    )
+    valid = valid_seeds(statuses, ref) and error is not None and error <= float(ref["tolerance"])
     entry = {
         "scale": ref["reference_scale"],
         "round": int(ref["round"]),
@@ -132,8 +147,18 @@ def reference_entry(ref: dict, combo: dict) -> dict:
         "abs_error": two_decimals(error),
         "valid": bool(valid),
     }
+    if ref.get("target_scale"):  # the measurement belongs to a larger heap: judged there
+        at_target = target_entry(ref, combo)
+        entry["target_scale"] = at_target
+        entry["abs_error"] = at_target["abs_error"]
+        entry["valid"] = bool(
+            valid_seeds(statuses, ref)
+            and at_target["abs_error"] is not None
+            and at_target["abs_error"] <= float(ref["tolerance"])
+        )
     if ref.get("drum_target") is None:
         return entry
+    valid = entry["valid"]
     # heap + drum: the round reran the drum too; valid only when its seeds meet the drum target
     drum_statuses = str(combo["drum_statuses"]).split(";")
     drum_mean = combo["drum_aor_mean"]

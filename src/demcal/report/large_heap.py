@@ -83,9 +83,32 @@ def _direct(recommended: dict | None) -> str:
     )
 
 
+def _target_sentence(recommended: dict | None, scales: dict) -> str:
+    """calibrated.md's scale line when the measurement belongs to a target scale."""
+    f_t, f_ref = scales["target"], scales.get("reference")
+    where = "the large-heap limit" if f_t == "limit" else f"a heap at f = {f_t:g}"
+    head = (
+        f"**Scale: the measurement is for {where} (heap.target_scale), and the combinations "
+        f"are judged there."
+    )
+    ref = (recommended or {}).get("reference_scale") or {}
+    block = ref.get("target_scale")
+    if not block or block["aor_mean"] is None:
+        return head + f"{_direct(recommended)}**"
+    sd = "" if block["aor_sd"] is None else f" +/- {block['aor_sd']:.2f}"
+    return (
+        f"{head} The recommended combination gives {ref['aor_mean']:.2f} deg at f = {f_ref:g} "
+        f"({ref['seeds']} seeds) and {block['aor_mean']:.2f}{sd} deg at the target: "
+        f'{block["model"]}, an extrapolation (docs/scale_transfer.md, "Target scale").'
+        f"{_direct(recommended)}**"
+    )
+
+
 def scale_sentence(recommended: dict | None, scales: dict) -> str:
     """calibrated.md's line on the scale, near its top, so that nobody takes the reference
     scale's AoR for a lab heap's."""
+    if scales.get("target") is not None:
+        return _target_sentence(recommended, scales)
     f_ref = scales.get("reference")
     where = (
         f"a heap of pedestal radius f = {f_ref:g} number-median diameters"

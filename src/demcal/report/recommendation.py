@@ -20,7 +20,9 @@ RULE = (
     "{replicates} seeds) and whose seed mean lies within {tolerance:g} deg of the measured AoR, "
     "the one with the smallest |mean - measured AoR| (compared at 0.01 deg); ties go to the "
     "smaller seed spread. Validity is recomputed here from each seed's status and the mean, not "
-    "taken from the file. Without such a combination nothing is recommended."
+    "taken from the file. Without such a combination nothing is recommended. When the "
+    "measurement belongs to a larger target scale (heap.target_scale), the mean compared is the "
+    "combination's AoR there, continued by the scale law from its two seed means."
 )
 RULE_DRUM = (
     " Heap + drum: a combination is valid only when every seed finished ok in both tests and "
@@ -75,6 +77,12 @@ def describe(m: dict) -> str:
             f", {ref['aor_mean']} +/- {ref['aor_std']} deg at f = {ref['scale']} (mean of "
             f"{ref['seeds']} of {ref['seeds_run']} seeds, statuses {ref['statuses']})"
         )
+        at_target = ref.get("target_scale")
+        if at_target and at_target["aor_mean"] is not None:
+            text += (
+                f", {at_target['aor_mean']} +/- {at_target['aor_sd']} deg at the target scale "
+                f"f = {at_target['scale']} (the scale law continued from both means)"
+            )
         if ref.get("drum"):
             d = ref["drum"]
             text += (
@@ -85,14 +93,20 @@ def describe(m: dict) -> str:
 
 
 def recommendation_sentence(chosen, members, references, scales) -> str:
+    where = (
+        f"the reference scale f = {scales['reference']}"
+        if scales.get("target") is None
+        else f"the target scale f = {scales['target']}"
+    )
     if chosen is not None:
-        return f"Recommended for the reference scale f = {scales['reference']}: {describe(chosen)}."
+        return f"Recommended for {where}: {describe(chosen)}."
     if references:
         n = sum(1 for m in members if m["reference_scale"])
         return (
-            f"No combination is valid at the reference scale f = {scales['reference']}: none of "
-            f"the {n} combinations rerun there had every seed ok and a mean within the tolerance "
-            "of the measured AoR. Nothing is recommended; the closest are listed."
+            f"No combination is valid at {where}: none of the {n} combinations rerun at the "
+            "reference scale had every seed ok and a mean (carried to the target scale, when "
+            "there is one) within the tolerance of the measured AoR. Nothing is recommended; "
+            "the closest are listed."
         )
     return (
         "No reference-scale reruns were given, so nothing is recommended: the validated "

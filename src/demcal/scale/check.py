@@ -4,7 +4,8 @@ there is measured, not extrapolated (docs/scale_transfer.md, "Direct check at a 
 
 `check_combinations` picks them from the reference rounds in the order of the recommendation
 (valid at the reference scale first, then the smallest |mean - measured| at 0.01 deg, then the
-smaller seed spread), so the recommended combination, when there is one, is checked first.
+smaller seed spread; a round judged at a target scale: valid there, and its target-scale
+mean), so the recommended combination, when there is one, is checked first.
 `check_samples` is their sample file, `checked_aor` their AoR per combination; `plan_check`
 is the stage, from the round files to the sample file.
 
@@ -32,7 +33,8 @@ from demcal.scale.stages import read_round
 
 
 def _rank(combo: dict, measured: float) -> tuple:
-    mean = combo.get("reference_aor_mean")
+    # a round judged at a target scale ranks by the combination's AoR there
+    mean = combo.get("target_aor_mean", combo.get("reference_aor_mean"))
     error = math.inf if mean is None else round(abs(float(mean) - measured), 2)
     std = combo.get("reference_aor_std")
     return (not combo.get("valid", False), error, math.inf if std is None else float(std))

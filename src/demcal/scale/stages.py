@@ -21,6 +21,7 @@ from demcal.plan.sizes import reference_round_size as round_size
 from demcal.posterior.likelihood import heap_term, one_scale_term
 from demcal.posterior.stage import NotEnoughRuns, cheap_emulator, ok_runs, reference_model
 from demcal.posterior.store import read_runs
+from demcal.posterior.target import TargetScale
 from demcal.scale.transfer import (
     FORMAT,
     calibration_pool,
@@ -109,18 +110,23 @@ def reference_prediction(
         ok_runs(cheap, PRIMARY), _reference_runs(previous), gp, lo, hi, scales, b_prior
     )
     replicates = settings["replicates"]
-    term = heap_term(PRIMARY, material.measured_aor, gp.predict, offset, 0.0, s_ref, replicates)
+    target = target_model(settings)
+    term = heap_term(
+        PRIMARY, material.measured_aor, gp.predict, offset, 0.0, s_ref, replicates, target
+    )
     mean, variance = term.predict(points)
     mu_cal, _ = gp.predict(points)
     tolerance = settings["tolerance"]
     p_valid = chance_valid(mean, variance, material.measured_aor, tolerance)
-    prediction = pd.DataFrame(
-        {
-            "expected_offset": offset.predict(points, mu_cal)[0],
-            "predicted_reference_aor": mean,
-            "predicted_reference_std": np.sqrt(variance),
-        }
-    )
+    expected_offset = offset.predict(points, mu_cal)[0]
+    prediction = pd.DataFrame({"expected_offset": expected_offset})
+    if target is None:
+        prediction["predicted_reference_aor"] = mean
+        prediction["predicted_reference_std"] = np.sqrt(variance)
+    else:  # the chance to hold is the target scale's; the reference mean is what it reruns
+        prediction["predicted_reference_aor"] = mu_cal - expected_offset
+        prediction["predicted_target_aor"] = mean
+        prediction["predicted_target_std"] = np.sqrt(variance)
     if drum_gp is not None:
         drum = one_scale_term("drum_aor", drum_target, drum_gp.predict, 0.0,
                               drum_gp.seed_noise, replicates)  # fmt: skip
@@ -137,6 +143,15 @@ def reference_prediction(
                     "reference_seed_std": s_ref, "measured_offsets": measured},
     }  # fmt: skip
     return prediction, model
+
+
+def target_model(settings: dict) -> TargetScale | None:
+    """The map to settings' `target_scale` (the scale of the heap measurement) when it lies
+    beyond the reference scale, else None (the reference scale is the target)."""
+    f_t = settings.get("target_scale")
+    if f_t is None or f_t == settings["reference_scale"]:
+        return None
+    return TargetScale(settings["calibration_scale"], settings["reference_scale"], f_t)
 
 
 def drum_target(material: Material, observables: Sequence[str] | None) -> float | None:
@@ -197,6 +212,7 @@ def plan_round(
         settings["required"],
         settings["spare"],
     )
+    predicted = pool.get("predicted_target_aor", pool["predicted_reference_aor"])
     candidates = choose_combinations(
         pool,
         pool["p_valid"].to_numpy(),
@@ -204,10 +220,17 @@ def plan_round(
         material.surrogate_ranges,
         settings["min_distance"],
         exclude=tried,
-        near_target=np.abs(pool["predicted_reference_aor"] - material.measured_aor)
+        near_target=np.abs(predicted - material.measured_aor)
         <= NEAR_TARGET * settings["tolerance"],
     )
-    candidates["calibration_target"] = material.measured_aor + candidates["expected_offset"]
+    # the cheap-scale AoR that would meet the measurement: the measured value plus the offset
+    # from the calibration scale to the target's (the reference's, or beyond it)
+    offset_to_target = candidates["expected_offset"]
+    if "predicted_target_aor" in candidates:
+        offset_to_target = offset_to_target + (
+            candidates["predicted_reference_aor"] - candidates["predicted_target_aor"]
+        )
+    candidates["calibration_target"] = material.measured_aor + offset_to_target
     candidates["correction_method"] = model["method"]
     samples = validation_samples(candidates, settings["replicates"], packing_seed)
     return candidates, samples
@@ -251,6 +274,7 @@ def judge_round(
         correction=correction,
         previous=previous,
         drum_target=drum_target(material, observables),
+        target=target_model(settings),
     )
     # runs spent in this round: the cheap-scale runs all precede round 0
     cheap = pd.concat([read_table(p) for p in dict.fromkeys(map(str, calibration_tables))])

@@ -41,7 +41,10 @@ from demcal.validation import farthest_point, validation_table
 
 FORMAT = "demcal-reference/1"
 #: what the reference stage predicted of a combination before rerunning it
-PREDICTION = ("predicted_reference_aor", "predicted_reference_std", "p_valid")
+PREDICTION = (
+    "predicted_reference_aor", "predicted_reference_std", "predicted_target_aor",
+    "predicted_target_std", "p_valid",
+)  # fmt: skip
 #: rows at least this fraction as likely to hold as the best one are spread over first
 SPREAD_FRACTION = 0.8
 
@@ -183,14 +186,20 @@ def round_verdict(
     correction: dict,
     previous: Sequence[dict] = (),
     drum_target: float | None = None,
+    target=None,
 ) -> dict:
     """The round file: the reference-scale verdict of each combination, the offsets measured so
     far, whether enough distinct combinations hold at the reference scale, and the calibration
     target of the next round. With `drum_target` the round's table holds drum reruns too and a
-    combination holds only when both tests are within the tolerance (`validation_table`)."""
+    combination holds only when both tests are within the tolerance (`validation_table`).
+    With a `target` (a TargetScale: the measurement belongs to a larger heap) a combination
+    holds when its AoR there, continued from its seed means at both scales
+    (`TargetScale.from_means`), is within the tolerance of the measurement."""
     _, summary = validation_table(
         candidates, table, measured_aor, tolerance, method="reference", drum_target=drum_target
     )
+    if target is not None:
+        judge_at_target(candidates, summary, target, measured_aor, tolerance)
     combinations = []
     for cand, row in zip(candidates.to_dict("records"), summary["rows"], strict=True):
         drum = {}
@@ -222,6 +231,7 @@ def round_verdict(
                 if row["n_failed"] or row["dem_aor_mean"] is None
                 else float(cand["calibration_aor_mean"]) - row["dem_aor_mean"],
                 **drum,
+                **{k: row[k] for k in TARGET_FIELDS if k in row},
                 "valid": bool(row["valid"]),
             }
         )
@@ -251,11 +261,48 @@ def round_verdict(
             "pairs": len(offsets),
         },
         **({} if drum_target is None else {"drum_target": float(drum_target)}),
+        **({} if target is None else {"target_scale": target.summary()}),
         "converged": converged,
         "next_calibration_target": None
         if converged or measured is None
         else measured_aor + measured,
     }
+
+
+#: what a round adds per combination when it judges at a target scale
+TARGET_FIELDS = ("target_aor_mean", "target_aor_sd", "target_abs_error")
+
+
+def judge_at_target(candidates: pd.DataFrame, summary: dict, target, measured: float,
+                    tolerance: float) -> None:  # fmt: skip
+    """Re-judge a reference round's summary rows at the target scale (in place): each complete
+    row's target AoR from its calibration- and reference-scale seed means and their seed
+    errors, and `valid` when that lies within the tolerance (and the drum still holds, when
+    the round reran it); n_valid and hit_rate follow."""
+    for cand, row in zip(candidates.to_dict("records"), summary["rows"], strict=True):
+        if row["n_failed"] or row["dem_aor_mean"] is None:
+            row.update(dict.fromkeys(TARGET_FIELDS), valid=False)
+            continue
+        se_cal = _seed_error(cand["calibration_aor_std"], cand["calibration_replicates"])
+        se_ref = _seed_error(row["dem_aor_std"], row["n_ok"])
+        mean, sd = target.from_means(
+            float(cand["calibration_aor_mean"]), se_cal, row["dem_aor_mean"], se_ref
+        )
+        error = abs(float(mean) - measured)
+        drum_ok = "drum_abs_error" not in row or (
+            not row["drum_n_failed"] and (row["drum_abs_error"] or math.inf) <= tolerance
+        )
+        row.update(target_aor_mean=float(mean), target_aor_sd=float(sd), target_abs_error=error)
+        row["valid"] = bool(error <= tolerance and drum_ok)
+    summary["n_valid"] = sum(row["valid"] for row in summary["rows"])
+    summary["hit_rate"] = summary["n_valid"] / len(summary["rows"])
+    summary["judged_at"] = target.summary()["target_scale"]
+
+
+def _seed_error(std, n) -> float:
+    """std / sqrt(n) of a seed mean; 0 when unknown (one seed)."""
+    std = _number(std)
+    return 0.0 if std is None or not n or int(n) < 2 else std / math.sqrt(int(n))
 
 
 def _number(value) -> float | None:

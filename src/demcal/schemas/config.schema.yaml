@@ -51,6 +51,18 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 15
+      target_scale:
+        description: >
+          Scale the measured heap AoR belongs to: 'reference' (heap.reference_scale, the
+          reference study's convention), a size factor larger than it, the lab heap's pedestal
+          radius such as '25mm' (f = radius / the material's d_num50), or 'limit' (the large-heap
+          limit). Beyond the reference scale the posterior, the reference stage and
+          calibrated.yaml continue each combination's scale law to it, with the law's exponent
+          uncertainty in the error model (docs/scale_transfer.md, "Target scale").
+        type: [string, number]
+        pattern: "^(reference|limit|[0-9]+([.][0-9]*)?mm)$"
+        exclusiveMinimum: 0
+        default: reference
       contact_law:
         description: >
           Contact law of the DEM engine (docs/contact_laws.md): 'linear' (MercuryDPM's linear
