@@ -96,6 +96,10 @@ SAME_NUMBERS: dict[str, str] = {
     # files gained the new deterministic fields)
     "f924c14534188d52": "e19e316abba14cab",  # heap
     "a552ffd5e7ba2f18": "ed832110e60f4996",  # drum
+    # heap.target_scale (the scale the measurement belongs to) is a workflow key, not a
+    # HeapConfig field (heap.config.WORKFLOW_KEYS): the golden heap unchanged bit for bit under
+    # every code-generation target (tests/dem/test_golden.py: 14 passed)
+    "50e8553136609abd": "e19e316abba14cab",  # heap
 }
 
 

@@ -1,7 +1,7 @@
 """The tiny workflow with a measurement that belongs to a larger heap (heap.target_scale = 5,
 beyond the reference scale 4): the posterior, the reference rounds, the predictive check and
 calibrated.yaml/.md all judge at the target scale, and the direct check at f = 5 reruns the best
-combination at the target itself. Kept small: no surrogates, one refinement wave."""
+combination at the target itself. One refinement wave, else the tiny config."""
 
 from __future__ import annotations
 
@@ -16,11 +16,7 @@ from demcal.posterior.stage import TARGET_COLUMNS
 from tests.workflow.helpers import prepare_workdir, run_snakemake
 
 TARGET = 5.0
-OVERRIDES = {
-    "heap": {"target_scale": TARGET},
-    "surrogate": {"enabled": False},
-    "posterior": {"waves": 1},
-}
+OVERRIDES = {"heap": {"target_scale": TARGET}, "posterior": {"waves": 1}}
 RESULTS = Path("results") / "limestone"
 
 

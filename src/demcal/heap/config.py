@@ -12,8 +12,9 @@ from demcal.errors import ConfigError
 
 #: The `heap:` section of the workflow config schema (src/demcal/schemas/config.schema.yaml) is
 #: the single source of every default and allowed range of a heap setting; keys that describe
-#: the workflow rather than one run (which scale the answer is for) are not HeapConfig fields.
-WORKFLOW_KEYS = ("reference_scale",)
+#: the workflow rather than one run (which scale the answer is for, which scale the measurement
+#: belongs to) are not HeapConfig fields.
+WORKFLOW_KEYS = ("reference_scale", "target_scale")
 _SPEC = {
     key: spec
     for key, spec in schemas.section("heap")["properties"].items()
