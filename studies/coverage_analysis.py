@@ -30,7 +30,9 @@ from demcal.drum.config import NOT_PHYSICS as DRUM_NOT_PHYSICS
 from demcal.heap.config import NOT_PHYSICS as HEAP_NOT_PHYSICS
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
+from demcal.posterior.stage import likelihood_terms
 from demcal.posterior.store import material_posterior, read_runs
+from demcal.posterior.target import TargetScale
 from demcal.scale import prior_calibration_target
 from demcal.tables import OBSERVABLE_COLUMNS
 
@@ -135,6 +137,21 @@ def _gl_quantiles(runs: pd.DataFrame, material, targets: dict, seed: int) -> dic
     }
 
 
+def heap_model(calibration, reference, material, settings: dict, n_meas: int):
+    """The posterior's heap term on the store (measured value unset): predict(theta) gives the
+    mean of an n_meas-seed heap measurement at the twins' scale (the target's, or the
+    reference's) and its variance, so that each twin's measurement can be set against it."""
+    ranges = material.surrogate_ranges
+    f_ref, f_t = settings["reference_scale"], settings.get("target_scale")
+    target = TargetScale(settings["calibration_scale"], f_ref, f_t) if f_t else None
+    terms, _, _ = likelihood_terms(
+        read_runs(calibration), read_runs(reference), ranges.lower_array, ranges.upper_array,
+        (settings["calibration_scale"], f_ref), [("heap_aor", 0.0, 0.0)], n_meas,
+        (settings["scale_slope"], settings["b_std"]), 0, holdout=False, target=target,
+    )  # fmt: skip
+    return terms[0]
+
+
 def analyse(args) -> None:
     material = load_material(args.material)
     calibration, reference = store_tables(args.store)
@@ -159,6 +176,7 @@ def analyse(args) -> None:
         "target_scale": args.target_scale,
     }
     cal_runs = read_runs(calibration)
+    model = heap_model(calibration, reference, material, settings, args.seeds)
     rows, not_measured, not_kept = [], 0, 0
     for i, truth in truths.iterrows():
         runs = {name: m[m["truth"] == i] for name, m in measured.items()}
@@ -198,6 +216,7 @@ def analyse(args) -> None:
         }
         gl = _gl_quantiles(cal_runs, material, targets, int(i))
         t = truth[list(PARAMETERS)].to_numpy(float)
+        mean, var = (float(v[0]) for v in model.predict(t[None, :]))
         rows.append(
             {
                 "truth": int(i),
@@ -213,8 +232,12 @@ def analyse(args) -> None:
                 },
                 "verdicts": {p: v["verdict"] for p, v in doc["verdicts"].items()},
                 "ess": doc["sampling"]["ess"],
-                "predicted_aor": doc["error_model"].get("at_draws", {}).get("target_mean"),
-                "predicted_sd": doc["error_model"].get("at_draws", {}).get("target_sd_mean"),
+                # the heap term at the truth: what the model predicts of this measurement
+                "model_at_truth": {
+                    "mean": mean,
+                    "sd": var**0.5,
+                    "z": (values["heap_aor"] - mean) / var**0.5,
+                },
                 "seconds": time.perf_counter() - start,
             }
         )
@@ -242,6 +265,12 @@ def analyse(args) -> None:
         "observables": observables,
         "target_scale": args.target_scale,
         "coverage": table,
+        "model_at_truth": {
+            "inside_90": float(np.mean([abs(r["model_at_truth"]["z"]) <= 1.645 for r in used])),
+            "inside_50": float(np.mean([abs(r["model_at_truth"]["z"]) <= 0.674 for r in used])),
+            "mean_z": float(np.mean([r["model_at_truth"]["z"] for r in used])),
+            "mean_sd": float(np.mean([r["model_at_truth"]["sd"] for r in used])),
+        },
         "mean_width_90": widths,
     }
     print(json.dumps(summary, indent=1))

@@ -30,8 +30,6 @@ def target_run(tmp_path_factory) -> Path:
 
 def test_every_stage_judges_at_the_target_scale(target_run: Path) -> None:
     w = target_run / RESULTS
-    measured = yaml.safe_load((target_run / "config/materials/limestone.yaml").read_text())
-    measured = float(measured["measurements"]["heap_aor"]["value"])
     posterior = json.loads((w / "posterior" / "posterior.json").read_text())
     assert posterior["scales"] == {"calibration": 3.0, "reference": 4.0, "target": TARGET}
     assert posterior["error_model"]["target"]["ratio"] > 0
@@ -43,6 +41,7 @@ def test_every_stage_judges_at_the_target_scale(target_run: Path) -> None:
 
     rounds = [json.loads(p.read_text()) for p in sorted((w / "reference").glob("round_*.json"))]
     assert rounds and all(r["target_scale"]["target_scale"] == TARGET for r in rounds)
+    measured = rounds[0]["measured_aor"]
     for combo in (c for r in rounds for c in r["combinations"]):
         if combo["target_aor_mean"] is None:  # a failed seed: not valid
             assert not combo["valid"]
