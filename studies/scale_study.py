@@ -260,17 +260,26 @@ def _set_means(paths: list[str]) -> pd.DataFrame:
     return means.fillna({"se": float(means["se"].median())})
 
 
+def exponent_table(paths: list[str], largest: float = 30) -> pd.DataFrame:
+    """Per set with direct heaps at f >= `largest`: the fit of tan(AoR) = a + b f^-p over all
+    its seed means (`demcal.posterior.target.fit_exponent`); P_MEAN and P_STD there are the
+    mean and std of its `p` column."""
+    rows = [
+        {"set": name, **fit_exponent(part["size_factor"], part["mean"], part["se"])}
+        for name, part in _set_means(paths).groupby("set")
+        if part["size_factor"].max() >= largest
+    ]
+    return pd.DataFrame(rows)
+
+
 def exponent_fits(paths: list[str], largest: float = 30, low: float = 8, high: float = 15) -> str:
     """The law tan(AoR) = a + b f^-p (`demcal.posterior.target`): per set with direct heaps
     at f >= `largest`, its exponent p and limit; their mean and std (the module's P_MEAN and
     P_STD); and, leaving each set out, the continuation of its f = low and f = high means with
     the other sets' mean p against its direct heaps beyond f = high."""
     means = _set_means(paths)
-    fits = {}
-    for name, part in means.groupby("set"):
-        if part["size_factor"].max() >= largest:
-            fits[name] = fit_exponent(part["size_factor"], part["mean"], part["se"])
-    table = pd.DataFrame([{"set": k, **v} for k, v in fits.items()])
+    table = exponent_table(paths, largest)
+    fits = {row["set"]: row for row in table.to_dict("records")}
     p = table["p"].to_numpy()
     text = "Fits of tan(aor) = a + b f^-p per set:\n\n" + table.round(3).to_markdown(index=False)
     text += f"\n\nexponent p: mean {p.mean():.3f}, std {p.std(ddof=1):.3f} over {len(p)} sets\n\n"

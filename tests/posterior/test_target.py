@@ -5,6 +5,7 @@ was measured at f = 30 in a synthetic world that obeys the law."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -13,7 +14,7 @@ import pytest
 from demcal.errors import ConfigError
 from demcal.parameters import PARAMETERS
 from demcal.posterior import reference_posterior
-from demcal.posterior.target import P_MEAN, TargetScale, fit_exponent, parse_target_scale
+from demcal.posterior.target import P_MEAN, P_STD, TargetScale, fit_exponent, parse_target_scale
 from demcal.scale.law import ScalePoint, fit_law
 
 
@@ -143,3 +144,15 @@ def test_from_means_propagates_independent_seed_errors():
     d_ref = (target.from_means(40.0, 0, 35.0 + h, 0)[0] - g_t) / h
     assert d_cal < 0 < d_ref  # a steeper small heap means a flatter large one, at equal g_ref
     assert float(sd) == pytest.approx(float(np.hypot(0.3 * d_cal, 0.2 * d_ref)), rel=1e-4)
+
+
+def test_the_exponent_prior_is_the_scale_studys():
+    """P_MEAN and P_STD are the mean and std of the per-set exponents of the heaps in docs/data
+    (`python -m studies.scale_study --exponent ...`), so the constants cannot drift from them."""
+    from studies.scale_study import exponent_table
+
+    data = Path(__file__).resolve().parents[2] / "docs" / "data"
+    table = exponent_table([str(data / "scale_study.jsonl"), str(data / "large_heaps.jsonl")])
+    assert sorted(table["set"]) == ["A", "B", "D", "R"]
+    assert table["p"].mean() == pytest.approx(P_MEAN, abs=5e-4)
+    assert table["p"].std(ddof=1) == pytest.approx(P_STD, abs=5e-4)
