@@ -84,3 +84,21 @@ def test_the_direct_check_reruns_the_best_combination_at_the_target(target_run: 
         ),
     )
     assert checked[0]["parameters"] == best["parameters"]
+
+
+@pytest.mark.parametrize(
+    "value, allowed",
+    [
+        ("3", "a size factor >= the reference scale 4"),  # below the tiny reference scale
+        ("0.2mm", "a size factor >= the reference scale 4"),  # f = 1.8 at limestone's d_num50
+        ("huge", "a string matching"),
+    ],
+)
+def test_a_target_scale_below_the_reference_or_unknown_stops_first(tmp_path, value, allowed):
+    workdir = prepare_workdir(tmp_path)
+    proc = run_snakemake(workdir, "-n", "--config", f"heap={{target_scale: {value}}}", timeout=300)
+    assert proc.returncode != 0 and not (workdir / "results").exists()
+    lines = [line for line in proc.stderr.splitlines() if "demcal workflow: error" in line]
+    assert len(lines) == 1, proc.stderr
+    assert "key 'heap.target_scale'" in lines[0] and allowed in lines[0]
+    assert "Traceback" not in proc.stderr

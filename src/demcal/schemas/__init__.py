@@ -70,6 +70,8 @@ def allowed(spec: dict) -> str:
     if "enum" in spec:
         return "one of " + ", ".join(str(v) for v in spec["enum"])
     kind = spec.get("type")
+    if isinstance(kind, list):  # e.g. a string or a number: each kind's words
+        return " or ".join(allowed({**spec, "type": k}) for k in kind)
     if kind == "integer":
         return "an integer" + _bounds(spec)
     if kind == "number":
