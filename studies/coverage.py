@@ -134,6 +134,12 @@ def _parse() -> argparse.Namespace:
     a.add_argument("--calibration-scale", type=float, default=8.0)
     a.add_argument("--reference-scale", type=float, default=15.0)
     a.add_argument(
+        "--as-reference",
+        action="store_true",
+        help="read the twins' measurements as reference-scale ones, whatever scale they were "
+        "made at (what a calibration without heap.target_scale does with a lab's value)",
+    )
+    a.add_argument(
         "--target-scale",
         type=float,
         help="the scale the twins were measured at when beyond the reference one (their "

@@ -161,7 +161,7 @@ def analyse(args) -> None:
         check_settings(args.store, args.twins, name)
     scale = args.target_scale or args.reference_scale  # the heap twins' measured scale
     twin_f = _physics(_twin_files(args.twins, "heap_aor")[0], "heap_aor")["size_factor"]
-    if "heap_aor" in observables and twin_f != scale:
+    if "heap_aor" in observables and twin_f != scale and not args.as_reference:
         sys.exit(f"{args.twins}: the twins' heaps are at f = {twin_f:g}, not at f = {scale:g} "
                  "(--target-scale, else --reference-scale)")  # fmt: skip
     measured = {name: _measurements(args.twins, name) for name in observables}
@@ -264,6 +264,8 @@ def analyse(args) -> None:
         "store": "/".join(args.store.parts[-3:]),  # e.g. <clone>/results/<material>
         "observables": observables,
         "target_scale": args.target_scale,
+        "twins_scale": twin_f,
+        "read_as_reference": bool(args.as_reference),
         "coverage": table,
         "model_at_truth": {
             "inside_90": float(np.mean([abs(r["model_at_truth"]["z"]) <= 1.645 for r in used])),
