@@ -14,6 +14,7 @@ import pytest
 from demcal.errors import DemcalError
 from demcal.materials import load_material
 from demcal.parameters import PARAMETERS
+from demcal.posterior.target import TargetScale
 from demcal.scale import choose_combinations, plan_round, prior_calibration_target, round_size
 from demcal.scale.stages import judge_round
 from demcal.scale.transfer import chance_valid
@@ -82,14 +83,15 @@ SETTINGS = {
 }
 
 
-def _run_round(tmp_path, rng, pool, j: int) -> dict:
+def _run_round(tmp_path, rng, pool, j: int, settings=None) -> dict:
+    settings = SETTINGS if settings is None else settings
     previous = [tmp_path / f"round_{i}.json" for i in range(j)]
     tables = [tmp_path / "cheap.csv"]
-    candidates, samples = plan_round(MATERIAL, pool, tables, previous, j, SETTINGS, packing_seed=50)
+    candidates, samples = plan_round(MATERIAL, pool, tables, previous, j, settings, packing_seed=50)
     valid = json.loads(previous[-1].read_text())["valid_so_far"] if previous else 0
-    size = round_size(j, valid, SETTINGS["combinations"], SETTINGS["required"], 1)
+    size = round_size(j, valid, settings["combinations"], settings["required"], 1)
     assert len(candidates) == size
-    assert len(samples) == size * SETTINGS["replicates"]
+    assert len(samples) == size * settings["replicates"]
     candidates.to_csv(tmp_path / f"candidates_{j}.csv", index=False)
     x = samples[list(PARAMETERS)].to_numpy()
     write_table(
@@ -102,7 +104,7 @@ def _run_round(tmp_path, rng, pool, j: int) -> dict:
         previous,
         [tmp_path / "cheap.csv"],
         j,
-        SETTINGS,
+        settings,
     )
     (tmp_path / f"round_{j}.json").write_text(json.dumps(verdict))
     return verdict
@@ -145,6 +147,31 @@ def test_space_mapping_recovers_combinations_valid_at_the_reference_scale(tmp_pa
     assert not tried & {tuple(c[p] for p in PARAMETERS) for c in second["combinations"]}
     assert first["dem_runs"] == {"calibration_scale": 400, "reference_scale": 12}
     assert second["dem_runs"] == {"calibration_scale": 0, "reference_scale": 12}
+
+
+def test_rounds_judged_at_a_target_scale_hold_there(tmp_path):
+    """The measurement belongs to f = 30: a combination holds when its AoR there, continued by
+    the scale law from its seed means at f = 8 and 15, meets it; in this toy world the law is
+    exact, so what the stage calls valid holds at f = 30 in truth."""
+    target = TargetScale(8, 15, 30)
+    settings = {**SETTINGS, "target_scale": 30.0}
+    rng = np.random.default_rng(5)
+    pool = _cheap_pool(tmp_path, rng)
+    rounds = [_run_round(tmp_path, rng, pool, j, settings) for j in range(3)]
+    assert all(r["target_scale"]["target_scale"] == 30.0 for r in rounds)
+    chosen = pd.read_csv(tmp_path / "candidates_0.csv")
+    assert {"predicted_target_aor", "predicted_target_std"} <= set(chosen.columns)
+    # the round aims the f = 15 reruns above the measurement, where f = 30 meets it
+    assert (chosen["predicted_target_aor"] < chosen["predicted_reference_aor"]).all()
+    combos = [c for r in rounds for c in r["combinations"]]
+    for c in combos:
+        assert c["valid"] == (abs(c["target_aor_mean"] - 33.0) <= 1.0)
+    valid = [c for c in combos if c["valid"]]
+    assert len(valid) >= 2
+    x = np.array([[c[p] for p in PARAMETERS] for c in valid])
+    truth, _ = target.from_means(cheap_aor(x), 0.0, reference_aor(x), 0.0)
+    assert np.all(np.abs(truth - 33.0) < 1.0 + 3 * 1.5 * NOISE)  # seeds, amplified by 1 + r
+    assert np.all(reference_aor(x) > 33.0 + 1.0)  # not valid at the reference scale
 
 
 def test_the_choice_spreads_along_the_likely_combinations():
