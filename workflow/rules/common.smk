@@ -38,7 +38,9 @@ def _coerce_strings(values, schema):
         if isinstance(value, dict):
             _coerce_strings(value, spec)
         elif isinstance(value, str) and {"number", "integer", "boolean"} & set(
-            spec.get("type") if isinstance(spec.get("type"), list) else [spec.get("type")]
+            spec.get("type")
+            if isinstance(spec.get("type"), list)
+            else [spec.get("type")]
         ):
             try:
                 parsed = yaml.safe_load(value)
@@ -211,7 +213,9 @@ def _check_target_scale():
             )
         except ConfigError as exc:
             _config_error(
-                ["heap", "target_scale"], exc.value, f"{exc.allowed} (for {material.path})"
+                ["heap", "target_scale"],
+                exc.value,
+                f"{exc.allowed} (for {material.path})",
             )
 
 
