@@ -108,3 +108,12 @@ def dry_run_in_process(workdir: Path) -> tuple[int, str]:
             code = 1
             printed.write(f"{type(exc).__name__}: {exc}\n")
     return code, printed.getvalue()
+
+
+def finished_run(tmp_path_factory, name: str, overrides: dict) -> Path:
+    """A complete run of the tiny workflow with `overrides` in a fresh folder `name` (for a
+    module fixture shared by a file's tests); fails with the run's output tails otherwise."""
+    workdir = prepare_workdir(tmp_path_factory.mktemp(name), overrides)
+    proc = run_snakemake(workdir)
+    assert proc.returncode == 0, f"snakemake failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}"
+    return workdir

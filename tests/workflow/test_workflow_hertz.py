@@ -16,7 +16,7 @@ from demcal.bulk.contact import contact_record
 from demcal.heap.config import HeapConfig
 from demcal.materials import load_material
 from tests.workflow import test_workflow_drum as drum_workflow
-from tests.workflow.helpers import REPO, deep_update, prepare_workdir, run_snakemake
+from tests.workflow.helpers import REPO, deep_update, finished_run
 from tests.workflow.test_workflow_drum import MATERIAL, TINY_DRUM
 
 GL_DIR = Path("results") / MATERIAL / "gl_default"
@@ -29,10 +29,7 @@ OVERRIDES = deep_update(
 
 @pytest.fixture(scope="module")
 def hertz_run(tmp_path_factory) -> Path:
-    workdir = prepare_workdir(tmp_path_factory.mktemp("hertz"), OVERRIDES)
-    proc = run_snakemake(workdir)
-    assert proc.returncode == 0, f"snakemake failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}"
-    return workdir
+    return finished_run(tmp_path_factory, "hertz", OVERRIDES)
 
 
 def test_every_run_of_the_dag_used_the_hertz_law(hertz_run: Path) -> None:

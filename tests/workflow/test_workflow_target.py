@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from demcal.posterior.stage import TARGET_COLUMNS
-from tests.workflow.helpers import prepare_workdir, run_snakemake
+from tests.workflow.helpers import finished_run, prepare_workdir, run_snakemake
 
 TARGET = 5.0
 OVERRIDES = {"heap": {"target_scale": TARGET}, "posterior": {"waves": 1}}
@@ -22,10 +22,7 @@ RESULTS = Path("results") / "limestone"
 
 @pytest.fixture(scope="module")
 def target_run(tmp_path_factory) -> Path:
-    workdir = prepare_workdir(tmp_path_factory.mktemp("target"), OVERRIDES)
-    proc = run_snakemake(workdir)
-    assert proc.returncode == 0, f"{proc.stdout[-3000:]}\n{proc.stderr[-6000:]}"
-    return workdir
+    return finished_run(tmp_path_factory, "target", OVERRIDES)
 
 
 def test_every_stage_judges_at_the_target_scale(target_run: Path) -> None:
