@@ -196,8 +196,9 @@ def run_table(out: Path, prefix: str = "") -> pd.DataFrame:
     for path in sorted((out / "runs").glob(f"{prefix}truth_*_seed_*.json")):
         truth, seed = path.stem.removeprefix(prefix).split("_")[1::2]
         r = json.loads(path.read_text())
-        rows.append((int(truth), int(seed), r["status"], r["aor"], r["wall_time"]))
-    columns = ["truth", "seed", "status", "aor", "wall"]
+        rows.append((int(truth), int(seed), r["status"], r["aor"], r["wall_time"],
+                     r.get("cpu_time")))  # fmt: skip
+    columns = ["truth", "seed", "status", "aor", "wall", "cpu"]  # cpu: absent from old runs
     return pd.DataFrame(rows, columns=columns).sort_values(["truth", "seed"])
 
 

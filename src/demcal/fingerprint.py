@@ -100,6 +100,11 @@ SAME_NUMBERS: dict[str, str] = {
     # HeapConfig field (heap.config.WORKFLOW_KEYS): the golden heap unchanged bit for bit under
     # every code-generation target (tests/dem/test_golden.py: 14 passed)
     "50e8553136609abd": "e19e316abba14cab",  # heap
+    # every heap and drum result records its CPU seconds (cpu_time, a wall-clock field beside
+    # wall_time): the golden heap and drum unchanged bit for bit under every code-generation
+    # target (tests/dem/test_golden.py: 14 passed)
+    "6cc8f99318a09d09": "e19e316abba14cab",  # heap
+    "dbaa4d4e36d85a33": "ed832110e60f4996",  # drum
 }
 
 

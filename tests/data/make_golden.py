@@ -45,6 +45,7 @@ DRUM_SETTINGS = {
 #: Not part of a golden result (they differ between reruns or name the code, not its numbers).
 LEFT_OUT = (
     "wall_time",
+    "cpu_time",
     "particle_timesteps_per_second",
     "startup_time",
     "phase_engine_seconds",

@@ -111,6 +111,12 @@ def test_same_seed_same_result(baseline):
     assert again == first
 
 
+def test_result_records_its_cpu_time(baseline):
+    result, _, _ = baseline
+    # one thread: the run's CPU seconds are its own, at most its wall time
+    assert 0.0 < result["cpu_time"] <= 1.01 * result["wall_time"] + 0.01
+
+
 def test_aor_increases_with_rolling_friction():
     low = run_heap_test(MATERIAL, {**BASE, "rolling_friction": 0.02}, 2, TINY)
     high = run_heap_test(MATERIAL, {**BASE, "rolling_friction": 0.5}, 2, TINY)

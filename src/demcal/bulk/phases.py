@@ -115,11 +115,15 @@ def warm_up_engine() -> float:
     return warm_up()
 
 
-def finish(result: dict, run: PhaseRunner | None, wall_start: float, aor_fields) -> dict:
+def finish(
+    result: dict, run: PhaseRunner | None, wall_start: float, aor_fields, cpu_start: float
+) -> dict:
     """Close a result: AoR fields null unless ok; particles kept, steps, total simulated time,
     engine speed and the per-phase cost (`phase_cost`: particle-timesteps, neighbour-list
     rebuilds and particles at the phase's end; `phase_engine_seconds`) from the runner (if
-    the run got that far); wall time since wall_start."""
+    the run got that far); wall time since wall_start (`time.perf_counter`) and CPU time since
+    cpu_start (`time.process_time`: this process's, every thread's; one run per process at a
+    time, as the workflow's jobs and the studies' workers run them)."""
     if result["status"] != "ok":
         result.update(dict.fromkeys(aor_fields))
     if run is not None:
@@ -131,4 +135,5 @@ def finish(result: dict, run: PhaseRunner | None, wall_start: float, aor_fields)
         if run.engine_seconds > 0:
             result["particle_timesteps_per_second"] = run.particle_steps / run.engine_seconds
     result["wall_time"] = time.perf_counter() - wall_start
+    result["cpu_time"] = time.process_time() - cpu_start
     return result

@@ -28,6 +28,7 @@ LIMITS = ("max_sim_time", "max_wall_time")
 #: Fields that differ between two runs of the same inputs (everything else must be identical).
 WALL_CLOCK_FIELDS = (
     "wall_time",
+    "cpu_time",
     "particle_timesteps_per_second",
     "startup_time",
     "phase_engine_seconds",

@@ -216,7 +216,7 @@ def run_drum_test(
     psd = material.psd
     geometry, omega, fraction = drum_setup(material, config)
     dt = collision_time(material, config) * config.dt_fraction
-    wall_start = time.perf_counter()
+    wall_start, cpu_start = time.perf_counter(), time.process_time()
     result = {
         "format": FORMAT,
         "status": "ok",
@@ -238,6 +238,7 @@ def run_drum_test(
         "sim_time": {"settle": 0.0, "rotate": 0.0, "measure": 0.0, "total": 0.0},
         "revolutions": 0.0,
         "wall_time": 0.0,
+        "cpu_time": 0.0,
         "particle_timesteps_per_second": 0.0,
         "startup_time": 0.0,
         "steps": 0,
@@ -336,7 +337,7 @@ def run_drum_test(
     if run is not None:
         rotating = result["sim_time"]["rotate"] + result["sim_time"]["measure"]
         result["revolutions"] = rotating * omega / (2.0 * math.pi)
-    return finish(result, run, wall_start, (*AOR_FIELDS, *SURFACE_FIELDS))
+    return finish(result, run, wall_start, (*AOR_FIELDS, *SURFACE_FIELDS), cpu_start)
 
 
 def _write_snapshot(

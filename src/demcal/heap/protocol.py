@@ -73,7 +73,7 @@ def run_heap_test(
     log = log or logger.info
     psd = material.psd
     geometry = HeapGeometry.from_psd(psd, config.size_factor, config.fill_height)
-    wall_start = time.perf_counter()
+    wall_start, cpu_start = time.perf_counter(), time.process_time()
     result = {
         "format": FORMAT,
         "status": "ok",
@@ -89,6 +89,7 @@ def run_heap_test(
         "particles_kept": 0,
         "sim_time": {"fill": 0.0, "settle": 0.0, "measure": 0.0, "total": 0.0},
         "wall_time": 0.0,
+        "cpu_time": 0.0,
         "particle_timesteps_per_second": 0.0,
         "startup_time": 0.0,
         "limit": None,
@@ -174,7 +175,7 @@ def run_heap_test(
         result["sim_time"][run.phase] = run.sim.time - run.phase_start
     except Exception as exc:  # a failed run is data: record it, do not crash
         result.update(status="error", reason=error_reason(exc))
-    return finish(result, run, wall_start, ("aor", "aor_first", "aor_profile"))
+    return finish(result, run, wall_start, ("aor", "aor_first", "aor_profile"), cpu_start)
 
 
 def _write_snapshot(sim, radius: float, result: dict, directory: str | Path) -> dict:
