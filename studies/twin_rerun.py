@@ -24,8 +24,8 @@ Every run goes through the study's run cache and every step's file is kept, so a
 study resumes where it stopped.
 
     python -m studies.twin_rerun --store <clone>/results/limestone \\
-        --twins docs/data/large_twins --truths 0 1 2 --jobs 2 \\
-        --out results/twin_rerun --json docs/data/twin_rerun.json
+        --twins docs/data/large_twins --truths 0 1 --check-combinations 2 \\
+        --check-replicates 1 --jobs 2 --out results/twin_rerun --json docs/data/twin_rerun.json
 """
 
 from __future__ import annotations
@@ -47,6 +47,9 @@ from demcal.parameters import PARAMETERS
 from demcal.plan.sizes import LARGE_STUDY, stable_seed
 from demcal.scale.check import checked_aor
 from studies.coverage import run_table
+
+#: what a round file says of a combination, kept beside its direct check
+JUDGED = ("reference_aor_mean", "reference_aor_std", "target_aor_mean", "target_aor_sd", "valid")
 
 
 def study_config(path: Path, target_scale: float) -> dict:
@@ -157,10 +160,18 @@ def rerun_twin(args, config: dict, truth: int, measured: float) -> dict:
     tolerance = config["reference"]["tolerance"]
     last = json.loads(rounds[-1].read_text())
     checked = checked_aor(pd.read_csv(table), config["check_scale"]["size_factor"])
+    judged = {
+        tuple(c[p] for p in PARAMETERS): c
+        for r in rounds
+        for c in json.loads(r.read_text())["combinations"]
+    }
     for combination in checked:
         mean = combination["aor_mean"]
         combination["error"] = None if mean is None else mean - measured
         combination["holds"] = mean is not None and abs(mean - measured) <= tolerance
+        # what the round expected there: the continuation of its f = 8 and 15 seed means
+        round_row = judged[tuple(combination["parameters"][p] for p in PARAMETERS)]
+        combination.update({k: round_row.get(k) for k in JUDGED})
     return {
         "truth": truth,
         "measured_aor": measured,
