@@ -34,6 +34,7 @@ import argparse
 import json
 import shlex
 import subprocess
+import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -146,13 +147,17 @@ def rerun_twin(args, config: dict, truth: int, measured: float) -> dict:
         rounds.append(verdict)
         if json.loads(verdict.read_text())["converged"]:
             break
-    samples = folder / "check_samples.csv"
+    samples, planned = folder / "check_samples.csv", folder / "check_samples.new.csv"
     _shell(
         f"demcal check-scale-samples --references {' '.join(map(str, rounds))}"
         f" --combinations {args.check_combinations}"
         f" --replicates {args.check_replicates or config['check_scale']['replicates']}"
-        f" --packing-seed {stable_seed(config, 'twin-rerun-check', truth)} --out {samples}"
+        f" --packing-seed {stable_seed(config, 'twin-rerun-check', truth)} --out {planned}"
     )
+    # run i of the check is a file: another plan would pair old runs with new rows
+    if samples.is_file() and samples.read_text() != planned.read_text():
+        sys.exit(f"{samples}: planned with other --check-combinations / --check-replicates")
+    planned.replace(samples)
     large_heap = plan.options.heap_options(config, LARGE_STUDY, HEAP_SETTINGS)
     runs = _heap_runs(material, samples, folder / "check", large_heap, cache, args.jobs)
     table = folder / "check.csv"
