@@ -45,6 +45,7 @@ from snakemake.utils import validate
 from demcal import plan, schemas
 from demcal.cli.heap import SETTING_OPTIONS as HEAP_SETTINGS
 from demcal.parameters import PARAMETERS
+from demcal.plan import targets
 from demcal.plan.sizes import LARGE_STUDY, stable_seed
 from demcal.scale.check import checked_aor
 from studies.coverage import run_table
@@ -63,18 +64,21 @@ def study_config(path: Path, target_scale: float) -> dict:
     return config
 
 
-def store_inputs(store: Path) -> tuple[list[Path], list[Path]]:
-    """The reference stage's inputs in a finished run's store: the validation files and the
-    cheap-scale tables (the calibration iterations' and the surrogates', not the waves')."""
-    validations = sorted(store.glob("gl_*/validation/validation.json")) + sorted(
-        store.glob("surrogate/validation/*.json")
+def store_inputs(config: dict, store: Path) -> tuple[list[Path], list[Path]]:
+    """The reference stage's inputs in a finished run's store (results/<material>), as the
+    workflow lists them (`demcal.plan.targets`): the validation files and the cheap-scale
+    tables (the calibration iterations' and the surrogates', not the waves')."""
+    material, root = store.name, store.parent.parent
+
+    def iterations_of(attempt: str) -> list[int]:  # the ones the finished run made
+        tables = (store / f"gl_{attempt}" / "tables").glob("iter_*.csv")
+        return sorted(int(p.stem.removeprefix("iter_")) for p in tables)
+
+    validations = targets.gl_validations(config, material) + targets.sur_validations(
+        config, material
     )
-    tables = []
-    for study in sorted(store.glob("gl_*")):  # in the workflow's order
-        iterations = sorted(study.glob("tables/iter_*.csv"), key=lambda p: int(p.stem[5:]))
-        tables += [*iterations, study / "tables" / "validation.csv"]
-    rounds = sorted(p for p in store.glob("surrogate/tables/*.csv") if p.stem != "train")
-    return validations, [*tables, store / "surrogate" / "tables" / "train.csv", *rounds]
+    tables = targets.calibration_tables(config, material, iterations_of)
+    return [root / p for p in validations], [root / p for p in tables]
 
 
 def twin_measurements(twins: Path) -> pd.DataFrame:
@@ -118,7 +122,7 @@ def rerun_twin(args, config: dict, truth: int, measured: float) -> dict:
     material = folder / "material.yaml"
     text = yaml.safe_load(args.material.read_text())
     material.write_text(yaml.safe_dump({**text, "measured_aor": round(float(measured), 3)}))
-    validations, tables = store_inputs(args.store)
+    validations, tables = store_inputs(config, args.store)
     cache = args.out / "run_cache"
     reference_heap = plan.options.heap_options(config, "reference", HEAP_SETTINGS)
     rounds: list[Path] = []
