@@ -105,6 +105,18 @@ SAME_NUMBERS: dict[str, str] = {
     # target (tests/dem/test_golden.py: 14 passed)
     "6cc8f99318a09d09": "e19e316abba14cab",  # heap
     "dbaa4d4e36d85a33": "ed832110e60f4996",  # drum
+    # every phase records its peak overlap / smaller radius (phase_cost.peak_overlap, from the
+    # engine's StepOutcome.peak_overlap): every earlier field of the golden heap and drum
+    # unchanged bit for bit under every code-generation target (tests/dem/test_golden.py: 14
+    # passed; the golden files gained the new deterministic field)
+    "8813cc02cfc8728f": "e19e316abba14cab",  # heap
+    "ba9f5bb57f8c0f2e": "ed832110e60f4996",  # drum
+    # the overlap threshold keyed as a constant and checked against a stored run's peak
+    # (bulk.cache.fits_overlap_limit), the stop's reason reworded; the heap's default threshold
+    # 0.75: the golden heap and drum unchanged bit for bit under every code-generation target
+    # but for the golden heap's recorded threshold (tests/dem/test_golden.py: 14 passed)
+    "51bb83f2e1f43c84": "e19e316abba14cab",  # heap
+    "c2b76d4b0943a1e8": "ed832110e60f4996",  # drum
 }
 
 

@@ -95,3 +95,25 @@ def test_critical_damping_for_zero_restitution():
     m_eff = M_REF / 2
     assert model.stiffness == pytest.approx(m_eff * math.pi**2 / T_C**2, rel=1e-14)
     assert model.damping == pytest.approx(2 * math.sqrt(m_eff * model.stiffness), rel=1e-14)
+
+
+@pytest.mark.parametrize("e", [0.3, 0.9, 1.0])
+def test_a_run_reports_the_peak_overlap_of_a_collision(e):
+    """StepOutcome.peak_overlap is the largest overlap / smaller radius of the steps run: for a
+    head-on pair, delta(t) = (v0 / omega) exp(-beta t) sin(omega t) with omega = pi / t_c and
+    beta = -ln(e) / t_c peaks where tan(omega t) = omega / beta."""
+    dt, v0 = T_C / 100, 0.1
+    model = ContactModel.from_collision(T_C, e, M_REF)
+    x = np.array([[0.0, 0.0, 0.0], [2 * R + 2.5 * v0 * dt, 0.0, 0.0]])
+    sim = Simulation(
+        x, [R, R], RHO, model, Walls(), dt, gravity=(0, 0, 0),
+        velocities=[[v0 / 2, 0, 0], [-v0 / 2, 0, 0]],
+    )  # fmt: skip
+    omega, beta = math.pi / T_C, -math.log(e) / T_C
+    t_peak = math.atan2(omega, beta) / omega
+    peak = v0 / omega * math.exp(-beta * t_peak) * math.sin(omega * t_peak)
+    approach = sim.run(2)
+    assert approach.ok and approach.peak_overlap == 0.0  # not yet in contact
+    outcome = sim.run(200)
+    assert outcome.ok and outcome.peak_overlap == pytest.approx(peak / R, rel=0.01)
+    assert sim.run(50).peak_overlap == 0.0  # apart again: a later run starts from zero

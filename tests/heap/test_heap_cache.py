@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from demcal import fingerprint
+from demcal.bulk.cache import OVERLAP_STOP
 from demcal.cli import main
 from demcal.heap import cache
 from demcal.heap.config import HeapConfig
@@ -175,3 +176,33 @@ def test_simulated_time_timeout_is_stored_and_reused(tmp_path: Path) -> None:
     assert len(list(store.glob("*.json"))) == 1
     assert _heap(tmp_path / "b.json", store, "--max-sim-time", "0.003") == 0
     assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+
+
+def test_a_finished_run_answers_under_any_overlap_threshold_above_its_peak(tmp_path: Path):
+    """The threshold only stops a run: one key for every threshold; a stored run is handed back
+    under another threshold only when its peak overlap stays within it, and a run that stopped
+    on its threshold only under the same threshold."""
+    for limit in (0.01, 0.9):
+        config = replace(CONFIG, max_overlap_fraction=limit)
+        assert cache.run_key(MATERIAL, PARAMS, 1, config) == BASE_KEY
+    store = tmp_path / "store"
+    assert _heap(tmp_path / "a.json", store) == 0
+    done = read_result(tmp_path / "a.json")
+    peak = max(phase["peak_overlap"] for phase in done["phase_cost"].values())
+    assert done["status"] == "ok" and 0 < peak < done["heap_config"]["max_overlap_fraction"]
+    # a higher threshold, and a lower one still above the peak: the same bytes, not a rerun
+    for limit in (0.9, round(peak * 1.01, 6)):
+        assert _heap(tmp_path / "b.json", store, "--max-overlap-fraction", str(limit)) == 0
+        assert (tmp_path / "b.json").read_bytes() == (tmp_path / "a.json").read_bytes()
+    # below the peak the run would have stopped: it is run again, and stops
+    low = str(round(peak / 2, 6))
+    assert _heap(tmp_path / "c.json", store, "--max-overlap-fraction", low) == 0
+    stopped = read_result(tmp_path / "c.json")
+    assert stopped["status"] == "unstable" and OVERLAP_STOP in stopped["reason"]
+    assert read_result(next(store.glob("*.json")))["status"] == "unstable"  # stored in its place
+    # that stop answers only under its own threshold; the default threshold runs it through
+    assert _heap(tmp_path / "d.json", store, "--max-overlap-fraction", low) == 0
+    assert (tmp_path / "d.json").read_bytes() == (tmp_path / "c.json").read_bytes()
+    assert _heap(tmp_path / "e.json", store) == 0
+    again = read_result(tmp_path / "e.json")
+    assert again["status"] == "ok" and again["aor"] == done["aor"]

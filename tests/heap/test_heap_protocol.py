@@ -44,7 +44,7 @@ def test_baseline_run_is_ok_and_valid(baseline):
     assert result["limit"] is None and result["startup_time"] >= 0
 
 
-def test_each_phase_records_its_particle_steps_rebuilds_and_grains_left(baseline):
+def test_each_phase_records_its_particle_steps_rebuilds_grains_left_and_peak_overlap(baseline):
     """phase_cost: the fill steps every inserted grain, the measure ends with the heap's grains;
     the phases' steps add up to the run's; the heap's top lies below its column's."""
     result, _, _ = baseline
@@ -58,6 +58,9 @@ def test_each_phase_records_its_particle_steps_rebuilds_and_grains_left(baseline
     # grains leave during the settle: fewer particle-steps than all of them for all its steps
     assert cost["settle"]["particle_steps"] < result["particles_inserted"] * settle_steps
     assert cost["fill"]["rebuilds"] >= 1 and cost["settle"]["rebuilds"] >= 1
+    # grains touch in every phase, and an ok run stays below the blow-up threshold
+    for phase in cost.values():
+        assert 0 < phase["peak_overlap"] <= TINY.max_overlap_fraction
     assert min(seconds.values()) > 0
     geometry = result["geometry"]
     assert 0 < geometry["heap_top"] < geometry["column_top"] <= geometry["fill_height"]
@@ -173,6 +176,8 @@ def test_far_too_large_time_step_is_unstable():
     result = run_heap_test(MATERIAL, BASE, 1, replace(TINY, dt_fraction=1.0))
     assert result["status"] == "unstable" and result["aor"] is None
     assert result["reason"].startswith("fill")
+    # the result says how far past the threshold the fill went
+    assert result["phase_cost"]["fill"]["peak_overlap"] > TINY.max_overlap_fraction
     validate_result(result)
 
 

@@ -13,7 +13,7 @@ from demcal.surrogate.settings import CandidateSettings, NNSettings, RFSettings
 HEAP_DEFAULT = (
     "--size-factor 8 --dt-fraction 0.05 --check-interval 1000 --rest-ratio 0.01"
     " --rest-criterion elastic --solid-fraction 0.3 --measure-window 0.05 --max-sim-time 1.0"
-    " --max-wall-time 1800 --max-overlap-fraction 0.5 --adhesion-mass mercurydpm"
+    " --max-wall-time 1800 --max-overlap-fraction 0.75 --adhesion-mass mercurydpm"
     " --engine-target portable"
 )
 

@@ -16,6 +16,11 @@ changing the engine's code retires them all.
 
 Not stored (`reusable`): status `error` (a defect of the code, retried) and timeouts on
 `max_wall_time` (a loaded machine, not the physics); a timeout on `max_sim_time` is stored.
+
+`max_overlap_fraction` is not keyed either: it only stops a run (status `unstable`), so a stored
+run is also the outcome under another threshold when it did not stop on its own threshold and
+its peak overlap stayed within the new one (`fits_overlap_limit`). Raising the threshold keeps
+every finished run and redoes only those that stopped on it.
 """
 
 from __future__ import annotations
@@ -57,6 +62,26 @@ def reusable(result: dict) -> bool:
     if status == "error":
         return False
     return status != "timeout" or result.get("limit") == "max_sim_time"
+
+
+#: The words of an `unstable` reason when a run stopped on its overlap threshold
+#: (`demcal.dem.simulation`'s message).
+OVERLAP_STOP = "exceeds max_overlap_fraction"
+
+
+def fits_overlap_limit(result: dict, limit: float, config_key: str) -> bool:
+    """Whether a stored result (settings under `config_key`) is also the outcome of its run under
+    `max_overlap_fraction` = limit: yes under the threshold it ran with; under another one only
+    if it did not stop on its threshold and its peak overlap (the largest of its phases'
+    `peak_overlap`; results without one: the threshold it ran with) is at most `limit`."""
+    ran_with = result.get(config_key, {}).get("max_overlap_fraction")
+    if ran_with == limit:
+        return True
+    if ran_with is None or OVERLAP_STOP in result.get("reason", ""):
+        return False
+    peaks = [phase.get("peak_overlap") for phase in (result.get("phase_cost") or {}).values()]
+    peak = max(peaks) if peaks and None not in peaks else ran_with
+    return peak <= limit
 
 
 def lookup(cache_dir: str | Path, key: str, reader) -> dict | None:

@@ -107,10 +107,20 @@ def contact_model(material: Material, parameters: dict, config):
     )
 
 
+#: The overlap threshold every run was keyed with while it was part of the key. It only stops
+#: a run, so `bulk.cache.fits_overlap_limit` decides whether a stored run answers under another
+#: threshold; the key holds this constant so that the runs stored before keep their keys.
+KEYED_OVERLAP_LIMIT = 0.5
+
+
 def keyed_settings(settings: dict) -> dict:
     """A test's settings as the run cache keys them: the default law `linear` left out, so a
-    linear run's key is the same whether or not its settings name the law."""
-    return {k: v for k, v in settings.items() if not (k == "contact_law" and v == "linear")}
+    linear run's key is the same whether or not its settings name the law; the overlap
+    threshold as KEYED_OVERLAP_LIMIT, whatever its value."""
+    keyed = {k: v for k, v in settings.items() if not (k == "contact_law" and v == "linear")}
+    if "max_overlap_fraction" in keyed:
+        keyed["max_overlap_fraction"] = KEYED_OVERLAP_LIMIT
+    return keyed
 
 
 def hertz_youngs_modulus(

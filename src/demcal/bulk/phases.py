@@ -43,9 +43,9 @@ class PhaseRunner:
         self.wall_start = wall_start
         self.particle_steps = 0
         self.engine_seconds = 0.0
-        #: Per phase: particle-timesteps, neighbour-list rebuilds and the particles at its end,
-        #: and the engine's seconds
-        #: (apart, being wall clock), so a result says where a run's time went.
+        #: Per phase: particle-timesteps, neighbour-list rebuilds, the particles at its end and
+        #: its peak overlap / smaller radius (how near it came to `unstable`), and the engine's
+        #: seconds (apart, being wall clock), so a result says where a run's time went.
         self.phase_cost: dict[str, dict] = {}
         self.phase_seconds: dict[str, float] = {}
         self.phase, self.phase_start = "fill", 0.0
@@ -59,11 +59,12 @@ class PhaseRunner:
         self.engine_seconds += seconds
         self.particle_steps += steps
         cost = self.phase_cost.setdefault(
-            self.phase, {"particle_steps": 0, "rebuilds": 0, "particles": n}
+            self.phase, {"particle_steps": 0, "rebuilds": 0, "particles": n, "peak_overlap": 0.0}
         )
         cost["particle_steps"] += steps
         cost["rebuilds"] += sim.rebuilds - rebuilds
         cost["particles"] = int(sim.n_particles)
+        cost["peak_overlap"] = max(cost["peak_overlap"], float(outcome.peak_overlap))
         self.phase_seconds[self.phase] = self.phase_seconds.get(self.phase, 0.0) + seconds
         if not outcome.ok:
             raise Stop("unstable", f"{self.phase} at t = {sim.time:.4g} s: {outcome.reason}")
@@ -120,10 +121,10 @@ def finish(
 ) -> dict:
     """Close a result: AoR fields null unless ok; particles kept, steps, total simulated time,
     engine speed and the per-phase cost (`phase_cost`: particle-timesteps, neighbour-list
-    rebuilds and particles at the phase's end; `phase_engine_seconds`) from the runner (if
-    the run got that far); wall time since wall_start (`time.perf_counter`) and CPU time since
-    cpu_start (`time.process_time`: this process's, every thread's; one run per process at a
-    time, as the workflow's jobs and the studies' workers run them)."""
+    rebuilds, particles at the phase's end, peak overlap; `phase_engine_seconds`) from the
+    runner (if the run got that far); wall time since wall_start (`time.perf_counter`) and
+    CPU time since cpu_start (`time.process_time`: this process's, every thread's; one run per
+    process at a time, as the workflow's jobs and the studies' workers run them)."""
     if result["status"] != "ok":
         result.update(dict.fromkeys(aor_fields))
     if run is not None:

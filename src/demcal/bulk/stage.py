@@ -92,13 +92,16 @@ class BulkTest:
     """What differs between the bulk tests that share this stage (heap, drum): the protocol
     `runner(material, parameters, seed, config, log=, snapshot_dir=)`, the run-cache key of a
     prepared job, the settings -> config builder of `prepare`, the result-file reader of the
-    cache and where progress lines go unless the caller says (the test's logger)."""
+    cache, where progress lines go unless the caller says (the test's logger) and the result's
+    settings key."""
 
     runner: Callable
     key: Callable[[Job], str]
     make_config: Callable
     reader: Callable
     log: Callable[[str], None]
+    #: where a result records its settings (heap_config, drum_config)
+    config_key: str
 
 
 def run_or_reuse(
@@ -145,13 +148,15 @@ def run_cached(
     log: Callable[[str], None],
 ) -> dict:
     """The result of a prepared job: from the run cache when it holds the job's key (read with
-    the test's reader), else `test.runner(material, parameters, seed, config, log=,
-    snapshot_dir=)` and stored when reusable. With `snapshot_dir`: always run, never stored."""
+    the test's reader) and fits the job's overlap threshold (`cache.fits_overlap_limit`), else
+    `test.runner(material, parameters, seed, config, log=, snapshot_dir=)` and stored when
+    reusable. With `snapshot_dir`: always run, never stored."""
     key = test.key(job)
     cached = cache_dir is not None and snapshot_dir is None
     if cached:
         result = cache.lookup(cache_dir, key, test.reader)
-        if result is not None:
+        limit = job.config.max_overlap_fraction
+        if result is not None and cache.fits_overlap_limit(result, limit, test.config_key):
             log(f"finished earlier: result {key} taken from {cache_dir}")
             # What the material file calls itself may have changed; its physics has not.
             return {**result, "material": {"name": job.material.name, "path": job.material.path}}

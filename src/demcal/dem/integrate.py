@@ -341,9 +341,9 @@ def run_serial(
     largest overlap ratio). All (N, 3) and (M, 3) arrays flat; body = m g + external force,
     im3, ii3 = 1/m, 1/I per component.
 
-    Returns (steps completed, code, value, wall_worst): code DONE, REBUILD (the next step's
-    drift and walls done; wall_worst for the next call), OVERLAP (value = overlap ratio) or
-    NONFINITE (value = particle index).
+    Returns (steps completed, code, value, wall_worst): code DONE or REBUILD (the next step's
+    drift and walls done; wall_worst for the next call) with value = the largest overlap ratio
+    of the steps done, OVERLAP (value = overlap ratio) or NONFINITE (value = particle index).
     """
     n = r.shape[0]
     state = (x, v, w, vp, wp, f, tq, r, m, body, im3, ii3, x0, half_skin2)
@@ -352,11 +352,13 @@ def run_serial(
         moved, _, wall_worst = _advance(False, *state, *walls)
         if moved:
             return 0, REBUILD, 0.0, wall_worst
+    peak = 0.0
     for s in range(n_steps):
         worst, _ = _pair_pass(
             law, 0, n, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, cp, dt, f, tq, f, tq
         )
         worst = max(worst, wall_worst)
+        peak = max(peak, worst)
         if worst > max_ratio or not math.isfinite(worst):
             final_kick(0, n, x, v, w, f, tq, im3, ii3, dt)
             return s + 1, OVERLAP, worst, 0.0
@@ -369,8 +371,8 @@ def run_serial(
         if bad >= 0:  # the state is lost; the next step was started for all particles
             return s + 1, NONFINITE, float(bad), 0.0
         if moved:
-            return s + 1, REBUILD, 0.0, wall_worst
-    return n_steps, DONE, 0.0, 0.0
+            return s + 1, REBUILD, peak, wall_worst
+    return n_steps, DONE, peak, 0.0
 
 
 @njit(cache=True)
@@ -594,11 +596,13 @@ def run_chunked(
         moved, _, wall_worst = _advance_chunks(rows, False, True, *state, *walls)
         if moved:
             return 0, REBUILD, 0.0, wall_worst
+    peak = 0.0
     for s in range(n_steps):
         worst = _pairs_chunks(
             rows, offsets, nbr, x, v, w, vp, wp, r, m, xt, xr, live, law, cp, dt, f, tq, fb, tb
         )
         worst = max(worst, wall_worst)
+        peak = max(peak, worst)
         if worst > max_ratio or not math.isfinite(worst):
             _final_kick_chunks(rows, x, v, w, f, tq, im3, ii3, dt)
             return s + 1, OVERLAP, worst, 0.0
@@ -611,8 +615,8 @@ def run_chunked(
         if bad >= 0:
             return s + 1, NONFINITE, float(bad), 0.0
         if moved:
-            return s + 1, REBUILD, 0.0, wall_worst
-    return n_steps, DONE, 0.0, 0.0
+            return s + 1, REBUILD, peak, wall_worst
+    return n_steps, DONE, peak, 0.0
 
 
 @njit(cache=True)

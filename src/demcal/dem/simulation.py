@@ -37,11 +37,14 @@ _BUILD_COST = 75.0
 
 @dataclass(frozen=True)
 class StepOutcome:
-    """Result of Simulation.run: ok is False after a blow-up, with the reason."""
+    """Result of Simulation.run: ok is False after a blow-up, with the reason. peak_overlap is
+    the largest overlap / smaller radius (pairs and walls) of the steps done: how near the run
+    came to max_overlap_fraction."""
 
     ok: bool
     reason: str
     steps_done: int
+    peak_overlap: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -417,7 +420,7 @@ class Simulation:
             numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
         if self._forces_stale and not self._pending:
             self._refresh_forces()
-        done = 0
+        done, peak = 0, 0.0
         while done < n_steps:
             if self._pending and self._list_stale:
                 self._rebuild(moved=True)
@@ -441,14 +444,16 @@ class Simulation:
             self.step_count += steps
             self.time = self.step_count * self.dt
             self._pending = code == integrate.REBUILD
+            if code != integrate.NONFINITE:
+                peak = max(peak, value)
             if self._pending:
                 self._list_stale = True
             elif code != integrate.DONE:
                 self._failure = self._describe(code, value)
-                return StepOutcome(False, self._failure, done)
+                return StepOutcome(False, self._failure, done, peak)
         if self._deletion_z is not None and not self._pending:
             self._compact(self._x[:, 2] >= self._deletion_z)
-        return StepOutcome(True, "", done)
+        return StepOutcome(True, "", done, peak)
 
     def _describe(self, code: int, value: float) -> str:
         where = f"at step {self.step_count} (t = {self.time:.6g} s)"
@@ -456,7 +461,8 @@ class Simulation:
             return f"non-finite state of particle id {self._ids[int(value)]} {where}"
         return (
             f"overlap {value:.3g} x the smaller radius exceeds max_overlap_fraction "
-            f"{self.max_overlap_fraction} {where}; the time step is too large"
+            f"{self.max_overlap_fraction} {where}: too large a time step, or contacts too soft "
+            "for the impact"
         )
 
     def energies(self) -> Energies:

@@ -33,6 +33,7 @@ DRUM = BulkTest(
     make_config=DrumConfig.from_settings,
     reader=read_result,
     log=logging.getLogger("demcal.drum").info,
+    config_key="drum_config",
 )
 
 

@@ -40,6 +40,7 @@ HEAP = BulkTest(
     make_config=make_config,
     reader=read_result,
     log=logging.getLogger("demcal.heap").info,
+    config_key="heap_config",
 )
 
 
