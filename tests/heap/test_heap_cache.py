@@ -206,3 +206,9 @@ def test_a_finished_run_answers_under_any_overlap_threshold_above_its_peak(tmp_p
     assert _heap(tmp_path / "e.json", store) == 0
     again = read_result(tmp_path / "e.json")
     assert again["status"] == "ok" and again["aor"] == done["aor"]
+    # computed afresh under a higher threshold, the run is the same bit for bit
+    other = tmp_path / "other_store"
+    assert _heap(tmp_path / "f.json", other, "--max-overlap-fraction", "0.95") == 0
+    higher = read_result(tmp_path / "f.json")
+    assert higher["wall_time"] != done["wall_time"]  # a new run, not the stored one
+    assert (higher["aor"], higher["phase_cost"]) == (done["aor"], done["phase_cost"])
