@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from demcal import schemas
+from demcal.bulk.contact import keyed_settings
 from demcal.calibrate.grainlearning import FilterSettings, run_iteration
 from demcal.drum.config import NOT_PHYSICS as DRUM_NOT_PHYSICS
 from demcal.heap.config import NOT_PHYSICS as HEAP_NOT_PHYSICS
@@ -86,9 +87,11 @@ def _measurements(twins: Path, observable: str = "heap_aor") -> pd.DataFrame:
 
 
 def _physics(result_path: Path, observable: str) -> dict:
+    """A result's settings as the run cache keys them (`bulk.contact.keyed_settings`: e.g. the
+    overlap threshold, which only stops a run, as one constant)."""
     _, _, key, not_physics = TWIN_RUNS[observable]
     config = json.loads(result_path.read_text())[key]
-    return {k: v for k, v in config.items() if k not in not_physics}
+    return keyed_settings({k: v for k, v in config.items() if k not in not_physics})
 
 
 def check_settings(store: Path, twins: Path, observable: str) -> None:
