@@ -129,7 +129,7 @@ properties:
       max_overlap_fraction:
         description: >
           Overlap / smaller radius beyond which a run is 'unstable'. 0.75, not the design's 0.5:
-          the falling column's landing in the fill reaches 0.50-0.52 at f = 30 with e >= 0.77
+          the falling column's landing in the fill reaches 0.51-0.63 at f = 30 with e >= 0.77
           (docs/heap_test.md, "Overlap threshold"); it only stops a run, so a stored run is
           reused under any threshold above its peak overlap.
         type: number
