@@ -63,6 +63,38 @@ def test_binary_head_on_collision(e, phase):
     assert _duration(times, overlaps) == pytest.approx(T_C, rel=0.01)
 
 
+def _pair_restitution(e, dt_fraction, phase):
+    """Restitution of a head-on pair at dt = dt_fraction t_c, the contact starting `phase` of a
+    step after a step boundary."""
+    dt, v0 = T_C * dt_fraction, 0.1
+    model = ContactModel.from_collision(T_C, e, M_REF)
+    x = np.array([[0.0, 0.0, 0.0], [2 * R + (2 + phase) * v0 * dt, 0.0, 0.0]])
+    sim = Simulation(
+        x, [R, R], RHO, model, Walls(), dt, gravity=(0, 0, 0),
+        velocities=[[v0 / 2, 0, 0], [-v0 / 2, 0, 0]],
+    )  # fmt: skip
+    assert sim.run(int(3 / dt_fraction) + 10).ok
+    return (sim.velocities[1, 0] - sim.velocities[0, 0]) / v0
+
+
+@pytest.mark.parametrize(
+    ("dt_fraction", "low", "high"), [(0.05, -0.015, 0.0), (0.1, -0.05, 0.0), (0.15, -0.25, 0.1)]
+)
+def test_the_restitution_error_grows_with_the_time_step(dt_fraction, low, high):
+    """The bounds docs/heap_test.md ("Time step") quotes for e = 0.5-0.91 over ten phases of
+    the contact's start within a step: at t_c / 20 and t_c / 10 every collision comes out less
+    elastic than the model's e, by at most 1.5 % and 5 %; at 0.15 t_c the error depends on the
+    phase and reaches beyond 10 % (it is not a usable time step)."""
+    errors = [
+        _pair_restitution(e, dt_fraction, phase) / e - 1
+        for e in (0.5, 0.73, 0.91)
+        for phase in np.linspace(0.05, 0.95, 10)
+    ]
+    assert low <= min(errors) and max(errors) <= high
+    if dt_fraction > 0.1:
+        assert max(abs(error) for error in errors) > 0.1
+
+
 @pytest.mark.parametrize("e", [0.05, 0.3, 0.5, 0.9, 1.0])
 def test_particle_on_a_plane(e):
     """A wall contact has m_eff = m (the wall is infinitely heavy) with the same k and gamma:
