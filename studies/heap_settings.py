@@ -31,7 +31,6 @@ import numpy as np
 import pandas as pd
 
 from demcal.heap import HeapConfig
-from demcal.heap.config import _typed
 from demcal.materials import load_material
 from studies.parameter_sets import PARAMETER_SETS
 from studies.scale_study import add_heap_options, heap_row
@@ -51,7 +50,7 @@ def parse_variant(text: str) -> dict:
         key, _, value = part.partition("=")
         if key not in VARIED or not value:
             raise SystemExit(f"--variants: {part!r} is not setting=value with setting in {VARIED}")
-        settings[key] = _typed(key, value)
+        settings[key] = type(DEFAULTS[key])(value)  # 500 -> int, 0.1 -> float
     return settings
 
 
