@@ -33,6 +33,7 @@ import pandas as pd
 from demcal.heap import HeapConfig
 from demcal.materials import load_material
 from studies.parameter_sets import PARAMETER_SETS
+from studies.runs import recorded
 from studies.scale_study import add_heap_options, heap_row
 
 REFERENCE = "reference"
@@ -67,17 +68,15 @@ def variant_of(row: dict | pd.Series) -> str:
 def run(args) -> None:
     out = Path(args.out)
     variants = [parse_variant(text) for text in args.variants]
-    done = set()
-    if out.exists():
-        for line in out.read_text().splitlines():
-            row = json.loads(line)
-            done.add((row["size_factor"], row["set"], row["seed"], variant_of(row)))
+    # resume: skip runs already recorded (a row without a setting ran at its default)
+    done = recorded(out, {key: DEFAULTS[key] for key in VARIED})
     material = load_material(args.material)
     for f in args.sizes:
         for seed in range(1, args.seeds + 1):
             for name in args.sets:
                 for settings in variants:
-                    if (f, name, seed, variant_of({**DEFAULTS, **settings})) in done:
+                    values = {**DEFAULTS, **settings}
+                    if (f, name, seed, *(values[key] for key in VARIED)) in done:
                         continue
                     row = heap_row(material, name, f, seed, args, utc=True, **settings)
                     with out.open("a") as handle:

@@ -189,6 +189,8 @@ def rerun_twin(args, config: dict, truth: int, measured: float) -> dict:
         "reference_dem_runs": sum(len(pd.read_csv(r.with_suffix(".csv"))) for r in rounds),
         "checked": checked,
         "recommended_holds": bool(checked and checked[0]["holds"]),
+        # CPU seconds of each direct-check run, in sample order: what a large heap costs
+        "check_cpu_seconds": [json.loads(run.read_text()).get("cpu_time") for run in runs],
     }
 
 

@@ -78,13 +78,14 @@ def _pair_restitution(e, dt_fraction, phase):
 
 
 @pytest.mark.parametrize(
-    ("dt_fraction", "low", "high"), [(0.05, -0.015, 0.0), (0.1, -0.05, 0.0), (0.15, -0.25, 0.1)]
+    ("dt_fraction", "low", "high"), [(0.05, -0.012, 0.0), (0.1, -0.046, 0.0), (0.15, -0.25, 0.1)]
 )
 def test_the_restitution_error_grows_with_the_time_step(dt_fraction, low, high):
     """The bounds docs/heap_test.md ("Time step") quotes for e = 0.5-0.91 over ten phases of
     the contact's start within a step: at t_c / 20 and t_c / 10 every collision comes out less
-    elastic than the model's e, by at most 1.5 % and 5 %; at 0.15 t_c the error depends on the
-    phase and reaches beyond 10 % (it is not a usable time step)."""
+    elastic than the model's e, by at most 1.0 % and 4.4 % (bounds with a margin: 1.2 % and
+    4.6 %); at 0.15 t_c the error depends on the phase and reaches beyond 10 % (it is not a
+    usable time step)."""
     errors = [
         _pair_restitution(e, dt_fraction, phase) / e - 1
         for e in (0.5, 0.73, 0.91)
