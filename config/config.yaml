@@ -1,11 +1,13 @@
 # demcal workflow configuration: what to calibrate, at which heap scales, with which budgets.
-# A reduced budget that finishes within 30 min on a 2-core machine (see README); config/paper.yaml
-# has the reference study's. Every key and its default is in workflow/schemas/config.schema.yaml;
-# see config/README.md.
+# A reduced budget that finishes within 35 min on a 2-core AVX2 machine (docs/evidence.md,
+# "Default run"); config/paper.yaml has the reference study's. Every key and its default is in
+# workflow/schemas/config.schema.yaml; see config/README.md.
 materials: [limestone]
 heap:
   size_factor: 8        # cheap scale of most runs (docs/heap_test.md: seed spread <= 1 deg)
   reference_scale: 15   # the answer is for the reference study's heap (docs/scale_transfer.md)
+  dt_fraction: 0.1      # t_c / 10, not the design's t_c / 20: half the cost, AoR within seed
+  check_interval: 500   # noise; rest checks at the same times (docs/heap_test.md, "Time step")
 grainlearning:
   attempts: [default]
   samples_per_iteration: 12

@@ -3,6 +3,8 @@
 materials: [limestone, quartz_sand]
 heap:
   size_factor: 15
+  dt_fraction: 0.05     # the design's and the reference study's time step, t_c / 20
+  check_interval: 1000
 grainlearning:
   attempts: [default, narrowed, upper_half]
   samples_per_iteration: 40

@@ -4,7 +4,8 @@ Issue 31, item 4, second half. A twin (`studies.coverage measure --scale 30`) is
 "measurement" is the mean AoR of its heaps at f = 30. For each twin this study runs what the
 workflow runs after its posterior when `heap.target_scale` is that scale and `check_scale` is
 on, with the same `demcal` commands and options (`demcal.plan.options`, from
-config/config.yaml with the schema's defaults):
+config/config.yaml with the schema's defaults; the time step and check interval of the
+store's own runs):
 
 1. the reference rounds: `demcal reference-candidates` on a finished default run's cheap-scale
    runs (--store: its validation files and calibration tables), reruns of the candidates at
@@ -21,7 +22,8 @@ not redone for the twin's value, so the pool was aimed at 33 deg at f = 15), and
 only the recommended combination is checked (the workflow checks check_scale.combinations = 2;
 --check-replicates sets its seeds in place of check_scale.replicates = 2).
 Every run goes through the study's run cache and every step's file is kept, so an interrupted
-study resumes where it stopped.
+study resumes where it stopped. The rows already in --json (same store, scale and tolerance)
+are kept for the truths not named in --truths, so the study can grow a few twins at a time.
 
     python -m studies.twin_rerun --store <clone>/results/limestone \\
         --twins docs/data/large_twins --truths 0 1 --check-combinations 2 \\
@@ -62,6 +64,15 @@ def study_config(path: Path, target_scale: float) -> dict:
     config["heap"]["target_scale"] = target_scale
     config["check_scale"].update(enabled=True, size_factor=target_scale)
     return config
+
+
+def store_protocol(store: Path) -> dict:
+    """The time step and rest-check interval of the store's runs (its first GrainLearning
+    run's heap_config): the twin's reference rounds and checks step as the pool they continue,
+    whatever config/config.yaml now chooses."""
+    run = min(store.glob("gl_*/runs/*/run_*.json"))
+    settings = json.loads(run.read_text())["heap_config"]
+    return {key: settings[key] for key in ("dt_fraction", "check_interval")}
 
 
 def store_inputs(config: dict, store: Path) -> tuple[list[Path], list[Path]]:
@@ -194,6 +205,18 @@ def rerun_twin(args, config: dict, truth: int, measured: float) -> dict:
     }
 
 
+def merged_rows(earlier: dict | None, summary: dict, rows: list[dict]) -> list[dict]:
+    """`rows` and the rows of an earlier study file (`earlier`, its JSON) of the same store,
+    scale and tolerance for the truths not rerun, in truth order: the study grows a few twins
+    at a time, and a rerun twin replaces its old row."""
+    same = earlier is not None and all(
+        earlier["summary"][key] == summary[key] for key in ("store", "scale", "tolerance")
+    )
+    rerun = {r["truth"] for r in rows}
+    kept = [r for r in earlier["twins"] if r["truth"] not in rerun] if same else []
+    return sorted(kept + rows, key=lambda r: r["truth"])
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--store", type=Path, required=True, help="a finished run's results/<material>")
@@ -210,17 +233,18 @@ def main() -> None:
     args = p.parse_args()
     args.scale = int(args.scale) if args.scale.is_integer() else args.scale  # as the twins ran
     config = study_config(args.config, args.scale)
+    config["heap"].update(store_protocol(args.store))
     twins = twin_measurements(args.twins)
     chosen = twins.index if args.truths is None else args.truths
-    rows = [rerun_twin(args, config, int(t), float(twins.loc[t, "measured"])) for t in chosen]
-    held = sum(r["recommended_holds"] for r in rows)
+    new_rows = [rerun_twin(args, config, int(t), float(twins.loc[t, "measured"])) for t in chosen]
     summary = {
         "store": "/".join(args.store.parts[-3:]),
         "scale": args.scale,
         "tolerance": config["reference"]["tolerance"],
-        "twins": len(rows),
-        "recommended_holds": held,
     }
+    earlier = json.loads(args.json.read_text()) if args.json.is_file() else None
+    rows = merged_rows(earlier, summary, new_rows)
+    summary.update(twins=len(rows), recommended_holds=sum(r["recommended_holds"] for r in rows))
     print(json.dumps(summary))
     for r in rows:
         c = r["checked"][0]

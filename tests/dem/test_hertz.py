@@ -113,6 +113,21 @@ def test_restitution_is_speed_independent_and_matches_the_ode(e):
     assert ode_restitution(model, M_EFF, R_EFF, 10.0) == pytest.approx(want, rel=1e-8)
 
 
+@pytest.mark.parametrize(("steps_per_tc", "low"), [(20, -0.016), (10, -0.048)])
+def test_the_restitution_error_at_the_heap_s_time_steps(steps_per_tc, low):
+    """The bounds docs/heap_test.md ("Time step") quotes for the Hertz law: at t_c / 20 and
+    t_c / 10 of its own contact time, a collision of e = 0.5-0.91 at 0.1 or 1 m/s comes out
+    less elastic than e by at most 1.4 % and 4.6 % (bounds with a margin), as the linear law's
+    1.0 % and 4.4 %. A heap's t_c is that of the impact_velocity; slower impacts last longer,
+    so they take more steps."""
+    errors = [
+        binary_collision(HertzModel(YOUNG, POISSON, e), speed, steps_per_tc)[1] / e - 1
+        for e in (0.5, 0.73, 0.91)
+        for speed in (0.1, 1.0)
+    ]
+    assert low <= min(errors) and max(errors) <= 0.0
+
+
 @pytest.mark.parametrize("e", [0.5, 1.0])
 @pytest.mark.parametrize("speed", [0.01, 10.0])
 def test_particle_wall_collision(e, speed):

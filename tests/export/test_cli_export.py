@@ -71,17 +71,27 @@ def test_missing_contact_block_with_the_material_file(tmp_path) -> None:
     assert "adhesion_mass d50_particle" in fragment
 
 
-def test_bad_contact_value_names_the_key(tmp_path, capsys) -> None:
-    cal = write_calibrated(tmp_path / "calibrated.yaml", "hertz")
-    cal.write_text(cal.read_text().replace("poisson_ratio: 0.25", "poisson_ratio: 0.7"))
+BAD_CONTACT = [  # law, the line replaced and its replacement, the key, the allowed range
+    ("hertz", "poisson_ratio: 0.25", "poisson_ratio: 0.7", "contact.poisson_ratio",
+     "0 <= nu < 0.5"),
+    ("linear", "contact:", "contact:\n  dt_fraction: 1.5", "contact.dt_fraction",
+     "0 < dt_fraction <= 1"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("law", "line", "bad", "key", "allowed"), BAD_CONTACT)
+def test_bad_contact_value_names_the_key(tmp_path, capsys, law, line, bad, key, allowed) -> None:
+    cal = write_calibrated(tmp_path / "calibrated.yaml", law)
+    cal.write_text(cal.read_text().replace(line, bad))
     assert main(["export", "--calibrated", str(cal), "--out", str(tmp_path / "o")]) == 2
     err = _one_line_error(capsys)
-    assert "contact.poisson_ratio" in err and "0.7" in err and "0 <= nu < 0.5" in err
+    assert key in err and bad.split(": ")[-1] in err and allowed in err
+    assert not (tmp_path / "o").exists()
 
 
 def _time_step_line(out: Path) -> str:
     fragment = (out / "limestone_F1_liggghts.in").read_text()
-    return next(x for x in fragment.splitlines() if "default time step" in x)
+    return next(x for x in fragment.splitlines() if " time step" in x)
 
 
 @pytest.mark.parametrize("speed", [None, 10.0])  # None: the material default, 0.5 m/s
@@ -125,3 +135,22 @@ def test_bad_impact_velocity_names_the_key(tmp_path, capsys) -> None:
     err = _one_line_error(capsys)
     assert "contact.impact_velocity" in err and "-1" in err and "> 0" in err
     assert not (tmp_path / "o").exists()
+
+
+STEP_LABELS = [(None, "demcal's default time step"), (0.1, "time step of the calibration's")]
+
+
+@pytest.mark.parametrize(("dt_fraction", "label"), STEP_LABELS)
+def test_the_fragment_names_the_step_it_was_calibrated_at(tmp_path, dt_fraction, label) -> None:
+    """A calibration at t_c / 10 (contact.dt_fraction 0.1, the default run's) gives a fragment
+    whose time step is t_c / 10; a file without the key (older) gets the schema's t_c / 20."""
+    cal = write_calibrated(tmp_path / "calibrated.yaml", "linear")
+    if dt_fraction is not None:
+        cal.write_text(
+            cal.read_text().replace("contact:", f"contact:\n  dt_fraction: {dt_fraction}")
+        )
+    out = tmp_path / "out"
+    assert main(["export", "--calibrated", str(cal), "--out", str(out)]) == 0
+    line = _time_step_line(out)
+    want = CONTACT["collision_time"] * (dt_fraction or 0.05)
+    assert label in line and float(line.split("=")[-1].split()[0]) == pytest.approx(want)

@@ -10,8 +10,9 @@ from demcal.cli.heap import SETTINGS
 from demcal.plan import options
 from demcal.surrogate.settings import CandidateSettings, NNSettings, RFSettings
 
+#: the default run's (config/config.yaml: t_c / 10, rest checks every 500 steps)
 HEAP_DEFAULT = (
-    "--size-factor 8 --dt-fraction 0.05 --check-interval 1000 --rest-ratio 0.01"
+    "--size-factor 8 --dt-fraction 0.1 --check-interval 500 --rest-ratio 0.01"
     " --rest-criterion elastic --solid-fraction 0.3 --measure-window 0.05 --max-sim-time 1.0"
     " --max-wall-time 1800 --max-overlap-fraction 0.75 --adhesion-mass mercurydpm"
     " --engine-target portable"

@@ -122,10 +122,22 @@ def test_contact_block_names_the_law_and_the_constants(world, doc, tmp_path):
         "d_min": pytest.approx(86.75e-6),
         "d50": pytest.approx(138e-6),
         "collision_time": 6.8e-5,
+        "dt_fraction": 0.05,  # the schema's, as no --dt-fraction was given
     }
-    hertz = calibrated(world, tmp_path, extra=["--contact-law", "hertz"])["contact"]
-    assert hertz["law"] == "hertz" and hertz["poisson_ratio"] == 0.25
+    extra = ["--contact-law", "hertz", "--dt-fraction", "0.1"]
+    hertz = calibrated(world, tmp_path, extra=extra)["contact"]
+    assert (
+        hertz["law"] == "hertz" and hertz["poisson_ratio"] == 0.25 and hertz["dt_fraction"] == 0.1
+    )
     assert hertz["youngs_modulus"] == pytest.approx(9.818e4, rel=1e-3)
+
+
+def test_a_time_step_out_of_range_is_refused_before_anything_is_written(world, tmp_path, capsys):
+    with pytest.raises(AssertionError):
+        calibrated(world, tmp_path, extra=["--dt-fraction", "1.5"])
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--dt-fraction" in err and "1.5" in err
+    assert not (tmp_path / "calibrated.yaml").exists()
 
 
 def test_recommendation_is_the_closest_valid_never_a_failed_seed(world, doc):

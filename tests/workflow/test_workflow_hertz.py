@@ -51,5 +51,7 @@ def test_every_run_of_the_dag_used_the_hertz_law(hertz_run: Path) -> None:
 def test_calibrated_yaml_names_the_law_and_its_constants(hertz_run: Path) -> None:
     doc = yaml.safe_load((hertz_run / "results" / MATERIAL / "calibrated.yaml").read_text())
     material = load_material(hertz_run / "config" / "materials" / f"{MATERIAL}.yaml")
-    expected = contact_record(material, HeapConfig(contact_law="hertz"))
+    heap_run = min((hertz_run / GL_DIR).glob("runs/*/run_*.json"))
+    step = json.loads(heap_run.read_text())["heap_config"]["dt_fraction"]  # the runs' time step
+    expected = {**contact_record(material, HeapConfig(contact_law="hertz")), "dt_fraction": step}
     assert doc["contact"] == pytest.approx(expected) and doc["contact"]["law"] == "hertz"

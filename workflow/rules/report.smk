@@ -29,10 +29,12 @@ rule calibrated:
         depends=material_part("target", "name", "priors"),
         contact_law=HEAP["contact_law"],
         adhesion_mass=HEAP["adhesion_mass"],
+        dt_fraction=HEAP["dt_fraction"],
         args=lambda w, input: plan.options.calibrated_options(config, input),
     shell:
         "demcal calibrated --material {params.material} {params.args}"
         " --contact-law {params.contact_law} --adhesion-mass {params.adhesion_mass}"
+        " --dt-fraction {params.dt_fraction}"
         " --out-yaml {output.yaml} --out-md {output.md} --out-figure {output.figure}"
         " > {log} 2>&1"
 

@@ -62,6 +62,7 @@ def cmd_calibrated(args) -> int:
             seed=args.seed,
             contact_law=args.contact_law,
             adhesion_mass=args.adhesion_mass,
+            dt_fraction=args.dt_fraction,
             out_yaml=args.out_yaml,
             out_md=args.out_md,
             out_figure=args.out_figure,
@@ -150,6 +151,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--adhesion-mass",
         default=heap["adhesion_mass"],
         help="the heap runs' adhesion mass definition (heap.adhesion_mass)",
+    )
+    p.add_argument(
+        "--dt-fraction",
+        type=float,
+        default=heap["dt_fraction"],
+        help="the heap runs' time step / collision time (heap.dt_fraction), for the export",
     )
     p.add_argument("--out-yaml", required=True)
     p.add_argument("--out-md", required=True)

@@ -42,6 +42,7 @@ class Contact:
     youngs_modulus: float | None = None
     poisson_ratio: float | None = None
     impact_velocity: float | None = None
+    dt_fraction: float | None = None  # the calibration's time step / step_collision_time
     source: str = ""  # where these numbers were read: the calibrated file or the material file
 
     @property
@@ -106,6 +107,11 @@ def _contact_block(file, block) -> Contact:
             file, "contact.impact_velocity",
             block.get("impact_velocity", ELASTIC_DEFAULTS["impact_velocity"]), lambda v: v > 0,
             "a number > 0 (law hertz)",
+        )  # fmt: skip
+    if "dt_fraction" in block:  # calibrated.yaml files before 2026-12-25 do not name it
+        numbers["dt_fraction"] = _number(
+            file, "contact.dt_fraction", block["dt_fraction"], lambda v: 0 < v <= 1,
+            "0 < dt_fraction <= 1",
         )  # fmt: skip
     return Contact(law=law, adhesion_mass=adhesion_mass, source=str(file), **numbers)
 

@@ -92,10 +92,12 @@ def _header(c: Constants) -> list[str]:
     basis = "collision time"
     if k.law == "hertz":
         basis = f"Hertz contact time of two d_min grains at {k.impact_velocity!r} m/s"
-    dt_fraction = schemas.defaults("heap")["dt_fraction"]
+    if k.dt_fraction is None:  # a file that does not say which step it was calibrated at
+        label, dt_fraction = "demcal's default time step", schemas.defaults("heap")["dt_fraction"]
+    else:
+        label, dt_fraction = "time step of the calibration's heap runs", k.dt_fraction
     lines.append(
-        f"# demcal's default time step: {basis} x {dt_fraction!r} = "
-        f"{k.step_collision_time * dt_fraction!r} s"
+        f"# {label}: {basis} x {dt_fraction!r} = {k.step_collision_time * dt_fraction!r} s"
     )
     return lines
 

@@ -193,6 +193,7 @@ def calibrated(
     seed: int = 0,
     contact_law: str,
     adhesion_mass: str,
+    dt_fraction: float,
     out_yaml,
     out_md,
     out_figure,
@@ -258,6 +259,12 @@ def calibrated(
         existing([check_table], "--check-table")
         checks = checked_aor(read_table(check_table), check_scale)
     contact = contact_record(material, contact_settings(contact_law, adhesion_mass))
+    # the step the runs were calibrated at: at t_c / 10 a collision is up to 4 % less elastic
+    # than e (docs/heap_test.md, "Time step"), so the export names it
+    step = schemas.check_section(
+        "heap", {"dt_fraction": dt_fraction}, CLI, lambda _: "--dt-fraction"
+    )
+    contact["dt_fraction"] = step["dt_fraction"]
     doc = calibrated_document(
         material,
         states,

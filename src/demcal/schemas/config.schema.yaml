@@ -82,9 +82,10 @@ properties:
         default: mercurydpm
       dt_fraction:
         description: >
-          Time step as a fraction of the collision time (the design's 1/20). 0.1, with
-          check_interval 500 so that the rest checks keep their simulated times, halves a
-          heap's cost; what it does to the AoR is measured in docs/heap_test.md, "Time step".
+          Time step as a fraction of the collision time (the design's 1/20). The default run
+          (config/config.yaml) steps at 0.1 with check_interval 500, so that the rest checks
+          keep their simulated times: half a heap's cost, the AoR shifted by about its seed noise
+          (docs/heap_test.md, "Time step").
         type: number
         exclusiveMinimum: 0
         maximum: 1
