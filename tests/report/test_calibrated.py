@@ -133,8 +133,10 @@ def test_contact_block_names_the_law_and_the_constants(world, doc, tmp_path):
 
 
 def test_a_time_step_out_of_range_is_refused_before_anything_is_written(world, tmp_path, capsys):
-    with pytest.raises(AssertionError):
-        calibrated(world, tmp_path, extra=["--dt-fraction", "1.5"])
+    args = ["calibrated", "--material", str(MATERIAL_FILE), "--dt-fraction", "1.5"]
+    args += ["--gl-summaries", str(world["gl"]["summary"])]
+    args += ["--out-yaml", str(tmp_path / "calibrated.yaml"), "--out-md", str(tmp_path / "c.md")]
+    assert run_report([*args, "--out-figure", str(tmp_path / "corner.png")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--dt-fraction" in err and "1.5" in err
     assert not (tmp_path / "calibrated.yaml").exists()
